@@ -1,0 +1,64 @@
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "chorus/environment.hpp"
+#include "chorus/policy.hpp"
+#include "chorus/random.hpp"
+#include "chorus/schedule.hpp"
+#include "chorus/transition.hpp"
+
+namespace chorus {
+
+/// The behavior side of the algorithm, without transport: steps an environment under the
+/// schedule's behavior policy and records each transition with π'(a|s). Used by the
+/// in-process runner and by the actor process, so both produce the same stream from a seed.
+class BehaviorActor {
+ public:
+  /// Takes ownership of `env`; `policy` (same shape for every task) must outlive the actor.
+  /// `seed` seeds the action draws.
+  BehaviorActor(std::unique_ptr<Environment> env, const Policy& policy, BehaviorSchedule schedule,
+                std::uint64_t seed, std::uint64_t actor_id = 0, std::uint32_t epoch = 0);
+
+  /// Makes task `task`'s behavior parameters `theta` (num_params doubles, kept by pointer:
+  /// the caller keeps them alive and unchanged except between steps) with `version`.
+  void set_params(std::size_t task, const double* theta, std::uint32_t version);
+  /// Forgets task `task`'s parameters (a learner left); the schedule skips it.
+  void forget_params(std::size_t task);
+  /// True when task `task` has behavior parameters.
+  bool knows(std::size_t task) const { return known_[task]; }
+
+  /// Performs one step and appends it to `batch` (whose dims must match shape()).
+  void step(TransitionBatch& batch);
+  /// Sets `batch`'s header (actor id, epoch, dims) and clears it starting at next_seq().
+  void begin_batch(TransitionBatch& batch) const;
+
+  /// Sequence number of the next step (= steps taken so far).
+  std::uint64_t next_seq() const { return next_seq_; }
+  /// Policy id that acted in the last step.
+  std::int32_t current_policy() const { return current_policy_; }
+  /// The environment.
+  const Environment& environment() const { return *env_; }
+  /// Environment shapes.
+  const EnvShape& shape() const { return env_->shape(); }
+
+ private:
+  std::unique_ptr<Environment> env_;
+  const Policy& policy_;
+  ScheduleCursor cursor_;
+  Rng rng_;
+  std::uint64_t actor_id_;
+  std::uint32_t epoch_;
+  std::vector<double> initial_theta_;
+  std::vector<const double*> theta_;
+  std::vector<std::uint32_t> version_;
+  std::vector<bool> known_;
+  std::vector<double> action_;
+  std::vector<double> obs_;
+  std::vector<double> rewards_;
+  std::uint64_t next_seq_ = 0;
+  std::int32_t current_policy_ = kInitialPolicy;
+};
+
+}  // namespace chorus

@@ -1,0 +1,82 @@
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "chorus/learner.hpp"
+#include "chorus/registry.hpp"
+#include "chorus/schedule.hpp"
+
+namespace chorus {
+
+/// A way of learning all tasks from one stream (paper Figure 3's three curves).
+struct Method {
+  std::string name;            ///< "switching", "fixed" or "onpolicy"
+  BehaviorSchedule behavior;   ///< actor schedule
+  LearnerMode mode;            ///< learner mode of every task
+  /// Parses a method name; throws InputError for an unknown one.
+  static Method parse(const std::string& name, std::uint64_t switch_every);
+};
+
+/// Configuration of chorus-experiment.
+struct ExperimentConfig {
+  EnvOptions env;
+  std::vector<std::string> methods{"switching", "fixed", "onpolicy"};
+  std::uint64_t steps = 100000;     ///< actor steps per trial
+  std::uint64_t trials = 10;
+  std::uint64_t eval_every = 1000;  ///< evaluate every task's policy every this many steps
+  std::uint64_t seed = 1;
+  std::uint64_t switch_every = 500;
+  LearnerOptions learner;
+  EvalOptions eval;
+  std::string out_dir = "out";
+
+  /// Throws InputError naming the first bad value.
+  void validate() const;
+};
+
+/// One evaluation: a row of curves.csv.
+struct CurveRow {
+  std::string method;
+  std::uint64_t trial;
+  std::uint64_t step;
+  std::string task;
+  std::string metric;
+  double value;
+};
+
+/// Writes curves.csv: the header `method,trial,step,task,metric,value`, then rows (flushed
+/// per evaluation so a crash loses nothing written so far).
+class CurveWriter {
+ public:
+  /// Opens (truncates) `path`; throws InputError when it cannot be written.
+  explicit CurveWriter(const std::string& path);
+  /// Appends one row.
+  void write(const CurveRow& row);
+  /// Flushes to disk.
+  void flush();
+
+ private:
+  std::ofstream out_;
+  std::string path_;
+};
+
+/// Final state of one trial of one method.
+struct TrialResult {
+  std::vector<std::vector<double>> final_theta;  ///< per task
+  std::vector<LearnerCounters> counters;         ///< per task
+};
+
+/// Runs one trial of `method` in process: one BehaviorActor, one Learner per task, the
+/// evaluator every eval_every steps (and at step 0); each evaluation goes to `on_row`.
+TrialResult run_trial(const ExperimentConfig& config, const Method& method, std::uint64_t trial,
+                      const std::function<void(const CurveRow&)>& on_row);
+
+/// Runs every method and trial, writes DIR/curves.csv and DIR/summary.json, reports progress
+/// through `on_progress(done_steps, total_steps)`. Returns the rows.
+std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
+                                     const std::function<void(std::uint64_t, std::uint64_t)>& on_progress);
+
+}  // namespace chorus

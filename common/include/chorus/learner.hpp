@@ -1,0 +1,155 @@
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "chorus/policy.hpp"
+#include "chorus/transition.hpp"
+
+namespace chorus {
+
+/// Which transitions a learner learns from.
+enum class LearnerMode {
+  kOffPolicy,  ///< every transition, importance-weighted (the paper's method)
+  kOnPolicy,   ///< only those its own policy chose; trace reset at every discontinuity
+};
+/// How θ moves along the averaged update.
+enum class StepRule {
+  kNormalized,  ///< θ += α Δθ̄ / |Δθ̄|₁ (paper §3.1; skipped when |Δθ̄|₁ = 0)
+  kPlain,       ///< θ += α Δθ̄ (variant)
+};
+/// The reinforcement baseline b.
+enum class BaselineKind {
+  kConstant,  ///< b = baseline_value (default 0)
+  kAverage,   ///< b = exponential running average of this task's reward, rate baseline_rate
+};
+
+/// Options of one task learner. Defaults are the paper's maze settings.
+struct LearnerOptions {
+  double gamma = 0.9;              ///< discount factor γ, in [0, 1)
+  double alpha = 0.01;             ///< step size α, > 0
+  BaselineKind baseline = BaselineKind::kConstant;
+  double baseline_value = 0.0;     ///< b for kConstant, initial b for kAverage
+  double baseline_rate = 0.001;    ///< running-average rate for kAverage, in (0, 1]
+  double truncate = 0.0;           ///< > 0: importance weight truncated to min(ρ, truncate); 0 = off
+  StepRule step = StepRule::kNormalized;
+  LearnerMode mode = LearnerMode::kOffPolicy;
+
+  /// Throws InputError naming the first value out of range.
+  void validate() const;
+  /// One-line description of the variant, e.g. "offpolicy normalized b=constant(0) truncate=off".
+  std::string describe() const;
+};
+
+LearnerMode parse_learner_mode(const std::string& text);   ///< "offpolicy" | "onpolicy"
+StepRule parse_step_rule(const std::string& text);         ///< "normalized" | "plain"
+BaselineKind parse_baseline(const std::string& text);      ///< "constant" | "average"
+const char* to_string(LearnerMode mode);                   ///< inverse of parse_learner_mode
+const char* to_string(StepRule rule);                      ///< inverse of parse_step_rule
+const char* to_string(BaselineKind kind);                  ///< inverse of parse_baseline
+
+/// Counters of a learner, cumulative since construction.
+struct LearnerCounters {
+  std::uint64_t transitions_seen = 0;     ///< steps received (valid batches)
+  std::uint64_t steps_trained = 0;        ///< steps that went through the update rule
+  std::uint64_t steps_skipped_other = 0;  ///< on-policy mode: steps chosen by another policy
+  std::uint64_t trace_resets = 0;         ///< every reset of L and ē, whatever the cause
+  std::uint64_t gaps = 0;                 ///< sequence gaps detected
+  std::uint64_t steps_missed = 0;         ///< steps lost in those gaps
+  std::uint64_t duplicates = 0;           ///< steps received again (already seen), skipped
+  std::uint64_t epoch_changes = 0;        ///< new actor or actor epoch seen
+  std::uint64_t bad_batches = 0;          ///< batches refused by validation
+  std::uint64_t nonfinite_updates = 0;    ///< updates refused because a value was not finite
+};
+
+/// Importance-weight statistics over a window of steps (see Learner::take_window()).
+struct WeightWindow {
+  std::uint64_t steps = 0;
+  double sum_rho = 0.0;
+  double sum_rho_sq = 0.0;
+  double max_rho = 0.0;
+  double sum_reward = 0.0;
+  /// Mean importance weight of the window (0 when empty).
+  double mean_rho() const { return steps ? sum_rho / static_cast<double>(steps) : 0.0; }
+  /// Kish effective sample size (Σρ)² / Σρ² of the window.
+  double effective_sample_size() const { return sum_rho_sq > 0 ? sum_rho * sum_rho / sum_rho_sq : 0.0; }
+  /// Average reward per step of this task over the window.
+  double mean_reward() const { return steps ? sum_reward / static_cast<double>(steps) : 0.0; }
+};
+
+/// The learner of the paper's Figure 1 for one task j, per step t with π'_t from the stream:
+///   ρ = π_j(a|s) / π'_t,  e = ∂ ln π_j(a|s) / ∂θ,
+///   L = (1 + γL) ρ,  ē = L e + γ ρ ē,  Δθ = (r_j − b) ē,  Δθ̄ = Δθ + γ Δθ̄,
+///   θ += α Δθ̄ / |Δθ̄|₁ (or the plain variant).
+/// Storage is contiguous and allocated once; a step costs two passes over θ and none allocates.
+/// The in-process runner and the learner process both use this class, so the same stream
+/// gives bit-for-bit the same θ.
+class Learner {
+ public:
+  /// A learner for reward channel `task` (of `num_rewards`) with policy `policy`, which must
+  /// outlive it. Throws InputError on bad options.
+  Learner(const Policy& policy, std::size_t task, std::size_t num_rewards, LearnerOptions options);
+
+  /// Consumes a batch: validates it (refused batches are counted, θ untouched), detects a new
+  /// actor or epoch and sequence gaps (trace reset, counted), skips steps already seen, then
+  /// learns from each step in order. Returns the validation result.
+  BatchProblem consume(const TransitionBatch& batch, bool discrete_actions);
+
+  /// Learns from one step (no sequence bookkeeping). `behavior_prob` must be > 0.
+  void step(const double* obs, const double* action, double behavior_prob, const double* rewards,
+            std::int32_t behavior_policy);
+
+  /// Sets L and ē to zero (Δθ̄ and θ are kept) and counts it.
+  void reset_trace();
+
+  /// Current parameters θ.
+  const std::vector<double>& theta() const { return theta_; }
+  /// Replaces θ (e.g. from a checkpoint); size must match.
+  void set_theta(const std::vector<double>& theta);
+  /// Eligibility trace ē.
+  const std::vector<double>& trace() const { return trace_; }
+  /// Averaged update Δθ̄.
+  const std::vector<double>& averaged_update() const { return averaged_update_; }
+  /// Accumulated likelihood ratio L.
+  double likelihood_ratio() const { return likelihood_ratio_; }
+  /// Current baseline b.
+  double baseline() const { return baseline_; }
+  /// Importance weight ρ of the last step trained.
+  double last_rho() const { return last_rho_; }
+  /// Task index (reward channel) of this learner.
+  std::size_t task() const { return task_; }
+  /// Options in force.
+  const LearnerOptions& options() const { return options_; }
+  /// Counters since construction.
+  const LearnerCounters& counters() const { return counters_; }
+  /// Sequence number the learner expects next (0 before any batch).
+  std::uint64_t next_seq() const { return next_seq_; }
+  /// Returns the importance-weight window since the previous call and starts a new one.
+  WeightWindow take_window();
+
+ private:
+  void train(const double* obs, const double* action, double behavior_prob, double reward);
+
+  const Policy& policy_;
+  std::size_t task_;
+  std::size_t num_rewards_;
+  LearnerOptions options_;
+  std::vector<double> theta_;
+  std::vector<double> trace_;
+  std::vector<double> averaged_update_;
+  SparseGradient eligibility_;
+  double likelihood_ratio_ = 0.0;
+  double baseline_ = 0.0;
+  double update_norm_ = 0.0;  // |Δθ̄|₁, maintained incrementally
+  double last_rho_ = 0.0;
+  bool own_stream_broken_ = false;  // on-policy: another policy acted since our last step
+  bool have_stream_ = false;
+  std::uint64_t actor_id_ = 0;
+  std::uint32_t epoch_ = 0;
+  std::uint64_t next_seq_ = 0;
+  LearnerCounters counters_;
+  WeightWindow window_;
+};
+
+}  // namespace chorus

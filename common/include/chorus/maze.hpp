@@ -1,0 +1,84 @@
+#pragma once
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "chorus/environment.hpp"
+#include "chorus/random.hpp"
+#include "chorus/tabular.hpp"
+
+namespace chorus {
+
+/// Maze actions, in the order of the policy's action index.
+enum MazeAction : std::size_t { kNorth = 0, kEast = 1, kSouth = 2, kWest = 3 };
+
+/// A goal event: choosing `action` in `state` gives `reward` to task `task` only.
+struct MazeGoal {
+  std::size_t task;
+  std::size_t state;
+  std::size_t action;
+};
+
+/// A grid maze with thin walls, parsed from the `.maze` format: an ASCII wall drawing (cells
+/// numbered row-major, `|` and `---` walls, `+` corners), then lines `goal TASK STATE DIR`
+/// (DIR one of N E S W). `#` starts a comment line after the drawing.
+struct MazeLayout {
+  std::size_t rows = 0;
+  std::size_t cols = 0;
+  /// wall[s][a]: moving from s in direction a is blocked.
+  std::vector<std::array<bool, 4>> wall;
+  std::vector<MazeGoal> goals;   ///< in file order
+  std::size_t num_tasks = 0;     ///< 1 + largest task number; every task in 0..n-1 has a goal
+  std::string text;              ///< the file's text
+
+  /// Number of states (rows * cols).
+  std::size_t num_states() const { return rows * cols; }
+  /// State reached by moving from `state` with `action` (the same state into a wall).
+  std::size_t move(std::size_t state, std::size_t action) const;
+  /// Task whose goal is (state, action), or -1.
+  int goal_task(std::size_t state, std::size_t action) const;
+
+  /// Parses maze text; `source` names it in errors ("FILE:LINE: what is wrong", InputError).
+  static MazeLayout parse(const std::string& text, const std::string& source);
+  /// Reads and parses a file; an unreadable file is an InputError too.
+  static MazeLayout load(const std::string& path);
+};
+
+/// Reward a goal event gives to its task (paper §4.1).
+constexpr double kGoalReward = 100.0;
+
+/// The maze world (paper §4.1): observation = state index, actions N E S W, a goal event
+/// gives kGoalReward to its task and 0 to the others, then the agent jumps to a uniformly
+/// random state; moving into a wall keeps the state. Tasks are named goal0, goal1, ...
+class MazeEnvironment final : public Environment {
+ public:
+  /// Starts in a uniformly random state drawn from `seed`'s generator.
+  MazeEnvironment(MazeLayout layout, std::uint64_t seed);
+  const EnvShape& shape() const override { return shape_; }
+  const std::string& config_text() const override { return layout_.text; }
+  const double* observation() const override { return &observation_; }
+  void step(const double* action, double* rewards) override;
+
+  /// The layout.
+  const MazeLayout& layout() const { return layout_; }
+  /// Current state.
+  std::size_t state() const { return state_; }
+
+ private:
+  MazeLayout layout_;
+  EnvShape shape_;
+  Rng rng_;
+  std::size_t state_ = 0;
+  double observation_ = 0.0;
+};
+
+/// The maze as a TabularMdp (goal events jump uniformly; rewards kGoalReward).
+TabularMdp maze_mdp(const MazeLayout& layout);
+
+/// Exact average goal rate of `task` (goal events per 1000 steps) of a policy with action
+/// probabilities `pi`, from the stationary distribution.
+double exact_goal_rate(const MazeLayout& layout, const TabularMdp& mdp, const std::vector<double>& pi,
+                       std::size_t task);
+
+}  // namespace chorus

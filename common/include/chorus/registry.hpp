@@ -1,0 +1,58 @@
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "chorus/environment.hpp"
+#include "chorus/policy.hpp"
+
+namespace chorus {
+
+/// Where an environment's configuration comes from (command-line level).
+struct EnvOptions {
+  std::string env = "maze";  ///< "maze" or "crawler"
+  std::string maze_file;     ///< maze: path of the .maze file (default: the shipped kimura24)
+  std::string features = "broad";  ///< crawler: "broad" or "grid"
+  std::string crawler_file;  ///< crawler: optional YAML of physical constants (default: built in)
+};
+
+/// Path of the maze the project ships (deploy/envs/kimura24.maze in the source tree).
+std::string default_maze_path();
+
+/// Names of the environments this build supports.
+std::string supported_envs();
+
+/// Reads the configuration text of the environment `options` describes (for the maze the
+/// file's text). This text, with the env name, is what EnvSpec carries on the wire.
+/// Throws InputError for an unknown env or an unreadable/malformed file.
+std::string load_env_config(const EnvOptions& options);
+
+/// Builds environment `env` from its configuration text, seeded with `seed`.
+std::unique_ptr<Environment> make_environment(const std::string& env, const std::string& config_text,
+                                              std::uint64_t seed);
+
+/// Builds the policy family every task of environment `env` uses (shared by actor and
+/// learners, so their probabilities agree).
+std::unique_ptr<Policy> make_policy(const std::string& env, const std::string& config_text);
+
+/// Scores one task's policy: the learning-curve metric of an environment.
+class Evaluator {
+ public:
+  virtual ~Evaluator() = default;
+  /// Metric name as written to curves.csv ("exact_goal_rate", "avg_reward").
+  virtual const std::string& metric() const = 0;
+  /// Metric of task `task`'s policy with parameters `theta`.
+  virtual double evaluate(std::size_t task, const double* theta) = 0;
+};
+
+/// Evaluation options (the crawler's rollouts; the maze evaluation is exact).
+struct EvalOptions {
+  std::uint64_t rollout_steps = 2000;  ///< crawler: steps per evaluation rollout
+  std::uint64_t seed = 0;              ///< seed of the evaluation environment copies
+};
+
+/// The evaluator of environment `env`; `policy` must outlive it.
+std::unique_ptr<Evaluator> make_evaluator(const std::string& env, const std::string& config_text,
+                                          const Policy& policy, const EvalOptions& options);
+
+}  // namespace chorus

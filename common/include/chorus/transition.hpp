@@ -1,0 +1,67 @@
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace chorus {
+
+/// Behavior policy id of the initial policy (θ = 0): the paper's "random policy".
+constexpr std::int32_t kInitialPolicy = -1;
+
+/// Consecutive transitions of one actor, struct of arrays (the core twin of the wire type).
+/// Step i has sequence number first_seq + i and carries s_i, a_i, π'(a_i|s_i), which policy
+/// (task index or kInitialPolicy) and which parameter version chose it, and r_i per task.
+struct TransitionBatch {
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  std::uint64_t first_seq = 0;
+  std::uint32_t observation_dim = 0;
+  std::uint32_t action_dim = 0;
+  std::uint32_t num_rewards = 0;
+  std::vector<double> observations;           ///< size() * observation_dim
+  std::vector<double> actions;                ///< size() * action_dim
+  std::vector<double> behavior_prob;          ///< size(): probability or density, > 0
+  std::vector<std::int32_t> behavior_policy;  ///< size()
+  std::vector<std::uint32_t> param_version;   ///< size()
+  std::vector<double> rewards;                ///< size() * num_rewards
+
+  /// Number of steps in the batch.
+  std::size_t size() const { return behavior_prob.size(); }
+  /// Empties the arrays (keeps their capacity) and sets the first sequence number.
+  void clear(std::uint64_t first) {
+    first_seq = first;
+    observations.clear();
+    actions.clear();
+    behavior_prob.clear();
+    behavior_policy.clear();
+    param_version.clear();
+    rewards.clear();
+  }
+  /// Reserves room for `steps` steps.
+  void reserve(std::size_t steps) {
+    observations.reserve(steps * observation_dim);
+    actions.reserve(steps * action_dim);
+    behavior_prob.reserve(steps);
+    behavior_policy.reserve(steps);
+    param_version.reserve(steps);
+    rewards.reserve(steps * num_rewards);
+  }
+  /// Pointer to the observation of step i.
+  const double* observation(std::size_t i) const { return observations.data() + i * observation_dim; }
+  /// Pointer to the action of step i.
+  const double* action(std::size_t i) const { return actions.data() + i * action_dim; }
+  /// Pointer to the rewards of step i.
+  const double* reward(std::size_t i) const { return rewards.data() + i * num_rewards; }
+};
+
+/// Why a batch was refused by TransitionBatch validation (kOk when it is well formed).
+enum class BatchProblem { kOk, kInconsistentSizes, kNonFinite, kBadBehaviorProb, kBadPolicyId };
+
+/// Checks array lengths against the dims, finite values, behavior probabilities in (0, 1]
+/// for discrete actions (> 0 and finite for densities) and policy ids in [-1, num_rewards).
+BatchProblem validate_batch(const TransitionBatch& batch, bool discrete_actions);
+
+/// Human-readable name of a BatchProblem.
+const char* to_string(BatchProblem problem);
+
+}  // namespace chorus

@@ -32,3 +32,7 @@ endif()
 if(CHORUS_WITH_DDS)
   add_subdirectory(dds)
 endif()
+
+# Shared command-line flags of the executables (CLI11), kept out of the core.
+add_library(chorus_cli STATIC cli/cli_options.cpp)
+target_link_libraries(chorus_cli PUBLIC chorus_core CLI11::CLI11 PRIVATE chorus_warnings)

@@ -55,7 +55,6 @@ class BehaviorActor {
   std::vector<std::uint32_t> version_;
   std::vector<bool> known_;
   std::vector<double> action_;
-  std::vector<double> obs_;
   std::vector<double> rewards_;
   std::uint64_t next_seq_ = 0;
   std::int32_t current_policy_ = kInitialPolicy;

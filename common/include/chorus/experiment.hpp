@@ -32,6 +32,7 @@ struct ExperimentConfig {
   LearnerOptions learner;
   EvalOptions eval;
   std::string out_dir = "out";
+  unsigned jobs = 1;                ///< trials run in parallel threads (results do not depend on it)
 
   /// Throws InputError naming the first bad value.
   void validate() const;
@@ -74,8 +75,13 @@ struct TrialResult {
 TrialResult run_trial(const ExperimentConfig& config, const Method& method, std::uint64_t trial,
                       const std::function<void(const CurveRow&)>& on_row);
 
-/// Runs every method and trial, writes DIR/curves.csv and DIR/summary.json, reports progress
-/// through `on_progress(done_steps, total_steps)`. Returns the rows.
+/// The configuration as JSON (what --dump-config prints and summary.json holds).
+std::string config_json(const ExperimentConfig& config);
+
+/// Runs every method and trial, writes DIR/curves.csv, DIR/summary.json (config, then mean
+/// and sample standard deviation over trials per method/task/step) and DIR/final_params.json
+/// (each trial's final θ per task); reports progress through
+/// `on_progress(done_steps, total_steps)` (from worker threads). Returns the rows.
 std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
                                      const std::function<void(std::uint64_t, std::uint64_t)>& on_progress);
 

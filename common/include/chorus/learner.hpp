@@ -28,7 +28,7 @@ enum class BaselineKind {
 /// Options of one task learner. Defaults are the paper's maze settings.
 struct LearnerOptions {
   double gamma = 0.9;              ///< discount factor γ, in [0, 1)
-  double alpha = 0.01;             ///< step size α, > 0
+  double alpha = 0.01;             ///< step size α, >= 0 (0 freezes θ: traces only)
   BaselineKind baseline = BaselineKind::kConstant;
   double baseline_value = 0.0;     ///< b for kConstant, initial b for kAverage
   double baseline_rate = 0.001;    ///< running-average rate for kAverage, in (0, 1]
@@ -91,10 +91,10 @@ class Learner {
   /// outlive it. Throws InputError on bad options.
   Learner(const Policy& policy, std::size_t task, std::size_t num_rewards, LearnerOptions options);
 
-  /// Consumes a batch: validates it (refused batches are counted, θ untouched), detects a new
+  /// Consumes a batch: validates it against `shape` (refused batches are counted, θ untouched), detects a new
   /// actor or epoch and sequence gaps (trace reset, counted), skips steps already seen, then
   /// learns from each step in order. Returns the validation result.
-  BatchProblem consume(const TransitionBatch& batch, bool discrete_actions);
+  BatchProblem consume(const TransitionBatch& batch, const EnvShape& shape);
 
   /// Learns from one step (no sequence bookkeeping). `behavior_prob` must be > 0.
   void step(const double* obs, const double* action, double behavior_prob, const double* rewards,
@@ -141,7 +141,6 @@ class Learner {
   SparseGradient eligibility_;
   double likelihood_ratio_ = 0.0;
   double baseline_ = 0.0;
-  double update_norm_ = 0.0;  // |Δθ̄|₁, maintained incrementally
   double last_rho_ = 0.0;
   bool own_stream_broken_ = false;  // on-policy: another policy acted since our last step
   bool have_stream_ = false;

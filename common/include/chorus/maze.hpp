@@ -29,6 +29,7 @@ struct MazeLayout {
   /// wall[s][a]: moving from s in direction a is blocked.
   std::vector<std::array<bool, 4>> wall;
   std::vector<MazeGoal> goals;   ///< in file order
+  std::vector<int> goal_of;      ///< [s * 4 + a]: task of that goal event, or -1
   std::size_t num_tasks = 0;     ///< 1 + largest task number; every task in 0..n-1 has a goal
   std::string text;              ///< the file's text
 

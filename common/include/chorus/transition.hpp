@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "chorus/environment.hpp"
+
 namespace chorus {
 
 /// Behavior policy id of the initial policy (θ = 0): the paper's "random policy".
@@ -55,11 +57,21 @@ struct TransitionBatch {
 };
 
 /// Why a batch was refused by TransitionBatch validation (kOk when it is well formed).
-enum class BatchProblem { kOk, kInconsistentSizes, kNonFinite, kBadBehaviorProb, kBadPolicyId };
+enum class BatchProblem {
+  kOk,
+  kWrongShape,         ///< dims differ from the environment's
+  kInconsistentSizes,  ///< array lengths disagree with the step count
+  kNonFinite,          ///< NaN or infinite observation, action or reward
+  kBadObservation,     ///< state index out of range (tabular observations)
+  kBadAction,          ///< discrete action not an index in range
+  kBadBehaviorProb,    ///< behavior probability <= 0, > 1 (discrete) or not finite
+  kBadPolicyId,        ///< behavior policy id not in [-1, num_rewards)
+};
 
-/// Checks array lengths against the dims, finite values, behavior probabilities in (0, 1]
-/// for discrete actions (> 0 and finite for densities) and policy ids in [-1, num_rewards).
-BatchProblem validate_batch(const TransitionBatch& batch, bool discrete_actions);
+/// Checks a batch against the environment's shape: dims, array lengths, finite values, state
+/// and action indices in range, behavior probabilities in (0, 1] for discrete actions (> 0
+/// and finite for densities), policy ids in [-1, num_rewards).
+BatchProblem validate_batch(const TransitionBatch& batch, const EnvShape& shape);
 
 /// Human-readable name of a BatchProblem.
 const char* to_string(BatchProblem problem);

@@ -1,0 +1,65 @@
+#include "chorus/cli_options.hpp"
+
+#include <iostream>
+
+namespace chorus {
+
+double default_alpha(const std::string& env) { return env == "crawler" ? 0.02 : 0.01; }
+
+LearnerOptions LearnerFlags::resolve(const std::string& env) const {
+  LearnerOptions options;
+  options.gamma = gamma;
+  options.alpha = alpha < 0.0 ? default_alpha(env) : alpha;
+  options.baseline = parse_baseline(baseline);
+  options.baseline_value = baseline_value;
+  options.baseline_rate = baseline_rate;
+  options.truncate = truncate;
+  options.step = parse_step_rule(step);
+  options.validate();
+  return options;
+}
+
+void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
+  app.add_option("--gamma", flags.gamma, "discount factor, 0 <= gamma < 1")->capture_default_str();
+  app.add_option("--alpha", flags.alpha, "step size (default: 0.01 maze, 0.02 crawler, as in the paper)");
+  app.add_option("--baseline", flags.baseline, "reinforcement baseline: constant | average")->capture_default_str();
+  app.add_option("--baseline-value", flags.baseline_value, "b for constant, initial b for average")
+      ->capture_default_str();
+  app.add_option("--baseline-rate", flags.baseline_rate, "running-average rate of the average baseline, (0, 1]")
+      ->capture_default_str();
+  app.add_option("--truncate", flags.truncate, "truncate importance weights at c (0 = off)")->capture_default_str();
+  app.add_option("--step", flags.step, "normalized (paper: alpha * dbar / |dbar|_1) | plain (alpha * dbar)")
+      ->capture_default_str();
+}
+
+void add_env_flags(CLI::App& app, EnvOptions& options) {
+  app.add_option("--env", options.env, "environment: " + supported_envs())->capture_default_str();
+  app.add_option("--maze", options.maze_file, "maze file (default: " + default_maze_path() + ")");
+  app.add_option("--features", options.features, "crawler feature map: broad | grid")->capture_default_str();
+  app.add_option("--crawler-config", options.crawler_file, "crawler YAML of physical constants (default: built in)");
+}
+
+int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
+  const std::string name = app.get_name();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << name << ": error: " << e.what() << "\n(run " << name << " --help for the accepted flags)\n";
+    return kExitBadInput;
+  }
+  try {
+    return body();
+  } catch (const InputError& e) {
+    std::cerr << name << ": error: " << e.what() << '\n';
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << name << ": fatal: " << e.what() << '\n';
+    return 1;
+  }
+}
+
+}  // namespace chorus

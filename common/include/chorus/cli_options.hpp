@@ -1,0 +1,42 @@
+#pragma once
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+
+#include "chorus/learner.hpp"
+#include "chorus/registry.hpp"
+
+namespace chorus {
+
+/// Exit code for bad input: unknown flags, out-of-range values, malformed files.
+constexpr int kExitBadInput = 2;
+
+/// Text forms of the learner options as flags hold them before parsing into LearnerOptions.
+struct LearnerFlags {
+  double gamma = 0.9;
+  double alpha = -1.0;  ///< < 0: the environment's paper default (maze 0.01, crawler 0.02)
+  std::string baseline = "constant";
+  double baseline_value = 0.0;
+  double baseline_rate = 0.001;
+  double truncate = 0.0;
+  std::string step = "normalized";
+
+  /// LearnerOptions for environment `env` (resolves the α default); throws InputError.
+  LearnerOptions resolve(const std::string& env) const;
+};
+
+/// The paper's step size for an environment: 0.01 for the maze, 0.02 for the crawler.
+double default_alpha(const std::string& env);
+
+/// Adds --gamma --alpha --baseline --baseline-value --baseline-rate --truncate --step.
+void add_learner_flags(CLI::App& app, LearnerFlags& flags);
+
+/// Adds --env --maze --features --crawler-config.
+void add_env_flags(CLI::App& app, EnvOptions& options);
+
+/// Parses argv into `app` and runs `body`: --help exits 0; a parse error or an InputError
+/// thrown by `body` prints "NAME: error: ..." and returns kExitBadInput; other exceptions
+/// print and return 1.
+int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
+
+}  // namespace chorus

@@ -1,0 +1,69 @@
+#include "chorus/actor.hpp"
+
+#include <cassert>
+#include <cmath>
+
+namespace chorus {
+
+BehaviorActor::BehaviorActor(std::unique_ptr<Environment> env, const Policy& policy, BehaviorSchedule schedule,
+                             std::uint64_t seed, std::uint64_t actor_id, std::uint32_t epoch)
+    : env_(std::move(env)),
+      policy_(policy),
+      cursor_(std::move(schedule), env_->shape().reward_names),
+      rng_(seed),
+      actor_id_(actor_id),
+      epoch_(epoch),
+      initial_theta_(policy.initial_params()) {
+  const std::size_t tasks = env_->shape().reward_names.size();
+  theta_.assign(tasks, nullptr);
+  version_.assign(tasks, 0);
+  known_.assign(tasks, false);
+  action_.assign(env_->shape().action_dim, 0.0);
+  rewards_.assign(tasks, 0.0);
+}
+
+void BehaviorActor::set_params(std::size_t task, const double* theta, std::uint32_t version) {
+  assert(task < theta_.size());
+  theta_[task] = theta;
+  version_[task] = version;
+  known_[task] = true;
+}
+
+void BehaviorActor::forget_params(std::size_t task) {
+  assert(task < theta_.size());
+  theta_[task] = nullptr;
+  known_[task] = false;
+}
+
+void BehaviorActor::begin_batch(TransitionBatch& batch) const {
+  const EnvShape& shape = env_->shape();
+  batch.actor_id = actor_id_;
+  batch.epoch = epoch_;
+  batch.observation_dim = static_cast<std::uint32_t>(shape.observation_dim);
+  batch.action_dim = static_cast<std::uint32_t>(shape.action_dim);
+  batch.num_rewards = static_cast<std::uint32_t>(shape.reward_names.size());
+  batch.clear(next_seq_);
+}
+
+void BehaviorActor::step(TransitionBatch& batch) {
+  assert(batch.first_seq + batch.size() == next_seq_);
+  const std::int32_t policy_id = cursor_.policy_at(next_seq_, known_);
+  current_policy_ = policy_id;
+  const double* theta = policy_id == kInitialPolicy ? initial_theta_.data() : theta_[static_cast<std::size_t>(policy_id)];
+  const std::uint32_t version = policy_id == kInitialPolicy ? 0 : version_[static_cast<std::size_t>(policy_id)];
+
+  const double* obs = env_->observation();
+  const std::size_t obs_dim = env_->shape().observation_dim;
+  batch.observations.insert(batch.observations.end(), obs, obs + obs_dim);
+  const double log_prob = policy_.sample(theta, obs, rng_, action_.data());
+  env_->step(action_.data(), rewards_.data());
+
+  batch.actions.insert(batch.actions.end(), action_.begin(), action_.end());
+  batch.behavior_prob.push_back(std::exp(log_prob));
+  batch.behavior_policy.push_back(policy_id);
+  batch.param_version.push_back(version);
+  batch.rewards.insert(batch.rewards.end(), rewards_.begin(), rewards_.end());
+  ++next_seq_;
+}
+
+}  // namespace chorus

@@ -1,0 +1,249 @@
+#include "chorus/experiment.hpp"
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "chorus/actor.hpp"
+#include "chorus/random.hpp"
+
+namespace chorus {
+
+Method Method::parse(const std::string& name, std::uint64_t switch_every) {
+  if (name == "switching") return {name, BehaviorSchedule::parse("switching", switch_every), LearnerMode::kOffPolicy};
+  if (name == "fixed") return {name, BehaviorSchedule::parse("fixed", switch_every), LearnerMode::kOffPolicy};
+  if (name == "onpolicy") return {name, BehaviorSchedule::parse("switching", switch_every), LearnerMode::kOnPolicy};
+  throw InputError("unknown method '" + name + "' (expected switching, fixed or onpolicy)");
+}
+
+void ExperimentConfig::validate() const {
+  if (methods.empty()) throw InputError("no methods given (expected a list of switching, fixed, onpolicy)");
+  for (const auto& m : methods) Method::parse(m, switch_every);
+  if (steps == 0) throw InputError("steps 0 is out of range (expected >= 1)");
+  if (trials == 0) throw InputError("trials 0 is out of range (expected >= 1)");
+  if (eval_every == 0) throw InputError("eval-every 0 is out of range (expected >= 1)");
+  if (switch_every == 0) throw InputError("switch-every 0 is out of range (expected >= 1)");
+  if (jobs == 0) throw InputError("jobs 0 is out of range (expected >= 1)");
+  if (eval.rollout_steps == 0) throw InputError("eval-steps 0 is out of range (expected >= 1)");
+  learner.validate();
+}
+
+CurveWriter::CurveWriter(const std::string& path) : out_(path, std::ios::trunc), path_(path) {
+  if (!out_) throw InputError(path + ": cannot open for writing");
+  out_ << "method,trial,step,task,metric,value\n";
+  out_.flush();
+}
+
+void CurveWriter::write(const CurveRow& row) {
+  char value[32];
+  std::snprintf(value, sizeof value, "%.17g", row.value);
+  out_ << row.method << ',' << row.trial << ',' << row.step << ',' << row.task << ',' << row.metric << ',' << value
+       << '\n';
+}
+
+void CurveWriter::flush() {
+  out_.flush();
+  if (!out_) throw std::runtime_error(path_ + ": write failed");
+}
+
+TrialResult run_trial(const ExperimentConfig& config, const Method& method, std::uint64_t trial,
+                      const std::function<void(const CurveRow&)>& on_row) {
+  const std::string config_text = load_env_config(config.env);
+  const std::string& env_name = config.env.env;
+  const std::unique_ptr<Policy> policy = make_policy(env_name, config_text);
+  BehaviorActor actor(make_environment(env_name, config_text, stream_seed(config.seed, trial, Stream::kEnvironment)),
+                      *policy, method.behavior, stream_seed(config.seed, trial, Stream::kActor));
+  const EnvShape shape = actor.shape();
+  const std::size_t tasks = shape.reward_names.size();
+
+  LearnerOptions options = config.learner;
+  options.mode = method.mode;
+  std::vector<Learner> learners;
+  learners.reserve(tasks);
+  for (std::size_t k = 0; k < tasks; ++k) {
+    learners.emplace_back(*policy, k, tasks, options);
+    // In process the behavior follows each learner's live θ (its storage never moves).
+    actor.set_params(k, learners[k].theta().data(), 0);
+  }
+  EvalOptions eval = config.eval;
+  eval.seed = stream_seed(config.seed, trial, Stream::kEvaluation);
+  const std::unique_ptr<Evaluator> evaluator = make_evaluator(env_name, config_text, *policy, eval);
+
+  auto evaluate_all = [&](std::uint64_t step) {
+    for (std::size_t k = 0; k < tasks; ++k)
+      on_row({method.name, trial, step, shape.reward_names[k], evaluator->metric(),
+              evaluator->evaluate(k, learners[k].theta().data())});
+  };
+  evaluate_all(0);
+  TransitionBatch batch;
+  for (std::uint64_t t = 0; t < config.steps; ++t) {
+    actor.begin_batch(batch);
+    actor.step(batch);
+    for (Learner& learner : learners)
+      learner.step(batch.observation(0), batch.action(0), batch.behavior_prob[0], batch.reward(0),
+                   batch.behavior_policy[0]);
+    if ((t + 1) % config.eval_every == 0) evaluate_all(t + 1);
+  }
+  if (config.steps % config.eval_every != 0) evaluate_all(config.steps);
+
+  TrialResult result;
+  for (const Learner& learner : learners) {
+    result.final_theta.push_back(learner.theta());
+    result.counters.push_back(learner.counters());
+  }
+  return result;
+}
+
+std::string config_json(const ExperimentConfig& config) {
+  nlohmann::json j;
+  j["env"] = config.env.env;
+  j["maze"] = config.env.env == "maze" ? (config.env.maze_file.empty() ? default_maze_path() : config.env.maze_file) : "";
+  if (config.env.env == "crawler") {
+    j["features"] = config.env.features;
+    j["crawler_file"] = config.env.crawler_file;
+    j["eval_steps"] = config.eval.rollout_steps;
+  }
+  j["methods"] = config.methods;
+  j["steps"] = config.steps;
+  j["trials"] = config.trials;
+  j["eval_every"] = config.eval_every;
+  j["seed"] = config.seed;
+  j["switch_every"] = config.switch_every;
+  j["gamma"] = config.learner.gamma;
+  j["alpha"] = config.learner.alpha;
+  j["baseline"] = to_string(config.learner.baseline);
+  j["baseline_value"] = config.learner.baseline_value;
+  j["baseline_rate"] = config.learner.baseline_rate;
+  j["truncate"] = config.learner.truncate;
+  j["step"] = to_string(config.learner.step);
+  j["variant"] = config.learner.describe();
+  j["out"] = config.out_dir;
+  j["jobs"] = config.jobs;
+  return j.dump(2);
+}
+
+namespace {
+
+void write_text(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path temp = path.string() + ".tmp";
+  {
+    std::ofstream out(temp, std::ios::trunc);
+    out << text << '\n';
+    if (!out.flush()) throw std::runtime_error(temp.string() + ": write failed");
+  }
+  std::filesystem::rename(temp, path);
+}
+
+nlohmann::json summarize(const std::vector<CurveRow>& rows) {
+  struct Stats {
+    double sum = 0, sum_sq = 0;
+    std::uint64_t n = 0;
+    std::string metric;
+  };
+  std::map<std::tuple<std::string, std::string, std::uint64_t>, Stats> groups;
+  for (const CurveRow& r : rows) {
+    Stats& s = groups[{r.method, r.task, r.step}];
+    s.sum += r.value;
+    s.sum_sq += r.value * r.value;
+    ++s.n;
+    s.metric = r.metric;
+  }
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [key, s] : groups) {
+    const double mean = s.sum / static_cast<double>(s.n);
+    const double var =
+        s.n > 1 ? std::max(0.0, (s.sum_sq - static_cast<double>(s.n) * mean * mean) / static_cast<double>(s.n - 1)) : 0.0;
+    out.push_back({{"method", std::get<0>(key)},
+                   {"task", std::get<1>(key)},
+                   {"step", std::get<2>(key)},
+                   {"metric", s.metric},
+                   {"mean", mean},
+                   {"std", std::sqrt(var)},
+                   {"trials", s.n}});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
+                                     const std::function<void(std::uint64_t, std::uint64_t)>& on_progress) {
+  config.validate();
+  load_env_config(config.env);  // fail before creating anything
+  const std::filesystem::path dir(config.out_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(config.out_dir + ": cannot create the output directory (" + ec.message() + ")");
+  CurveWriter writer((dir / "curves.csv").string());
+
+  struct Job {
+    Method method;
+    std::uint64_t trial;
+  };
+  std::vector<Job> jobs;
+  for (const auto& name : config.methods)
+    for (std::uint64_t trial = 0; trial < config.trials; ++trial)
+      jobs.push_back({Method::parse(name, config.switch_every), trial});
+  const std::uint64_t total_steps = config.steps * jobs.size();
+
+  std::vector<CurveRow> all_rows;
+  std::vector<TrialResult> results(jobs.size());
+  std::mutex mutex;
+  std::atomic<std::size_t> next_job{0};
+  std::atomic<std::uint64_t> done_steps{0};
+  std::exception_ptr failure;
+  auto worker = [&] {
+    for (std::size_t i = next_job++; i < jobs.size(); i = next_job++) {
+      try {
+        std::vector<CurveRow> rows;
+        std::uint64_t reported = 0;
+        TrialResult result = run_trial(config, jobs[i].method, jobs[i].trial, [&](const CurveRow& row) {
+          rows.push_back(row);
+          if (row.step > reported) {
+            done_steps += row.step - reported;
+            reported = row.step;
+            on_progress(done_steps.load(), total_steps);
+          }
+        });
+        const std::lock_guard<std::mutex> lock(mutex);
+        for (const CurveRow& row : rows) writer.write(row);
+        writer.flush();
+        all_rows.insert(all_rows.end(), rows.begin(), rows.end());
+        results[i] = std::move(result);
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (!failure) failure = std::current_exception();
+        next_job = jobs.size();
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  const unsigned workers = std::min<unsigned>(config.jobs, static_cast<unsigned>(jobs.size()));
+  for (unsigned w = 1; w < workers; ++w) threads.emplace_back(worker);
+  worker();
+  for (auto& t : threads) t.join();
+  if (failure) std::rethrow_exception(failure);
+
+  nlohmann::json summary;
+  summary["config"] = nlohmann::json::parse(config_json(config));
+  summary["results"] = summarize(all_rows);
+  nlohmann::json final_params = nlohmann::json::object();
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    nlohmann::json tasks = nlohmann::json::array();
+    for (std::size_t k = 0; k < results[i].final_theta.size(); ++k)
+      tasks.push_back({{"task", k},
+                       {"theta", results[i].final_theta[k]},
+                       {"steps_trained", results[i].counters[k].steps_trained},
+                       {"trace_resets", results[i].counters[k].trace_resets}});
+    final_params[jobs[i].method.name][std::to_string(jobs[i].trial)] = tasks;
+  }
+  write_text(dir / "summary.json", summary.dump(2));
+  write_text(dir / "final_params.json", final_params.dump());
+  return all_rows;
+}
+
+}  // namespace chorus

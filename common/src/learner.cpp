@@ -1,0 +1,201 @@
+#include "chorus/learner.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "chorus/environment.hpp"
+
+namespace chorus {
+
+void LearnerOptions::validate() const {
+  auto fail = [](const std::string& what) { throw InputError(what); };
+  if (!(gamma >= 0.0 && gamma < 1.0)) fail("gamma " + std::to_string(gamma) + " is out of range (expected 0 <= gamma < 1)");
+  if (!(alpha >= 0.0 && std::isfinite(alpha))) fail("alpha " + std::to_string(alpha) + " is out of range (expected a finite alpha >= 0)");
+  if (!std::isfinite(baseline_value)) fail("baseline value must be finite");
+  if (!(baseline_rate > 0.0 && baseline_rate <= 1.0))
+    fail("baseline rate " + std::to_string(baseline_rate) + " is out of range (expected 0 < rate <= 1)");
+  if (!(truncate >= 0.0 && std::isfinite(truncate)))
+    fail("truncate " + std::to_string(truncate) + " is out of range (expected 0 = off, or a finite c > 0)");
+}
+
+std::string LearnerOptions::describe() const {
+  std::ostringstream out;
+  out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
+      << " baseline=" << to_string(baseline) << "(";
+  if (baseline == BaselineKind::kConstant)
+    out << baseline_value;
+  else
+    out << "init=" << baseline_value << ",rate=" << baseline_rate;
+  out << ") truncate=";
+  if (truncate > 0)
+    out << truncate;
+  else
+    out << "off";
+  return out.str();
+}
+
+LearnerMode parse_learner_mode(const std::string& text) {
+  if (text == "offpolicy") return LearnerMode::kOffPolicy;
+  if (text == "onpolicy") return LearnerMode::kOnPolicy;
+  throw InputError("unknown learner mode '" + text + "' (expected offpolicy or onpolicy)");
+}
+StepRule parse_step_rule(const std::string& text) {
+  if (text == "normalized") return StepRule::kNormalized;
+  if (text == "plain") return StepRule::kPlain;
+  throw InputError("unknown step rule '" + text + "' (expected normalized or plain)");
+}
+BaselineKind parse_baseline(const std::string& text) {
+  if (text == "constant") return BaselineKind::kConstant;
+  if (text == "average") return BaselineKind::kAverage;
+  throw InputError("unknown baseline '" + text + "' (expected constant or average)");
+}
+const char* to_string(LearnerMode mode) { return mode == LearnerMode::kOffPolicy ? "offpolicy" : "onpolicy"; }
+const char* to_string(StepRule rule) { return rule == StepRule::kNormalized ? "normalized" : "plain"; }
+const char* to_string(BaselineKind kind) { return kind == BaselineKind::kConstant ? "constant" : "average"; }
+
+Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards, LearnerOptions options)
+    : policy_(policy), task_(task), num_rewards_(num_rewards), options_(options) {
+  options_.validate();
+  if (task >= num_rewards)
+    throw InputError("task index " + std::to_string(task) + " is out of range (expected < " +
+                     std::to_string(num_rewards) + ")");
+  theta_ = policy.initial_params();
+  trace_.assign(theta_.size(), 0.0);
+  averaged_update_.assign(theta_.size(), 0.0);
+  eligibility_.reserve(policy.max_eligibility_nonzeros());
+  baseline_ = options_.baseline_value;
+}
+
+void Learner::set_theta(const std::vector<double>& theta) {
+  if (theta.size() != theta_.size())
+    throw InputError("parameter vector has " + std::to_string(theta.size()) + " values (expected " +
+                     std::to_string(theta_.size()) + ")");
+  theta_ = theta;
+}
+
+void Learner::reset_trace() {
+  likelihood_ratio_ = 0.0;
+  std::fill(trace_.begin(), trace_.end(), 0.0);
+  ++counters_.trace_resets;
+}
+
+WeightWindow Learner::take_window() {
+  WeightWindow out = window_;
+  window_ = WeightWindow{};
+  return out;
+}
+
+BatchProblem Learner::consume(const TransitionBatch& batch, const EnvShape& shape) {
+  const BatchProblem problem = validate_batch(batch, shape);
+  if (problem != BatchProblem::kOk) {
+    ++counters_.bad_batches;
+    return problem;
+  }
+  if (!have_stream_ || batch.actor_id != actor_id_ || batch.epoch != epoch_) {
+    if (have_stream_) {
+      ++counters_.epoch_changes;
+      reset_trace();
+    }
+    have_stream_ = true;
+    actor_id_ = batch.actor_id;
+    epoch_ = batch.epoch;
+    next_seq_ = batch.first_seq;
+  }
+  std::size_t begin = 0;
+  const std::size_t n = batch.size();
+  if (batch.first_seq > next_seq_) {
+    ++counters_.gaps;
+    counters_.steps_missed += batch.first_seq - next_seq_;
+    reset_trace();
+    next_seq_ = batch.first_seq;
+  } else if (batch.first_seq < next_seq_) {
+    begin = static_cast<std::size_t>(std::min<std::uint64_t>(n, next_seq_ - batch.first_seq));
+    counters_.duplicates += begin;
+  }
+  for (std::size_t i = begin; i < n; ++i)
+    step(batch.observation(i), batch.action(i), batch.behavior_prob[i], batch.reward(i), batch.behavior_policy[i]);
+  counters_.transitions_seen += n - begin;
+  next_seq_ = std::max<std::uint64_t>(next_seq_, batch.first_seq + n);
+  return BatchProblem::kOk;
+}
+
+void Learner::step(const double* obs, const double* action, double behavior_prob, const double* rewards,
+                   std::int32_t behavior_policy) {
+  if (options_.mode == LearnerMode::kOnPolicy) {
+    if (behavior_policy != static_cast<std::int32_t>(task_)) {
+      ++counters_.steps_skipped_other;
+      own_stream_broken_ = true;
+      return;
+    }
+    if (own_stream_broken_) {
+      reset_trace();
+      own_stream_broken_ = false;
+    }
+  }
+  train(obs, action, behavior_prob, rewards[task_]);
+}
+
+void Learner::train(const double* obs, const double* action, double behavior_prob, double reward) {
+  const double log_p = policy_.log_prob_and_eligibility(theta_.data(), obs, action, eligibility_);
+  double rho = std::exp(log_p - std::log(behavior_prob));
+  if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
+  const double gamma = options_.gamma;
+  const double likelihood = (1.0 + gamma * likelihood_ratio_) * rho;
+  if (!std::isfinite(rho) || !std::isfinite(likelihood)) {
+    ++counters_.nonfinite_updates;
+    reset_trace();
+    return;
+  }
+  likelihood_ratio_ = likelihood;
+  const double decay = gamma * rho;
+  const double advantage = reward - baseline_;
+  const std::size_t n = theta_.size();
+  double* trace = trace_.data();
+  double* update = averaged_update_.data();
+
+  // Pass 1 (dense): ē ← γρ ē and Δθ̄ ← (r − b) ē + γ Δθ̄, accumulating |Δθ̄|₁ ...
+  double norm = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double e = decay * trace[k];
+    trace[k] = e;
+    const double d = advantage * e + gamma * update[k];
+    update[k] = d;
+    norm += std::fabs(d);
+  }
+  // ... then the sparse L·e part of ē at the eligibility's non-zeros, fixing the norm there.
+  for (std::size_t j = 0; j < eligibility_.count; ++j) {
+    const std::uint32_t k = eligibility_.index[j];
+    const double added = likelihood * eligibility_.value[j];
+    trace[k] += added;
+    const double before = update[k];
+    const double after = before + advantage * added;
+    update[k] = after;
+    norm += std::fabs(after) - std::fabs(before);
+  }
+  if (!std::isfinite(norm)) {
+    // Overflowed ratios poisoned the trace: never let it reach θ.
+    ++counters_.nonfinite_updates;
+    std::fill(averaged_update_.begin(), averaged_update_.end(), 0.0);
+    reset_trace();
+    return;
+  }
+
+  // Pass 2 (dense): the step.
+  double scale = options_.alpha;
+  if (options_.step == StepRule::kNormalized) scale = norm > 0.0 ? options_.alpha / norm : 0.0;
+  if (scale != 0.0) {
+    double* theta = theta_.data();
+    for (std::size_t k = 0; k < n; ++k) theta[k] += scale * update[k];
+  }
+
+  if (options_.baseline == BaselineKind::kAverage) baseline_ += options_.baseline_rate * (reward - baseline_);
+  ++counters_.steps_trained;
+  last_rho_ = rho;
+  ++window_.steps;
+  window_.sum_rho += rho;
+  window_.sum_rho_sq += rho * rho;
+  window_.max_rho = std::max(window_.max_rho, rho);
+  window_.sum_reward += reward;
+}
+
+}  // namespace chorus

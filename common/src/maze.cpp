@@ -1,0 +1,246 @@
+#include "chorus/maze.hpp"
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace chorus {
+namespace {
+
+constexpr std::size_t kCellWidth = 4;  // "+---" / "| 0 " per cell
+
+std::string rstrip(const std::string& line) {
+  std::size_t end = line.find_last_not_of(" \t\r");
+  return end == std::string::npos ? std::string() : line.substr(0, end + 1);
+}
+
+std::string trim(const std::string& text) {
+  const std::size_t begin = text.find_first_not_of(' ');
+  if (begin == std::string::npos) return {};
+  return text.substr(begin, text.find_last_not_of(' ') - begin + 1);
+}
+
+/// Collects "SOURCE:LINE: message" errors.
+struct Located {
+  const std::string& source;
+  [[noreturn]] void fail(std::size_t line, const std::string& message) const {
+    throw InputError(source + ":" + std::to_string(line) + ": " + message);
+  }
+};
+
+int direction_index(const std::string& dir) {
+  if (dir == "N") return kNorth;
+  if (dir == "E") return kEast;
+  if (dir == "S") return kSouth;
+  if (dir == "W") return kWest;
+  return -1;
+}
+
+bool parse_index(const std::string& text, std::size_t& value) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos || text.size() > 9) return false;
+  value = static_cast<std::size_t>(std::stoul(text));
+  return true;
+}
+
+}  // namespace
+
+std::size_t MazeLayout::move(std::size_t state, std::size_t action) const {
+  if (wall[state][action]) return state;
+  switch (action) {
+    case kNorth: return state - cols;
+    case kSouth: return state + cols;
+    case kEast: return state + 1;
+    default: return state - 1;
+  }
+}
+
+int MazeLayout::goal_task(std::size_t state, std::size_t action) const { return goal_of[state * 4 + action]; }
+
+MazeLayout MazeLayout::parse(const std::string& text, const std::string& source) {
+  const Located at{source};
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line)) lines.push_back(rstrip(line));
+  }
+  // The drawing: the leading run of lines that start with '+' or '|'.
+  std::size_t first = 0;
+  while (first < lines.size() && lines[first].empty()) ++first;
+  std::size_t end = first;
+  while (end < lines.size() && !lines[end].empty() && (lines[end][0] == '+' || lines[end][0] == '|')) ++end;
+  if (end == first) at.fail(first + 1, "expected the maze drawing (a line starting with '+')");
+  const std::size_t width = lines[first].size();
+  if (width < kCellWidth + 1 || (width - 1) % kCellWidth != 0)
+    at.fail(first + 1, "drawing line has " + std::to_string(width) + " characters (expected 4 per cell plus 1)");
+  for (std::size_t i = first; i < end; ++i)
+    if (lines[i].size() != width)
+      at.fail(i + 1, "ragged drawing: line has " + std::to_string(lines[i].size()) + " characters, the first has " +
+                         std::to_string(width));
+  const std::size_t drawing_lines = end - first;
+  if (drawing_lines < 3 || drawing_lines % 2 == 0)
+    at.fail(end, "drawing must alternate border and cell lines, starting and ending with a border");
+
+  MazeLayout maze;
+  maze.text = text;
+  maze.cols = (width - 1) / kCellWidth;
+  maze.rows = drawing_lines / 2;
+  const std::size_t num_states = maze.rows * maze.cols;
+  // Per grid position: state number, walls.
+  std::vector<std::size_t> state_at(num_states, 0);
+  std::vector<std::size_t> defined_line(num_states, 0);  // by state number
+  std::vector<std::array<bool, 4>> wall_at(num_states, {false, false, false, false});
+
+  for (std::size_t r = 0; r <= maze.rows; ++r) {
+    const std::size_t line_no = first + 2 * r;
+    const std::string& border = lines[line_no];
+    for (std::size_t c = 0; c < maze.cols; ++c) {
+      if (border[kCellWidth * c] != '+') at.fail(line_no + 1, "expected '+' at column " + std::to_string(kCellWidth * c + 1));
+      const std::string segment = border.substr(kCellWidth * c + 1, 3);
+      bool is_wall;
+      if (segment == "---")
+        is_wall = true;
+      else if (segment == "   ")
+        is_wall = false;
+      else
+        at.fail(line_no + 1, "border segment '" + segment + "' (expected '---' or three spaces)");
+      if ((r == 0 || r == maze.rows) && !is_wall) at.fail(line_no + 1, "the outer boundary must be closed");
+      if (r > 0) wall_at[(r - 1) * maze.cols + c][kSouth] = is_wall;
+      if (r < maze.rows) wall_at[r * maze.cols + c][kNorth] = is_wall;
+    }
+    if (border[width - 1] != '+') at.fail(line_no + 1, "expected '+' at the end of the border line");
+  }
+  for (std::size_t r = 0; r < maze.rows; ++r) {
+    const std::size_t line_no = first + 2 * r + 1;
+    const std::string& row = lines[line_no];
+    for (std::size_t c = 0; c <= maze.cols; ++c) {
+      const char ch = row[kCellWidth * c];
+      if (ch != '|' && ch != ' ')
+        at.fail(line_no + 1, std::string("unexpected '") + ch + "' at column " + std::to_string(kCellWidth * c + 1) +
+                                 " (expected '|' or a space)");
+      const bool is_wall = ch == '|';
+      if ((c == 0 || c == maze.cols) && !is_wall) at.fail(line_no + 1, "the outer boundary must be closed");
+      if (c > 0) wall_at[r * maze.cols + c - 1][kEast] = is_wall;
+      if (c < maze.cols) wall_at[r * maze.cols + c][kWest] = is_wall;
+    }
+    for (std::size_t c = 0; c < maze.cols; ++c) {
+      const std::string cell = trim(row.substr(kCellWidth * c + 1, 3));
+      std::size_t number;
+      if (cell.empty()) at.fail(line_no + 1, "missing cell number in row " + std::to_string(r) + ", column " + std::to_string(c));
+      if (!parse_index(cell, number) || number >= num_states)
+        at.fail(line_no + 1, "cell number '" + cell + "' is not a state in 0.." + std::to_string(num_states - 1));
+      if (defined_line[number] != 0)
+        at.fail(line_no + 1, "duplicate state " + cell + " (already on line " + std::to_string(defined_line[number]) + ")");
+      defined_line[number] = line_no + 1;
+      state_at[r * maze.cols + c] = number;
+    }
+  }
+  // Walls by state number (a permutation of grid positions); moves are stored on grid positions,
+  // so the layout keeps row-major numbering: refuse anything else rather than guess.
+  for (std::size_t pos = 0; pos < num_states; ++pos)
+    if (state_at[pos] != pos)
+      at.fail(first + 2 * (pos / maze.cols) + 2,
+              "cell " + std::to_string(state_at[pos]) + " is out of row-major order (expected " + std::to_string(pos) + ")");
+  maze.wall = wall_at;
+
+  // Goal lines.
+  maze.goal_of.assign(num_states * 4, -1);
+  std::map<std::size_t, std::size_t> task_line;
+  for (std::size_t i = end; i < lines.size(); ++i) {
+    const std::string line = trim(lines[i]);
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string keyword, task_text, state_text, dir_text, extra;
+    words >> keyword >> task_text >> state_text >> dir_text;
+    if (keyword != "goal") at.fail(i + 1, "unexpected line '" + line + "' (expected 'goal TASK STATE DIR')");
+    if (dir_text.empty() || (words >> extra)) at.fail(i + 1, "expected 'goal TASK STATE DIR', got '" + line + "'");
+    MazeGoal goal{};
+    if (!parse_index(task_text, goal.task)) at.fail(i + 1, "task '" + task_text + "' is not a task number");
+    if (!parse_index(state_text, goal.state) || goal.state >= num_states)
+      at.fail(i + 1, "goal on unknown state '" + state_text + "' (states are 0.." + std::to_string(num_states - 1) + ")");
+    const int dir = direction_index(dir_text);
+    if (dir < 0) at.fail(i + 1, "unknown direction '" + dir_text + "' (expected N, E, S or W)");
+    goal.action = static_cast<std::size_t>(dir);
+    int& slot = maze.goal_of[goal.state * 4 + goal.action];
+    if (slot >= 0) at.fail(i + 1, "duplicate goal event at state " + state_text + " " + dir_text);
+    slot = static_cast<int>(goal.task);
+    task_line.emplace(goal.task, i + 1);
+    maze.goals.push_back(goal);
+  }
+  if (maze.goals.empty()) at.fail(lines.size(), "no goal lines (expected 'goal TASK STATE DIR')");
+  maze.num_tasks = task_line.rbegin()->first + 1;
+  for (std::size_t t = 0; t < maze.num_tasks; ++t)
+    if (!task_line.count(t))
+      at.fail(task_line.rbegin()->second,
+              "tasks must be numbered 0.." + std::to_string(maze.num_tasks - 1) + " without gaps: task " +
+                  std::to_string(t) + " has no goal");
+  return maze;
+}
+
+MazeLayout MazeLayout::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ":0: cannot read the maze file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw InputError(path + ":0: cannot read the maze file");
+  return parse(text.str(), path);
+}
+
+MazeEnvironment::MazeEnvironment(MazeLayout layout, std::uint64_t seed) : layout_(std::move(layout)), rng_(seed) {
+  shape_.name = "maze";
+  shape_.observation_dim = 1;
+  shape_.num_states = layout_.num_states();
+  shape_.action_dim = 1;
+  shape_.num_actions = 4;
+  for (std::size_t t = 0; t < layout_.num_tasks; ++t) shape_.reward_names.push_back("goal" + std::to_string(t));
+  state_ = rng_.uniform_int(layout_.num_states());
+  observation_ = static_cast<double>(state_);
+}
+
+void MazeEnvironment::step(const double* action, double* rewards) {
+  const auto a = static_cast<std::size_t>(action[0]);
+  std::fill(rewards, rewards + layout_.num_tasks, 0.0);
+  const int task = layout_.goal_task(state_, a);
+  if (task >= 0) {
+    rewards[task] = kGoalReward;
+    state_ = rng_.uniform_int(layout_.num_states());
+  } else {
+    state_ = layout_.move(state_, a);
+  }
+  observation_ = static_cast<double>(state_);
+}
+
+TabularMdp maze_mdp(const MazeLayout& layout) {
+  TabularMdp mdp;
+  const std::size_t states = layout.num_states();
+  mdp.num_states = states;
+  mdp.num_actions = 4;
+  mdp.num_rewards = layout.num_tasks;
+  mdp.outcomes.resize(states * 4);
+  mdp.rewards.assign(states * 4 * layout.num_tasks, 0.0);
+  const double uniform = 1.0 / static_cast<double>(states);
+  for (std::size_t s = 0; s < states; ++s) {
+    for (std::size_t a = 0; a < 4; ++a) {
+      auto& out = mdp.outcomes[s * 4 + a];
+      const int task = layout.goal_task(s, a);
+      if (task >= 0) {
+        for (std::size_t next = 0; next < states; ++next) out.push_back({next, uniform});
+        mdp.rewards[(s * 4 + a) * layout.num_tasks + static_cast<std::size_t>(task)] = kGoalReward;
+      } else {
+        out.push_back({layout.move(s, a), 1.0});
+      }
+    }
+  }
+  return mdp;
+}
+
+double exact_goal_rate(const MazeLayout& layout, const TabularMdp& mdp, const std::vector<double>& pi,
+                       std::size_t task) {
+  const std::vector<double> d = stationary_distribution(mdp, pi);
+  double rate = 0.0;
+  for (const MazeGoal& goal : layout.goals)
+    if (goal.task == task) rate += d[goal.state] * pi[goal.state * 4 + goal.action];
+  return 1000.0 * rate;
+}
+
+}  // namespace chorus

@@ -1,0 +1,59 @@
+#include "chorus/transition.hpp"
+
+#include <cmath>
+
+namespace chorus {
+namespace {
+bool all_finite(const std::vector<double>& values) {
+  for (double v : values)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+bool is_index_below(double value, std::size_t limit) {
+  return value >= 0.0 && value < static_cast<double>(limit) && value == std::floor(value);
+}
+}  // namespace
+
+BatchProblem validate_batch(const TransitionBatch& batch, const EnvShape& shape) {
+  if (batch.observation_dim != shape.observation_dim || batch.action_dim != shape.action_dim ||
+      batch.num_rewards != shape.reward_names.size())
+    return BatchProblem::kWrongShape;
+  const std::size_t n = batch.size();
+  if (batch.observations.size() != n * batch.observation_dim || batch.actions.size() != n * batch.action_dim ||
+      batch.behavior_policy.size() != n || batch.param_version.size() != n ||
+      batch.rewards.size() != n * batch.num_rewards)
+    return BatchProblem::kInconsistentSizes;
+  if (!all_finite(batch.observations) || !all_finite(batch.actions) || !all_finite(batch.rewards))
+    return BatchProblem::kNonFinite;
+  if (shape.num_states > 0) {
+    for (double s : batch.observations)
+      if (!is_index_below(s, shape.num_states)) return BatchProblem::kBadObservation;
+  }
+  if (shape.discrete_actions()) {
+    for (double a : batch.actions)
+      if (!is_index_below(a, shape.num_actions)) return BatchProblem::kBadAction;
+  }
+  for (double p : batch.behavior_prob) {
+    if (!std::isfinite(p) || p <= 0.0 || (shape.discrete_actions() && p > 1.0)) return BatchProblem::kBadBehaviorProb;
+  }
+  for (std::int32_t id : batch.behavior_policy) {
+    if (id < kInitialPolicy || id >= static_cast<std::int64_t>(batch.num_rewards)) return BatchProblem::kBadPolicyId;
+  }
+  return BatchProblem::kOk;
+}
+
+const char* to_string(BatchProblem problem) {
+  switch (problem) {
+    case BatchProblem::kOk: return "ok";
+    case BatchProblem::kWrongShape: return "dimensions differ from the environment's";
+    case BatchProblem::kInconsistentSizes: return "inconsistent array lengths";
+    case BatchProblem::kNonFinite: return "non-finite value";
+    case BatchProblem::kBadObservation: return "state index out of range";
+    case BatchProblem::kBadAction: return "action index out of range";
+    case BatchProblem::kBadBehaviorProb: return "behavior probability out of range";
+    case BatchProblem::kBadPolicyId: return "behavior policy id out of range";
+  }
+  return "unknown";
+}
+
+}  // namespace chorus

@@ -1,0 +1,2 @@
+add_subdirectory(actor)
+add_subdirectory(learner)

@@ -1,0 +1,5 @@
+add_subdirectory(unit)
+add_subdirectory(cli)
+if(CHORUS_WITH_DDS)
+  add_subdirectory(integration)
+endif()

@@ -1,0 +1,91 @@
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+
+#include "chorus/cli_options.hpp"
+#include "chorus/experiment.hpp"
+
+namespace {
+
+std::vector<std::string> split_commas(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+/// Rate-limited single-line progress on stderr.
+class ProgressLine {
+ public:
+  void update(std::uint64_t done, std::uint64_t total) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last_ < std::chrono::milliseconds(500)) return;
+    last_ = now;
+    const double seconds = std::chrono::duration<double>(now - start_).count();
+    const double rate = seconds > 0 ? static_cast<double>(done) / seconds : 0.0;
+    const double eta = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
+    std::fprintf(stderr, "\rchorus-experiment: %llu/%llu steps (%.0f%%), %.2f Msteps/s, ETA %.0f s   ",
+                 static_cast<unsigned long long>(done), static_cast<unsigned long long>(total),
+                 100.0 * static_cast<double>(done) / static_cast<double>(total), rate / 1e6, eta);
+    if (done >= total) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::mutex mutex_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_{};
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  chorus::ExperimentConfig config;
+  chorus::LearnerFlags learner_flags;
+  std::string methods = "switching,fixed,onpolicy";
+  bool dump_config = false;
+  bool quiet = false;
+
+  CLI::App app{"In-process chorus experiment: one behavior actor, one learner per task (paper Figures 3, 5, 6).",
+               "chorus-experiment"};
+  chorus::add_env_flags(app, config.env);
+  app.add_option("--methods", methods, "comma-separated: switching, fixed, onpolicy")->capture_default_str();
+  app.add_option("--steps", config.steps, "actor steps per trial")->capture_default_str();
+  app.add_option("--trials", config.trials, "independent trials per method")->capture_default_str();
+  app.add_option("--eval-every", config.eval_every, "evaluate every task's policy every M steps")
+      ->capture_default_str();
+  app.add_option("--eval-steps", config.eval.rollout_steps, "crawler: steps of each evaluation rollout")
+      ->capture_default_str();
+  app.add_option("--seed", config.seed, "base seed (trial k of every method uses streams derived from it)")
+      ->capture_default_str();
+  app.add_option("--switch-every", config.switch_every, "steps per task of the switching behavior")
+      ->capture_default_str();
+  app.add_option("--jobs", config.jobs, "trials run in parallel threads")->capture_default_str();
+  app.add_option("--out", config.out_dir, "output directory (curves.csv, summary.json, final_params.json)")
+      ->capture_default_str();
+  chorus::add_learner_flags(app, learner_flags);
+  app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");
+  app.add_flag("--quiet", quiet, "no progress line");
+
+  return chorus::run_cli(app, argc, argv, [&] {
+    config.methods = split_commas(methods);
+    config.learner = learner_flags.resolve(config.env.env);
+    config.validate();
+    if (dump_config) {
+      std::cout << chorus::config_json(config) << '\n';
+      return 0;
+    }
+    std::cerr << "chorus-experiment: " << config.env.env << ", methods " << methods << ", " << config.trials
+              << " trials x " << config.steps << " steps, learner " << config.learner.describe() << '\n';
+    ProgressLine progress;
+    chorus::run_experiment(config, [&](std::uint64_t done, std::uint64_t total) {
+      if (!quiet) progress.update(done, total);
+    });
+    std::cerr << "chorus-experiment: wrote " << config.out_dir << "/curves.csv, summary.json, final_params.json\n";
+    return 0;
+  });
+}

@@ -231,6 +231,18 @@ std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
   nlohmann::json summary;
   summary["config"] = nlohmann::json::parse(config_json(config));
   summary["results"] = summarize(all_rows);
+  {
+    const std::string text = load_env_config(config.env);
+    const std::unique_ptr<Policy> policy = make_policy(config.env.env, text);
+    const std::unique_ptr<Environment> env = make_environment(config.env.env, text, 0);
+    const std::unique_ptr<Evaluator> evaluator = make_evaluator(config.env.env, text, *policy, config.eval);
+    nlohmann::json best = nlohmann::json::object();
+    for (std::size_t k = 0; k < env->shape().reward_names.size(); ++k) {
+      const double value = evaluator->best_possible(k);
+      best[env->shape().reward_names[k]] = std::isnan(value) ? nlohmann::json() : nlohmann::json(value);
+    }
+    summary["best_possible"] = best;
+  }
   nlohmann::json final_params = nlohmann::json::object();
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     nlohmann::json tasks = nlohmann::json::array();

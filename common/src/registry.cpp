@@ -27,6 +27,7 @@ class MazeEvaluator final : public Evaluator {
   double evaluate(std::size_t task, const double* theta) override {
     return exact_goal_rate(layout_, mdp_, softmax_table(policy_, theta), task);
   }
+  double best_possible(std::size_t task) const override { return optimal_goal_rate(layout_, task); }
 
  private:
   MazeLayout layout_;
@@ -36,6 +37,8 @@ class MazeEvaluator final : public Evaluator {
 };
 
 }  // namespace
+
+double Evaluator::best_possible(std::size_t) const { return std::numeric_limits<double>::quiet_NaN(); }
 
 std::string default_maze_path() { return std::string(CHORUS_SOURCE_DIR) + "/deploy/envs/kimura24.maze"; }
 

@@ -1,5 +1,6 @@
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -43,6 +44,8 @@ class Evaluator {
   virtual const std::string& metric() const = 0;
   /// Metric of task `task`'s policy with parameters `theta`.
   virtual double evaluate(std::size_t task, const double* theta) = 0;
+  /// The best value any policy can reach for `task`, where it is known (NaN otherwise).
+  virtual double best_possible(std::size_t task) const;
 };
 
 /// Evaluation options (the crawler's rollouts; the maze evaluation is exact).

@@ -1,0 +1,132 @@
+#!/usr/bin/python3
+"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves and tools/curves-table."""
+import argparse
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+import unittest
+
+ARGS = None
+
+
+def run(*cmd, expect=None):
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=240)
+    if expect is not None and proc.returncode != expect:
+        raise AssertionError(f"{cmd}: exit {proc.returncode}, expected {expect}\nstdout:{proc.stdout}\nstderr:{proc.stderr}")
+    return proc
+
+
+class ExperimentCli(unittest.TestCase):
+    def setUp(self):
+        self.exe = os.path.join(ARGS.bin, "chorus-experiment")
+        self.work = os.path.join(ARGS.work, self.id().split(".")[-1])
+        shutil.rmtree(self.work, ignore_errors=True)
+        os.makedirs(self.work)
+
+    def experiment(self, out, *extra, expect=0):
+        return run(self.exe, "--steps", 2000, "--trials", 2, "--eval-every", 500, "--seed", 7, "--out", out, *extra,
+                   expect=expect)
+
+    def test_outputs_have_the_documented_format(self):
+        out = os.path.join(self.work, "run")
+        proc = self.experiment(out)
+        self.assertIn("steps", proc.stderr)  # the progress line
+        with open(os.path.join(out, "curves.csv"), newline="") as handle:
+            rows = list(csv.reader(handle))
+        self.assertEqual(rows[0], ["method", "trial", "step", "task", "metric", "value"])
+        body = rows[1:]
+        # 3 methods x 2 trials x (2000/500 + 1 evaluations) x 4 tasks
+        self.assertEqual(len(body), 3 * 2 * 5 * 4)
+        self.assertEqual({r[0] for r in body}, {"switching", "fixed", "onpolicy"})
+        self.assertEqual({r[3] for r in body}, {"goal0", "goal1", "goal2", "goal3"})
+        self.assertEqual({r[4] for r in body}, {"exact_goal_rate"})
+        self.assertEqual(sorted({int(r[2]) for r in body}), [0, 500, 1000, 1500, 2000])
+        with open(os.path.join(out, "summary.json")) as handle:
+            summary = json.load(handle)
+        self.assertEqual(summary["config"]["steps"], 2000)
+        self.assertEqual(summary["config"]["alpha"], 0.01)
+        self.assertEqual(len(summary["results"]), 3 * 5 * 4)
+        first = [r for r in summary["results"] if r["method"] == "fixed" and r["task"] == "goal2" and r["step"] == 2000][0]
+        values = [float(r[5]) for r in body if r[0] == "fixed" and r[3] == "goal2" and r[2] == "2000"]
+        self.assertAlmostEqual(first["mean"], sum(values) / len(values), places=9)
+        self.assertEqual(first["trials"], 2)
+        with open(os.path.join(out, "final_params.json")) as handle:
+            params = json.load(handle)
+        self.assertEqual(len(params["switching"]["1"][0]["theta"]), 96)
+
+    def test_same_seed_same_numbers_whatever_the_threads(self):
+        a, b = os.path.join(self.work, "a"), os.path.join(self.work, "b")
+        self.experiment(a)
+        self.experiment(b, "--jobs", 2)
+        read = lambda d: sorted(open(os.path.join(d, "curves.csv")).read().splitlines())
+        self.assertEqual(read(a), read(b))
+        c = os.path.join(self.work, "c")
+        run(self.exe, "--steps", 2000, "--trials", 2, "--eval-every", 500, "--seed", 8, "--out", c, expect=0)
+        self.assertNotEqual(read(a), read(c))
+
+    def test_bad_input_exits_2_with_a_clear_message(self):
+        out = os.path.join(self.work, "bad")
+        cases = [
+            (["--no-such-flag"], "no-such-flag"),
+            (["--gamma", "1.5"], "1.5"),
+            (["--alpha", "-3"], "alpha"),
+            (["--methods", "switching,bogus"], "bogus"),
+            (["--steps", "0"], "steps"),
+            (["--step", "sideways"], "sideways"),
+            (["--baseline", "median"], "median"),
+            (["--env", "moon"], "moon"),
+            (["--maze", os.path.join(self.work, "missing.maze")], "missing.maze"),
+        ]
+        for extra, needle in cases:
+            with self.subTest(extra=extra):
+                proc = self.experiment(out, *extra, expect=2)
+                self.assertIn(needle, proc.stderr)
+        broken = os.path.join(self.work, "broken.maze")
+        with open(os.path.join(ARGS.source, "deploy", "envs", "kimura24.maze")) as handle:
+            lines = handle.read().splitlines()
+        lines[3] = lines[3] + "  "  # trailing spaces are fine ...
+        lines[5] = lines[5][:-2]    # ... a short line is not
+        with open(broken, "w") as handle:
+            handle.write("\n".join(lines) + "\n")
+        proc = self.experiment(out, "--maze", broken, expect=2)
+        self.assertIn(f"{broken}:6:", proc.stderr)
+        blocker = os.path.join(self.work, "file")
+        open(blocker, "w").close()
+        proc = self.experiment(os.path.join(blocker, "sub"), expect=2)
+        self.assertIn("cannot create the output directory", proc.stderr)
+
+    def test_dump_config_prints_json(self):
+        proc = run(self.exe, "--dump-config", "--truncate", "2", "--baseline", "average", expect=0)
+        config = json.loads(proc.stdout)
+        self.assertEqual(config["truncate"], 2)
+        self.assertEqual(config["baseline"], "average")
+        self.assertIn("truncate=2", config["variant"])
+
+    def test_plot_and_table_tools(self):
+        out = os.path.join(self.work, "run")
+        self.experiment(out)
+        png = os.path.join(self.work, "curves.png")
+        run(os.path.join(ARGS.source, "tools", "plot-curves"), os.path.join(out, "curves.csv"), png, expect=0)
+        with open(png, "rb") as handle:
+            self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
+        bad = os.path.join(self.work, "bad.csv")
+        with open(bad, "w") as handle:
+            handle.write("a,b\n1,2\n")
+        proc = run(os.path.join(ARGS.source, "tools", "plot-curves"), bad, png, expect=2)
+        self.assertIn("header", proc.stderr)
+        table = run(os.path.join(ARGS.source, "tools", "curves-table"), os.path.join(out, "summary.json"),
+                    "--steps", "500,2000", expect=0).stdout
+        self.assertIn("| switching | 2000 |", table)
+        self.assertIn("best 109.1", table)  # goal1's optimum on the shipped maze
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--source", required=True)
+    parser.add_argument("--work", required=True)
+    ARGS, rest = parser.parse_known_args()
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)

@@ -1,8 +1,6 @@
 #include "chorus/maze.hpp"
 
-#include <deque>
 #include <fstream>
-#include <limits>
 #include <map>
 #include <sstream>
 
@@ -246,33 +244,7 @@ double exact_goal_rate(const MazeLayout& layout, const TabularMdp& mdp, const st
 }
 
 double optimal_goal_rate(const MazeLayout& layout, std::size_t task) {
-  const std::size_t states = layout.num_states();
-  constexpr std::size_t kUnreached = std::numeric_limits<std::size_t>::max();
-  std::vector<std::size_t> distance(states, kUnreached);
-  std::deque<std::size_t> frontier;
-  for (const MazeGoal& goal : layout.goals)
-    if (goal.task == task && distance[goal.state] == kUnreached) {
-      distance[goal.state] = 0;
-      frontier.push_back(goal.state);
-    }
-  // Thin walls block both ways, so moves are symmetric: search outward from the goal states.
-  while (!frontier.empty()) {
-    const std::size_t s = frontier.front();
-    frontier.pop_front();
-    for (std::size_t a = 0; a < 4; ++a) {
-      const std::size_t next = layout.move(s, a);
-      if (distance[next] == kUnreached) {
-        distance[next] = distance[s] + 1;
-        frontier.push_back(next);
-      }
-    }
-  }
-  double mean_cycle = 0.0;
-  for (std::size_t d : distance) {
-    if (d == kUnreached) return 0.0;  // some restart state can never reach the goal
-    mean_cycle += static_cast<double>(d + 1) / static_cast<double>(states);
-  }
-  return 1000.0 / mean_cycle;
+  return 1000.0 * optimal_average_reward(maze_mdp(layout), task) / kGoalReward;
 }
 
 }  // namespace chorus

@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace chorus {
@@ -75,6 +76,34 @@ double average_reward(const TabularMdp& mdp, const std::vector<double>& pi, std:
   double total = 0.0;
   for (std::size_t s = 0; s < mdp.num_states; ++s) total += d[s] * r(static_cast<Eigen::Index>(s));
   return total;
+}
+
+double optimal_average_reward(const TabularMdp& mdp, std::size_t k) {
+  constexpr double kTau = 0.5;  // self-loop weight of the aperiodic transform
+  const std::size_t S = mdp.num_states, A = mdp.num_actions;
+  std::vector<double> h(S, 0.0), next(S, 0.0);
+  double gain = 0.0;
+  for (int iteration = 0; iteration < 1000000; ++iteration) {
+    for (std::size_t s = 0; s < S; ++s) {
+      double best = -std::numeric_limits<double>::infinity();
+      for (std::size_t a = 0; a < A; ++a) {
+        double q = mdp.rewards[(s * A + a) * mdp.num_rewards + k];
+        for (const auto& o : mdp.outcomes[s * A + a]) q += o.probability * h[o.next_state];
+        best = std::max(best, (1.0 - kTau) * q + kTau * h[s]);
+      }
+      next[s] = best;
+    }
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::size_t s = 0; s < S; ++s) {
+      lo = std::min(lo, next[s] - h[s]);
+      hi = std::max(hi, next[s] - h[s]);
+    }
+    gain = 0.5 * (lo + hi);
+    const double ref = next[0];
+    for (std::size_t s = 0; s < S; ++s) h[s] = next[s] - ref;
+    if (hi - lo < 1e-12 * std::max(1.0, std::fabs(gain))) break;
+  }
+  return gain / (1.0 - kTau);
 }
 
 std::vector<double> discounted_values(const TabularMdp& mdp, const std::vector<double>& pi, std::size_t k,

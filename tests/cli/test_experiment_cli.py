@@ -120,7 +120,7 @@ class ExperimentCli(unittest.TestCase):
         table = run(os.path.join(ARGS.source, "tools", "curves-table"), os.path.join(out, "summary.json"),
                     "--steps", "500,2000", expect=0).stdout
         self.assertIn("| switching | 2000 |", table)
-        self.assertIn("best 109.1", table)  # goal1's optimum on the shipped maze
+        self.assertIn("(best ", table)  # the maze knows its optimal goal rates
 
 
 if __name__ == "__main__":

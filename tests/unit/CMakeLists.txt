@@ -9,6 +9,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_schedule.cpp
   test_actor.cpp
   test_experiment.cpp
+  test_optimal.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

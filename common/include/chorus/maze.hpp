@@ -82,9 +82,9 @@ TabularMdp maze_mdp(const MazeLayout& layout);
 double exact_goal_rate(const MazeLayout& layout, const TabularMdp& mdp, const std::vector<double>& pi,
                        std::size_t task);
 
-/// The highest goal rate of `task` any policy reaches (goals per 1000 steps): after each jump
-/// walk a shortest path to the nearest goal state of the task and take the goal action, so
-/// the rate is 1000 / E[shortest distance + 1] over the uniform restart state (renewal).
+/// The highest goal rate of `task` any policy reaches (goals per 1000 steps), from the optimal
+/// average reward of the maze MDP. (Not just shortest paths: another task's goal event is a
+/// teleport to a random state, which an optimal policy may use as a shortcut.)
 double optimal_goal_rate(const MazeLayout& layout, std::size_t task);
 
 }  // namespace chorus

@@ -34,6 +34,10 @@ std::vector<double> stationary_distribution(const TabularMdp& mdp, const std::ve
 /// Long-run average reward per step of channel `k` under `pi`.
 double average_reward(const TabularMdp& mdp, const std::vector<double>& pi, std::size_t k);
 
+/// Largest long-run average reward per step of channel `k` over all policies (relative value
+/// iteration on the aperiodic transform τI + (1−τ)P, to 1e-12 in span).
+double optimal_average_reward(const TabularMdp& mdp, std::size_t k);
+
 /// Discounted values V^π(s) of channel `k`, for all s.
 std::vector<double> discounted_values(const TabularMdp& mdp, const std::vector<double>& pi, std::size_t k,
                                       double gamma);

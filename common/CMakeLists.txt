@@ -12,6 +12,7 @@ set(CHORUS_CORE_SOURCES
 )
 set(CHORUS_CRAWLER_SOURCES
   src/crawler.cpp
+  src/gaussian_policy.cpp
 )
 
 add_library(chorus_core STATIC ${CHORUS_CORE_SOURCES})
@@ -21,12 +22,24 @@ target_compile_definitions(chorus_core PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOUR
 set_target_properties(chorus_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(CHORUS_WITH_BULLET)
-  find_package(Bullet REQUIRED)
+  # Debian's libbullet-dev ships a single- (BulletConfig.cmake) and a double-precision build
+  # (BulletConfig-float64.cmake, libraries *-float64). We use the double one: its
+  # BULLET_DEFINITIONS carry BT_USE_DOUBLE_PRECISION, so headers and libraries agree. Its
+  # include and library paths are relative to BULLET_ROOT_DIR.
+  find_package(Bullet REQUIRED CONFIGS BulletConfig-float64.cmake)
+  set(CHORUS_BULLET_LIBRARIES)
+  foreach(bullet_lib IN LISTS BULLET_LIBRARIES)
+    if(bullet_lib MATCHES "^(BulletDynamics|BulletCollision|LinearMath)")
+      find_library(CHORUS_BULLET_${bullet_lib} NAMES ${bullet_lib}
+                   HINTS ${BULLET_ROOT_DIR}/${BULLET_LIBRARY_DIRS} REQUIRED)
+      list(APPEND CHORUS_BULLET_LIBRARIES ${CHORUS_BULLET_${bullet_lib}})
+    endif()
+  endforeach()
   target_sources(chorus_core PRIVATE ${CHORUS_CRAWLER_SOURCES})
   target_compile_definitions(chorus_core PUBLIC CHORUS_HAVE_BULLET=1)
-  target_include_directories(chorus_core SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
+  target_include_directories(chorus_core SYSTEM PRIVATE ${BULLET_ROOT_DIR}/${BULLET_INCLUDE_DIR})
   target_compile_definitions(chorus_core PRIVATE ${BULLET_DEFINITIONS})
-  target_link_libraries(chorus_core PRIVATE ${BULLET_LIBRARIES})
+  target_link_libraries(chorus_core PRIVATE ${CHORUS_BULLET_LIBRARIES})
 endif()
 
 if(CHORUS_WITH_DDS)

@@ -336,7 +336,7 @@ TEST_CASE("Learner: the long-run mean update is sum_s d'(s) dV^pi(s)/dtheta unde
   const double gamma = 0.8;
   const TabularMdp mdp = tiny_mdp();
   TabularSoftmaxPolicy policy(S, A);
-  const std::vector<double> theta = {0.6, -0.4, -0.5, 0.3, 0.2, 0.9};        // target π
+  const std::vector<double> theta = {0.3, -0.3, -0.3, 0.3, 0.2, 0.7};       // target π
   const std::vector<double> theta_b = {-0.1, 0.2, 0.1, -0.2, 0.5, 0.2};      // behavior π'
   const auto pi = softmax_table(policy, theta.data());
   const auto pib = softmax_table(policy, theta_b.data());
@@ -463,16 +463,23 @@ TEST_CASE_METHOD(Small, "Learner: truncation caps the importance weight", "[lear
     LearnerOptions opt = options(0.9, 0.01);
     opt.truncate = 1.5;
     Learner learner(policy, 0, 2, opt);
-    // θ = 0: π = 1/4, so π' = 0.1 gives ρ = 2.5 > 1.5.
-    feed(learner, 0, 2, 0.1, zero);
-    CHECK(learner.last_rho() == Approx(1.5).epsilon(1e-15));
-    CHECK(learner.likelihood_ratio() == Approx(1.5).epsilon(1e-15));
-    const auto e = dense_eligibility(policy, learner.theta(), 0, 2);
-    for (std::size_t i = 0; i < e.size(); ++i) CHECK(learner.trace()[i] == Approx(1.5 * e[i]).margin(1e-15));
-    // ρ = 0.5 is below the cap and kept.
-    feed(learner, 1, 0, 0.5, zero);
-    CHECK(learner.last_rho() == Approx(0.5).epsilon(1e-15));
-    CHECK(learner.likelihood_ratio() == Approx((1.0 + 0.9 * 1.5) * 0.5).epsilon(1e-14));
+    // θ = 0 stays (zero rewards): π = 1/4, so π' = 0.1 gives ρ = 2.5 > 1.5 and π' = 0.5 gives
+    // ρ = 0.5. The capped ρ̄ is used everywhere: in L and in the decay of ē.
+    const struct {
+      std::size_t s, a;
+      double pb, rho_bar;
+    } steps[] = {{0, 2, 0.1, 1.5}, {1, 3, 0.1, 1.5}, {0, 1, 0.5, 0.5}, {2, 0, 0.1, 1.5}};
+    double L = 0.0;
+    std::vector<double> trace(policy.num_params(), 0.0);
+    for (const auto& st : steps) {
+      feed(learner, st.s, st.a, st.pb, zero);
+      L = (1.0 + 0.9 * L) * st.rho_bar;
+      const auto e = dense_eligibility(policy, learner.theta(), st.s, st.a);
+      for (std::size_t i = 0; i < trace.size(); ++i) trace[i] = L * e[i] + 0.9 * st.rho_bar * trace[i];
+      CHECK(learner.last_rho() == Approx(st.rho_bar).epsilon(1e-15));
+      CHECK(learner.likelihood_ratio() == Approx(L).epsilon(1e-14));
+      for (std::size_t i = 0; i < trace.size(); ++i) CHECK(learner.trace()[i] == Approx(trace[i]).margin(1e-14));
+    }
   }
   SECTION("truncation off") {
     Learner learner(policy, 0, 2, options());

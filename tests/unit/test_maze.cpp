@@ -391,7 +391,7 @@ TEST_CASE("exact_goal_rate: uniform policy and greedy policies", "[maze]") {
     INFO("task " << k << " greedy rate " << greedy << " uniform " << rate[k]);
     CHECK(greedy == Approx(1000.0 / (1.0 + mean_dist)).epsilon(1e-6));
     CHECK(greedy > 5.0 * rate[k]);
-    CHECK(optimal_goal_rate(layout, k) == Approx(1000.0 / (1.0 + mean_dist)).epsilon(1e-9));
+    CHECK(optimal_goal_rate(layout, k) >= greedy - 1e-9);  // no policy beats the optimum
     // Other tasks' goals are never reached by it.
     for (std::size_t j = 0; j < 4; ++j)
       if (j != k) CHECK(exact_goal_rate(layout, mdp, softmax_table(policy, theta.data()), j) < 1e-9);

@@ -1,0 +1,183 @@
+#pragma once
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "chorus/dds/messages.hpp"
+#include "chorus/transition.hpp"
+
+namespace chorus::dds {
+
+/// Thrown when the middleware refuses something at setup (profiles file, participant, endpoint).
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Flow mode of the transition stream (DESIGN.md §3).
+enum class FlowMode {
+  kLossless,  ///< reliable; the actor waits for the slowest matched learner
+  kRealtime,  ///< best effort; the actor never blocks, slow learners see gaps
+};
+/// Parses "lossless" | "realtime"; throws InputError otherwise.
+FlowMode parse_flow_mode(const std::string& text);
+/// Inverse of parse_flow_mode.
+const char* to_string(FlowMode mode);
+
+/// Largest domain id whose RTPS ports stay below 65536 with the default port mapping.
+constexpr int kMaxDomainId = 232;
+
+/// Topic names of the wire contract.
+namespace topics {
+constexpr const char* kEnvSpec = "chorus/env_spec";
+constexpr const char* kTransitions = "chorus/transitions";
+constexpr const char* kEndOfStream = "chorus/end_of_stream";
+constexpr const char* kParams = "chorus/params";
+constexpr const char* kLearnerStatus = "chorus/learner_status";
+constexpr const char* kActorStatus = "chorus/actor_status";
+}  // namespace topics
+
+/// Where and how to join the DDS domain.
+struct ParticipantConfig {
+  int domain = 0;                                       ///< DDS domain id, [0, kMaxDomainId]
+  std::string profiles_file;                            ///< Fast DDS XML profiles (deploy/qos/)
+  std::string participant_profile = "chorus.participant";
+  std::string name = "chorus";                          ///< participant name (seen by tools)
+};
+
+/// Path of the default profiles file (deploy/qos/chorus-shm-udp.xml of the source tree).
+std::string default_profiles_file();
+
+/// Wakes a waiting thread when data arrives or a match changes on any reader attached to it.
+class Notifier {
+ public:
+  /// Marks an event and wakes the waiter.
+  void notify() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      pending_ = true;
+    }
+    cv_.notify_all();
+  }
+  /// Waits until an event happened since the previous wait or `timeout` passed; true on event.
+  bool wait_for(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const bool woke = cv_.wait_for(lock, timeout, [this] { return pending_; });
+    pending_ = false;
+    return woke;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool pending_ = false;
+};
+
+/// What came with a sample beside its data.
+struct SampleMeta {
+  std::uint64_t publisher = 0;  ///< hash of the publishing writer's handle
+  bool valid_data = true;       ///< false: an instance state change (disposed / no writers)
+  bool alive = true;            ///< instance state ALIVE
+};
+
+class Participant;
+
+/// Typed writer of one topic; `Msg` is one of the core twins in messages.hpp or TransitionBatch.
+template <class Msg>
+class Writer {
+ public:
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+  /// Publishes `msg`; false when the middleware refused it (e.g. lossless history full for
+  /// longer than the profile's max_blocking_time). Nothing was sent then.
+  bool write(const Msg& msg);
+  /// Disposes the instance whose key `msg` carries (keyed topics only).
+  bool dispose(const Msg& msg);
+  /// Number of matched readers.
+  int matched() const;
+  /// Waits until every matched reader acknowledged everything written; false on timeout.
+  bool wait_for_acknowledgments(std::chrono::milliseconds timeout);
+
+ private:
+  friend class Participant;
+  struct Impl;
+  explicit Writer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Typed reader of one topic.
+template <class Msg>
+class Reader {
+ public:
+  ~Reader();
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+  /// Takes the next sample into `msg` (and `meta`); false when none is waiting. A sample
+  /// whose meta.valid_data is false leaves `msg` unchanged.
+  bool take(Msg& msg, SampleMeta* meta = nullptr);
+  /// Number of matched writers.
+  int matched() const;
+  /// Writers (SampleMeta::publisher hashes) unmatched since the previous call.
+  std::vector<std::uint64_t> take_lost_publishers();
+
+ private:
+  friend class Participant;
+  struct Impl;
+  explicit Reader(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One DDS domain participant with chorus's types and topics registered; it creates the
+/// typed endpoints from the endpoint profiles of its profiles file (by name). Endpoints must
+/// be destroyed before their participant.
+class Participant {
+ public:
+  /// Loads the profiles file and joins the domain; throws DdsError (file, profile) or
+  /// InputError (domain id out of range).
+  explicit Participant(const ParticipantConfig& config);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// EnvSpec, latched (TRANSIENT_LOCAL).
+  std::unique_ptr<Writer<EnvSpecMsg>> env_spec_writer();
+  /// EnvSpec reader; `notifier` (may be null) is woken on data and matches.
+  std::unique_ptr<Reader<EnvSpecMsg>> env_spec_reader(Notifier* notifier);
+  /// Transition stream in flow mode `flow`.
+  std::unique_ptr<Writer<TransitionBatch>> transition_writer(FlowMode flow);
+  /// Transition stream reader; must use the actor's flow mode.
+  std::unique_ptr<Reader<TransitionBatch>> transition_reader(FlowMode flow, Notifier* notifier);
+  /// End of a finite stream, latched.
+  std::unique_ptr<Writer<EndOfStreamMsg>> end_of_stream_writer();
+  /// End-of-stream reader.
+  std::unique_ptr<Reader<EndOfStreamMsg>> end_of_stream_reader(Notifier* notifier);
+  /// Policy parameters, keyed by task, latched, KEEP_LAST 1.
+  std::unique_ptr<Writer<PolicyParamsMsg>> params_writer();
+  /// Policy parameters reader.
+  std::unique_ptr<Reader<PolicyParamsMsg>> params_reader(Notifier* notifier);
+  /// Learner status, keyed by task.
+  std::unique_ptr<Writer<LearnerStatusMsg>> learner_status_writer();
+  /// Learner status reader.
+  std::unique_ptr<Reader<LearnerStatusMsg>> learner_status_reader(Notifier* notifier);
+  /// Actor status, keyed by actor id.
+  std::unique_ptr<Writer<ActorStatusMsg>> actor_status_writer();
+  /// Actor status reader.
+  std::unique_ptr<Reader<ActorStatusMsg>> actor_status_reader(Notifier* notifier);
+
+  /// The configuration in force.
+  const ParticipantConfig& config() const { return config_; }
+
+  struct Impl;
+
+ private:
+  ParticipantConfig config_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace chorus::dds

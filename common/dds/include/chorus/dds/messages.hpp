@@ -1,0 +1,91 @@
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "chorus/environment.hpp"
+
+namespace chorus::dds {
+
+/// Core twin of wire::EnvSpec: what an actor steps, enough for a learner to build its own
+/// copy of the environment and the policy.
+struct EnvSpecMsg {
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  EnvShape shape;                  ///< name, dims, reward channel (= task) names
+  std::string config_text;         ///< full environment configuration
+  double gamma = 0.9;              ///< discount the run was configured with
+  std::string behavior;            ///< BehaviorSchedule::to_string()
+  std::uint64_t switch_every = 0;
+  std::string flow;                ///< "lossless" or "realtime"
+  std::uint64_t seed = 0;          ///< run seed
+  std::uint64_t planned_steps = 0; ///< 0 = until stopped
+  std::uint32_t batch_size = 0;    ///< steps per TransitionBatch sample
+};
+
+/// Core twin of wire::EndOfStream: every step with sequence number < total_steps was written.
+struct EndOfStreamMsg {
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  std::uint64_t total_steps = 0;
+};
+
+/// Core twin of wire::PolicyParams: one task learner's θ.
+struct PolicyParamsMsg {
+  std::string task;
+  std::uint32_t version = 0;
+  std::uint64_t learner_id = 0;
+  std::uint64_t steps_trained = 0;
+  std::uint64_t stream_seq = 0;    ///< actor steps consumed when θ was taken
+  std::vector<double> theta;
+};
+
+/// Core twin of wire::LearnerStatus (about 1 Hz per learner).
+struct LearnerStatusMsg {
+  std::string task;
+  std::uint64_t learner_id = 0;
+  std::string mode;
+  std::string variant;
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  std::uint64_t next_seq = 0;
+  std::uint64_t lag_steps = 0;
+  double steps_per_second = 0.0;
+  std::uint64_t transitions_seen = 0;
+  std::uint64_t steps_trained = 0;
+  std::uint64_t trace_resets = 0;
+  std::uint64_t gaps = 0;
+  std::uint64_t steps_missed = 0;
+  std::uint64_t bad_batches = 0;
+  double mean_rho = 0.0;
+  double max_rho = 0.0;
+  double effective_sample_size = 0.0;
+  double avg_reward = 0.0;
+  std::uint32_t params_version = 0;
+  std::string metric;
+  double metric_value = 0.0;
+  bool finished = false;
+};
+
+/// Core twin of wire::ActorStatus (about 1 Hz per actor).
+struct ActorStatusMsg {
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  std::string env_name;
+  std::string behavior;
+  std::string flow;
+  std::uint64_t steps = 0;
+  double steps_per_second = 0.0;
+  std::int32_t current_policy = -1;
+  std::vector<std::string> known_tasks;
+  std::uint32_t matched_learners = 0;
+  std::uint64_t batches_written = 0;
+  std::uint64_t write_failures = 0;
+  double blocked_seconds = 0.0;
+  std::uint64_t params_accepted = 0;
+  std::uint64_t params_rejected = 0;
+  std::vector<double> avg_reward;
+  bool finished = false;
+};
+
+}  // namespace chorus::dds

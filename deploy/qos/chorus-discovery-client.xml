@@ -1,0 +1,205 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- chorus QoS for networks without multicast: every process is a client of a Fast DDS
+     discovery server (start one with: fastdds discovery -i 0 -l SERVER_IP -p 11811).
+     Edit the server address below (or copy this file) for your network. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+    <profiles>
+        <transport_descriptors>
+            <transport_descriptor>
+                <transport_id>chorus_udp</transport_id>
+                <type>UDPv4</type>
+                <sendBufferSize>4194304</sendBufferSize>
+                <receiveBufferSize>4194304</receiveBufferSize>
+            </transport_descriptor>
+        </transport_descriptors>
+
+        <participant profile_name="chorus.participant">
+            <rtps>
+                <userTransports>
+                    <transport_id>chorus_udp</transport_id>
+                </userTransports>
+                <useBuiltinTransports>false</useBuiltinTransports>
+                <builtin>
+                    <discovery_config>
+                        <discoveryProtocol>CLIENT</discoveryProtocol>
+                        <discoveryServersList>
+                            <RemoteServer prefix="44.53.00.5f.45.50.52.4f.53.49.4d.41">
+                                <metatrafficUnicastLocatorList>
+                                    <locator>
+                                        <udpv4>
+                                            <address>127.0.0.1</address>
+                                            <port>11811</port>
+                                        </udpv4>
+                                    </locator>
+                                </metatrafficUnicastLocatorList>
+                            </RemoteServer>
+                        </discoveryServersList>
+                        <leaseDuration><sec>4</sec></leaseDuration>
+                        <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+                    </discovery_config>
+                </builtin>
+            </rtps>
+        </participant>
+
+        <!-- TransitionBatch, flow mode "lossless": reliable, KEEP_ALL with a bounded history,
+             so write() blocks until the slowest matched learner has acknowledged. -->
+        <data_writer profile_name="chorus.transitions.lossless.writer">
+            <topic>
+                <historyQos><kind>KEEP_ALL</kind></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>1</max_instances>
+                    <max_samples_per_instance>64</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability>
+                    <kind>RELIABLE</kind>
+                    <max_blocking_time><sec>1</sec></max_blocking_time>
+                </reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <times>
+                <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+            </times>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.transitions.lossless.reader">
+            <topic>
+                <historyQos><kind>KEEP_ALL</kind></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>1</max_instances>
+                    <max_samples_per_instance>64</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- TransitionBatch, flow mode "realtime": best effort, the actor never blocks; a learner
+             that falls behind loses samples and sees the sequence gap. -->
+        <data_writer profile_name="chorus.transitions.realtime.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.transitions.realtime.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- EnvSpec and EndOfStream: reliable, TRANSIENT_LOCAL, one instance per actor. -->
+        <data_writer profile_name="chorus.latched.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>64</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.latched.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>64</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- PolicyParams: keyed by task, reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per task;
+             max_instances raised above Fast DDS's default of 10. -->
+        <data_writer profile_name="chorus.params.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.params.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- LearnerStatus and ActorStatus: ~1 Hz, keyed, latest value only, never blocking. -->
+        <data_writer profile_name="chorus.status.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.status.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+    </profiles>
+</dds>

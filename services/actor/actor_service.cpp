@@ -1,0 +1,362 @@
+#include "actor_service.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "chorus/actor.hpp"
+#include "chorus/dds/bus.hpp"
+#include "chorus/random.hpp"
+#include "service_support.hpp"
+
+namespace chorus {
+namespace {
+
+using service::Clock;
+using service::seconds_since;
+
+std::string policy_name(std::int32_t policy, const EnvShape& shape) {
+  return policy == kInitialPolicy ? "initial" : shape.reward_names[static_cast<std::size_t>(policy)];
+}
+
+/// One task's behavior parameters as the actor holds them.
+struct TaskParams {
+  std::vector<double> theta;     ///< storage BehaviorActor points at (never reallocated)
+  bool known = false;
+  std::uint64_t learner_id = 0;
+  std::uint64_t publisher = 0;   ///< writer handle hash of the accepted samples
+  std::uint32_t version = 0;
+};
+
+/// Why a PolicyParams sample is refused (empty when accepted).
+std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params, const TaskParams& current) {
+  if (msg.theta.size() != num_params)
+    return "theta has " + std::to_string(msg.theta.size()) + " values, expected " + std::to_string(num_params);
+  for (double v : msg.theta)
+    if (!std::isfinite(v)) return "theta has a non-finite value";
+  if (current.known && msg.learner_id == current.learner_id && msg.version <= current.version)
+    return "stale version " + std::to_string(msg.version) + " (have " + std::to_string(current.version) + ")";
+  return {};
+}
+
+}  // namespace
+
+void ActorConfig::validate() const {
+  if (switch_every == 0) throw InputError("--switch-every 0 is out of range (expected >= 1)");
+  (void)BehaviorSchedule::parse(behavior, switch_every);
+  (void)dds::parse_flow_mode(flow);
+  if (batch < 1 || batch > 100000)
+    throw InputError("--batch " + std::to_string(batch) + " is out of range (expected 1..100000)");
+  if (domain < 0 || domain > dds::kMaxDomainId)
+    throw InputError("--domain " + std::to_string(domain) + " is out of range (expected 0.." +
+                     std::to_string(dds::kMaxDomainId) + ")");
+  if (!std::isfinite(rate) || rate < 0.0)
+    throw InputError("--rate " + std::to_string(rate) + " is out of range (expected >= 0; 0 = full speed)");
+  if (!(gamma >= 0.0 && gamma < 1.0)) throw InputError("--gamma " + std::to_string(gamma) + " is out of range [0, 1)");
+  if (!(status_period > 0.0 && status_period <= 3600.0))
+    throw InputError("--status-period " + std::to_string(status_period) + " is out of range (0, 3600]");
+  if (!std::filesystem::is_regular_file(profiles))
+    throw InputError("--profiles '" + profiles + "' is not a readable file");
+}
+
+std::string ActorConfig::to_json() const {
+  nlohmann::json j;
+  j["env"] = env.env;
+  j["maze"] = env.maze_file;
+  j["features"] = env.features;
+  j["crawler_config"] = env.crawler_file;
+  j["behavior"] = behavior;
+  j["switch_every"] = switch_every;
+  j["flow"] = flow;
+  j["batch"] = batch;
+  j["steps"] = steps;
+  j["domain"] = domain;
+  j["profiles"] = profiles;
+  j["seed"] = seed;
+  j["wait_learners"] = wait_learners;
+  j["rate"] = rate;
+  j["gamma"] = gamma;
+  j["actor_id"] = actor_id;
+  j["status_period"] = status_period;
+  j["out"] = out;
+  return j.dump();
+}
+
+ActorService::ActorService(ActorConfig config) : config_(std::move(config)) { config_.validate(); }
+
+int ActorService::Run() {
+  const std::string config_text = load_env_config(config_.env);
+  const std::unique_ptr<Policy> policy = make_policy(config_.env.env, config_text);
+  const BehaviorSchedule schedule = BehaviorSchedule::parse(config_.behavior, config_.switch_every);
+  const dds::FlowMode flow = dds::parse_flow_mode(config_.flow);
+  const std::uint64_t actor_id = config_.actor_id ? config_.actor_id : service::derive_process_id();
+  const auto epoch = static_cast<std::uint32_t>(std::time(nullptr));
+  BehaviorActor actor(make_environment(config_.env.env, config_text, stream_seed(config_.seed, 0, Stream::kEnvironment)),
+                      *policy, schedule, stream_seed(config_.seed, 0, Stream::kActor), actor_id, epoch);
+  const EnvShape shape = actor.shape();
+  const std::size_t num_tasks = shape.reward_names.size();
+  const std::size_t num_params = policy->num_params();
+  spdlog::info("actor {:016x} epoch {}: {} ({} tasks, {} parameters per task), config {}", actor_id, epoch, shape.name,
+               num_tasks, num_params, config_.to_json());
+
+  dds::ParticipantConfig participant_config;
+  participant_config.domain = config_.domain;
+  participant_config.profiles_file = config_.profiles;
+  participant_config.name = "chorus-actor";
+  dds::Participant participant(participant_config);
+  dds::Notifier notifier;
+  auto spec_writer = participant.env_spec_writer();
+  auto batch_writer = participant.transition_writer(flow);
+  auto eos_writer = participant.end_of_stream_writer();
+  auto status_writer = participant.actor_status_writer();
+  auto params_reader = participant.params_reader(&notifier);
+
+  dds::EnvSpecMsg spec;
+  spec.actor_id = actor_id;
+  spec.epoch = epoch;
+  spec.shape = shape;
+  spec.config_text = config_text;
+  spec.gamma = config_.gamma;
+  spec.behavior = schedule.to_string();
+  spec.switch_every = config_.switch_every;
+  spec.flow = dds::to_string(flow);
+  spec.seed = config_.seed;
+  spec.planned_steps = config_.steps;
+  spec.batch_size = config_.batch;
+  if (!spec_writer->write(spec)) throw dds::DdsError("cannot publish the EnvSpec");
+
+  std::vector<TaskParams> params(num_tasks);
+  for (TaskParams& p : params) p.theta.assign(num_params, 0.0);
+  std::uint64_t params_accepted = 0;
+  std::uint64_t params_rejected = 0;
+  nlohmann::json schedule_events = nlohmann::json::array();
+  auto task_event = [&](const std::string& event, std::size_t task) {
+    schedule_events.push_back({{"event", event}, {"task", shape.reward_names[task]}, {"step", actor.next_seq()}});
+  };
+  auto poll_params = [&] {
+    dds::PolicyParamsMsg msg;
+    dds::SampleMeta meta;
+    while (params_reader->take(msg, &meta)) {
+      if (!meta.valid_data) continue;  // instance state changes: departures are handled by unmatching
+      const int task = shape.task_index(msg.task);
+      if (task < 0) {
+        ++params_rejected;
+        spdlog::warn("rejected parameters for unknown task '{}' from learner {:016x}", msg.task, msg.learner_id);
+        continue;
+      }
+      TaskParams& p = params[static_cast<std::size_t>(task)];
+      const std::string problem = check_params(msg, num_params, p);
+      if (!problem.empty()) {
+        ++params_rejected;
+        spdlog::warn("rejected parameters of task {} version {} from learner {:016x}: {}; keeping version {}",
+                     msg.task, msg.version, msg.learner_id, problem, p.version);
+        continue;
+      }
+      if (p.known && p.learner_id != msg.learner_id)
+        spdlog::warn("task {}: now following learner {:016x} (was {:016x})", msg.task, msg.learner_id, p.learner_id);
+      std::copy(msg.theta.begin(), msg.theta.end(), p.theta.begin());
+      p.version = msg.version;
+      p.learner_id = msg.learner_id;
+      p.publisher = meta.publisher;
+      ++params_accepted;
+      if (!p.known) {
+        p.known = true;
+        spdlog::info("task {} joined the schedule at step {} (learner {:016x}, version {})", msg.task,
+                     actor.next_seq(), msg.learner_id, msg.version);
+        task_event("joined", static_cast<std::size_t>(task));
+      }
+      actor.set_params(static_cast<std::size_t>(task), p.theta.data(), p.version);
+    }
+    for (std::uint64_t lost : params_reader->take_lost_publishers()) {
+      for (std::size_t k = 0; k < num_tasks; ++k) {
+        if (!params[k].known || params[k].publisher != lost) continue;
+        params[k].known = false;
+        actor.forget_params(k);
+        spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", shape.reward_names[k],
+                     actor.next_seq(), params[k].learner_id);
+        task_event("left", k);
+      }
+    }
+  };
+  auto known_count = [&] {
+    std::size_t n = 0;
+    for (const TaskParams& p : params) n += p.known;
+    return n;
+  };
+
+  // Start once the requested learners are matched and have published their parameters.
+  const auto wait_start = Clock::now();
+  auto last_wait_log = wait_start;
+  const std::size_t wanted_known = std::min<std::size_t>(config_.wait_learners, num_tasks);
+  while (!stop_.load()) {
+    poll_params();
+    if (static_cast<std::uint32_t>(batch_writer->matched()) >= config_.wait_learners && known_count() >= wanted_known)
+      break;
+    if (Clock::now() - last_wait_log > std::chrono::seconds(5)) {
+      last_wait_log = Clock::now();
+      spdlog::info("waiting for learners: {} of {} matched, {} tasks with parameters", batch_writer->matched(),
+                   config_.wait_learners, known_count());
+    }
+    notifier.wait_for(std::chrono::milliseconds(20));
+  }
+  if (config_.wait_learners > 0)
+    spdlog::info("{} learners matched after {:.2f} s; stepping", batch_writer->matched(), seconds_since(wait_start));
+
+  TransitionBatch batch;
+  actor.begin_batch(batch);
+  batch.reserve(config_.batch);
+  std::map<std::int32_t, std::uint64_t> steps_by_policy;
+  std::uint64_t batches_written = 0;
+  std::uint64_t write_failures = 0;
+  double blocked_seconds = 0.0;
+  double max_write_seconds = 0.0;
+  std::vector<double> window_reward(num_tasks, 0.0);
+  std::uint64_t window_steps = 0;
+  std::uint64_t window_start_seq = 0;
+  const auto run_start = Clock::now();
+  auto window_start = run_start;
+  auto next_status = run_start;
+  const auto step_interval = config_.rate > 0 ? std::chrono::duration<double>(1.0 / config_.rate)
+                                              : std::chrono::duration<double>(0.0);
+  auto next_step_time = run_start;
+  std::int32_t last_policy = kInitialPolicy - 1;
+
+  auto publish_status = [&](bool finished) {
+    const double elapsed = seconds_since(window_start);
+    dds::ActorStatusMsg status;
+    status.actor_id = actor_id;
+    status.epoch = epoch;
+    status.env_name = shape.name;
+    status.behavior = spec.behavior;
+    status.flow = spec.flow;
+    status.steps = actor.next_seq();
+    status.steps_per_second = elapsed > 0 ? static_cast<double>(actor.next_seq() - window_start_seq) / elapsed : 0.0;
+    status.current_policy = actor.current_policy();
+    for (std::size_t k = 0; k < num_tasks; ++k)
+      if (params[k].known) status.known_tasks.push_back(shape.reward_names[k]);
+    status.matched_learners = static_cast<std::uint32_t>(batch_writer->matched());
+    status.batches_written = batches_written;
+    status.write_failures = write_failures;
+    status.blocked_seconds = blocked_seconds;
+    status.params_accepted = params_accepted;
+    status.params_rejected = params_rejected;
+    for (double r : window_reward) status.avg_reward.push_back(window_steps ? r / static_cast<double>(window_steps) : 0.0);
+    status.finished = finished;
+    status_writer->write(status);
+    std::fill(window_reward.begin(), window_reward.end(), 0.0);
+    window_steps = 0;
+    window_start_seq = actor.next_seq();
+    window_start = Clock::now();
+    return status;
+  };
+
+  auto send_batch = [&] {
+    if (batch.size() == 0) return;
+    for (;;) {
+      const auto write_start = Clock::now();
+      const bool ok = batch_writer->write(batch);
+      const double took = seconds_since(write_start);
+      blocked_seconds += took;
+      max_write_seconds = std::max(max_write_seconds, took);
+      if (ok) break;
+      ++write_failures;
+      if (flow == dds::FlowMode::kRealtime) {
+        spdlog::warn("dropped batch at step {} (write refused)", batch.first_seq);
+        break;
+      }
+      if (write_failures % 5 == 1)
+        spdlog::warn("lossless: waiting for the slowest learner to acknowledge (step {}, {} matched)",
+                     batch.first_seq, batch_writer->matched());
+      poll_params();  // a dead learner unmatches here
+      if (stop_.load()) return;
+    }
+    ++batches_written;
+  };
+
+  while (!stop_.load() && (config_.steps == 0 || actor.next_seq() < config_.steps)) {
+    poll_params();
+    actor.begin_batch(batch);
+    for (std::uint32_t i = 0; i < config_.batch && (config_.steps == 0 || actor.next_seq() < config_.steps); ++i) {
+      if (config_.rate > 0) {
+        next_step_time += std::chrono::duration_cast<Clock::duration>(step_interval);
+        std::this_thread::sleep_until(next_step_time);
+      }
+      actor.step(batch);
+      const std::int32_t acted = actor.current_policy();
+      ++steps_by_policy[acted];
+      if (acted != last_policy) {
+        spdlog::debug("step {}: behavior {}", actor.next_seq() - 1, policy_name(acted, shape));
+        last_policy = acted;
+      }
+      const double* r = batch.reward(batch.size() - 1);
+      for (std::size_t k = 0; k < num_tasks; ++k) window_reward[k] += r[k];
+      ++window_steps;
+      if (stop_.load()) break;
+    }
+    send_batch();
+    if (Clock::now() >= next_status) {
+      const dds::ActorStatusMsg status = publish_status(false);
+      spdlog::info("step {} {:.0f} steps/s behavior {} tasks {} learners {} blocked {:.1f}s", status.steps,
+                   status.steps_per_second, policy_name(status.current_policy, shape), status.known_tasks.size(),
+                   status.matched_learners, status.blocked_seconds);
+      next_status += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.status_period));
+      if (next_status < Clock::now()) next_status = Clock::now();
+    }
+  }
+  const double run_seconds = seconds_since(run_start);
+  const bool completed = config_.steps != 0 && actor.next_seq() >= config_.steps;
+
+  // The stream is over (finished or stopped): say so, and let reliable data drain.
+  dds::EndOfStreamMsg eos;
+  eos.actor_id = actor_id;
+  eos.epoch = epoch;
+  eos.total_steps = actor.next_seq();
+  eos_writer->write(eos);
+  publish_status(true);
+  const bool drained = batch_writer->wait_for_acknowledgments(std::chrono::seconds(30)) &&
+                       eos_writer->wait_for_acknowledgments(std::chrono::seconds(10));
+  if (!drained) spdlog::warn("not every learner acknowledged the end of the stream");
+  spdlog::info("{} after {} steps in {:.2f} s ({:.0f} steps/s), {} batches, {} write failures, blocked {:.2f} s",
+               completed ? "finished" : "stopped", actor.next_seq(), run_seconds,
+               run_seconds > 0 ? static_cast<double>(actor.next_seq()) / run_seconds : 0.0, batches_written,
+               write_failures, blocked_seconds);
+
+  if (!config_.out.empty()) {
+    std::filesystem::create_directories(config_.out);
+    nlohmann::json j;
+    j["actor_id"] = actor_id;
+    j["epoch"] = epoch;
+    j["env"] = shape.name;
+    j["behavior"] = spec.behavior;
+    j["flow"] = spec.flow;
+    j["seed"] = config_.seed;
+    j["steps"] = actor.next_seq();
+    j["completed"] = completed;
+    j["seconds"] = run_seconds;
+    j["steps_per_second"] = run_seconds > 0 ? static_cast<double>(actor.next_seq()) / run_seconds : 0.0;
+    j["batches_written"] = batches_written;
+    j["write_failures"] = write_failures;
+    j["blocked_seconds"] = blocked_seconds;
+    j["max_write_seconds"] = max_write_seconds;
+    j["params_accepted"] = params_accepted;
+    j["params_rejected"] = params_rejected;
+    j["schedule_events"] = schedule_events;
+    nlohmann::json by_policy = nlohmann::json::object();
+    for (const auto& [id, n] : steps_by_policy) by_policy[policy_name(id, shape)] = n;
+    j["steps_by_policy"] = by_policy;
+    j["drained"] = drained;
+    const std::string path = config_.out + "/actor.json";
+    std::ofstream(path) << j.dump(2) << '\n';
+    spdlog::info("wrote {}", path);
+  }
+  return 0;
+}
+
+}  // namespace chorus

@@ -1,0 +1,51 @@
+#pragma once
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "chorus/registry.hpp"
+
+namespace chorus {
+
+/// Configuration of chorus-actor (one behavior actor publishing its transition stream).
+struct ActorConfig {
+  EnvOptions env;
+  std::string behavior = "switching";  ///< "switching" | "fixed" | "task:NAME"
+  std::uint64_t switch_every = 500;    ///< steps per task of the switching schedule, > 0
+  std::string flow = "lossless";       ///< "lossless" | "realtime"
+  std::uint32_t batch = 100;           ///< steps per TransitionBatch sample, [1, 100000]
+  std::uint64_t steps = 0;             ///< steps to take; 0 = until stopped
+  int domain = 0;                      ///< DDS domain id
+  std::string profiles;                ///< Fast DDS XML profiles file
+  std::uint64_t seed = 1;              ///< run seed (trial 0 of chorus-experiment --seed)
+  std::uint32_t wait_learners = 0;     ///< start stepping once this many learners are matched
+  double rate = 0.0;                   ///< steps per second; 0 = full speed
+  double gamma = 0.9;                  ///< discount announced in the EnvSpec (learners' default)
+  std::uint64_t actor_id = 0;          ///< 0 = derived from host, process and time
+  double status_period = 1.0;          ///< seconds between ActorStatus samples, > 0
+  std::string out;                     ///< if set: DIR/actor.json at exit
+
+  /// Throws InputError naming the first bad value and its accepted range.
+  void validate() const;
+  /// The configuration as JSON text (--dump-config, start-up log).
+  std::string to_json() const;
+};
+
+/// The actor process: steps the environment under the behavior schedule with a
+/// BehaviorActor, publishes EnvSpec, TransitionBatch, ActorStatus and, when the stream ends,
+/// EndOfStream; follows the newest valid PolicyParams of each task.
+class ActorService {
+ public:
+  /// Keeps a copy of `config` (validated).
+  explicit ActorService(ActorConfig config);
+  /// Runs until the configured steps are done or Stop() is called; returns the exit code.
+  int Run();
+  /// Requests a clean stop (async-signal-safe: one atomic store).
+  void Stop() { stop_.store(true); }
+
+ private:
+  ActorConfig config_;
+  std::atomic<bool> stop_{false};
+};
+
+}  // namespace chorus

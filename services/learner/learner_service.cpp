@@ -1,0 +1,414 @@
+#include "learner_service.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "chorus/dds/bus.hpp"
+#include "chorus/experiment.hpp"
+#include "chorus/learner.hpp"
+#include "chorus/random.hpp"
+#include "service_support.hpp"
+
+namespace chorus {
+namespace {
+
+using service::Clock;
+using service::seconds_since;
+
+/// Copies steps [offset, offset + count) of `in` into `out` (a batch of its own).
+void slice(const TransitionBatch& in, std::size_t offset, std::size_t count, TransitionBatch& out) {
+  out.actor_id = in.actor_id;
+  out.epoch = in.epoch;
+  out.observation_dim = in.observation_dim;
+  out.action_dim = in.action_dim;
+  out.num_rewards = in.num_rewards;
+  out.clear(in.first_seq + offset);
+  auto copy = [&](const auto& from, auto& to, std::size_t width) {
+    to.assign(from.begin() + static_cast<std::ptrdiff_t>(offset * width),
+              from.begin() + static_cast<std::ptrdiff_t>((offset + count) * width));
+  };
+  copy(in.observations, out.observations, in.observation_dim);
+  copy(in.actions, out.actions, in.action_dim);
+  copy(in.behavior_prob, out.behavior_prob, 1);
+  copy(in.behavior_policy, out.behavior_policy, 1);
+  copy(in.param_version, out.param_version, 1);
+  copy(in.rewards, out.rewards, in.num_rewards);
+}
+
+nlohmann::json counters_json(const LearnerCounters& c) {
+  return {{"transitions_seen", c.transitions_seen}, {"steps_trained", c.steps_trained},
+          {"steps_skipped_other", c.steps_skipped_other}, {"trace_resets", c.trace_resets},
+          {"gaps", c.gaps}, {"steps_missed", c.steps_missed},
+          {"duplicates", c.duplicates}, {"epoch_changes", c.epoch_changes},
+          {"bad_batches", c.bad_batches}, {"nonfinite_updates", c.nonfinite_updates}};
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+}  // namespace
+
+void LearnerConfig::validate() const {
+  if (task.empty()) throw InputError("--task must name a reward channel of the actor's EnvSpec");
+  (void)parse_learner_mode(mode);
+  (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
+  if (publish_every == 0) throw InputError("--publish-every 0 is out of range (expected >= 1)");
+  if (eval_every == 0) throw InputError("--eval-every 0 is out of range (expected >= 1)");
+  if (eval_steps == 0) throw InputError("--eval-steps 0 is out of range (expected >= 1)");
+  if (domain < 0 || domain > dds::kMaxDomainId)
+    throw InputError("--domain " + std::to_string(domain) + " is out of range (expected 0.." +
+                     std::to_string(dds::kMaxDomainId) + ")");
+  if (!(wait_timeout > 0.0 && wait_timeout <= 86400.0))
+    throw InputError("--wait-timeout " + std::to_string(wait_timeout) + " is out of range (0, 86400] seconds");
+  if (!(end_grace >= 0.0 && end_grace <= 3600.0))
+    throw InputError("--end-grace " + std::to_string(end_grace) + " is out of range [0, 3600] seconds");
+  if (!(status_period > 0.0 && status_period <= 3600.0))
+    throw InputError("--status-period " + std::to_string(status_period) + " is out of range (0, 3600]");
+  if (!std::filesystem::is_regular_file(profiles))
+    throw InputError("--profiles '" + profiles + "' is not a readable file");
+}
+
+std::string LearnerConfig::to_json() const {
+  nlohmann::json j;
+  j["task"] = task;
+  j["mode"] = mode;
+  j["gamma"] = gamma_given ? nlohmann::json(learner.gamma) : nlohmann::json("from EnvSpec");
+  j["alpha"] = learner.alpha < 0 ? nlohmann::json("env default") : nlohmann::json(learner.alpha);
+  j["baseline"] = learner.baseline;
+  j["baseline_value"] = learner.baseline_value;
+  j["baseline_rate"] = learner.baseline_rate;
+  j["truncate"] = learner.truncate;
+  j["step"] = learner.step;
+  j["publish_every"] = publish_every;
+  j["domain"] = domain;
+  j["profiles"] = profiles;
+  j["eval_every"] = eval_every;
+  j["eval_steps"] = eval_steps;
+  j["out"] = out;
+  j["wait_timeout"] = wait_timeout;
+  j["end_grace"] = end_grace;
+  j["actor_id"] = actor_id;
+  j["status_period"] = status_period;
+  return j.dump();
+}
+
+LearnerService::LearnerService(LearnerConfig config) : config_(std::move(config)) { config_.validate(); }
+
+int LearnerService::Run() {
+  const std::uint64_t learner_id = service::derive_process_id();
+  spdlog::info("learner {:016x} config {}", learner_id, config_.to_json());
+
+  dds::ParticipantConfig participant_config;
+  participant_config.domain = config_.domain;
+  participant_config.profiles_file = config_.profiles;
+  participant_config.name = "chorus-learner-" + config_.task;
+  dds::Participant participant(participant_config);
+  dds::Notifier notifier;
+  auto spec_reader = participant.env_spec_reader(&notifier);
+  auto eos_reader = participant.end_of_stream_reader(&notifier);
+  auto actor_status_reader = participant.actor_status_reader(nullptr);
+  auto params_writer = participant.params_writer();
+  auto status_writer = participant.learner_status_writer();
+
+  // 1. The actor's EnvSpec (latched), within the deadline.
+  std::optional<dds::EnvSpecMsg> spec;
+  const auto wait_start = Clock::now();
+  while (!stop_.load() && !spec && seconds_since(wait_start) < config_.wait_timeout) {
+    dds::EnvSpecMsg msg;
+    dds::SampleMeta meta;
+    while (!spec && spec_reader->take(msg, &meta))
+      if (meta.valid_data && (config_.actor_id == 0 || msg.actor_id == config_.actor_id)) spec = msg;
+    if (!spec) notifier.wait_for(std::chrono::milliseconds(50));
+  }
+  if (!spec) {
+    if (stop_.load()) return 0;
+    spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",
+                  config_.domain, config_.wait_timeout, config_.domain);
+    return kExitNoActor;
+  }
+  const EnvShape& shape = spec->shape;
+  spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec->actor_id,
+               spec->epoch, shape.name, join(shape.reward_names), spec->behavior, spec->flow, spec->seed);
+
+  // 2. Can this learner serve it?
+  const int task_index = shape.task_index(config_.task);
+  if (task_index < 0) {
+    spdlog::error("task '{}' is not a reward channel of actor {:016x} (expected one of: {})", config_.task,
+                  spec->actor_id, join(shape.reward_names));
+    return kExitBadInput;
+  }
+  const auto task = static_cast<std::size_t>(task_index);
+  std::unique_ptr<Policy> policy;
+  std::unique_ptr<Evaluator> evaluator;
+  dds::FlowMode flow;
+  LearnerOptions options;
+  try {
+    std::unique_ptr<Environment> copy = make_environment(shape.name, spec->config_text, 0);
+    const EnvShape& own = copy->shape();
+    if (own.observation_dim != shape.observation_dim || own.action_dim != shape.action_dim ||
+        own.num_actions != shape.num_actions || own.num_states != shape.num_states ||
+        own.reward_names != shape.reward_names)
+      throw InputError("the environment built from the EnvSpec's configuration has other shapes than announced");
+    policy = make_policy(shape.name, spec->config_text);
+    EvalOptions eval;
+    eval.rollout_steps = config_.eval_steps;
+    eval.seed = stream_seed(spec->seed, 0, Stream::kEvaluation);
+    evaluator = make_evaluator(shape.name, spec->config_text, *policy, eval);
+    flow = dds::parse_flow_mode(spec->flow);
+    options = config_.learner.resolve(shape.name);
+    if (!config_.gamma_given) options.gamma = spec->gamma;
+    options.mode = parse_learner_mode(config_.mode);
+    options.validate();
+  } catch (const InputError& e) {
+    spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec->actor_id, e.what());
+    return kExitBadInput;
+  }
+  Learner learner(*policy, task, shape.reward_names.size(), options);
+  const std::string method = options.mode == LearnerMode::kOnPolicy ? "onpolicy" : spec->behavior;
+  spdlog::info("learning task {} (channel {}), {}, method {}", config_.task, task, options.describe(), method);
+
+  std::unique_ptr<CurveWriter> curves;
+  if (!config_.out.empty()) {
+    std::filesystem::create_directories(config_.out);
+    curves = std::make_unique<CurveWriter>(config_.out + "/curves.csv");
+  }
+
+  auto batch_reader = participant.transition_reader(flow, &notifier);
+
+  // 3. Parameters out: now (so the actor's schedule includes this task), then periodically.
+  std::uint32_t version = 0;
+  auto publish = [&] {
+    dds::PolicyParamsMsg msg;
+    msg.task = config_.task;
+    msg.version = ++version;
+    msg.learner_id = learner_id;
+    msg.steps_trained = learner.counters().steps_trained;
+    msg.stream_seq = learner.next_seq();
+    msg.theta = learner.theta();
+    if (!params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version);
+  };
+  publish();
+
+  // 4. The stream.
+  double last_metric = std::numeric_limits<double>::quiet_NaN();
+  std::optional<std::uint64_t> last_eval_step;
+  std::uint64_t next_eval = 0;
+  bool started = false;
+  std::uint32_t stream_epoch = spec->epoch;
+  auto evaluate = [&](std::uint64_t step) {
+    last_metric = evaluator->evaluate(task, learner.theta().data());
+    last_eval_step = step;
+    if (curves) {
+      curves->write({method, 0, step, config_.task, evaluator->metric(), last_metric});
+      curves->flush();
+    }
+  };
+  TransitionBatch batch;
+  TransitionBatch part;
+  std::uint64_t foreign_batches = 0;
+  std::uint64_t seen_since_publish = 0;
+  std::optional<std::uint64_t> end_total;
+  auto end_seen_at = Clock::now();
+  auto last_data_at = Clock::now();
+  std::uint64_t actor_steps = 0;
+  const auto run_start = Clock::now();
+  auto status_window_start = run_start;
+  std::uint64_t status_window_seq = 0;
+  auto next_status = run_start;
+  LearnerCounters logged = learner.counters();
+  std::string finished_by = "stopped";
+
+  auto consume = [&](const TransitionBatch& b) {
+    const std::uint64_t seen_before = learner.counters().transitions_seen;
+    const BatchProblem problem = learner.consume(b, shape);
+    if (problem != BatchProblem::kOk)
+      spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
+    seen_since_publish += learner.counters().transitions_seen - seen_before;
+  };
+  auto handle_batch = [&](const TransitionBatch& b) {
+    const std::size_t n = b.size();
+    if (!started || b.epoch != stream_epoch) {
+      if (!started) evaluate(b.first_seq);
+      started = true;
+      stream_epoch = b.epoch;
+      next_eval = (b.first_seq / config_.eval_every + 1) * config_.eval_every;
+    }
+    if (next_eval <= b.first_seq) {
+      // Boundaries lost in a gap: θ did not move during it, so it is θ at the first of them.
+      evaluate(next_eval);
+      next_eval = (b.first_seq / config_.eval_every + 1) * config_.eval_every;
+    }
+    std::size_t offset = 0;
+    while (offset < n) {
+      const std::uint64_t first = b.first_seq + offset;
+      const std::uint64_t end = b.first_seq + n;
+      const std::size_t count = next_eval < end ? static_cast<std::size_t>(next_eval - first) : n - offset;
+      if (offset == 0 && count == n) {
+        consume(b);
+      } else {
+        slice(b, offset, count, part);
+        consume(part);
+      }
+      offset += count;
+      if (b.first_seq + offset == next_eval && learner.next_seq() == next_eval) {
+        evaluate(next_eval);
+        next_eval += config_.eval_every;
+      } else if (b.first_seq + offset == next_eval) {
+        next_eval += config_.eval_every;  // refused part: caught up by the gap rule later
+      }
+    }
+    if (seen_since_publish >= config_.publish_every) {
+      publish();
+      seen_since_publish = 0;
+    }
+  };
+
+  auto publish_status = [&](bool finished) {
+    WeightWindow window = learner.take_window();
+    const LearnerCounters& c = learner.counters();
+    const double elapsed = seconds_since(status_window_start);
+    dds::LearnerStatusMsg status;
+    status.task = config_.task;
+    status.learner_id = learner_id;
+    status.mode = to_string(options.mode);
+    status.variant = options.describe();
+    status.actor_id = spec->actor_id;
+    status.epoch = stream_epoch;
+    status.next_seq = learner.next_seq();
+    status.lag_steps = actor_steps > learner.next_seq() ? actor_steps - learner.next_seq() : 0;
+    status.steps_per_second = elapsed > 0 ? static_cast<double>(c.transitions_seen - status_window_seq) / elapsed : 0;
+    status.transitions_seen = c.transitions_seen;
+    status.steps_trained = c.steps_trained;
+    status.trace_resets = c.trace_resets;
+    status.gaps = c.gaps;
+    status.steps_missed = c.steps_missed;
+    status.bad_batches = c.bad_batches;
+    status.mean_rho = window.mean_rho();
+    status.max_rho = window.max_rho;
+    status.effective_sample_size = window.effective_sample_size();
+    status.avg_reward = window.mean_reward();
+    status.params_version = version;
+    status.metric = evaluator->metric();
+    status.metric_value = last_metric;
+    status.finished = finished;
+    status_writer->write(status);
+    status_window_start = Clock::now();
+    status_window_seq = c.transitions_seen;
+    return status;
+  };
+
+  for (;;) {
+    if (stop_.load()) break;
+    notifier.wait_for(std::chrono::milliseconds(50));
+    dds::SampleMeta meta;
+    while (!stop_.load() && batch_reader->take(batch, &meta)) {
+      if (!meta.valid_data) continue;
+      if (batch.actor_id != spec->actor_id) {
+        ++foreign_batches;
+        continue;
+      }
+      last_data_at = Clock::now();
+      handle_batch(batch);
+    }
+    dds::EndOfStreamMsg eos;
+    while (eos_reader->take(eos, &meta))
+      if (meta.valid_data && eos.actor_id == spec->actor_id && eos.epoch == stream_epoch && !end_total) {
+        end_total = eos.total_steps;
+        end_seen_at = Clock::now();
+        spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
+      }
+    dds::EnvSpecMsg newer;
+    while (spec_reader->take(newer, &meta))
+      if (meta.valid_data && newer.actor_id == spec->actor_id && newer.epoch != spec->epoch)
+        spdlog::warn("actor {:016x} restarted (epoch {} -> {}); continuing on the new stream", newer.actor_id,
+                     spec->epoch, newer.epoch);
+    dds::ActorStatusMsg actor_status;
+    while (actor_status_reader->take(actor_status, &meta))
+      if (meta.valid_data && actor_status.actor_id == spec->actor_id) actor_steps = actor_status.steps;
+
+    if (Clock::now() >= next_status) {
+      const dds::LearnerStatusMsg status = publish_status(false);
+      const LearnerCounters& c = learner.counters();
+      spdlog::info("step {} {:.0f} steps/s {} {:.4g} rho mean {:.3g} max {:.3g} ess {:.0f} resets {} gaps {} v{}",
+                   status.next_seq, status.steps_per_second, status.metric, last_metric, status.mean_rho,
+                   status.max_rho, status.effective_sample_size, c.trace_resets, c.gaps, version);
+      if (c.gaps > logged.gaps)
+        spdlog::warn("{} sequence gaps ({} steps missed) since the last report; trace reset", c.gaps - logged.gaps,
+                     c.steps_missed - logged.steps_missed);
+      if (c.bad_batches > logged.bad_batches)
+        spdlog::warn("{} malformed batches refused since the last report", c.bad_batches - logged.bad_batches);
+      logged = c;
+      next_status += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.status_period));
+      if (next_status < Clock::now()) next_status = Clock::now();
+    }
+    if (end_total) {
+      const bool complete = learner.next_seq() >= *end_total;
+      const auto quiet_since = std::max(end_seen_at, last_data_at);
+      const bool quiet = std::chrono::duration<double>(Clock::now() - quiet_since).count() >= config_.end_grace;
+      if (complete || (quiet && flow == dds::FlowMode::kRealtime) || *end_total == 0) {
+        finished_by = complete ? "end_of_stream" : "end_of_stream_incomplete";
+        break;
+      }
+      if (quiet && flow == dds::FlowMode::kLossless && seconds_since(quiet_since) > 30.0) {
+        spdlog::warn("lossless stream ended at {} but only {} steps arrived", *end_total, learner.next_seq());
+        finished_by = "end_of_stream_incomplete";
+        break;
+      }
+    }
+  }
+
+  // 5. Outputs and final parameters.
+  if (started && (!last_eval_step || *last_eval_step != learner.next_seq())) evaluate(learner.next_seq());
+  publish();
+  publish_status(true);
+  if (!params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
+    spdlog::debug("final parameters not acknowledged by every reader");
+  const LearnerCounters& c = learner.counters();
+  const double seconds = seconds_since(run_start);
+  spdlog::info("{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
+               finished_by, c.transitions_seen, c.steps_trained, c.trace_resets, c.gaps, c.steps_missed,
+               c.bad_batches, evaluator->metric(), last_metric);
+  if (!config_.out.empty()) {
+    nlohmann::json j;
+    j["task"] = config_.task;
+    j["task_index"] = task;
+    j["learner_id"] = learner_id;
+    j["actor_id"] = spec->actor_id;
+    j["epoch"] = stream_epoch;
+    j["env"] = shape.name;
+    j["method"] = method;
+    j["behavior"] = spec->behavior;
+    j["flow"] = spec->flow;
+    j["seed"] = spec->seed;
+    j["variant"] = options.describe();
+    j["gamma"] = options.gamma;
+    j["alpha"] = options.alpha;
+    j["finished_by"] = finished_by;
+    j["steps"] = learner.next_seq();
+    j["end_of_stream_steps"] = end_total ? nlohmann::json(*end_total) : nlohmann::json(nullptr);
+    j["seconds"] = seconds;
+    j["version"] = version;
+    j["metric"] = evaluator->metric();
+    j["final_metric"] = std::isfinite(last_metric) ? nlohmann::json(last_metric) : nlohmann::json(nullptr);
+    j["counters"] = counters_json(c);
+    j["foreign_batches"] = foreign_batches;
+    j["theta"] = learner.theta();
+    const std::string path = config_.out + "/final_params.json";
+    std::ofstream(path) << j.dump(2) << '\n';
+    spdlog::info("wrote {} and {}/curves.csv", path, config_.out);
+  }
+  return 0;
+}
+
+}  // namespace chorus

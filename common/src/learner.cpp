@@ -137,7 +137,8 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
 
 void Learner::train(const double* obs, const double* action, double behavior_prob, double reward) {
   const double log_p = policy_.log_prob_and_eligibility(theta_.data(), obs, action, eligibility_);
-  double rho = std::exp(log_p - std::log(behavior_prob));
+  // π'_t arrives as a probability (density), so its logarithm would add nothing but time.
+  double rho = std::exp(log_p) / behavior_prob;
   if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
   const double gamma = options_.gamma;
   const double likelihood = (1.0 + gamma * likelihood_ratio_) * rho;
@@ -150,11 +151,13 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   const double decay = gamma * rho;
   const double advantage = reward - baseline_;
   const std::size_t n = theta_.size();
-  double* trace = trace_.data();
-  double* update = averaged_update_.data();
+  double* __restrict trace = trace_.data();
+  double* __restrict update = averaged_update_.data();
 
-  // Pass 1 (dense): ē ← γρ ē and Δθ̄ ← (r − b) ē + γ Δθ̄, accumulating |Δθ̄|₁ ...
+  // Pass 1 (dense): ē ← γρ ē and Δθ̄ ← (r − b) ē + γ Δθ̄, accumulating |Δθ̄|₁ (the simd
+  // reduction lets the compiler keep partial sums in vector lanes) ...
   double norm = 0.0;
+#pragma omp simd reduction(+ : norm)
   for (std::size_t k = 0; k < n; ++k) {
     const double e = decay * trace[k];
     trace[k] = e;
@@ -164,12 +167,12 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   }
   // ... then the sparse L·e part of ē at the eligibility's non-zeros, fixing the norm there.
   for (std::size_t j = 0; j < eligibility_.count; ++j) {
-    const std::uint32_t k = eligibility_.index[j];
+    const std::uint32_t i = eligibility_.index[j];
     const double added = likelihood * eligibility_.value[j];
-    trace[k] += added;
-    const double before = update[k];
+    trace[i] += added;
+    const double before = update[i];
     const double after = before + advantage * added;
-    update[k] = after;
+    update[i] = after;
     norm += std::fabs(after) - std::fabs(before);
   }
   if (!std::isfinite(norm)) {
@@ -184,8 +187,9 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   double scale = options_.alpha;
   if (options_.step == StepRule::kNormalized) scale = norm > 0.0 ? options_.alpha / norm : 0.0;
   if (scale != 0.0) {
-    double* theta = theta_.data();
-    for (std::size_t k = 0; k < n; ++k) theta[k] += scale * update[k];
+    double* __restrict theta = theta_.data();
+#pragma omp simd
+    for (std::size_t i = 0; i < n; ++i) theta[i] += scale * update[i];
   }
 
   if (options_.baseline == BaselineKind::kAverage) baseline_ += options_.baseline_rate * (reward - baseline_);

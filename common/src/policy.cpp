@@ -74,20 +74,23 @@ double TabularSoftmaxPolicy::log_prob_and_eligibility(const double* theta, const
   const std::size_t state = state_of(obs);
   const auto chosen = static_cast<std::size_t>(action[0]);
   assert(chosen < num_actions_);
+  if (num_actions_ > kMaxStackActions) throw std::length_error("too many actions for the softmax policy");
   const double* row = theta + state * num_actions_;
   double max_theta = row[0];
   for (std::size_t a = 1; a < num_actions_; ++a) max_theta = std::max(max_theta, row[a]);
+  double shifted[kMaxStackActions];
   double total = 0.0;
-  for (std::size_t a = 0; a < num_actions_; ++a) total += std::exp(row[a] - max_theta);
-  const double log_total = std::log(total);
+  for (std::size_t a = 0; a < num_actions_; ++a) {
+    shifted[a] = std::exp(row[a] - max_theta);
+    total += shifted[a];
+  }
+  const double inv_total = 1.0 / total;
   // ∂ ln P(a_i|s) / ∂θ_k(s) = [k == i] − P(a_k|s)
   eligibility.count = 0;
   const auto base = static_cast<std::uint32_t>(state * num_actions_);
-  for (std::size_t a = 0; a < num_actions_; ++a) {
-    const double p = std::exp(row[a] - max_theta - log_total);
-    eligibility.push(base + static_cast<std::uint32_t>(a), (a == chosen ? 1.0 : 0.0) - p);
-  }
-  return row[chosen] - max_theta - log_total;
+  for (std::size_t a = 0; a < num_actions_; ++a)
+    eligibility.push(base + static_cast<std::uint32_t>(a), (a == chosen ? 1.0 : 0.0) - shifted[a] * inv_total);
+  return row[chosen] - max_theta - std::log(total);
 }
 
 }  // namespace chorus

@@ -1,0 +1,28 @@
+#pragma once
+#include <cstddef>
+#include <string>
+
+#include "chorus/learner.hpp"
+#include "chorus/registry.hpp"
+#include "chorus/transition.hpp"
+
+namespace chorus::bench {
+
+/// Learner throughput against the straightforward reference update, measured side by side.
+struct LearnerBenchResult {
+  std::size_t updates = 0;             ///< steps per timed run
+  std::size_t params = 0;              ///< length of θ
+  double updates_per_s = 0;            ///< chorus::Learner, best of the repeats
+  double reference_updates_per_s = 0;  ///< reference loops, best of the repeats
+  double max_theta_difference = 0;     ///< |θ_0 − θ_0 reference| after the run (same math)
+};
+
+/// Records `steps` transitions of environment `env` under the fixed behavior.
+TransitionBatch record_stream(const std::string& env, const std::string& config_text, const Policy& policy,
+                              std::size_t steps, std::uint64_t seed);
+
+/// Times chorus::Learner and the reference update over `stream`, alternating, `repeats` each.
+LearnerBenchResult bench_learner(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
+                                 int repeats);
+
+}  // namespace chorus::bench

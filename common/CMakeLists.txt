@@ -20,6 +20,8 @@ target_include_directories(chorus_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/includ
 target_link_libraries(chorus_core PUBLIC Eigen3::Eigen PRIVATE chorus_warnings nlohmann_json::nlohmann_json yaml-cpp)
 target_compile_definitions(chorus_core PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(chorus_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# `#pragma omp simd` in the learner's hot loop (vector reductions; no OpenMP runtime).
+target_compile_options(chorus_core PRIVATE -fopenmp-simd)
 
 if(CHORUS_WITH_BULLET)
   # Debian's libbullet-dev ships a single- (BulletConfig.cmake) and a double-precision build

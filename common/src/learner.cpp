@@ -85,6 +85,40 @@ WeightWindow Learner::take_window() {
   return out;
 }
 
+LearnerState Learner::state() const {
+  LearnerState out;
+  out.theta = theta_;
+  out.trace = trace_;
+  out.averaged_update = averaged_update_;
+  out.likelihood_ratio = likelihood_ratio_;
+  out.baseline = baseline_;
+  out.own_stream_broken = own_stream_broken_;
+  out.have_stream = have_stream_;
+  out.actor_id = actor_id_;
+  out.epoch = epoch_;
+  out.next_seq = next_seq_;
+  out.counters = counters_;
+  return out;
+}
+
+void Learner::restore(const LearnerState& state) {
+  const std::size_t n = theta_.size();
+  if (state.theta.size() != n || state.trace.size() != n || state.averaged_update.size() != n)
+    throw InputError("learner state has " + std::to_string(state.theta.size()) + " parameters (expected " +
+                     std::to_string(n) + " for this policy)");
+  theta_ = state.theta;
+  trace_ = state.trace;
+  averaged_update_ = state.averaged_update;
+  likelihood_ratio_ = state.likelihood_ratio;
+  baseline_ = state.baseline;
+  own_stream_broken_ = state.own_stream_broken;
+  have_stream_ = state.have_stream;
+  actor_id_ = state.actor_id;
+  epoch_ = state.epoch;
+  next_seq_ = state.next_seq;
+  counters_ = state.counters;
+}
+
 BatchProblem Learner::consume(const TransitionBatch& batch, const EnvShape& shape) {
   const BatchProblem problem = validate_batch(batch, shape);
   if (problem != BatchProblem::kOk) {

@@ -10,6 +10,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_actor.cpp
   test_experiment.cpp
   test_optimal.cpp
+  test_checkpoint.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

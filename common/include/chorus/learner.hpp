@@ -78,6 +78,21 @@ struct WeightWindow {
   double mean_reward() const { return steps ? sum_reward / static_cast<double>(steps) : 0.0; }
 };
 
+/// Everything a Learner needs to resume exactly where it stopped (see checkpoint.hpp).
+struct LearnerState {
+  std::vector<double> theta;
+  std::vector<double> trace;
+  std::vector<double> averaged_update;
+  double likelihood_ratio = 0.0;
+  double baseline = 0.0;
+  bool own_stream_broken = false;
+  bool have_stream = false;
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  std::uint64_t next_seq = 0;
+  LearnerCounters counters;
+};
+
 /// The learner of the paper's Figure 1 for one task j, per step t with π'_t from the stream:
 ///   ρ = π_j(a|s) / π'_t,  e = ∂ ln π_j(a|s) / ∂θ,
 ///   L = (1 + γL) ρ,  ē = L e + γ ρ ē,  Δθ = (r_j − b) ē,  Δθ̄ = Δθ + γ Δθ̄,
@@ -127,6 +142,10 @@ class Learner {
   std::uint64_t next_seq() const { return next_seq_; }
   /// Returns the importance-weight window since the previous call and starts a new one.
   WeightWindow take_window();
+  /// A copy of the complete state (for checkpoints).
+  LearnerState state() const;
+  /// Resumes from `state`; throws InputError when its vector sizes do not fit this policy.
+  void restore(const LearnerState& state);
 
  private:
   void train(const double* obs, const double* action, double behavior_prob, double reward);

@@ -1,0 +1,152 @@
+#include "chorus/checkpoint.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "chorus/environment.hpp"
+
+namespace chorus {
+namespace {
+
+constexpr const char* kMagic = "chorus-learner-checkpoint 1";
+
+nlohmann::json counters_json(const LearnerCounters& c) {
+  return {{"transitions_seen", c.transitions_seen}, {"steps_trained", c.steps_trained},
+          {"steps_skipped_other", c.steps_skipped_other}, {"trace_resets", c.trace_resets},
+          {"gaps", c.gaps}, {"steps_missed", c.steps_missed}, {"duplicates", c.duplicates},
+          {"epoch_changes", c.epoch_changes}, {"bad_batches", c.bad_batches},
+          {"nonfinite_updates", c.nonfinite_updates}};
+}
+
+LearnerCounters counters_from(const nlohmann::json& j) {
+  LearnerCounters c;
+  c.transitions_seen = j.at("transitions_seen");
+  c.steps_trained = j.at("steps_trained");
+  c.steps_skipped_other = j.at("steps_skipped_other");
+  c.trace_resets = j.at("trace_resets");
+  c.gaps = j.at("gaps");
+  c.steps_missed = j.at("steps_missed");
+  c.duplicates = j.at("duplicates");
+  c.epoch_changes = j.at("epoch_changes");
+  c.bad_batches = j.at("bad_batches");
+  c.nonfinite_updates = j.at("nonfinite_updates");
+  return c;
+}
+
+void write_all_and_sync(const std::string& path, const std::string& bytes) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(path + ": cannot create (" + std::strerror(errno) + ")");
+  std::size_t done = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string error = std::strerror(errno);
+      ::close(fd);
+      throw std::runtime_error(path + ": write failed (" + error + ")");
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) throw std::runtime_error(path + ": fsync/close failed");
+}
+
+void sync_directory(const std::filesystem::path& dir) {
+  const int fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;  // best effort: the rename itself is atomic
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+std::uint64_t fnv1a64(const std::string& bytes) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  for (unsigned char c : bytes) {
+    hash ^= c;
+    hash *= 0x100000001b3ULL;
+  }
+  return hash;
+}
+
+void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoint) {
+  const LearnerState& s = checkpoint.state;
+  const nlohmann::json body_json = {
+      {"task", checkpoint.task},
+      {"variant", checkpoint.variant},
+      {"param_version", checkpoint.param_version},
+      {"theta", s.theta},
+      {"trace", s.trace},
+      {"averaged_update", s.averaged_update},
+      {"likelihood_ratio", s.likelihood_ratio},
+      {"baseline", s.baseline},
+      {"own_stream_broken", s.own_stream_broken},
+      {"have_stream", s.have_stream},
+      {"actor_id", s.actor_id},
+      {"epoch", s.epoch},
+      {"next_seq", s.next_seq},
+      {"counters", counters_json(s.counters)},
+  };
+  const std::string body = body_json.dump();
+  char header[96];
+  std::snprintf(header, sizeof header, "%s\n%zu %016llx\n", kMagic, body.size(),
+                static_cast<unsigned long long>(fnv1a64(body)));
+  const std::filesystem::path target(path);
+  const std::string temp = path + ".tmp";
+  write_all_and_sync(temp, header + body);
+  std::error_code ec;
+  std::filesystem::rename(temp, target, ec);
+  if (ec) throw std::runtime_error(path + ": rename failed (" + ec.message() + ")");
+  sync_directory(target.parent_path());
+}
+
+LearnerCheckpoint load_checkpoint(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot read the checkpoint");
+  std::string magic, sizes;
+  std::getline(in, magic);
+  if (magic != kMagic) throw InputError(path + ": not a chorus learner checkpoint (first line '" + magic + "')");
+  std::getline(in, sizes);
+  std::size_t length = 0;
+  unsigned long long checksum = 0;
+  if (std::sscanf(sizes.c_str(), "%zu %llx", &length, &checksum) != 2)
+    throw InputError(path + ": corrupt checkpoint header");
+  std::string body(length, '\0');
+  in.read(body.data(), static_cast<std::streamsize>(length));
+  if (static_cast<std::size_t>(in.gcount()) != length)
+    throw InputError(path + ": truncated checkpoint (" + std::to_string(in.gcount()) + " of " +
+                     std::to_string(length) + " bytes)");
+  if (in.peek() != std::char_traits<char>::eof()) throw InputError(path + ": corrupt checkpoint (trailing bytes)");
+  if (fnv1a64(body) != checksum) throw InputError(path + ": corrupt checkpoint (checksum mismatch)");
+  try {
+    const nlohmann::json j = nlohmann::json::parse(body);
+    LearnerCheckpoint out;
+    out.task = j.at("task");
+    out.variant = j.at("variant");
+    out.param_version = j.at("param_version");
+    LearnerState& s = out.state;
+    s.theta = j.at("theta").get<std::vector<double>>();
+    s.trace = j.at("trace").get<std::vector<double>>();
+    s.averaged_update = j.at("averaged_update").get<std::vector<double>>();
+    s.likelihood_ratio = j.at("likelihood_ratio");
+    s.baseline = j.at("baseline");
+    s.own_stream_broken = j.at("own_stream_broken");
+    s.have_stream = j.at("have_stream");
+    s.actor_id = j.at("actor_id");
+    s.epoch = j.at("epoch");
+    s.next_seq = j.at("next_seq");
+    s.counters = counters_from(j.at("counters"));
+    return out;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": checkpoint body is not valid (" + std::string(e.what()) + ")");
+  }
+}
+
+}  // namespace chorus

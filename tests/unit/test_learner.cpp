@@ -683,25 +683,33 @@ TEST_CASE_METHOD(Small, "Learner::consume refuses bad batches and leaves theta a
 }
 
 TEST_CASE_METHOD(Small, "Learner: a non-finite value never reaches theta", "[learner]") {
-  for (StepRule rule : {StepRule::kNormalized, StepRule::kPlain}) {
-    INFO("step rule " << to_string(rule));
-    LearnerOptions opt = options();
-    opt.step = rule;
-    Learner learner(policy, 0, 2, opt);
-    // π' = 1e-300 is a valid probability, but ρ ≈ 2.5e299 makes L overflow on the second step.
-    TransitionBatch b = make_batch(1, 0, 0, 6);
-    for (double& pb : b.behavior_prob) pb = 1e-300;
-    for (std::size_t i = 0; i < b.size(); ++i) b.rewards[2 * i] = 100.0;
-    CHECK(learner.consume(b, shape) == BatchProblem::kOk);
-    CHECK(all_finite(learner.theta()));
-    CHECK(learner.counters().nonfinite_updates > 0);
-    // Learning goes on afterwards.
-    const auto theta = learner.theta();
-    CHECK(learner.consume(make_batch(1, 0, 6, 20), shape) == BatchProblem::kOk);
-    CHECK(all_finite(learner.theta()));
-    CHECK(learner.theta() != theta);
-    CHECK(all_finite(learner.trace()));
-  }
+  // π' = 1e-300 is a valid probability, but ρ ≈ 2.5e299. Either L overflows (second such step)
+  // or, with a large but finite reward, the update (r - b) ē overflows while L is finite.
+  const struct {
+    const char* what;
+    std::size_t steps;
+    double reward;
+  } cases[] = {{"L overflows", 6, 100.0}, {"the update overflows", 1, 1e10}};
+  for (const auto& c : cases)
+    for (StepRule rule : {StepRule::kNormalized, StepRule::kPlain}) {
+      INFO(c.what << ", step rule " << to_string(rule));
+      LearnerOptions opt = options();
+      opt.step = rule;
+      Learner learner(policy, 0, 2, opt);
+      TransitionBatch b = make_batch(1, 0, 0, c.steps);
+      for (double& pb : b.behavior_prob) pb = 1e-300;
+      for (std::size_t i = 0; i < b.size(); ++i) b.rewards[2 * i] = c.reward;
+      CHECK(learner.consume(b, shape) == BatchProblem::kOk);
+      CHECK(all_finite(learner.theta()));
+      CHECK(all_finite(learner.averaged_update()));
+      CHECK(learner.counters().nonfinite_updates > 0);
+      // Learning goes on afterwards.
+      const auto theta = learner.theta();
+      CHECK(learner.consume(make_batch(1, 0, c.steps, 20), shape) == BatchProblem::kOk);
+      CHECK(all_finite(learner.theta()));
+      CHECK(learner.theta() != theta);
+      CHECK(all_finite(learner.trace()));
+    }
 }
 
 TEST_CASE("LearnerOptions: validation, parsing and description", "[learner]") {

@@ -1,0 +1,139 @@
+#include "chorus/gaussian_policy.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "chorus/environment.hpp"
+
+namespace chorus {
+namespace {
+
+constexpr double kHalfLogTwoPi = 0.91893853320467274178;  // ln(2π) / 2
+
+/// sigmoid(z) without overflow for any finite z.
+double sigmoid(double z) {
+  if (z >= 0) return 1.0 / (1.0 + std::exp(-z));
+  const double e = std::exp(z);
+  return e / (1.0 + e);
+}
+
+/// ln sigmoid(z) without overflow or cancellation.
+double log_sigmoid(double z) {
+  if (z >= 0) return -std::log1p(std::exp(-z));
+  return z - std::log1p(std::exp(z));
+}
+
+}  // namespace
+
+FeatureKind parse_feature_kind(const std::string& text) {
+  if (text == "broad") return FeatureKind::kBroad;
+  if (text == "grid") return FeatureKind::kGrid;
+  throw InputError("unknown crawler features '" + text + "' (expected broad or grid)");
+}
+
+const char* to_string(FeatureKind kind) { return kind == FeatureKind::kBroad ? "broad" : "grid"; }
+
+void FeatureMap::compute(const double* obs, ActiveFeatures& out) const {
+  out.count = 0;
+  if (kind_ == FeatureKind::kBroad) {
+    for (std::uint32_t k = 0; k < kCrawlerObservationDim; ++k) {
+      const double direct = obs[k];
+      const double complement = 1.0 - obs[k];
+      if (direct != 0.0) {
+        out.index[out.count] = k;
+        out.value[out.count++] = direct;
+      }
+      if (complement != 0.0) {
+        out.index[out.count] = k + 3;
+        out.value[out.count++] = complement;
+      }
+    }
+    return;
+  }
+  const auto bin = [](double phi) {
+    const double scaled = std::floor(phi * static_cast<double>(kGridBins));
+    if (!(scaled > 0.0)) return std::size_t{0};  // also catches NaN
+    return std::min(kGridBins - 1, static_cast<std::size_t>(scaled));
+  };
+  const std::size_t touch = obs[2] >= 0.5 ? 1 : 0;
+  out.index[0] = static_cast<std::uint32_t>((bin(obs[0]) * kGridBins + bin(obs[1])) * 2 + touch);
+  out.value[0] = 1.0;
+  out.count = 1;
+}
+
+GaussianPolicy::GaussianPolicy(FeatureKind kind) : features_(kind) {}
+
+void GaussianPolicy::moments(const double* theta, const ActiveFeatures& active, Moments& out) const {
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
+    double activation = 0.0;
+    for (std::size_t n = 0; n < active.count; ++n) activation += active.value[n] * theta[mean_param(i, active.index[n])];
+    out.mean[i] = sigmoid(activation);
+    out.mean_slope[i] = out.mean[i] * sigmoid(-activation);
+    const double raw = theta[sigma_param(i)];
+    const double spread = std::max(raw, kMinSigmaParam);
+    out.sigma[i] = sigmoid(spread);
+    out.log_sigma[i] = log_sigmoid(spread);
+    out.sigma_slope[i] = raw > kMinSigmaParam ? sigmoid(-spread) : 0.0;
+  }
+}
+
+double GaussianPolicy::log_density(const Moments& m, const double* action) {
+  double log_p = 0.0;
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
+    const double z = (action[i] - m.mean[i]) / m.sigma[i];
+    log_p += -0.5 * z * z - m.log_sigma[i] - kHalfLogTwoPi;
+  }
+  return log_p;
+}
+
+void GaussianPolicy::mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const {
+  ActiveFeatures active;
+  features_.compute(obs, active);
+  Moments m;
+  moments(theta, active, m);
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
+    mean[i] = m.mean[i];
+    sigma[i] = m.sigma[i];
+  }
+}
+
+double GaussianPolicy::sample(const double* theta, const double* obs, Rng& rng, double* action) const {
+  ActiveFeatures active;
+  features_.compute(obs, active);
+  Moments m;
+  moments(theta, active, m);
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) action[i] = m.mean[i] + m.sigma[i] * rng.normal();
+  return log_density(m, action);
+}
+
+double GaussianPolicy::log_prob(const double* theta, const double* obs, const double* action) const {
+  ActiveFeatures active;
+  features_.compute(obs, active);
+  Moments m;
+  moments(theta, active, m);
+  return log_density(m, action);
+}
+
+double GaussianPolicy::log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
+                                                SparseGradient& eligibility) const {
+  ActiveFeatures active;
+  features_.compute(obs, active);
+  Moments m;
+  moments(theta, active, m);
+  eligibility.count = 0;
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
+    // ∂ ln N(a; μ, σ) / ∂μ = (a − μ) / σ², and ∂μ / ∂θ_ik = μ (1 − μ) x_k.
+    const double z = (action[i] - m.mean[i]) / m.sigma[i];
+    const double per_feature = (z / m.sigma[i]) * m.mean_slope[i];
+    for (std::size_t n = 0; n < active.count; ++n)
+      eligibility.push(static_cast<std::uint32_t>(mean_param(i, active.index[n])), per_feature * active.value[n]);
+  }
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
+    // ∂ ln N / ∂σ = ((a − μ)² / σ² − 1) / σ, and ∂σ / ∂θ_σ = σ (1 − σ).
+    const double z = (action[i] - m.mean[i]) / m.sigma[i];
+    eligibility.push(static_cast<std::uint32_t>(sigma_param(i)), (z * z - 1.0) * m.sigma_slope[i]);
+  }
+  return log_density(m, action);
+}
+
+}  // namespace chorus

@@ -86,7 +86,7 @@ TEST_CASE("Rng: different streams and trials get different seeds and numbers", "
   CHECK(equal == 0);
 }
 
-TEST_CASE("Rng::uniform is in [0, 1) with the moments of U(0,1)", "[random]") {
+TEST_CASE("Rng::uniform lies in 0 <= u < 1 with the moments of U(0,1)", "[random]") {
   Rng rng(2024);
   const int n = 1000000;
   double lo = 1.0, hi = 0.0, sum = 0.0, sum_sq = 0.0;

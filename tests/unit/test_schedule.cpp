@@ -66,7 +66,7 @@ TEST_CASE("switching rotates 0, 1, 2, 3 every switch_every steps", "[schedule]")
   CHECK(per_slot(run(fast, 0, 70, all), 7) == std::vector<std::int32_t>{0, 1, 2, 3, 0, 1, 2, 3, 0, 1});
 }
 
-TEST_CASE("switching skips unknown tasks; tasks join and leave the rotation", "[schedule]") {
+TEST_CASE("switching skips unknown tasks, and tasks join and leave the rotation", "[schedule]") {
   SECTION("unknown tasks are skipped") {
     ScheduleCursor cursor = switching(10);
     CHECK(per_slot(run(cursor, 0, 60, {true, false, true, false}), 10) ==

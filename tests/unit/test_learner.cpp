@@ -763,3 +763,28 @@ TEST_CASE_METHOD(Small, "Learner: alpha = 0 freezes theta but keeps the traces",
   CHECK(l1(learner.averaged_update()) > 0.0);
   CHECK(learner.likelihood_ratio() > 0.0);
 }
+
+TEST_CASE_METHOD(Small, "Learner::take_window reports the importance weights since the last call", "[learner]") {
+  Learner learner(policy, 1, 2, options());
+  // θ stays 0 (zero reward on channel 1 with b = 0), so π = 1/4 and ρ = 0.25 / π'.
+  const double pbs[] = {0.5, 0.125, 0.25, 0.1};
+  double sum = 0.0, sum_sq = 0.0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    feed(learner, i % 3, i, pbs[i], {3.0, 0.0});
+    const double rho = 0.25 / pbs[i];
+    sum += rho;
+    sum_sq += rho * rho;
+  }
+  const WeightWindow w = learner.take_window();
+  CHECK(w.steps == 4);
+  CHECK(w.sum_rho == Approx(sum).epsilon(1e-14));
+  CHECK(w.sum_rho_sq == Approx(sum_sq).epsilon(1e-14));
+  CHECK(w.max_rho == Approx(2.5).epsilon(1e-14));
+  CHECK(w.mean_rho() == Approx(sum / 4).epsilon(1e-14));
+  CHECK(w.effective_sample_size() == Approx(sum * sum / sum_sq).epsilon(1e-14));
+  CHECK(w.mean_reward() == 0.0);  // this task's channel, not channel 0
+  const WeightWindow empty = learner.take_window();
+  CHECK(empty.steps == 0);
+  CHECK(empty.mean_rho() == 0.0);
+  CHECK(empty.effective_sample_size() == 0.0);
+}

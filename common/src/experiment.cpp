@@ -82,6 +82,9 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   TransitionBatch batch;
   for (std::uint64_t t = 0; t < config.steps; ++t) {
     actor.begin_batch(batch);
+    // The actor reads each learner's θ storage directly; bring it up to date where it looks.
+    const double* obs = actor.environment().observation();
+    for (const Learner& learner : learners) learner.sync_params_at(obs);
     actor.step(batch);
     for (Learner& learner : learners)
       learner.step(batch.observation(0), batch.action(0), batch.behavior_prob[0], batch.reward(0),

@@ -60,9 +60,11 @@ Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards
     throw InputError("task index " + std::to_string(task) + " is out of range (expected < " +
                      std::to_string(num_rewards) + ")");
   theta_ = policy.initial_params();
+  synced_at_.assign(theta_.size(), 0.0);
   trace_.assign(theta_.size(), 0.0);
-  averaged_update_.assign(theta_.size(), 0.0);
+  update_.assign(theta_.size(), 0.0);
   eligibility_.reserve(policy.max_eligibility_nonzeros());
+  support_.reserve(theta_.size());
   baseline_ = options_.baseline_value;
 }
 
@@ -71,11 +73,56 @@ void Learner::set_theta(const std::vector<double>& theta) {
     throw InputError("parameter vector has " + std::to_string(theta.size()) + " values (expected " +
                      std::to_string(theta_.size()) + ")");
   theta_ = theta;
+  pending_steps_ = 0.0;
+  std::fill(synced_at_.begin(), synced_at_.end(), 0.0);
+}
+
+void Learner::materialize_theta() const {
+  if (pending_steps_ != 0.0) {
+    const std::size_t n = theta_.size();
+    for (std::size_t i = 0; i < n; ++i) theta_[i] += (pending_steps_ - synced_at_[i]) * update_[i];
+    std::fill(synced_at_.begin(), synced_at_.end(), 0.0);
+    pending_steps_ = 0.0;
+  }
+}
+
+void Learner::sync_params_at(const double* obs) const {
+  if (pending_steps_ == 0.0) return;
+  policy_.param_support(obs, support_);
+  for (const std::uint32_t i : support_) {
+    theta_[i] += (pending_steps_ - synced_at_[i]) * update_[i];
+    synced_at_[i] = pending_steps_;
+  }
+}
+
+const std::vector<double>& Learner::theta() const {
+  materialize_theta();
+  return theta_;
+}
+
+const std::vector<double>& Learner::trace() const {
+  trace_copy_.resize(trace_.size());
+  for (std::size_t i = 0; i < trace_.size(); ++i) trace_copy_[i] = trace_scale_ * trace_[i];
+  return trace_copy_;
+}
+
+const std::vector<double>& Learner::averaged_update() const {
+  update_copy_.resize(update_.size());
+  for (std::size_t i = 0; i < update_.size(); ++i) update_copy_[i] = update_scale_ * update_[i];
+  return update_copy_;
+}
+
+void Learner::clear_averaged_update() {
+  materialize_theta();  // the pending steps run along the old Δθ̄
+  std::fill(update_.begin(), update_.end(), 0.0);
+  update_scale_ = 1.0;
+  update_norm_ = 0.0;
 }
 
 void Learner::reset_trace() {
   likelihood_ratio_ = 0.0;
   std::fill(trace_.begin(), trace_.end(), 0.0);
+  trace_scale_ = 1.0;
   ++counters_.trace_resets;
 }
 
@@ -87,9 +134,9 @@ WeightWindow Learner::take_window() {
 
 LearnerState Learner::state() const {
   LearnerState out;
-  out.theta = theta_;
-  out.trace = trace_;
-  out.averaged_update = averaged_update_;
+  out.theta = theta();
+  out.trace = trace();
+  out.averaged_update = averaged_update();
   out.likelihood_ratio = likelihood_ratio_;
   out.baseline = baseline_;
   out.own_stream_broken = own_stream_broken_;
@@ -106,9 +153,13 @@ void Learner::restore(const LearnerState& state) {
   if (state.theta.size() != n || state.trace.size() != n || state.averaged_update.size() != n)
     throw InputError("learner state has " + std::to_string(state.theta.size()) + " parameters (expected " +
                      std::to_string(n) + " for this policy)");
-  theta_ = state.theta;
+  set_theta(state.theta);
   trace_ = state.trace;
-  averaged_update_ = state.averaged_update;
+  trace_scale_ = 1.0;
+  update_ = state.averaged_update;
+  update_scale_ = 1.0;
+  update_norm_ = 0.0;
+  for (double d : update_) update_norm_ += std::fabs(d);
   likelihood_ratio_ = state.likelihood_ratio;
   baseline_ = state.baseline;
   own_stream_broken_ = state.own_stream_broken;
@@ -169,7 +220,15 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
   train(obs, action, behavior_prob, rewards[task_]);
 }
 
+namespace {
+// Scales outside this range are folded into their vectors (a rare dense pass), so that the
+// scaled vectors never underflow or overflow.
+constexpr double kMinScale = 1e-150;
+constexpr double kMaxScale = 1e150;
+}  // namespace
+
 void Learner::train(const double* obs, const double* action, double behavior_prob, double reward) {
+  sync_params_at(obs);
   const double log_p = policy_.log_prob_and_eligibility(theta_.data(), obs, action, eligibility_);
   // π'_t arrives as a probability (density), so its logarithm would add nothing but time.
   double rho = std::exp(log_p) / behavior_prob;
@@ -184,18 +243,64 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   likelihood_ratio_ = likelihood;
   const double decay = gamma * rho;
   const double advantage = reward - baseline_;
+  const double next_trace_scale = trace_scale_ * decay;
+  const double next_update_scale = update_scale_ * gamma;
+
+  if (advantage == 0.0 && next_trace_scale >= kMinScale && next_trace_scale <= kMaxScale &&
+      next_update_scale >= kMinScale) {
+    // Sparse step. ē ← L e + γρ ē: scale, then add L e / scale at e's non-zeros.
+    trace_scale_ = next_trace_scale;
+    const double added = likelihood / trace_scale_;
+    for (std::size_t j = 0; j < eligibility_.count; ++j) trace_[eligibility_.index[j]] += added * eligibility_.value[j];
+    // Δθ̄ ← γ Δθ̄: only its scale changes, so its direction, and θ's step, stay the same.
+    update_scale_ = next_update_scale;
+    if (options_.step == StepRule::kNormalized) {
+      if (update_norm_ > 0.0) pending_steps_ += options_.alpha / update_norm_;
+    } else {
+      pending_steps_ += options_.alpha * update_scale_;
+    }
+    if (!std::isfinite(pending_steps_)) {
+      ++counters_.nonfinite_updates;
+      pending_steps_ = 0.0;
+      std::fill(synced_at_.begin(), synced_at_.end(), 0.0);
+      clear_averaged_update();
+      reset_trace();
+      return;
+    }
+  } else {
+    train_dense(likelihood, decay, advantage);
+  }
+
+  if (options_.baseline == BaselineKind::kAverage) baseline_ += options_.baseline_rate * (reward - baseline_);
+  ++counters_.steps_trained;
+  last_rho_ = rho;
+  ++window_.steps;
+  window_.sum_rho += rho;
+  window_.sum_rho_sq += rho * rho;
+  window_.max_rho = std::max(window_.max_rho, rho);
+  window_.sum_reward += reward;
+}
+
+void Learner::train_dense(double likelihood, double decay, double advantage) {
+  materialize_theta();
+  const double gamma = options_.gamma;
   const std::size_t n = theta_.size();
   double* __restrict trace = trace_.data();
-  double* __restrict update = averaged_update_.data();
+  double* __restrict update = update_.data();
+  // The scales are folded in here: afterwards both are 1 again.
+  const double trace_factor = decay * trace_scale_;
+  const double update_factor = gamma * update_scale_;
+  trace_scale_ = 1.0;
+  update_scale_ = 1.0;
 
-  // Pass 1 (dense): ē ← γρ ē and Δθ̄ ← (r − b) ē + γ Δθ̄, accumulating |Δθ̄|₁ (the simd
-  // reduction lets the compiler keep partial sums in vector lanes) ...
+  // Pass 1: ē ← γρ ē and Δθ̄ ← (r − b) ē + γ Δθ̄, accumulating |Δθ̄|₁ (the simd reduction lets
+  // the compiler keep partial sums in vector lanes) ...
   double norm = 0.0;
 #pragma omp simd reduction(+ : norm)
   for (std::size_t k = 0; k < n; ++k) {
-    const double e = decay * trace[k];
+    const double e = trace_factor * trace[k];
     trace[k] = e;
-    const double d = advantage * e + gamma * update[k];
+    const double d = advantage * e + update_factor * update[k];
     update[k] = d;
     norm += std::fabs(d);
   }
@@ -212,28 +317,20 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   if (!std::isfinite(norm)) {
     // Overflowed ratios poisoned the trace: never let it reach θ.
     ++counters_.nonfinite_updates;
-    std::fill(averaged_update_.begin(), averaged_update_.end(), 0.0);
+    clear_averaged_update();
     reset_trace();
     return;
   }
+  update_norm_ = std::max(norm, 0.0);
 
-  // Pass 2 (dense): the step.
+  // Pass 2: the step.
   double scale = options_.alpha;
-  if (options_.step == StepRule::kNormalized) scale = norm > 0.0 ? options_.alpha / norm : 0.0;
+  if (options_.step == StepRule::kNormalized) scale = update_norm_ > 0.0 ? options_.alpha / update_norm_ : 0.0;
   if (scale != 0.0) {
     double* __restrict theta = theta_.data();
 #pragma omp simd
     for (std::size_t i = 0; i < n; ++i) theta[i] += scale * update[i];
   }
-
-  if (options_.baseline == BaselineKind::kAverage) baseline_ += options_.baseline_rate * (reward - baseline_);
-  ++counters_.steps_trained;
-  last_rho_ = rho;
-  ++window_.steps;
-  window_.sum_rho += rho;
-  window_.sum_rho_sq += rho * rho;
-  window_.max_rho = std::max(window_.max_rho, rho);
-  window_.sum_reward += reward;
 }
 
 }  // namespace chorus

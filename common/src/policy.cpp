@@ -6,6 +6,17 @@
 
 namespace chorus {
 
+void Policy::param_support(const double*, std::vector<std::uint32_t>& indices) const {
+  indices.resize(num_params());
+  for (std::size_t i = 0; i < indices.size(); ++i) indices[i] = static_cast<std::uint32_t>(i);
+}
+
+void TabularSoftmaxPolicy::param_support(const double* obs, std::vector<std::uint32_t>& indices) const {
+  const std::size_t base = state_of(obs) * num_actions_;
+  indices.resize(num_actions_);
+  for (std::size_t a = 0; a < num_actions_; ++a) indices[a] = static_cast<std::uint32_t>(base + a);
+}
+
 TabularSoftmaxPolicy::TabularSoftmaxPolicy(std::size_t num_states, std::size_t num_actions)
     : num_states_(num_states), num_actions_(num_actions) {
   if (num_states == 0 || num_actions == 0) throw std::invalid_argument("softmax policy needs states and actions");

@@ -11,6 +11,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_experiment.cpp
   test_optimal.cpp
   test_checkpoint.cpp
+  test_learner_paths.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

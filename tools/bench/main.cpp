@@ -40,9 +40,9 @@ int main(int argc, char** argv) {
         const auto policy = chorus::make_policy("maze", text);
         const chorus::TransitionBatch stream = chorus::bench::record_stream("maze", text, *policy, steps, 1);
         const auto r = chorus::bench::bench_learner(*policy, stream, options, repeats);
-        std::printf("learner maze (tabular softmax, %zu params): %.2f M updates/s; reference loops %.2f M/s; ratio %.2fx\n",
+        std::printf("learner maze (tabular softmax, %zu params): %.2f M updates/s; reference loops %.2f M/s; ratio %.2fx; theta[0] differs by %.2g\n",
                     r.params, r.updates_per_s / 1e6, r.reference_updates_per_s / 1e6,
-                    r.updates_per_s / r.reference_updates_per_s);
+                    r.updates_per_s / r.reference_updates_per_s, r.max_theta_difference);
         out["learner_maze_updates_per_s"] = r.updates_per_s;
         out["learner_maze_reference_updates_per_s"] = r.reference_updates_per_s;
         out["learner_maze_reference_ratio"] = r.updates_per_s / r.reference_updates_per_s;

@@ -97,9 +97,12 @@ struct LearnerState {
 ///   ρ = π_j(a|s) / π'_t,  e = ∂ ln π_j(a|s) / ∂θ,
 ///   L = (1 + γL) ρ,  ē = L e + γ ρ ē,  Δθ = (r_j − b) ē,  Δθ̄ = Δθ + γ Δθ̄,
 ///   θ += α Δθ̄ / |Δθ̄|₁ (or the plain variant).
-/// Storage is contiguous and allocated once; a step costs two passes over θ and none allocates.
-/// The in-process runner and the learner process both use this class, so the same stream
-/// gives bit-for-bit the same θ.
+/// Storage is contiguous and allocated once; no step allocates. Steps with r_j = b (most of
+/// them: goals are rare) cost O(non-zeros of e), not O(|θ|): ē and Δθ̄ are kept as a scale
+/// times a vector, and while Δθ̄'s direction is unchanged θ's steps along it are summed in one
+/// scalar and applied to an entry when a policy reads it. A step with r_j ≠ b is two dense
+/// passes. The in-process runner and the learner process both use this class, so the same
+/// stream gives bit-for-bit the same θ.
 class Learner {
  public:
   /// A learner for reward channel `task` (of `num_rewards`) with policy `policy`, which must
@@ -118,14 +121,17 @@ class Learner {
   /// Sets L and ē to zero (Δθ̄ and θ are kept) and counts it.
   void reset_trace();
 
-  /// Current parameters θ.
-  const std::vector<double>& theta() const { return theta_; }
+  /// Current parameters θ (brings every entry up to date: O(|θ|)).
+  const std::vector<double>& theta() const;
+  /// Brings up to date the entries of θ that π(·|obs) reads, so that theta().data() (taken
+  /// once; the storage never moves) is exact at `obs` without a full refresh. O(support).
+  void sync_params_at(const double* obs) const;
   /// Replaces θ (e.g. from a checkpoint); size must match.
   void set_theta(const std::vector<double>& theta);
-  /// Eligibility trace ē.
-  const std::vector<double>& trace() const { return trace_; }
-  /// Averaged update Δθ̄.
-  const std::vector<double>& averaged_update() const { return averaged_update_; }
+  /// Eligibility trace ē (a copy made on demand).
+  const std::vector<double>& trace() const;
+  /// Averaged update Δθ̄ (a copy made on demand).
+  const std::vector<double>& averaged_update() const;
   /// Accumulated likelihood ratio L.
   double likelihood_ratio() const { return likelihood_ratio_; }
   /// Current baseline b.
@@ -149,14 +155,27 @@ class Learner {
 
  private:
   void train(const double* obs, const double* action, double behavior_prob, double reward);
+  void train_dense(double likelihood, double decay, double advantage);
+  void materialize_theta() const;
+  void clear_averaged_update();
 
   const Policy& policy_;
   std::size_t task_;
   std::size_t num_rewards_;
   LearnerOptions options_;
-  std::vector<double> theta_;
+  // θ = theta_ + (pending_steps_ − synced_at_[i]) · update_[i], entry by entry.
+  mutable std::vector<double> theta_;
+  mutable std::vector<double> synced_at_;
+  mutable double pending_steps_ = 0.0;
+  // ē = trace_scale_ · trace_,  Δθ̄ = update_scale_ · update_,  update_norm_ = |update_|₁.
   std::vector<double> trace_;
-  std::vector<double> averaged_update_;
+  double trace_scale_ = 1.0;
+  std::vector<double> update_;
+  double update_scale_ = 1.0;
+  double update_norm_ = 0.0;
+  mutable std::vector<double> trace_copy_;
+  mutable std::vector<double> update_copy_;
+  mutable std::vector<std::uint32_t> support_;
   SparseGradient eligibility_;
   double likelihood_ratio_ = 0.0;
   double baseline_ = 0.0;

@@ -45,6 +45,9 @@ class Policy {
   /// ln π(action | obs; θ) and, into `eligibility`, its gradient ∂ ln π / ∂θ (overwritten).
   virtual double log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                           SparseGradient& eligibility) const = 0;
+  /// Indices of θ that π(·|obs) depends on, into `indices` (overwritten). The default is all
+  /// of θ; policies whose probabilities read few parameters say which.
+  virtual void param_support(const double* obs, std::vector<std::uint32_t>& indices) const;
   /// The initial parameters (θ = 0 unless a policy says otherwise).
   virtual std::vector<double> initial_params() const { return std::vector<double>(num_params(), 0.0); }
 };
@@ -61,6 +64,7 @@ class TabularSoftmaxPolicy final : public Policy {
   double log_prob(const double* theta, const double* obs, const double* action) const override;
   double log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                   SparseGradient& eligibility) const override;
+  void param_support(const double* obs, std::vector<std::uint32_t>& indices) const override;
 
   /// Writes the action probabilities of `state` (num_actions doubles) into `probs`.
   void probabilities(const double* theta, std::size_t state, double* probs) const;

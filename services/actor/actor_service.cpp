@@ -259,6 +259,8 @@ int ActorService::Run() {
 
   auto send_batch = [&] {
     if (batch.size() == 0) return;
+    const auto batch_start = Clock::now();
+    bool warned = false;
     for (;;) {
       const auto write_start = Clock::now();
       const bool ok = batch_writer->write(batch);
@@ -271,9 +273,13 @@ int ActorService::Run() {
         spdlog::warn("dropped batch at step {} (write refused)", batch.first_seq);
         break;
       }
-      if (write_failures % 5 == 1)
-        spdlog::warn("lossless: waiting for the slowest learner to acknowledge (step {}, {} matched)",
-                     batch.first_seq, batch_writer->matched());
+      // Lossless: a full history means a learner is behind; that is normal flow control,
+      // worth a warning only when one batch waits long (a stalled or dead learner).
+      if (!warned && seconds_since(batch_start) > 2.0) {
+        warned = true;
+        spdlog::warn("lossless: batch at step {} waiting {:.1f} s for the slowest of {} learners", batch.first_seq,
+                     seconds_since(batch_start), batch_writer->matched());
+      }
       poll_params();  // a dead learner unmatches here
       if (stop_.load()) return;
     }

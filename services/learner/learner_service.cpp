@@ -217,7 +217,6 @@ int LearnerService::Run() {
   TransitionBatch batch;
   TransitionBatch part;
   std::uint64_t foreign_batches = 0;
-  std::uint64_t seen_since_publish = 0;
   std::optional<std::uint64_t> end_total;
   auto end_seen_at = Clock::now();
   auto last_data_at = Clock::now();
@@ -230,30 +229,40 @@ int LearnerService::Run() {
   std::string finished_by = "stopped";
 
   auto consume = [&](const TransitionBatch& b) {
-    const std::uint64_t seen_before = learner.counters().transitions_seen;
     const BatchProblem problem = learner.consume(b, shape);
     if (problem != BatchProblem::kOk)
       spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
-    seen_since_publish += learner.counters().transitions_seen - seen_before;
   };
+  // Evaluations and publications happen at multiples of --eval-every / --publish-every of the
+  // actor's step count, splitting batches there. Reading θ brings the core learner's lazily
+  // applied steps up to date, which can change the last bits of later steps; reading it at the
+  // in-process runner's points only (its evaluations) keeps the two bit-for-bit equal, which
+  // holds when --publish-every is a multiple of --eval-every.
+  auto next_multiple = [](std::uint64_t x, std::uint64_t m) { return (x / m + 1) * m; };
+  std::uint64_t next_publish = 0;
   auto handle_batch = [&](const TransitionBatch& b) {
     const std::size_t n = b.size();
     if (!started || b.epoch != stream_epoch) {
       if (!started) evaluate(b.first_seq);
       started = true;
       stream_epoch = b.epoch;
-      next_eval = (b.first_seq / config_.eval_every + 1) * config_.eval_every;
+      next_eval = next_multiple(b.first_seq, config_.eval_every);
+      next_publish = next_multiple(b.first_seq, config_.publish_every);
     }
+    // Boundaries lost in a gap: θ did not move during it, so it is θ at the first of them.
     if (next_eval <= b.first_seq) {
-      // Boundaries lost in a gap: θ did not move during it, so it is θ at the first of them.
       evaluate(next_eval);
-      next_eval = (b.first_seq / config_.eval_every + 1) * config_.eval_every;
+      next_eval = next_multiple(b.first_seq, config_.eval_every);
+    }
+    if (next_publish <= b.first_seq) {
+      publish();
+      next_publish = next_multiple(b.first_seq, config_.publish_every);
     }
     std::size_t offset = 0;
     while (offset < n) {
       const std::uint64_t first = b.first_seq + offset;
-      const std::uint64_t end = b.first_seq + n;
-      const std::size_t count = next_eval < end ? static_cast<std::size_t>(next_eval - first) : n - offset;
+      const std::uint64_t boundary = std::min(next_eval, next_publish);
+      const std::size_t count = boundary < b.first_seq + n ? static_cast<std::size_t>(boundary - first) : n - offset;
       if (offset == 0 && count == n) {
         consume(b);
       } else {
@@ -261,16 +270,15 @@ int LearnerService::Run() {
         consume(part);
       }
       offset += count;
-      if (b.first_seq + offset == next_eval && learner.next_seq() == next_eval) {
-        evaluate(next_eval);
+      const std::uint64_t position = b.first_seq + offset;
+      if (position == next_eval) {
+        if (learner.next_seq() == position) evaluate(position);  // else refused: the gap rule catches up
         next_eval += config_.eval_every;
-      } else if (b.first_seq + offset == next_eval) {
-        next_eval += config_.eval_every;  // refused part: caught up by the gap rule later
       }
-    }
-    if (seen_since_publish >= config_.publish_every) {
-      publish();
-      seen_since_publish = 0;
+      if (position == next_publish) {
+        publish();
+        next_publish += config_.publish_every;
+      }
     }
   };
 

@@ -1,0 +1,29 @@
+# The distributed crawler (paper §4.2): one actor stepping the Bullet crawling arm, learners for
+# the two tasks "forward" and "backward". Needs a build with CHORUS_WITH_BULLET=ON.
+# Run: build/bin/chorus-launch deploy/launch/crawler-2tasks.yaml [--set steps=N] [--progress 2]
+name: crawler-2tasks
+vars:
+  steps: "200000"
+  seed: "1"
+  features: broad
+  flow: lossless
+  behavior: switching
+  rate: "0"
+  eval_every: "5000"
+  eval_steps: "2000"
+  log_level: info
+stop_timeout: 15
+processes:
+  - name: forward
+    command: chorus-learner
+    args: [--task, forward, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+           --eval-steps, "${eval_steps}", --out, "${out}/forward", --log-level, "${log_level}"]
+  - name: backward
+    command: chorus-learner
+    args: [--task, backward, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+           --eval-steps, "${eval_steps}", --out, "${out}/backward", --log-level, "${log_level}"]
+  - name: actor
+    command: chorus-actor
+    args: [--env, crawler, --features, "${features}", --behavior, "${behavior}", --flow, "${flow}",
+           --steps, "${steps}", --seed, "${seed}", --rate, "${rate}", --wait-learners, "2",
+           --domain, "${domain}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]

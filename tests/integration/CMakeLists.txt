@@ -1,0 +1,25 @@
+# Process-level tests: real chorus-actor / chorus-learner / chorus-launch processes over real
+# DDS, one domain id per test, driven by Python (stdlib only). Serialized with a resource lock:
+# their timing checks assume the processes are not competing with another DDS test.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+set(CHORUS_INTEGRATION_TESTS
+  learn
+  equivalence
+  join_at_runtime
+  learner_killed
+  realtime_pause
+  bad_arguments
+  launch
+  launch_interrupt
+)
+set(domain 150)
+foreach(test IN LISTS CHORUS_INTEGRATION_TESTS)
+  add_test(NAME integration.${test}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_distributed.py ${test}
+            --bin $<TARGET_FILE_DIR:chorus-actor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}
+            --domain ${domain} --source ${PROJECT_SOURCE_DIR})
+  set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 180
+                       RESOURCE_LOCK chorus_dds_processes)
+  math(EXPR domain "${domain} + 2")
+endforeach()

@@ -1,0 +1,255 @@
+"""Process-level tests of the distributed actor and learners over real DDS (one domain per
+test). Run by ctest: test_distributed.py TEST --bin DIR --work DIR --domain N."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from chorus_processes import (TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_log,
+                              wait_for_step)
+
+EXIT_TIMEOUT = 90
+
+
+def learner(h, task, *extra):
+    """Starts a chorus-learner for `task` writing to out/TASK."""
+    return h.start(task, "chorus-learner", "--task", task, "--out", h.out(task), "--status-period", "0.5", *extra)
+
+
+def actor(h, *args):
+    """Starts a chorus-actor writing actor.json to out/actor."""
+    return h.start("actor", "chorus-actor", "--out", h.out("actor"), "--status-period", "0.25", *args)
+
+
+def learned(h, task, factor=2.0):
+    """Checks that task's final exact goal rate is well above the initial (random) policy's."""
+    rows = [r for r in read_curves(os.path.join(h.out(task), "curves.csv")) if r[3] == task]
+    check(len(rows) >= 2, task + ": fewer than two evaluations")
+    first, last = float(rows[0][5]), float(rows[-1][5])
+    check(rows[0][4] == "exact_goal_rate", task + ": unexpected metric " + rows[0][4])
+    check(last >= factor * first and last >= first + 10.0,
+          "%s did not learn: goal rate %.2f at step %s -> %.2f at step %s" % (task, first, rows[0][2], last, rows[-1][2]))
+    return first, last
+
+
+def test_learn(h):
+    """Actor (switching) + 2 learners: both goal rates rise well above the random policy's."""
+    tasks = ["goal0", "goal2"]
+    learners = [learner(h, t) for t in tasks]
+    a = actor(h, "--behavior", "switching", "--steps", 100000, "--wait-learners", 2, "--seed", 5)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for p in learners:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    check(summary["completed"] and summary["steps"] == 100000, "actor did not complete 100000 steps")
+    for t in tasks:
+        final = load_json(os.path.join(h.out(t), "final_params.json"))
+        check(final["finished_by"] == "end_of_stream", t + " finished by " + final["finished_by"])
+        check(final["steps"] == 100000 and final["counters"]["gaps"] == 0,
+              "%s: %s steps, %s gaps (lossless)" % (t, final["steps"], final["counters"]["gaps"]))
+        check(summary["steps_by_policy"].get(t, 0) > 0, "the actor never followed " + t)
+        first, last = learned(h, t)
+        print("%s: exact goal rate %.2f -> %.2f per 1000 steps" % (t, first, last))
+
+
+def test_equivalence(h):
+    """fixed + lossless: each learner's final θ and curve equal chorus-experiment's bit for bit."""
+    tasks = ["goal0", "goal1", "goal3"]
+    seed, steps = 11, 30000
+    # A batch size that does not divide --eval-every, so evaluations fall inside batches.
+    learners = [learner(h, t, "--eval-every", 1000) for t in tasks]
+    a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps", steps, "--seed", seed,
+              "--wait-learners", len(tasks))
+    reference = h.start("experiment", "chorus-experiment", "--env", "maze", "--methods", "fixed", "--trials", 1,
+                        "--seed", seed, "--steps", steps, "--eval-every", 1000, "--out", h.out("experiment"),
+                        "--quiet", dds=False)
+    expect_exit(reference, 0, EXIT_TIMEOUT)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for p in learners:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    expected = load_json(os.path.join(h.out("experiment"), "final_params.json"))["fixed"]["0"]
+    expected_rows = read_curves(os.path.join(h.out("experiment"), "curves.csv"))
+    for t in tasks:
+        index = int(t[len("goal"):])
+        final = load_json(os.path.join(h.out(t), "final_params.json"))
+        want = [e for e in expected if e["task"] == index]
+        check(len(want) == 1, "chorus-experiment has no final θ for task %d" % index)
+        got_theta, want_theta = final["theta"], want[0]["theta"]
+        check(len(got_theta) == len(want_theta), t + ": θ length differs")
+        differing = [i for i, (x, y) in enumerate(zip(got_theta, want_theta)) if x.hex() != y.hex()]
+        check(not differing, "%s: %d of %d parameters differ, first at %d: %r vs %r" % (
+            t, len(differing), len(got_theta), differing[0] if differing else -1,
+            got_theta[differing[0]] if differing else 0, want_theta[differing[0]] if differing else 0))
+        rows = read_curves(os.path.join(h.out(t), "curves.csv"))
+        want_rows = [r for r in expected_rows if r[3] == t]
+        check(rows == want_rows, "%s: curves differ from chorus-experiment's (%d vs %d rows)" % (t, len(rows),
+                                                                                               len(want_rows)))
+        print("%s: %d parameters and %d curve rows identical" % (t, len(got_theta), len(rows)))
+
+
+def test_join_at_runtime(h):
+    """A learner started while the actor runs learns from the live stream and enters the schedule."""
+    first = [learner(h, t) for t in ["goal0", "goal1"]]
+    a = actor(h, "--behavior", "switching", "--steps", 200000, "--rate", 25000, "--wait-learners", 2, "--seed", 3)
+    joined_after = wait_for_step(a, 30000, 60)
+    late = learner(h, "goal2")
+    wait_for_log(a, r"task goal2 joined the schedule at step (\d+)", 30, "goal2 joining the schedule")
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for p in first + [late]:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    joins = [e for e in summary["schedule_events"] if e["event"] == "joined" and e["task"] == "goal2"]
+    check(len(joins) == 1 and joins[0]["step"] >= joined_after, "goal2 join not recorded after step %d: %s" % (
+        joined_after, summary["schedule_events"]))
+    check(summary["steps_by_policy"].get("goal2", 0) > 0, "the actor never followed goal2: %s" % summary["steps_by_policy"])
+    final = load_json(os.path.join(h.out("goal2"), "final_params.json"))
+    rows = read_curves(os.path.join(h.out("goal2"), "curves.csv"))
+    check(int(rows[0][2]) >= joined_after, "goal2's curve starts at step %s, before it joined" % rows[0][2])
+    check(final["steps"] == 200000, "goal2 stopped at step %s" % final["steps"])
+    first_rate, last_rate = learned(h, "goal2")
+    print("goal2 joined at step %d, followed %d steps, goal rate %.2f -> %.2f" % (
+        joins[0]["step"], summary["steps_by_policy"]["goal2"], first_rate, last_rate))
+
+
+def test_learner_killed(h):
+    """A learner killed mid-run leaves the actor and the other learners running to the end."""
+    tasks = ["goal0", "goal1", "goal2"]
+    learners = {t: learner(h, t) for t in tasks}
+    a = actor(h, "--behavior", "switching", "--steps", 150000, "--rate", 25000, "--wait-learners", 3, "--seed", 4)
+    killed_at = wait_for_step(a, 30000, 60)
+    learners["goal1"].signal(signal.SIGKILL)
+    check(learners["goal1"].wait(10) == -signal.SIGKILL, "goal1 was not killed")
+    wait_for_log(a, r"task goal1 left the schedule", 30, "goal1 leaving the schedule")
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for t in ["goal0", "goal2"]:
+        expect_exit(learners[t], 0, EXIT_TIMEOUT)
+        final = load_json(os.path.join(h.out(t), "final_params.json"))
+        check(final["steps"] == 150000 and final["finished_by"] == "end_of_stream",
+              "%s: %s steps, finished by %s" % (t, final["steps"], final["finished_by"]))
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    check(summary["completed"], "actor did not complete")
+    left = [e for e in summary["schedule_events"] if e["event"] == "left" and e["task"] == "goal1"]
+    check(len(left) == 1 and left[0]["step"] >= killed_at, "goal1 departure not recorded: %s" % summary["schedule_events"])
+    print("goal1 killed at step ~%d, dropped from the schedule at step %d; actor and 2 learners finished" % (
+        killed_at, left[0]["step"]))
+    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def test_realtime_pause(h):
+    """realtime: a paused (SIGSTOP) learner does not slow the actor; after SIGCONT it reports the gap."""
+    rate, steps = 50000, 250000
+    paused = learner(h, "goal0")
+    other = learner(h, "goal1")
+    a = actor(h, "--behavior", "switching", "--flow", "realtime", "--steps", steps, "--rate", rate,
+              "--wait-learners", 2, "--seed", 6)
+    wait_for_step(a, 50000, 60)
+    paused.signal(signal.SIGSTOP)
+    stopped_at = time.monotonic()
+    wait_for_step(a, 150000, 60)  # the actor goes on while the learner is stopped
+    paused_for = time.monotonic() - stopped_at
+    paused.signal(signal.SIGCONT)
+    wait_for_log(paused, r"sequence gaps \((\d+) steps missed\)", 30, "the gap report after SIGCONT")
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    expect_exit(paused, 0, EXIT_TIMEOUT)
+    expect_exit(other, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    nominal = steps / rate
+    check(summary["seconds"] < 1.25 * nominal + 0.5, "actor took %.2f s for a paced %.1f s run" % (summary["seconds"],
+                                                                                                  nominal))
+    check(summary["max_write_seconds"] < 0.25, "a write blocked for %.3f s" % summary["max_write_seconds"])
+    final = load_json(os.path.join(h.out("goal0"), "final_params.json"))
+    c = final["counters"]
+    check(c["gaps"] >= 1 and c["steps_missed"] > 0 and c["trace_resets"] >= c["gaps"],
+          "paused learner counted no gap: %s" % c)
+    check(c["transitions_seen"] + c["steps_missed"] <= steps, "counters exceed the stream: %s" % c)
+    print("paused %.1f s; actor %.2f s for %.1f s nominal, longest write %.4f s; learner: %d gaps, %d steps missed" % (
+        paused_for, summary["seconds"], nominal, summary["max_write_seconds"], c["gaps"], c["steps_missed"]))
+
+
+def test_bad_arguments(h):
+    """Bad values exit 2 naming the value; an unknown task exits 2; no actor exits 3."""
+    cases = [
+        ("chorus-actor", ["--batch", "0"], "--batch 0"),
+        ("chorus-actor", ["--flow", "sometimes"], "sometimes"),
+        ("chorus-actor", ["--behavior", "zigzag"], "zigzag"),
+        ("chorus-actor", ["--domain", "999"], "999"),
+        ("chorus-actor", ["--env", "pinball"], "pinball"),
+        ("chorus-actor", ["--rate", "-5"], "-5"),
+        ("chorus-actor", ["--no-such-flag"], "no-such-flag"),
+        ("chorus-learner", ["--task", "goal0", "--mode", "sideways"], "sideways"),
+        ("chorus-learner", ["--task", "goal0", "--gamma", "1.5"], "gamma"),
+        ("chorus-learner", ["--task", "goal0", "--eval-every", "0"], "--eval-every 0"),
+        ("chorus-learner", ["--task", "goal0", "--profiles", "/nonexistent.xml"], "/nonexistent.xml"),
+        ("chorus-learner", [], "--task"),
+        ("chorus-launch", ["/nonexistent.yaml"], "/nonexistent.yaml"),
+    ]
+    for i, (exe, args, needle) in enumerate(cases):
+        p = h.start("bad%d" % i, exe, *args, dds=False)
+        expect_exit(p, 2, 20)
+        check(needle in p.text(), "%s %s: message does not name %r:\n%s" % (exe, " ".join(args), needle, p.text()))
+    # An unknown task of a live actor: exit 2, listing the actor's tasks.
+    a = actor(h, "--steps", 0, "--rate", 1000)
+    wrong = learner(h, "goal9", "--wait-timeout", 30)
+    expect_exit(wrong, 2, 40)
+    check("goal0, goal1, goal2, goal3" in wrong.text(), "unknown-task message lists no tasks:\n" + wrong.text())
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    # No actor at all (another domain): exit 3 after the wait timeout.
+    lonely = h.start("lonely", "chorus-learner", "--task", "goal0", "--wait-timeout", 1.5, "--domain", h.domain + 1,
+                     dds=False)
+    expect_exit(lonely, 3, 30)
+    check("no actor" in lonely.text(), "no-actor message missing:\n" + lonely.text())
+    print("%d bad argument cases exit 2; unknown task exits 2; no actor exits 3" % len(cases))
+
+
+def test_launch(h):
+    """chorus-launch starts actor + 4 learners, interleaves logs, and all exit 0 with outputs."""
+    report = os.path.join(h.work, "report.json")
+    launch = h.start("launch", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-4tasks.yaml"),
+                     "--domain", h.domain, "--out", h.out("maze"), "--set", "steps=60000", "--report", report,
+                     "--progress", 0.5, dds=False)
+    expect_exit(launch, 0, EXIT_TIMEOUT)
+    text = launch.text()
+    for name in ["actor", "goal0", "goal1", "goal2", "goal3"]:
+        check("[%-6s]" % name in text, "no prefixed log lines of " + name)
+    check("---- progress" in text, "no progress table")
+    entries = load_json(report)
+    check(len(entries) == 5 and all(e["exit_code"] == 0 for e in entries), "exit report: %s" % entries)
+    for t in ["goal0", "goal1", "goal2", "goal3"]:
+        final = load_json(os.path.join(h.out("maze"), t, "final_params.json"))
+        check(final["steps"] == 60000, "%s: %s steps" % (t, final["steps"]))
+
+
+def test_launch_interrupt(h):
+    """SIGINT to chorus-launch reaches every process; each stops cleanly and writes its outputs."""
+    report = os.path.join(h.work, "report.json")
+    launch = h.start("launch", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-4tasks.yaml"),
+                     "--domain", h.domain, "--out", h.out("maze"), "--set", "steps=0", "--set", "rate=20000",
+                     "--report", report, dds=False)
+    wait_for_log(launch, r"\[actor *\] .*actor: step [1-9]\d{4,} ", 60, "the actor stepping")
+    launch.signal(signal.SIGINT)
+    expect_exit(launch, 0, 40)
+    entries = load_json(report)
+    check(len(entries) == 5 and all(e["exit_code"] == 0 and e["signal"] == 0 for e in entries), "exit report: %s" % entries)
+    actor_summary = load_json(os.path.join(h.out("maze"), "actor", "actor.json"))
+    for t in ["goal0", "goal1", "goal2", "goal3"]:
+        final = load_json(os.path.join(h.out("maze"), t, "final_params.json"))
+        check(final["steps"] > 0 and len(final["theta"]) == 96, "%s: no final parameters" % t)
+    print("stopped at step %d; 5 processes exited 0 and wrote their outputs" % actor_summary["steps"])
+
+
+TESTS = {
+    "learn": test_learn,
+    "equivalence": test_equivalence,
+    "join_at_runtime": test_join_at_runtime,
+    "learner_killed": test_learner_killed,
+    "realtime_pause": test_realtime_pause,
+    "bad_arguments": test_bad_arguments,
+    "launch": test_launch,
+    "launch_interrupt": test_launch_interrupt,
+}
+
+if __name__ == "__main__":
+    sys.exit(main(TESTS))

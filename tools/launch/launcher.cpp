@@ -1,0 +1,384 @@
+#include "launcher.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <regex>
+#include <set>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "chorus/dds/bus.hpp"
+#include "chorus/environment.hpp"
+
+namespace chorus {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string self_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : exe.parent_path().string();
+}
+
+/// Replaces every ${name} of `text` from `vars`; throws InputError for an unknown name.
+std::string substitute(const std::string& text, const std::map<std::string, std::string>& vars,
+                       const std::string& where) {
+  static const std::regex pattern(R"(\$\{([A-Za-z_][A-Za-z0-9_]*)\})");
+  std::string out;
+  auto begin = std::sregex_iterator(text.begin(), text.end(), pattern);
+  std::size_t last = 0;
+  for (auto it = begin; it != std::sregex_iterator(); ++it) {
+    const std::string name = (*it)[1];
+    const auto found = vars.find(name);
+    if (found == vars.end()) throw InputError(where + ": unknown variable ${" + name + "}");
+    out += text.substr(last, static_cast<std::size_t>(it->position()) - last) + found->second;
+    last = static_cast<std::size_t>(it->position() + it->length());
+  }
+  return out + text.substr(last);
+}
+
+std::string resolve_command(const std::string& command) {
+  if (command.find('/') != std::string::npos) return command;
+  const std::string beside = self_dir() + "/" + command;
+  if (::access(beside.c_str(), X_OK) == 0) return beside;
+  return command;  // execvp searches PATH
+}
+
+/// Output lines of every child go through here, prefixed, never interleaved mid-line.
+class Console {
+ public:
+  explicit Console(std::size_t width) : width_(width) {}
+  void line(const std::string& who, const std::string& text) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::fprintf(stdout, "[%-*s] %s\n", static_cast<int>(width_), who.c_str(), text.c_str());
+    std::fflush(stdout);
+  }
+  void block(const std::string& text) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::fputs(text.c_str(), stdout);
+    std::fflush(stdout);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::size_t width_;
+};
+
+struct Child {
+  const LaunchProcess* spec = nullptr;
+  pid_t pid = -1;
+  int fds[2] = {-1, -1};  // stdout, stderr read ends
+  std::string partial[2];
+  int respawns = 0;
+  bool running = false;
+  bool respawn_pending = false;
+  Clock::time_point respawn_at;
+  int exit_code = -1;
+  int term_signal = 0;
+};
+
+void spawn(Child& child, Console& console) {
+  int out_pipe[2], err_pipe[2];
+  if (::pipe2(out_pipe, O_CLOEXEC) != 0 || ::pipe2(err_pipe, O_CLOEXEC) != 0)
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  const std::string path = resolve_command(child.spec->command);
+  std::vector<std::string> argv_strings{path};
+  argv_strings.insert(argv_strings.end(), child.spec->args.begin(), child.spec->args.end());
+  std::vector<char*> argv;
+  for (std::string& s : argv_strings) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::setpgid(0, 0);  // signals reach children only through the launcher
+    ::dup2(out_pipe[1], STDOUT_FILENO);
+    ::dup2(err_pipe[1], STDERR_FILENO);
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
+    ::execvp(argv[0], argv.data());
+    std::fprintf(stderr, "cannot start %s: %s\n", argv[0], std::strerror(errno));
+    ::_exit(127);
+  }
+  ::close(out_pipe[1]);
+  ::close(err_pipe[1]);
+  child.pid = pid;
+  child.fds[0] = out_pipe[0];
+  child.fds[1] = err_pipe[0];
+  child.running = true;
+  child.exit_code = -1;
+  child.term_signal = 0;
+  std::string command_line;
+  for (const std::string& s : argv_strings) command_line += (command_line.empty() ? "" : " ") + s;
+  console.line(child.spec->name, "started pid " + std::to_string(pid) + ": " + command_line);
+}
+
+/// Reads what is available on child.fds[k]; prints complete lines; closes at EOF.
+void drain(Child& child, int k, Console& console) {
+  char buffer[8192];
+  const ssize_t n = ::read(child.fds[k], buffer, sizeof buffer);
+  if (n <= 0) {
+    if (n < 0 && (errno == EINTR || errno == EAGAIN)) return;
+    if (!child.partial[k].empty()) console.line(child.spec->name, child.partial[k]);
+    child.partial[k].clear();
+    ::close(child.fds[k]);
+    child.fds[k] = -1;
+    return;
+  }
+  std::string& pending = child.partial[k];
+  pending.append(buffer, static_cast<std::size_t>(n));
+  std::size_t start = 0;
+  for (std::size_t nl; (nl = pending.find('\n', start)) != std::string::npos; start = nl + 1)
+    console.line(child.spec->name, pending.substr(start, nl - start));
+  pending.erase(0, start);
+}
+
+std::string format_double(double v, const char* fmt) {
+  if (!std::isfinite(v)) return "-";
+  char text[64];
+  std::snprintf(text, sizeof text, fmt, v);
+  return text;
+}
+
+/// Prints a table of the actors' and learners' status topics every `period` seconds.
+void progress_loop(const std::map<std::string, std::string>& vars, double period, const std::atomic<bool>& done,
+                   Console& console) {
+  dds::ParticipantConfig config;
+  config.domain = std::stoi(vars.at("domain"));
+  config.profiles_file = vars.at("profiles");
+  config.name = "chorus-launch";
+  dds::Participant participant(config);
+  auto learner_reader = participant.learner_status_reader(nullptr);
+  auto actor_reader = participant.actor_status_reader(nullptr);
+  std::map<std::string, dds::LearnerStatusMsg> learners;
+  std::map<std::uint64_t, dds::ActorStatusMsg> actors;
+  auto next = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
+  while (!done.load()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    dds::LearnerStatusMsg l;
+    dds::ActorStatusMsg a;
+    dds::SampleMeta meta;
+    while (learner_reader->take(l, &meta))
+      if (meta.valid_data) learners[l.task] = l;
+    while (actor_reader->take(a, &meta))
+      if (meta.valid_data) actors[a.actor_id] = a;
+    if (Clock::now() < next) continue;
+    next += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
+    std::string table = "---- progress\n";
+    for (const auto& [id, s] : actors) {
+      char line[256];
+      std::snprintf(line, sizeof line, "  actor %016llx  step %llu  %s steps/s  behavior %s  tasks %zu  learners %u%s\n",
+                    static_cast<unsigned long long>(id), static_cast<unsigned long long>(s.steps),
+                    format_double(s.steps_per_second, "%.0f").c_str(),
+                    s.current_policy < 0 ? "initial" : std::to_string(s.current_policy).c_str(), s.known_tasks.size(),
+                    s.matched_learners, s.finished ? "  (finished)" : "");
+      table += line;
+    }
+    if (!learners.empty()) {
+      char head[256];
+      std::snprintf(head, sizeof head, "  %-10s %10s %10s %16s %9s %9s %8s %7s %6s %9s %6s\n", "task", "step", "steps/s",
+                    learners.begin()->second.metric.c_str(), "rho_mean", "rho_max", "ess", "resets", "gaps", "missed",
+                    "ver");
+      table += head;
+    }
+    for (const auto& [task, s] : learners) {
+      char line[256];
+      std::snprintf(line, sizeof line, "  %-10s %10llu %10s %16s %9s %9s %8s %7llu %6llu %9llu %6u%s\n", task.c_str(),
+                    static_cast<unsigned long long>(s.next_seq), format_double(s.steps_per_second, "%.0f").c_str(),
+                    format_double(s.metric_value, "%.4g").c_str(), format_double(s.mean_rho, "%.3g").c_str(),
+                    format_double(s.max_rho, "%.3g").c_str(), format_double(s.effective_sample_size, "%.0f").c_str(),
+                    static_cast<unsigned long long>(s.trace_resets), static_cast<unsigned long long>(s.gaps),
+                    static_cast<unsigned long long>(s.steps_missed), s.params_version, s.finished ? " done" : "");
+      table += line;
+    }
+    console.block(table);
+  }
+}
+
+}  // namespace
+
+LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string, std::string>& overrides) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path + ": cannot read the launch file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  LaunchFile file;
+  try {
+    file.name = root["name"] ? root["name"].as<std::string>() : std::filesystem::path(path).stem().string();
+    file.vars["bin"] = self_dir();
+    file.vars["source"] = CHORUS_SOURCE_DIR;
+    file.vars["name"] = file.name;
+    file.vars["domain"] = "0";
+    file.vars["profiles"] = dds::default_profiles_file();
+    file.vars["out"] = "out/" + file.name;
+    if (root["vars"])
+      for (const auto& item : root["vars"]) file.vars[item.first.as<std::string>()] = item.second.as<std::string>();
+    for (const auto& [k, v] : overrides) file.vars[k] = v;
+    // Variables may refer to each other (e.g. out: ${source}/out): resolve in a few passes.
+    for (int pass = 0; pass < 4; ++pass)
+      for (auto& [k, v] : file.vars) v = substitute(v, file.vars, path + ": vars." + k);
+    if (root["stop_timeout"]) file.stop_timeout = root["stop_timeout"].as<double>();
+    if (!(file.stop_timeout > 0.0)) throw InputError(path + ": stop_timeout must be > 0 seconds");
+    if (!root["processes"] || !root["processes"].IsSequence() || root["processes"].size() == 0)
+      throw InputError(path + ": 'processes' must be a non-empty list");
+    std::set<std::string> names;
+    for (const auto& node : root["processes"]) {
+      LaunchProcess p;
+      if (!node["name"] || !node["command"]) throw InputError(path + ": every process needs 'name' and 'command'");
+      p.name = node["name"].as<std::string>();
+      if (!names.insert(p.name).second) throw InputError(path + ": process name '" + p.name + "' used twice");
+      const std::string where = path + ": process " + p.name;
+      p.command = substitute(node["command"].as<std::string>(), file.vars, where);
+      if (node["args"])
+        for (const auto& arg : node["args"]) p.args.push_back(substitute(arg.as<std::string>(), file.vars, where));
+      if (node["respawn"]) p.respawn = node["respawn"].as<bool>();
+      if (node["max_respawns"]) p.max_respawns = node["max_respawns"].as<int>();
+      if (node["respawn_delay"]) p.respawn_delay = node["respawn_delay"].as<double>();
+      if (p.max_respawns < 0) throw InputError(where + ": max_respawns must be >= 0");
+      if (!(p.respawn_delay >= 0.0)) throw InputError(where + ": respawn_delay must be >= 0 seconds");
+      file.processes.push_back(std::move(p));
+    }
+  } catch (const YAML::Exception& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  return file;
+}
+
+Launcher::Launcher(LaunchFile file, LaunchOptions options) : file_(std::move(file)), options_(std::move(options)) {}
+
+int Launcher::Run() {
+  std::size_t width = 0;
+  for (const LaunchProcess& p : file_.processes) width = std::max(width, p.name.size());
+  Console console(std::max<std::size_t>(width, 6));
+  std::vector<Child> children(file_.processes.size());
+  for (std::size_t i = 0; i < children.size(); ++i) children[i].spec = &file_.processes[i];
+
+  std::atomic<bool> progress_done{false};
+  std::thread progress;
+  if (options_.progress_period > 0)
+    progress = std::thread([&] {
+      try {
+        progress_loop(file_.vars, options_.progress_period, progress_done, console);
+      } catch (const std::exception& e) {
+        console.line("launch", std::string("progress table off: ") + e.what());
+      }
+    });
+
+  console.line("launch", file_.name + ": starting " + std::to_string(children.size()) + " processes (domain " +
+                             file_.vars["domain"] + ", out " + file_.vars["out"] + ")");
+  for (Child& child : children) spawn(child, console);
+
+  bool stopping = false;
+  Clock::time_point kill_at;
+  bool killed = false;
+  for (;;) {
+    if (stop_.load() && !stopping) {
+      stopping = true;
+      kill_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(file_.stop_timeout));
+      console.line("launch", "stopping: SIGINT to every process");
+      for (Child& child : children) {
+        child.respawn_pending = false;
+        if (child.running) ::kill(child.pid, SIGINT);
+      }
+    }
+    if (stopping && !killed && Clock::now() >= kill_at) {
+      killed = true;
+      for (Child& child : children)
+        if (child.running) {
+          console.line("launch", child.spec->name + " did not stop within " + format_double(file_.stop_timeout, "%.0f") +
+                                     " s: SIGKILL");
+          ::kill(child.pid, SIGKILL);
+        }
+    }
+    std::vector<pollfd> fds;
+    std::vector<std::pair<std::size_t, int>> owners;
+    for (std::size_t i = 0; i < children.size(); ++i)
+      for (int k = 0; k < 2; ++k)
+        if (children[i].fds[k] >= 0) {
+          fds.push_back({children[i].fds[k], POLLIN, 0});
+          owners.emplace_back(i, k);
+        }
+    if (!fds.empty()) {
+      const int ready = ::poll(fds.data(), fds.size(), 100);
+      if (ready > 0)
+        for (std::size_t j = 0; j < fds.size(); ++j)
+          if (fds[j].revents & (POLLIN | POLLHUP | POLLERR)) drain(children[owners[j].first], owners[j].second, console);
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    int status = 0;
+    for (pid_t pid; (pid = ::waitpid(-1, &status, WNOHANG)) > 0;) {
+      for (Child& child : children) {
+        if (child.pid != pid || !child.running) continue;
+        child.running = false;
+        if (WIFEXITED(status)) {
+          child.exit_code = WEXITSTATUS(status);
+          console.line("launch", child.spec->name + " exited with code " + std::to_string(child.exit_code));
+        } else if (WIFSIGNALED(status)) {
+          child.term_signal = WTERMSIG(status);
+          console.line("launch", child.spec->name + " killed by signal " + std::to_string(child.term_signal) + " (" +
+                                     strsignal(child.term_signal) + ")");
+        }
+        const bool crashed = child.term_signal != 0 || child.exit_code != 0;
+        if (crashed && !stopping && child.spec->respawn && child.respawns < child.spec->max_respawns) {
+          child.respawn_pending = true;
+          child.respawn_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(child.spec->respawn_delay));
+        }
+      }
+    }
+    for (Child& child : children)
+      if (child.respawn_pending && !stopping && Clock::now() >= child.respawn_at && child.fds[0] < 0 &&
+          child.fds[1] < 0) {
+        child.respawn_pending = false;
+        ++child.respawns;
+        console.line("launch", "respawning " + child.spec->name + " (" + std::to_string(child.respawns) + " of " +
+                                   std::to_string(child.spec->max_respawns) + ")");
+        spawn(child, console);
+      }
+    bool active = false;
+    for (const Child& child : children)
+      active = active || child.running || child.respawn_pending || child.fds[0] >= 0 || child.fds[1] >= 0;
+    if (!active) break;
+  }
+  progress_done.store(true);
+  if (progress.joinable()) progress.join();
+
+  int code = 0;
+  nlohmann::json report = nlohmann::json::array();
+  std::string summary = "---- exit report (" + file_.name + ")\n";
+  for (const Child& child : children) {
+    const bool ok = child.term_signal == 0 && child.exit_code == 0;
+    if (!ok) code = 1;
+    char line[256];
+    std::snprintf(line, sizeof line, "  %-12s %s%s\n", child.spec->name.c_str(),
+                  child.term_signal ? ("signal " + std::to_string(child.term_signal)).c_str()
+                                    : ("exit " + std::to_string(child.exit_code)).c_str(),
+                  child.respawns ? (", respawned " + std::to_string(child.respawns) + "x").c_str() : "");
+    summary += line;
+    report.push_back({{"name", child.spec->name}, {"exit_code", child.exit_code}, {"signal", child.term_signal},
+                      {"respawns", child.respawns}});
+  }
+  console.block(summary);
+  if (!options_.report.empty()) std::ofstream(options_.report) << report.dump(2) << '\n';
+  return code;
+}
+
+}  // namespace chorus

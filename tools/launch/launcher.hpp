@@ -1,0 +1,55 @@
+#pragma once
+#include <atomic>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace chorus {
+
+/// One process of a launch file.
+struct LaunchProcess {
+  std::string name;               ///< log prefix, unique
+  std::string command;            ///< executable: a name next to chorus-launch, on PATH, or a path
+  std::vector<std::string> args;  ///< after ${var} substitution
+  bool respawn = false;           ///< restart after a crash (non-zero exit or signal)
+  int max_respawns = 3;           ///< respawns at most
+  double respawn_delay = 1.0;     ///< seconds before a respawn
+};
+
+/// A parsed launch file (YAML; see deploy/launch/*.yaml and docs/distributed.md).
+struct LaunchFile {
+  std::string name;
+  std::map<std::string, std::string> vars;  ///< ${name} values: file `vars:`, then --set, then built-ins
+  std::vector<LaunchProcess> processes;
+  double stop_timeout = 15.0;               ///< seconds between the forwarded signal and SIGKILL
+
+  /// Reads `path`, applies `overrides` (--set NAME=VALUE) and substitutes ${var} in the
+  /// commands and arguments; throws InputError naming the file and the problem.
+  static LaunchFile load(const std::string& path, const std::map<std::string, std::string>& overrides);
+};
+
+/// Options of chorus-launch beside the file.
+struct LaunchOptions {
+  double progress_period = 0.0;  ///< > 0: print a progress table from the status topics this often
+  std::string report;            ///< if set: write the exit report JSON here
+};
+
+/// Starts the processes of a launch file, prefixes and interleaves their output, forwards
+/// SIGINT/SIGTERM (then SIGKILL after stop_timeout), respawns crashed processes when asked,
+/// and reports each exit code.
+class Launcher {
+ public:
+  /// Keeps copies of the file and options.
+  Launcher(LaunchFile file, LaunchOptions options);
+  /// Runs until every process has exited; returns 0 when all exited 0, 1 otherwise.
+  int Run();
+  /// Requests a stop: the signal is forwarded to every child (async-signal-safe).
+  void Stop() { stop_.store(true); }
+
+ private:
+  LaunchFile file_;
+  LaunchOptions options_;
+  std::atomic<bool> stop_{false};
+};
+
+}  // namespace chorus

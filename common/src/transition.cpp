@@ -14,6 +14,19 @@ bool is_index_below(double value, std::size_t limit) {
 }
 }  // namespace
 
+void append_steps(TransitionBatch& target, const TransitionBatch& source, std::size_t begin, std::size_t end) {
+  auto append = [&](auto& to, const auto& from, std::size_t width) {
+    to.insert(to.end(), from.begin() + static_cast<std::ptrdiff_t>(begin * width),
+              from.begin() + static_cast<std::ptrdiff_t>(end * width));
+  };
+  append(target.observations, source.observations, source.observation_dim);
+  append(target.actions, source.actions, source.action_dim);
+  append(target.behavior_prob, source.behavior_prob, 1);
+  append(target.behavior_policy, source.behavior_policy, 1);
+  append(target.param_version, source.param_version, 1);
+  append(target.rewards, source.rewards, source.num_rewards);
+}
+
 BatchProblem validate_batch(const TransitionBatch& batch, const EnvShape& shape) {
   if (batch.observation_dim != shape.observation_dim || batch.action_dim != shape.action_dim ||
       batch.num_rewards != shape.reward_names.size())

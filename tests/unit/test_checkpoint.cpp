@@ -31,14 +31,7 @@ TransitionBatch maze_stream(std::size_t steps, std::uint64_t seed) {
 TransitionBatch slice(const TransitionBatch& all, std::size_t begin, std::size_t end) {
   TransitionBatch out = all;
   out.clear(all.first_seq + begin);
-  for (std::size_t i = begin; i < end; ++i) {
-    out.observations.insert(out.observations.end(), all.observation(i), all.observation(i) + all.observation_dim);
-    out.actions.insert(out.actions.end(), all.action(i), all.action(i) + all.action_dim);
-    out.behavior_prob.push_back(all.behavior_prob[i]);
-    out.behavior_policy.push_back(all.behavior_policy[i]);
-    out.param_version.push_back(all.param_version[i]);
-    out.rewards.insert(out.rewards.end(), all.reward(i), all.reward(i) + all.num_rewards);
-  }
+  append_steps(out, all, begin, end);
   return out;
 }
 

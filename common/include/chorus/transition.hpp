@@ -56,6 +56,10 @@ struct TransitionBatch {
   const double* reward(std::size_t i) const { return rewards.data() + i * num_rewards; }
 };
 
+/// Appends steps [begin, end) of `source` to `target` (same dims; `target`'s sequence numbers
+/// simply continue).
+void append_steps(TransitionBatch& target, const TransitionBatch& source, std::size_t begin, std::size_t end);
+
 /// Why a batch was refused by TransitionBatch validation (kOk when it is well formed).
 enum class BatchProblem {
   kOk,

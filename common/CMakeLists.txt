@@ -18,7 +18,7 @@ set(CHORUS_CRAWLER_SOURCES
 
 add_library(chorus_core STATIC ${CHORUS_CORE_SOURCES})
 target_include_directories(chorus_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(chorus_core PUBLIC Eigen3::Eigen PRIVATE chorus_warnings nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(chorus_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE chorus_warnings yaml-cpp)
 target_compile_definitions(chorus_core PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(chorus_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # `#pragma omp simd` in the learner's hot loop (vector reductions; no OpenMP runtime).

@@ -12,34 +12,12 @@
 #include <stdexcept>
 
 #include "chorus/environment.hpp"
+#include "chorus/json_io.hpp"
 
 namespace chorus {
 namespace {
 
 constexpr const char* kMagic = "chorus-learner-checkpoint 1";
-
-nlohmann::json counters_json(const LearnerCounters& c) {
-  return {{"transitions_seen", c.transitions_seen}, {"steps_trained", c.steps_trained},
-          {"steps_skipped_other", c.steps_skipped_other}, {"trace_resets", c.trace_resets},
-          {"gaps", c.gaps}, {"steps_missed", c.steps_missed}, {"duplicates", c.duplicates},
-          {"epoch_changes", c.epoch_changes}, {"bad_batches", c.bad_batches},
-          {"nonfinite_updates", c.nonfinite_updates}};
-}
-
-LearnerCounters counters_from(const nlohmann::json& j) {
-  LearnerCounters c;
-  c.transitions_seen = j.at("transitions_seen");
-  c.steps_trained = j.at("steps_trained");
-  c.steps_skipped_other = j.at("steps_skipped_other");
-  c.trace_resets = j.at("trace_resets");
-  c.gaps = j.at("gaps");
-  c.steps_missed = j.at("steps_missed");
-  c.duplicates = j.at("duplicates");
-  c.epoch_changes = j.at("epoch_changes");
-  c.bad_batches = j.at("bad_batches");
-  c.nonfinite_updates = j.at("nonfinite_updates");
-  return c;
-}
 
 void write_all_and_sync(const std::string& path, const std::string& bytes) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -67,6 +45,27 @@ void sync_directory(const std::filesystem::path& dir) {
 
 }  // namespace
 
+void to_json(nlohmann::json& j, const LearnerCounters& c) {
+  j = {{"transitions_seen", c.transitions_seen}, {"steps_trained", c.steps_trained},
+       {"steps_skipped_other", c.steps_skipped_other}, {"trace_resets", c.trace_resets},
+       {"gaps", c.gaps}, {"steps_missed", c.steps_missed}, {"duplicates", c.duplicates},
+       {"epoch_changes", c.epoch_changes}, {"bad_batches", c.bad_batches},
+       {"nonfinite_updates", c.nonfinite_updates}};
+}
+
+void from_json(const nlohmann::json& j, LearnerCounters& c) {
+  j.at("transitions_seen").get_to(c.transitions_seen);
+  j.at("steps_trained").get_to(c.steps_trained);
+  j.at("steps_skipped_other").get_to(c.steps_skipped_other);
+  j.at("trace_resets").get_to(c.trace_resets);
+  j.at("gaps").get_to(c.gaps);
+  j.at("steps_missed").get_to(c.steps_missed);
+  j.at("duplicates").get_to(c.duplicates);
+  j.at("epoch_changes").get_to(c.epoch_changes);
+  j.at("bad_batches").get_to(c.bad_batches);
+  j.at("nonfinite_updates").get_to(c.nonfinite_updates);
+}
+
 std::uint64_t fnv1a64(const std::string& bytes) {
   std::uint64_t hash = 0xcbf29ce484222325ULL;
   for (unsigned char c : bytes) {
@@ -92,7 +91,7 @@ void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoin
       {"actor_id", s.actor_id},
       {"epoch", s.epoch},
       {"next_seq", s.next_seq},
-      {"counters", counters_json(s.counters)},
+      {"counters", s.counters},
   };
   const std::string body = body_json.dump();
   char header[96];
@@ -142,7 +141,7 @@ LearnerCheckpoint load_checkpoint(const std::string& path) {
     s.actor_id = j.at("actor_id");
     s.epoch = j.at("epoch");
     s.next_seq = j.at("next_seq");
-    s.counters = counters_from(j.at("counters"));
+    s.counters = j.at("counters").get<LearnerCounters>();
     return out;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": checkpoint body is not valid (" + std::string(e.what()) + ")");

@@ -262,6 +262,16 @@ TEST_CASE("Learner: L and the trace follow the explicit sums of Eq. 8-10 with th
 
 namespace {
 
+/// Softmax of row s of a dense θ, written here.
+std::vector<double> row_softmax(const std::vector<double>& theta, std::size_t s, std::size_t A) {
+  std::vector<double> p(A);
+  double mx = theta[s * A], z = 0.0;
+  for (std::size_t k = 1; k < A; ++k) mx = std::max(mx, theta[s * A + k]);
+  for (std::size_t k = 0; k < A; ++k) z += (p[k] = std::exp(theta[s * A + k] - mx));
+  for (double& x : p) x /= z;
+  return p;
+}
+
 /// Figure 1 with ρ = 1 written out on its own, dense, with its own softmax.
 struct OnPolicyReference {
   std::size_t S, A;
@@ -271,11 +281,7 @@ struct OnPolicyReference {
   OnPolicyReference(std::size_t s, std::size_t a, double g, double al)
       : S(s), A(a), gamma(g), alpha(al), theta(s * a, 0.0), trace(s * a, 0.0), dbar(s * a, 0.0) {}
   void step(std::size_t s, std::size_t a, double r) {
-    std::vector<double> p(A);
-    double mx = theta[s * A], z = 0.0;
-    for (std::size_t k = 1; k < A; ++k) mx = std::max(mx, theta[s * A + k]);
-    for (std::size_t k = 0; k < A; ++k) z += (p[k] = std::exp(theta[s * A + k] - mx));
-    for (double& x : p) x /= z;
+    const auto p = row_softmax(theta, s, A);
     L = 1.0 + gamma * L;
     for (double& x : trace) x *= gamma;
     for (std::size_t k = 0; k < A; ++k) trace[s * A + k] += L * ((k == a ? 1.0 : 0.0) - p[k]);
@@ -288,6 +294,41 @@ struct OnPolicyReference {
       for (std::size_t i = 0; i < theta.size(); ++i) theta[i] += alpha * dbar[i] / norm;
   }
 };
+
+/// Figure 1 off-policy with every variant of LearnerOptions, dense and literal.
+struct FigureOneReference {
+  std::size_t A;
+  LearnerOptions opt;
+  std::vector<double> theta, trace, dbar;
+  double L = 0.0, b;
+  FigureOneReference(std::size_t s, std::size_t a, LearnerOptions o)
+      : A(a), opt(o), theta(s * a, 0.0), trace(s * a, 0.0), dbar(s * a, 0.0), b(o.baseline_value) {}
+  void step(std::size_t s, std::size_t a, double pb, double r) {
+    const double g = opt.gamma;
+    const auto p = row_softmax(theta, s, A);
+    double rho = p[a] / pb;
+    if (opt.truncate > 0) rho = std::min(rho, opt.truncate);
+    L = (1.0 + g * L) * rho;
+    for (double& x : trace) x *= g * rho;
+    for (std::size_t k = 0; k < A; ++k) trace[s * A + k] += L * ((k == a ? 1.0 : 0.0) - p[k]);
+    double norm = 0.0;
+    for (std::size_t i = 0; i < trace.size(); ++i) {
+      dbar[i] = (r - b) * trace[i] + g * dbar[i];
+      norm += std::abs(dbar[i]);
+    }
+    if (opt.step == StepRule::kPlain)
+      for (std::size_t i = 0; i < theta.size(); ++i) theta[i] += opt.alpha * dbar[i];
+    else if (norm > 0)
+      for (std::size_t i = 0; i < theta.size(); ++i) theta[i] += opt.alpha * dbar[i] / norm;
+    if (opt.baseline == BaselineKind::kAverage) b += opt.baseline_rate * (r - b);
+  }
+};
+
+double max_abs_diff(const std::vector<double>& x, const std::vector<double>& y) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::abs(x[i] - y[i]));
+  return worst;
+}
 
 }  // namespace
 
@@ -319,12 +360,63 @@ TEST_CASE("Learner: with pi' = pi it is the plain on-policy stochastic gradient 
     }
     REQUIRE(goals > 20);  // the run actually learned something
     REQUIRE(l1(ref.theta) > 1.0);
-    double worst = 0.0;
-    for (std::size_t i = 0; i < ref.theta.size(); ++i)
-      worst = std::max(worst, std::abs(learner.theta()[i] - ref.theta[i]));
-    CHECK(worst < 1e-9);
+    CHECK(max_abs_diff(learner.theta(), ref.theta) < 1e-9);
     CHECK(learner.counters().steps_trained == static_cast<std::uint64_t>(N));
     CHECK(learner.counters().steps_skipped_other == 0);
+  }
+}
+
+TEST_CASE("Learner: every variant follows a literal dense Figure 1 over a long off-policy stream", "[learner]") {
+  // The behavior policy is fixed (not the learner's), so θ is read only at the checkpoints:
+  // whatever the learner defers between steps must still add up to Figure 1.
+  const MazeLayout layout = MazeLayout::load(kMazePath);
+  TabularSoftmaxPolicy policy(layout.num_states(), 4);
+  const auto theta_b = random_theta(policy.num_params(), 606, 1.0);
+  const std::size_t task = 2;
+  struct Variant {
+    const char* what;
+    LearnerOptions opt;
+  };
+  std::vector<Variant> variants;
+  variants.push_back({"paper defaults", options(0.9, 0.01)});
+  variants.push_back({"gamma 0.95, b = 1", options(0.95, 0.02)});
+  variants.back().opt.baseline_value = 1.0;
+  variants.push_back({"plain step", options(0.9, 1e-4)});
+  variants.back().opt.step = StepRule::kPlain;
+  variants.push_back({"truncate 1, average baseline", options(0.9, 0.01)});
+  variants.back().opt.truncate = 1.0;
+  variants.back().opt.baseline = BaselineKind::kAverage;
+  variants.back().opt.baseline_rate = 0.01;
+  for (const Variant& v : variants) {
+    INFO(v.what);
+    Learner learner(policy, task, layout.num_tasks, v.opt);
+    FigureOneReference ref(layout.num_states(), 4, v.opt);
+    MazeEnvironment env(layout, 607);
+    Rng rng(608);
+    std::vector<double> rewards(layout.num_tasks);
+    int goals = 0;
+    for (int t = 1; t <= 30000; ++t) {
+      const double obs = env.observation()[0];
+      const auto s = static_cast<std::size_t>(obs);
+      const auto pb = row_softmax(theta_b, s, 4);
+      const std::size_t a = draw(pb.data(), 4, rng);
+      const double act = static_cast<double>(a);
+      env.step(&act, rewards.data());
+      goals += rewards[task] > 0;
+      learner.step(&obs, &act, pb[a], rewards.data(), kInitialPolicy);
+      ref.step(s, a, pb[a], rewards[task]);
+      if (t % 5000 == 0) {
+        INFO("step " << t);
+        double scale = 1.0;
+        for (double x : ref.theta) scale = std::max(scale, std::abs(x));
+        CHECK(max_abs_diff(learner.theta(), ref.theta) < 1e-9 * scale);
+        CHECK(max_abs_diff(learner.trace(), ref.trace) < 1e-9 * (1.0 + l1(ref.trace)));
+        CHECK(learner.likelihood_ratio() == Approx(ref.L).epsilon(1e-9));
+        CHECK(learner.baseline() == Approx(ref.b).epsilon(1e-9));
+      }
+    }
+    REQUIRE(goals > 20);
+    REQUIRE(l1(ref.theta) > 1.0);
   }
 }
 

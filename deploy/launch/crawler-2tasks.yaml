@@ -9,7 +9,9 @@ vars:
   flow: lossless
   behavior: switching
   rate: "0"
+  max_lag: "1000"   # lossless: behavior parameters at most this many steps old (0 = off)
   eval_every: "5000"
+  publish_every: "100"
   eval_steps: "2000"
   log_level: info
 stop_timeout: 15
@@ -17,13 +19,13 @@ processes:
   - name: forward
     command: chorus-learner
     args: [--task, forward, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --eval-steps, "${eval_steps}", --out, "${out}/forward", --log-level, "${log_level}"]
+           --eval-steps, "${eval_steps}", --publish-every, "${publish_every}", --out, "${out}/forward", --log-level, "${log_level}"]
   - name: backward
     command: chorus-learner
     args: [--task, backward, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --eval-steps, "${eval_steps}", --out, "${out}/backward", --log-level, "${log_level}"]
+           --eval-steps, "${eval_steps}", --publish-every, "${publish_every}", --out, "${out}/backward", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, crawler, --features, "${features}", --behavior, "${behavior}", --flow, "${flow}",
-           --steps, "${steps}", --seed, "${seed}", --rate, "${rate}", --wait-learners, "2",
+           --steps, "${steps}", --seed, "${seed}", --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "2",
            --domain, "${domain}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]

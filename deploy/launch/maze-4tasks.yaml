@@ -1,36 +1,39 @@
 # The distributed maze (paper §4.1): one actor with the switching behavior, one learner per
 # goal task. Run: build/bin/chorus-launch deploy/launch/maze-4tasks.yaml [--set steps=N] [--progress 2]
 # Variables (override with --set NAME=VALUE): domain, profiles, out, steps, seed, flow, rate,
-# behavior, log_level; built in: bin, source, name.
+# behavior, mode, eval_every, publish_every, log_level; built in: bin, source, name.
 name: maze-4tasks
 vars:
   steps: "300000"
   seed: "1"
   flow: lossless
   behavior: switching
+  mode: offpolicy
   rate: "0"
+  max_lag: "1000"   # lossless: behavior parameters at most this many steps old (0 = off)
   eval_every: "1000"
+  publish_every: "100"   # fresher behavior parameters; fixed + bit-for-bit needs a multiple of eval_every
   log_level: info
 stop_timeout: 15
 processes:
   - name: goal0
     command: chorus-learner
     args: [--task, goal0, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --out, "${out}/goal0", --log-level, "${log_level}"]
+           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal0", --log-level, "${log_level}"]
   - name: goal1
     command: chorus-learner
     args: [--task, goal1, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --out, "${out}/goal1", --log-level, "${log_level}"]
+           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal1", --log-level, "${log_level}"]
   - name: goal2
     command: chorus-learner
     args: [--task, goal2, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --out, "${out}/goal2", --log-level, "${log_level}"]
+           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal2", --log-level, "${log_level}"]
   - name: goal3
     command: chorus-learner
     args: [--task, goal3, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --out, "${out}/goal3", --log-level, "${log_level}"]
+           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal3", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",
-           --rate, "${rate}", --wait-learners, "4", --domain, "${domain}", --profiles, "${profiles}",
+           --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "4", --domain, "${domain}", --profiles, "${profiles}",
            --out, "${out}/actor", --log-level, "${log_level}"]

@@ -33,6 +33,7 @@ struct TaskParams {
   std::uint64_t learner_id = 0;
   std::uint64_t publisher = 0;   ///< writer handle hash of the accepted samples
   std::uint32_t version = 0;
+  std::uint64_t fresh_at = 0;    ///< actor step θ is current for: its stream_seq, or the join step
 };
 
 /// Why a PolicyParams sample is refused (empty when accepted).
@@ -82,6 +83,7 @@ std::string ActorConfig::to_json() const {
   j["seed"] = seed;
   j["wait_learners"] = wait_learners;
   j["rate"] = rate;
+  j["max_lag"] = max_lag;
   j["gamma"] = gamma;
   j["actor_id"] = actor_id;
   j["status_period"] = status_period;
@@ -165,9 +167,11 @@ int ActorService::Run() {
       p.version = msg.version;
       p.learner_id = msg.learner_id;
       p.publisher = meta.publisher;
+      p.fresh_at = std::max(p.fresh_at, msg.stream_seq);
       ++params_accepted;
       if (!p.known) {
         p.known = true;
+        p.fresh_at = std::max(msg.stream_seq, actor.next_seq());  // a late joiner starts from the live stream
         spdlog::info("task {} joined the schedule at step {} (learner {:016x}, version {})", msg.task,
                      actor.next_seq(), msg.learner_id, msg.version);
         task_event("joined", static_cast<std::size_t>(task));
@@ -178,6 +182,7 @@ int ActorService::Run() {
       for (std::size_t k = 0; k < num_tasks; ++k) {
         if (!params[k].known || params[k].publisher != lost) continue;
         params[k].known = false;
+        params[k].fresh_at = 0;
         actor.forget_params(k);
         spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", shape.reward_names[k],
                      actor.next_seq(), params[k].learner_id);
@@ -217,6 +222,7 @@ int ActorService::Run() {
   std::uint64_t write_failures = 0;
   double blocked_seconds = 0.0;
   double max_write_seconds = 0.0;
+  double lag_wait_seconds = 0.0;
   std::vector<double> window_reward(num_tasks, 0.0);
   std::uint64_t window_steps = 0;
   std::uint64_t window_start_seq = 0;
@@ -286,8 +292,30 @@ int ActorService::Run() {
     ++batches_written;
   };
 
+  // Lossless with --max-lag: the behavior never follows parameters older than max_lag steps.
+  auto wait_for_fresh_params = [&] {
+    const auto wait_start_time = Clock::now();
+    bool warned = false;
+    for (;;) {
+      poll_params();
+      bool stale = false;
+      for (const TaskParams& p : params) stale = stale || (p.known && p.fresh_at + config_.max_lag < actor.next_seq());
+      if (!stale || stop_.load()) break;
+      if (!warned && seconds_since(wait_start_time) > 2.0) {
+        warned = true;
+        spdlog::warn("step {}: waiting {:.1f} s for parameters newer than --max-lag {} steps", actor.next_seq(),
+                     seconds_since(wait_start_time), config_.max_lag);
+      }
+      notifier.wait_for(std::chrono::milliseconds(5));
+    }
+    lag_wait_seconds += seconds_since(wait_start_time);
+  };
+
   while (!stop_.load() && (config_.steps == 0 || actor.next_seq() < config_.steps)) {
-    poll_params();
+    if (config_.max_lag > 0 && flow == dds::FlowMode::kLossless)
+      wait_for_fresh_params();
+    else
+      poll_params();
     actor.begin_batch(batch);
     for (std::uint32_t i = 0; i < config_.batch && (config_.steps == 0 || actor.next_seq() < config_.steps); ++i) {
       if (config_.rate > 0) {
@@ -351,6 +379,8 @@ int ActorService::Run() {
     j["write_failures"] = write_failures;
     j["blocked_seconds"] = blocked_seconds;
     j["max_write_seconds"] = max_write_seconds;
+    j["lag_wait_seconds"] = lag_wait_seconds;
+    j["max_lag"] = config_.max_lag;
     j["params_accepted"] = params_accepted;
     j["params_rejected"] = params_rejected;
     j["schedule_events"] = schedule_events;

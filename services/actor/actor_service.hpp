@@ -20,6 +20,7 @@ struct ActorConfig {
   std::uint64_t seed = 1;              ///< run seed (trial 0 of chorus-experiment --seed)
   std::uint32_t wait_learners = 0;     ///< start stepping once this many learners are matched
   double rate = 0.0;                   ///< steps per second; 0 = full speed
+  std::uint64_t max_lag = 0;           ///< lossless: wait while a task's θ is older than this many steps (0 = off)
   double gamma = 0.9;                  ///< discount announced in the EnvSpec (learners' default)
   std::uint64_t actor_id = 0;          ///< 0 = derived from host, process and time
   double status_period = 1.0;          ///< seconds between ActorStatus samples, > 0

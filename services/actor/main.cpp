@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   app.add_option("--wait-learners", config.wait_learners, "start once N learners are matched and have published")
       ->capture_default_str();
   app.add_option("--rate", config.rate, "steps per second, paced like a robot (0 = full speed)")->capture_default_str();
+  app.add_option("--max-lag", config.max_lag,
+                 "lossless: wait while a task's parameters are older than N steps (0 = off)")
+      ->capture_default_str();
   app.add_option("--gamma", config.gamma, "discount announced to learners (their default), [0, 1)")->capture_default_str();
   app.add_option("--actor-id", config.actor_id, "actor id (0 = derived from host, process and time)");
   app.add_option("--status-period", config.status_period, "seconds between status samples and log lines")

@@ -91,10 +91,11 @@ def test_equivalence(h):
 
 def test_join_at_runtime(h):
     """A learner started while the actor runs learns from the live stream and enters the schedule."""
-    first = [learner(h, t) for t in ["goal0", "goal1"]]
-    a = actor(h, "--behavior", "switching", "--steps", 200000, "--rate", 25000, "--wait-learners", 2, "--seed", 3)
+    first = [learner(h, t, "--publish-every", 100) for t in ["goal0", "goal1"]]
+    a = actor(h, "--behavior", "switching", "--steps", 200000, "--rate", 25000, "--wait-learners", 2, "--seed", 3,
+              "--max-lag", 1000)
     joined_after = wait_for_step(a, 30000, 60)
-    late = learner(h, "goal2")
+    late = learner(h, "goal2", "--publish-every", 100)
     wait_for_log(a, r"task goal2 joined the schedule at step (\d+)", 30, "goal2 joining the schedule")
     expect_exit(a, 0, EXIT_TIMEOUT)
     for p in first + [late]:

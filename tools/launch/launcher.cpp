@@ -163,6 +163,8 @@ void progress_loop(const std::map<std::string, std::string>& vars, double period
   dds::Participant participant(config);
   auto learner_reader = participant.learner_status_reader(nullptr);
   auto actor_reader = participant.actor_status_reader(nullptr);
+  auto spec_reader = participant.env_spec_reader(nullptr);
+  std::map<std::uint64_t, std::vector<std::string>> task_names;  // per actor
   std::map<std::string, dds::LearnerStatusMsg> learners;
   std::map<std::uint64_t, dds::ActorStatusMsg> actors;
   auto next = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
@@ -175,15 +177,23 @@ void progress_loop(const std::map<std::string, std::string>& vars, double period
       if (meta.valid_data) learners[l.task] = l;
     while (actor_reader->take(a, &meta))
       if (meta.valid_data) actors[a.actor_id] = a;
+    dds::EnvSpecMsg spec;
+    while (spec_reader->take(spec, &meta))
+      if (meta.valid_data) task_names[spec.actor_id] = spec.shape.reward_names;
     if (Clock::now() < next) continue;
     next += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period));
     std::string table = "---- progress\n";
     for (const auto& [id, s] : actors) {
+      const auto& names = task_names[id];
+      const std::string behavior = s.current_policy < 0 ? "initial"
+                                   : static_cast<std::size_t>(s.current_policy) < names.size()
+                                       ? names[static_cast<std::size_t>(s.current_policy)]
+                                       : std::to_string(s.current_policy);
       char line[256];
       std::snprintf(line, sizeof line, "  actor %016llx  step %llu  %s steps/s  behavior %s  tasks %zu  learners %u%s\n",
                     static_cast<unsigned long long>(id), static_cast<unsigned long long>(s.steps),
                     format_double(s.steps_per_second, "%.0f").c_str(),
-                    s.current_policy < 0 ? "initial" : std::to_string(s.current_policy).c_str(), s.known_tasks.size(),
+                    behavior.c_str(), s.known_tasks.size(),
                     s.matched_learners, s.finished ? "  (finished)" : "");
       table += line;
     }

@@ -1,0 +1,207 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!-- chorus-shm-udp.xml plus the Fast DDS statistics module: every participant started with
+     this file publishes the _fastdds_statistics_* topics listed in "fastdds.statistics" (read
+     them with: chorus-monitor status --transport). Same transports and endpoint profiles as
+     chorus-shm-udp.xml; statistics cost some CPU and traffic (history latency: one sample per
+     received sample), so use it to diagnose, not by default. -->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+    <profiles>
+        <transport_descriptors>
+            <transport_descriptor>
+                <transport_id>chorus_shm</transport_id>
+                <type>SHM</type>
+                <segment_size>4194304</segment_size>
+                <port_queue_capacity>512</port_queue_capacity>
+            </transport_descriptor>
+            <transport_descriptor>
+                <transport_id>chorus_udp</transport_id>
+                <type>UDPv4</type>
+            </transport_descriptor>
+        </transport_descriptors>
+
+        <participant profile_name="chorus.participant">
+            <rtps>
+                <userTransports>
+                    <transport_id>chorus_shm</transport_id>
+                    <transport_id>chorus_udp</transport_id>
+                </userTransports>
+                <useBuiltinTransports>false</useBuiltinTransports>
+                <propertiesPolicy>
+                    <properties>
+                        <property>
+                            <name>fastdds.statistics</name>
+                            <value>HISTORY_LATENCY_TOPIC;PUBLICATION_THROUGHPUT_TOPIC;SUBSCRIPTION_THROUGHPUT_TOPIC;RTPS_SENT_TOPIC;RTPS_LOST_TOPIC;RESENT_DATAS_TOPIC;HEARTBEAT_COUNT_TOPIC;ACKNACK_COUNT_TOPIC;GAP_COUNT_TOPIC;DATA_COUNT_TOPIC;PHYSICAL_DATA_TOPIC</value>
+                        </property>
+                    </properties>
+                </propertiesPolicy>
+                <builtin>
+                    <discovery_config>
+                        <leaseDuration><sec>4</sec></leaseDuration>
+                        <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+                    </discovery_config>
+                </builtin>
+            </rtps>
+        </participant>
+
+        <!-- TransitionBatch, flow mode "lossless": reliable, KEEP_ALL with a bounded history,
+             so write() blocks until the slowest matched learner has acknowledged. -->
+        <data_writer profile_name="chorus.transitions.lossless.writer">
+            <topic>
+                <historyQos><kind>KEEP_ALL</kind></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>1</max_instances>
+                    <max_samples_per_instance>64</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability>
+                    <kind>RELIABLE</kind>
+                    <max_blocking_time><sec>1</sec></max_blocking_time>
+                </reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <times>
+                <heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod>
+            </times>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.transitions.lossless.reader">
+            <topic>
+                <historyQos><kind>KEEP_ALL</kind></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>1</max_instances>
+                    <max_samples_per_instance>64</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- TransitionBatch, flow mode "realtime": best effort, the actor never blocks; a learner
+             that falls behind loses samples and sees the sequence gap. -->
+        <data_writer profile_name="chorus.transitions.realtime.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.transitions.realtime.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- EnvSpec and EndOfStream: reliable, TRANSIENT_LOCAL, one instance per actor. -->
+        <data_writer profile_name="chorus.latched.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>64</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.latched.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>64</max_samples>
+                    <max_instances>64</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- PolicyParams: keyed by task, reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per task;
+             max_instances raised above Fast DDS's default of 10. -->
+        <data_writer profile_name="chorus.params.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.params.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+
+        <!-- LearnerStatus and ActorStatus: ~1 Hz, keyed, latest value only, never blocking. -->
+        <data_writer profile_name="chorus.status.writer">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_writer>
+        <data_reader profile_name="chorus.status.reader">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>256</max_samples>
+                    <max_instances>256</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+            <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+        </data_reader>
+    </profiles>
+</dds>

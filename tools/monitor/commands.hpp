@@ -1,0 +1,72 @@
+#pragma once
+#include <atomic>
+#include <string>
+
+#include "observer.hpp"
+
+namespace chorus::monitor {
+
+/// Options every subcommand takes.
+struct CommonOptions {
+  int domain = 0;             ///< DDS domain id
+  std::string profiles;       ///< Fast DDS XML profiles file (the services' file)
+  bool json = false;          ///< machine-readable output
+  bool once = false;          ///< one snapshot, then exit
+  double duration = -1.0;     ///< seconds to collect before a snapshot (< 0: the command's default)
+};
+
+/// Options of `list`.
+struct ListOptions {
+  bool all_topics = false;  ///< also non-chorus topics (Fast DDS statistics, other applications)
+};
+
+/// Options of `hz`.
+struct HzOptions {
+  std::string topic;
+  double window = 5.0;  ///< seconds of arrivals the statistics cover
+};
+
+/// Options of `echo`.
+struct EchoOptions {
+  std::string topic;
+  bool full = false;           ///< print arrays and strings in full
+  std::size_t max_items = 8;   ///< arrays longer than this are summarized
+  long count = 0;              ///< stop after this many samples (0 = until interrupted)
+};
+
+/// Options of `status`.
+struct StatusOptions {
+  double lease = 3.0;       ///< seconds without a status sample after which a process shows as gone
+  double period = 1.0;      ///< seconds between refreshes of the live table
+  bool transport = false;   ///< also the Fast DDS statistics per writer / reader
+};
+
+/// Set by SIGINT / SIGTERM: live commands end their loop and exit 0.
+extern std::atomic<bool> g_stop;
+
+/// Sleeps up to `seconds`, returning early when g_stop is set; false when stopped.
+bool sleep_unless_stopped(double seconds);
+
+/// Closes an observer when it goes out of scope; declare it after what the observer's
+/// callbacks use, so the callbacks stop before that is destroyed.
+struct CloseOnExit {
+  DomainObserver& observer;
+  ~CloseOnExit() { observer.close(); }
+};
+
+/// The DomainObserver of `common`.
+DomainObserver::Options observer_options(const CommonOptions& common);
+
+/// `chorus-monitor list`; returns the exit code.
+int run_list(const CommonOptions& common, const ListOptions& options);
+/// `chorus-monitor hz TOPIC`; returns the exit code.
+int run_hz(const CommonOptions& common, const HzOptions& options);
+/// `chorus-monitor echo TOPIC`; returns the exit code.
+int run_echo(const CommonOptions& common, const EchoOptions& options);
+/// `chorus-monitor status`; returns the exit code.
+int run_status(const CommonOptions& common, const StatusOptions& options);
+
+/// Participant name for a GUID prefix, "?" when unknown.
+std::string participant_name(const DomainObserver& observer, const std::string& prefix);
+
+}  // namespace chorus::monitor

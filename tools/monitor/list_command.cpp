@@ -1,0 +1,104 @@
+#include <iostream>
+#include <map>
+#include <set>
+
+#include "commands.hpp"
+#include "text.hpp"
+
+namespace chorus::monitor {
+namespace {
+
+bool is_chorus_topic(const std::string& topic) { return topic.rfind("chorus/", 0) == 0; }
+
+std::string join(const std::vector<std::string>& items, const char* separator) {
+  std::string out;
+  for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
+  return out;
+}
+
+nlohmann::json participant_json(const ParticipantInfo& p) {
+  return {{"guid", p.guid},
+          {"name", p.name},
+          {"vendor", p.vendor},
+          {"alive", p.alive},
+          {"gone_reason", p.gone_reason},
+          {"host_id", p.host_id},
+          {"same_host", p.same_host},
+          {"pid", p.pid},
+          {"pid_exact", p.pid_exact},
+          {"process", p.process},
+          {"host", p.host},
+          {"user", p.user},
+          {"locators", p.locators},
+          {"properties", p.properties}};
+}
+
+}  // namespace
+
+int run_list(const CommonOptions& common, const ListOptions& options) {
+  DomainObserver observer(observer_options(common));
+  sleep_unless_stopped(common.duration > 0 ? common.duration : 2.0);
+  const auto participants = observer.participants();
+  const auto endpoints = observer.endpoints();
+
+  struct TopicSummary {
+    std::set<std::string> types;
+    std::vector<std::string> writers, readers;  // participant names
+  };
+  std::map<std::string, TopicSummary> topics;
+  for (const auto& topic : chorus_topic_names()) topics[topic];
+  for (const auto& e : endpoints) {
+    if (!e.alive || (!options.all_topics && !is_chorus_topic(e.topic))) continue;
+    auto& t = topics[e.topic];
+    t.types.insert(e.type);
+    (e.writer ? t.writers : t.readers).push_back(participant_name(observer, e.participant_guid));
+  }
+
+  if (common.json) {
+    nlohmann::json out = {{"domain", common.domain}, {"participants", nlohmann::json::array()},
+                          {"topics", nlohmann::json::array()}};
+    for (const auto& p : participants) {
+      if (!p.alive) continue;
+      nlohmann::json j = participant_json(p);
+      j["writers"] = nlohmann::json::array();
+      j["readers"] = nlohmann::json::array();
+      for (const auto& e : endpoints)
+        if (e.alive && e.participant_guid == p.guid && (options.all_topics || is_chorus_topic(e.topic)))
+          j[e.writer ? "writers" : "readers"].push_back(e.topic);
+      out["participants"].push_back(j);
+    }
+    for (const auto& [name, t] : topics) {
+      out["topics"].push_back({{"name", name},
+                               {"types", std::vector<std::string>(t.types.begin(), t.types.end())},
+                               {"writer_count", t.writers.size()},
+                               {"reader_count", t.readers.size()},
+                               {"writers", t.writers},
+                               {"readers", t.readers}});
+    }
+    std::cout << out.dump(2) << std::endl;
+    return 0;
+  }
+
+  std::size_t alive = 0;
+  for (const auto& p : participants) alive += p.alive;
+  std::cout << "domain " << common.domain << ": " << alive << " participant(s)\n";
+  Table pt({"PARTICIPANT", "GUID PREFIX", "HOST", "PID", "PROCESS", "LOCATORS"});
+  for (const auto& p : participants) {
+    if (!p.alive) continue;
+    std::string host = p.host.empty() ? (p.same_host ? "this host" : "host id " + std::to_string(p.host_id)) : p.host;
+    pt.add({p.name, p.guid, host, std::to_string(p.pid) + (p.pid_exact ? "" : "?"), p.process.empty() ? "-" : p.process, join(p.locators, " ")});
+  }
+  std::cout << pt.render() << "\n";
+  Table tt({"TOPIC", "TYPE", "WRITERS", "READERS"});
+  for (const auto& [name, t] : topics) {
+    const std::string type = t.types.empty() ? "-" : join(std::vector<std::string>(t.types.begin(), t.types.end()), ",");
+    auto names = [](const std::vector<std::string>& v) {
+      return std::to_string(v.size()) + (v.empty() ? "" : " (" + join(v, ", ") + ")");
+    };
+    tt.add({name, type, names(t.writers), names(t.readers)});
+  }
+  std::cout << tt.render();
+  return 0;
+}
+
+}  // namespace chorus::monitor

@@ -1,0 +1,137 @@
+#include <csignal>
+#include <filesystem>
+#include <thread>
+
+#include "chorus/cli_options.hpp"
+#include "chorus/dds/bus.hpp"
+#include "chorus/environment.hpp"
+#include "commands.hpp"
+
+namespace chorus::monitor {
+
+std::atomic<bool> g_stop{false};
+
+bool sleep_unless_stopped(double seconds) {
+  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  while (!g_stop.load()) {
+    const auto now = Clock::now();
+    if (now >= end) return true;
+    std::this_thread::sleep_for(std::min<Clock::duration>(end - now, std::chrono::milliseconds(50)));
+  }
+  return false;
+}
+
+DomainObserver::Options observer_options(const CommonOptions& common) {
+  DomainObserver::Options options;
+  options.domain = common.domain;
+  options.profiles_file = common.profiles;
+  return options;
+}
+
+std::string participant_name(const DomainObserver& observer, const std::string& prefix) {
+  ParticipantInfo info;
+  return observer.find_participant(prefix, info) ? info.name : "?";
+}
+
+}  // namespace chorus::monitor
+
+namespace {
+
+void on_signal(int) { chorus::monitor::g_stop.store(true); }
+
+std::string topic_list() {
+  std::string text;
+  for (const auto& t : chorus::monitor::chorus_topic_names()) text += (text.empty() ? "" : ", ") + t;
+  return text;
+}
+
+/// Checks the options every subcommand shares; throws chorus::InputError.
+void validate(const chorus::monitor::CommonOptions& common) {
+  if (common.domain < 0 || common.domain > chorus::dds::kMaxDomainId)
+    throw chorus::InputError("--domain " + std::to_string(common.domain) + " is out of range [0, " +
+                             std::to_string(chorus::dds::kMaxDomainId) + "]");
+  if (!std::filesystem::is_regular_file(common.profiles))
+    throw chorus::InputError("--profiles '" + common.profiles + "' is not a readable file");
+  if (common.duration != -1.0 && !(common.duration > 0.0 && common.duration <= 86400.0))
+    throw chorus::InputError("--duration " + std::to_string(common.duration) + " is out of range (0, 86400] seconds");
+}
+
+std::string resolve_or_throw(const std::string& name) {
+  const std::string topic = chorus::monitor::resolve_topic(name);
+  if (topic.empty()) throw chorus::InputError("unknown topic '" + name + "' (expected one of " + topic_list() + ")");
+  return topic;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace chorus::monitor;
+  CommonOptions common;
+  common.profiles = chorus::dds::default_profiles_file();
+  ListOptions list;
+  HzOptions hz;
+  EchoOptions echo;
+  StatusOptions status;
+
+  CLI::App app{"chorus-monitor: watch a running chorus system over DDS (read-only: it never writes a sample).",
+               "chorus-monitor"};
+  app.require_subcommand(1);
+  auto add_common = [&](CLI::App* sub, const char* duration_help) {
+    sub->add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
+    sub->add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
+        ->capture_default_str();
+    sub->add_flag("--json", common.json, "machine-readable output (JSON)");
+    sub->add_flag("--once", common.once, "one snapshot, then exit");
+    sub->add_option("--duration", common.duration, duration_help);
+  };
+
+  auto* list_cmd = app.add_subcommand("list", "participants and topics discovered on the domain");
+  add_common(list_cmd, "seconds to wait for discovery before the snapshot (default 2)");
+  list_cmd->add_flag("--all", list.all_topics, "also non-chorus topics (e.g. _fastdds_statistics_*)");
+
+  auto* hz_cmd = app.add_subcommand("hz", "sample rate of a topic (and steps/s for chorus/transitions)");
+  add_common(hz_cmd, "--once: seconds to measure (default: the window)");
+  hz_cmd->add_option("topic", hz.topic, "topic: " + topic_list() + " (the chorus/ prefix may be left out)")->required();
+  hz_cmd->add_option("--window", hz.window, "seconds of arrivals the statistics cover, (0, 3600]")->capture_default_str();
+
+  auto* echo_cmd = app.add_subcommand("echo", "samples of a topic as readable text (large arrays summarised)");
+  add_common(echo_cmd, "--once: seconds to wait for a sample (default 10)");
+  echo_cmd->add_option("topic", echo.topic, "topic: " + topic_list() + " (the chorus/ prefix may be left out)")
+      ->required();
+  echo_cmd->add_flag("--full", echo.full, "print arrays and long strings in full");
+  echo_cmd->add_option("--max-items", echo.max_items, "arrays longer than this are summarised")->capture_default_str();
+  echo_cmd->add_option("--count", echo.count, "exit after this many samples (0 = until interrupted)")
+      ->capture_default_str();
+
+  auto* status_cmd = app.add_subcommand("status", "live table of the actor and the learners");
+  add_common(status_cmd, "--once: seconds to collect before the snapshot (default 3)");
+  status_cmd->add_option("--lease", status.lease, "seconds without status after which a process shows as gone")
+      ->capture_default_str();
+  status_cmd->add_option("--period", status.period, "seconds between refreshes")->capture_default_str();
+  status_cmd->add_flag("--transport", status.transport,
+                       "also Fast DDS statistics per writer/reader (services started with chorus-statistics.xml)");
+
+  return chorus::run_cli(app, argc, argv, [&]() -> int {
+    validate(common);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    if (*list_cmd) return run_list(common, list);
+    if (*hz_cmd) {
+      hz.topic = resolve_or_throw(hz.topic);
+      if (!(hz.window > 0.0 && hz.window <= 3600.0))
+        throw chorus::InputError("--window " + std::to_string(hz.window) + " is out of range (0, 3600] seconds");
+      return run_hz(common, hz);
+    }
+    if (*echo_cmd) {
+      echo.topic = resolve_or_throw(echo.topic);
+      if (echo.max_items < 1) throw chorus::InputError("--max-items must be at least 1");
+      if (echo.count < 0) throw chorus::InputError("--count " + std::to_string(echo.count) + " must be >= 0");
+      return run_echo(common, echo);
+    }
+    if (!(status.lease > 0.0 && status.lease <= 3600.0))
+      throw chorus::InputError("--lease " + std::to_string(status.lease) + " is out of range (0, 3600] seconds");
+    if (!(status.period >= 0.1 && status.period <= 3600.0))
+      throw chorus::InputError("--period " + std::to_string(status.period) + " is out of range [0.1, 3600] seconds");
+    return run_status(common, status);
+  });
+}

@@ -325,7 +325,9 @@ void Learner::train_dense(double likelihood, double decay, double advantage) {
 
   // Pass 2: the step.
   double scale = options_.alpha;
-  if (options_.step == StepRule::kNormalized) scale = update_norm_ > 0.0 ? options_.alpha / update_norm_ : 0.0;
+  // A subnormal |Δθ̄|₁ (e.g. an average baseline decayed toward 0) makes α / |Δθ̄|₁ overflow: no step then.
+  if (options_.step == StepRule::kNormalized)
+    scale = update_norm_ > 0.0 && std::isfinite(options_.alpha / update_norm_) ? options_.alpha / update_norm_ : 0.0;
   if (scale != 0.0) {
     double* __restrict theta = theta_.data();
 #pragma omp simd

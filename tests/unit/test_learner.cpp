@@ -880,3 +880,30 @@ TEST_CASE_METHOD(Small, "Learner::take_window reports the importance weights sin
   CHECK(empty.mean_rho() == 0.0);
   CHECK(empty.effective_sample_size() == 0.0);
 }
+
+TEST_CASE_METHOD(Small, "Learner: an average baseline decaying to subnormal values never puts NaN in theta",
+                 "[learner]") {
+  // One reward, then none: b = (1 - rate)^t decays to subnormal numbers, the advantage -b with
+  // it, and so |Δθ̄|₁ (a documented option, rate 0.1, about 7000 steps without a reward). The
+  // normalized step's α / |Δθ̄|₁ then overflows; that must not reach θ.
+  for (double rate : {0.1, 0.05}) {
+    INFO("baseline rate " << rate);
+    LearnerOptions opt = options();
+    opt.baseline = BaselineKind::kAverage;
+    opt.baseline_rate = rate;
+    Learner learner(policy, 0, 2, opt);
+    Rng rng(21);
+    bool finite = true;
+    for (int t = 0; t < 16000 && finite; ++t) {
+      feed(learner, rng.uniform_int(3), rng.uniform_int(4), 0.25, {t == 0 ? 1.0 : 0.0, 0.0});
+      if (t % 500 == 0 || t > 6500) finite = all_finite(learner.theta());
+    }
+    CHECK(finite);
+    CHECK(learner.baseline() < 1e-300);  // the regime was reached
+    // And learning resumes with the next reward.
+    const auto theta = learner.theta();
+    feed(learner, 0, 1, 0.25, {5.0, 0.0});
+    CHECK(all_finite(learner.theta()));
+    CHECK(learner.theta() != theta);
+  }
+}

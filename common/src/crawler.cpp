@@ -417,6 +417,19 @@ RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy,
   return result;
 }
 
+RolloutResult record_crawler_rollout(const std::string& config_text, const Policy& policy, const double* theta,
+                                     std::uint64_t steps, std::uint64_t seed, const std::string& csv_path) {
+  const CrawlerConfig config = CrawlerConfig::parse(config_text, "crawler config");
+  std::ofstream out(csv_path);
+  if (!out) throw InputError("cannot write crawler pose log '" + csv_path + "'");
+  const RolloutResult result =
+      crawler_rollout(config, policy, theta, steps, mix_seed(seed ^ 0x6372617765720003ULL),
+                      mix_seed(seed ^ 0x6372617765720004ULL), &out);
+  out.flush();
+  if (!out) throw InputError("failed writing crawler pose log '" + csv_path + "'");
+  return result;
+}
+
 namespace {
 
 /// avg_reward: mean reward per step of one task's channel over a seeded rollout of the task's

@@ -236,4 +236,6 @@ TEST_CASE("the rollout evaluator reports avg_reward, seeded and reproducible", "
   CHECK(result.mean_reward.size() == 2);
   CHECK(result.distance == Approx(result.mean_reward[0] * 40).margin(1e-9));
   CHECK(result.sim_time > 0.0);
+  CHECK_THROWS_AS(chorus::record_crawler_rollout(text, *policy, theta.data(), 5, 1, "/nonexistent/dir/poses.csv"),
+                  chorus::InputError);
 }

@@ -184,4 +184,11 @@ RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy,
                               std::uint64_t steps, std::uint64_t env_seed, std::uint64_t action_seed,
                               std::ostream* pose_csv = nullptr);
 
+/// Records a `steps`-step rollout of `theta` (environment and action seeds derived from
+/// `seed`) as a pose CSV at `csv_path` for tools/render-crawler, and returns its result.
+/// `config_text` is the environment's configuration text. Throws InputError when the file
+/// cannot be written.
+RolloutResult record_crawler_rollout(const std::string& config_text, const Policy& policy, const double* theta,
+                                     std::uint64_t steps, std::uint64_t seed, const std::string& csv_path);
+
 }  // namespace chorus

@@ -254,19 +254,11 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
     for (std::size_t j = 0; j < eligibility_.count; ++j) trace_[eligibility_.index[j]] += added * eligibility_.value[j];
     // Δθ̄ ← γ Δθ̄: only its scale changes, so its direction, and θ's step, stay the same.
     update_scale_ = next_update_scale;
-    if (options_.step == StepRule::kNormalized) {
-      if (update_norm_ > 0.0) pending_steps_ += options_.alpha / update_norm_;
-    } else {
-      pending_steps_ += options_.alpha * update_scale_;
-    }
-    if (!std::isfinite(pending_steps_)) {
-      ++counters_.nonfinite_updates;
-      pending_steps_ = 0.0;
-      std::fill(synced_at_.begin(), synced_at_.end(), 0.0);
-      clear_averaged_update();
-      reset_trace();
-      return;
-    }
+    double increment = options_.alpha * update_scale_;  // plain: θ += α Δθ̄
+    if (options_.step == StepRule::kNormalized) increment = update_norm_ > 0.0 ? options_.alpha / update_norm_ : 0.0;
+    if (!std::isfinite(increment)) increment = 0.0;  // as in train_dense: no step along a vanished Δθ̄
+    if (!std::isfinite(pending_steps_ + increment)) materialize_theta();
+    pending_steps_ += increment;
   } else {
     train_dense(likelihood, decay, advantage);
   }

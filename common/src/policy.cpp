@@ -62,7 +62,10 @@ double TabularSoftmaxPolicy::sample(const double* theta, const double* obs, Rng&
   probabilities(theta, state, probs);
   const double u = rng.uniform();
   double cumulative = 0.0;
+  // If rounding leaves u above the last partial sum, take the last action that has
+  // probability (never one whose probability underflowed to 0).
   std::size_t chosen = num_actions_ - 1;
+  while (chosen > 0 && probs[chosen] == 0.0) --chosen;
   for (std::size_t a = 0; a < num_actions_; ++a) {
     cumulative += probs[a];
     if (u < cumulative) {

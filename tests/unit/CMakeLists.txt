@@ -25,3 +25,10 @@ target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_warnings Catc
 target_compile_definitions(chorus_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(Catch)
 catch_discover_tests(chorus_unit_tests PROPERTIES LABELS unit)
+
+# catch_discover_tests mangles names containing '[' or ';' (it once merged ~60 cases into one
+# entry that ran nothing): refuse such names.
+add_test(NAME unit.test_names_are_ctest_safe
+         COMMAND sh -c "names=$(\"$0\" --list-test-names-only; true) && [ -n \"$names\" ] && ! printf '%s\\n' \"$names\" | grep -n '[[;]'"
+                 $<TARGET_FILE:chorus_unit_tests>)
+set_tests_properties(unit.test_names_are_ctest_safe PROPERTIES LABELS unit)

@@ -3,6 +3,11 @@
 # their timing checks assume the processes are not competing with another DDS test.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
+# A faulty peer: publishes malformed parameters and batches (test helper, not installed).
+add_executable(chorus_wire_injector wire_injector.cpp)
+target_link_libraries(chorus_wire_injector PRIVATE chorus_dds chorus_core chorus_warnings)
+set_target_properties(chorus_wire_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
 set(CHORUS_INTEGRATION_TESTS
   learn
   equivalence
@@ -10,6 +15,7 @@ set(CHORUS_INTEGRATION_TESTS
   learner_killed
   realtime_pause
   bad_arguments
+  malformed_samples
   launch
   launch_interrupt
 )

@@ -1,5 +1,6 @@
 """Process-level tests of the distributed actor and learners over real DDS (one domain per
 test). Run by ctest: test_distributed.py TEST --bin DIR --work DIR --domain N."""
+import math
 import os
 import signal
 import subprocess
@@ -97,8 +98,16 @@ def test_join_at_runtime(h):
     joined_after = wait_for_step(a, 30000, 60)
     late = learner(h, "goal2", "--publish-every", 100)
     wait_for_log(a, r"task goal2 joined the schedule at step (\d+)", 30, "goal2 joining the schedule")
+    # A learner that stops cleanly (Ctrl-C) writes its outputs and leaves the schedule.
+    first[1].signal(signal.SIGINT)
+    expect_exit(first[1], 0, 30)
+    wait_for_log(a, r"task goal1 left the schedule", 30, "goal1 leaving the schedule")
+    check(a.poll() is None, "the actor finished before goal1 left; the test proves nothing")
+    stopped = load_json(os.path.join(h.out("goal1"), "final_params.json"))
+    check(stopped["finished_by"] == "stopped" and 0 < stopped["steps"] < 200000, "goal1 after Ctrl-C: %s at step %s" % (
+        stopped["finished_by"], stopped["steps"]))
     expect_exit(a, 0, EXIT_TIMEOUT)
-    for p in first + [late]:
+    for p in [first[0], late]:
         expect_exit(p, 0, EXIT_TIMEOUT)
     summary = load_json(os.path.join(h.out("actor"), "actor.json"))
     joins = [e for e in summary["schedule_events"] if e["event"] == "joined" and e["task"] == "goal2"]
@@ -167,6 +176,32 @@ def test_realtime_pause(h):
     check(c["transitions_seen"] + c["steps_missed"] <= steps, "counters exceed the stream: %s" % c)
     print("paused %.1f s; actor %.2f s for %.1f s nominal, longest write %.4f s; learner: %d gaps, %d steps missed" % (
         paused_for, summary["seconds"], nominal, summary["max_write_seconds"], c["gaps"], c["steps_missed"]))
+
+
+def test_malformed_samples(h):
+    """The actor refuses malformed parameters and keeps the last good ones; learners refuse malformed batches."""
+    profiles = os.path.join(h.source, "deploy", "qos", "chorus-shm-udp.xml")
+    goal0 = learner(h, "goal0")
+    a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 5000, "--wait-learners", 1)
+    wait_for_step(a, 1000, 60)
+    batches = h.start("inject-batches", "chorus_wire_injector", "batches", h.domain, profiles, dds=False)
+    expect_exit(batches, 0, 60)
+    params = h.start("inject-params", "chorus_wire_injector", "params", h.domain, profiles, dds=False)
+    expect_exit(params, 0, 60)
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    expect_exit(goal0, 0, 30)
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    check(summary["params_rejected"] == 4, "actor refused %s parameter samples, expected 4" % summary["params_rejected"])
+    warnings = a.text().count("rejected parameters")
+    check(warnings == 4, "%d 'rejected parameters' warnings, expected 4" % warnings)
+    joined = [e["task"] for e in summary["schedule_events"] if e["event"] == "joined"]
+    check("goal1" in joined, "the good goal1 parameters were not followed: %s" % summary["schedule_events"])
+    final = load_json(os.path.join(h.out("goal0"), "final_params.json"))
+    c = final["counters"]
+    check(c["bad_batches"] == 3, "learner refused %d batches, expected 3: %s" % (c["bad_batches"], c))
+    check(c["transitions_seen"] > 0 and all(math.isfinite(x) for x in final["theta"]), "learner state damaged: %s" % c)
+    print("actor refused 4 bad parameter samples (kept the good one); learner refused 3 bad batches")
 
 
 def test_bad_arguments(h):
@@ -248,6 +283,7 @@ TESTS = {
     "learner_killed": test_learner_killed,
     "realtime_pause": test_realtime_pause,
     "bad_arguments": test_bad_arguments,
+    "malformed_samples": test_malformed_samples,
     "launch": test_launch,
     "launch_interrupt": test_launch_interrupt,
 }

@@ -1,0 +1,146 @@
+// Test helper: publishes malformed samples on the chorus topics, as a faulty or hostile peer
+// would, so that the integration tests can check that the actor and the learners refuse them.
+//   chorus_wire_injector params  DOMAIN PROFILES   bad PolicyParams (actor must refuse 4)
+//   chorus_wire_injector batches DOMAIN PROFILES   bad TransitionBatch samples (learners must refuse 3)
+// Exit 0 when every sample was delivered (and, for params, the actor counted each refusal).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+
+#include "chorus/dds/bus.hpp"
+
+namespace {
+
+using namespace chorus;
+using Clock = std::chrono::steady_clock;
+
+template <class Predicate>
+bool wait_until(Predicate done, dds::Notifier& notifier, double seconds) {
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  while (Clock::now() < deadline) {
+    if (done()) return true;
+    notifier.wait_for(std::chrono::milliseconds(20));
+  }
+  return done();
+}
+
+int fail(const std::string& what) {
+  std::fprintf(stderr, "chorus_wire_injector: %s\n", what.c_str());
+  return 1;
+}
+
+int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dds::Notifier& notifier) {
+  auto writer = participant.params_writer();
+  auto status_reader = participant.actor_status_reader(&notifier);
+  dds::ActorStatusMsg status;
+  bool have_status = false;
+  auto poll = [&] {
+    dds::ActorStatusMsg s;
+    dds::SampleMeta meta;
+    while (status_reader->take(s, &meta))
+      if (meta.valid_data && s.actor_id == spec.actor_id) {
+        status = s;
+        have_status = true;
+      }
+  };
+  if (!wait_until([&] { poll(); return have_status && writer->matched() > 0; }, notifier, 20))
+    return fail("no actor status / no matched actor");
+  const std::size_t n = spec.shape.num_states * spec.shape.num_actions;
+  dds::PolicyParamsMsg good;
+  good.task = spec.shape.reward_names.at(1);
+  good.learner_id = 0xbad0bad0bad0ULL;
+  good.theta.assign(n, 0.0);
+  auto bad_length = good;
+  bad_length.version = 10;
+  bad_length.theta.assign(n + 1, 0.0);
+  auto non_finite = good;
+  non_finite.version = 11;
+  non_finite.theta[3] = std::numeric_limits<double>::quiet_NaN();
+  good.version = 5;
+  auto stale = good;
+  stale.version = 3;
+  auto unknown = good;
+  unknown.task = "no-such-task";
+  unknown.version = 12;
+  struct Step {
+    const dds::PolicyParamsMsg* msg;
+    bool accepted;
+    const char* what;
+  };
+  const Step steps[] = {{&bad_length, false, "wrong length"}, {&non_finite, false, "NaN"}, {&good, true, "good"},
+                        {&stale, false, "stale version"}, {&unknown, false, "unknown task"}};
+  for (const Step& step : steps) {
+    poll();
+    const auto accepted = status.params_accepted;
+    const auto rejected = status.params_rejected;
+    if (!writer->write(*step.msg)) return fail(std::string("cannot write ") + step.what);
+    // One sample at a time (KEEP_LAST 1 per task): wait until the actor has counted it.
+    const bool counted = wait_until(
+        [&] {
+          poll();
+          return step.accepted ? status.params_accepted > accepted : status.params_rejected > rejected;
+        },
+        notifier, 20);
+    if (!counted) return fail(std::string("the actor did not ") + (step.accepted ? "accept " : "refuse ") + step.what);
+    std::printf("%s: %s\n", step.what, step.accepted ? "accepted" : "refused");
+  }
+  return 0;
+}
+
+int inject_batches(dds::Participant& participant, const dds::EnvSpecMsg& spec, dds::Notifier& notifier) {
+  auto writer = participant.transition_writer(dds::parse_flow_mode(spec.flow));
+  if (!wait_until([&] { return writer->matched() > 0; }, notifier, 20)) return fail("no matched learner");
+  TransitionBatch good;
+  good.actor_id = spec.actor_id;
+  good.epoch = spec.epoch;
+  good.first_seq = 0;
+  good.observation_dim = static_cast<std::uint32_t>(spec.shape.observation_dim);
+  good.action_dim = static_cast<std::uint32_t>(spec.shape.action_dim);
+  good.num_rewards = static_cast<std::uint32_t>(spec.shape.reward_names.size());
+  good.observations = {0.0};
+  good.actions = {0.0};
+  good.behavior_prob = {0.25};
+  good.behavior_policy = {-1};
+  good.param_version = {0};
+  good.rewards.assign(good.num_rewards, 0.0);
+  auto nan_reward = good;
+  nan_reward.rewards[0] = std::numeric_limits<double>::quiet_NaN();
+  auto bad_prob = good;
+  bad_prob.behavior_prob[0] = -0.5;
+  auto bad_sizes = good;
+  bad_sizes.actions = {0.0, 1.0};
+  for (const TransitionBatch* b : {&nan_reward, &bad_prob, &bad_sizes})
+    if (!writer->write(*b)) return fail("cannot write a batch");
+  if (!writer->wait_for_acknowledgments(std::chrono::seconds(20))) return fail("batches not acknowledged");
+  std::printf("3 malformed batches delivered to %d learners\n", writer->matched());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 4) return fail("usage: chorus_wire_injector params|batches DOMAIN PROFILES");
+  const std::string mode = argv[1];
+  dds::ParticipantConfig config;
+  config.domain = std::stoi(argv[2]);
+  config.profiles_file = argv[3];
+  config.name = "chorus-wire-injector";
+  dds::Participant participant(config);
+  dds::Notifier notifier;
+  auto spec_reader = participant.env_spec_reader(&notifier);
+  dds::EnvSpecMsg spec;
+  bool have_spec = false;
+  const bool found = wait_until(
+      [&] {
+        dds::SampleMeta meta;
+        while (!have_spec && spec_reader->take(spec, &meta)) have_spec = meta.valid_data;
+        return have_spec;
+      },
+      notifier, 20);
+  if (!found) return fail("no actor EnvSpec");
+  if (mode == "params") return inject_params(participant, spec, notifier);
+  if (mode == "batches") return inject_batches(participant, spec, notifier);
+  return fail("unknown mode " + mode);
+}

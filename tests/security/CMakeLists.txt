@@ -1,0 +1,17 @@
+# DDS-Security tests: identities made by deploy/security/make-identities, secure profiles
+# through --profiles, real processes on loopback (one domain id per test).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+add_executable(chorus-rogue chorus_rogue.cpp)
+target_link_libraries(chorus-rogue PRIVATE chorus_dds chorus_warnings)
+
+set(domain 212)
+foreach(test learn encrypted no_identity wrong_role tampered)
+  add_test(NAME security.${test}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_security.py ${test}
+            --bin $<TARGET_FILE_DIR:chorus-actor> --rogue $<TARGET_FILE:chorus-rogue>
+            --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test} --domain ${domain} --source ${PROJECT_SOURCE_DIR})
+  set_tests_properties(security.${test} PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77
+                       RESOURCE_LOCK chorus_dds_processes)
+  math(EXPR domain "${domain} + 2")
+endforeach()

@@ -1,0 +1,266 @@
+"""DDS-Security tests: identities from deploy/security/make-identities, secure profiles through
+--profiles only, on the loopback interface with one domain id per test. Run by ctest:
+test_security.py TEST --bin DIR --rogue FILE --work DIR --domain N --source DIR."""
+import argparse
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "integration"))
+from chorus_processes import (Harness, TestFailure, check, expect_exit, load_json, read_curves,  # noqa: E402
+                              wait_for_log)
+
+SKIP = 77
+EXIT_TIMEOUT = 120
+ROGUE_ID = "0000000000000bad"  # learner id the rogue puts into its parameters (0xbad)
+# Plain text a chorus stream carries: the maze file inside the EnvSpec (data) and a type name
+# (endpoint discovery). None of it may be on the wire once security is on. (Topic names do
+# appear: the permissions documents travel in clear in the authentication handshake.)
+MARKERS = [b"goal 1 22 E", b"chorus::wire::TransitionBatch"]
+
+
+class Secure:
+    """One test's identities (made by make-identities) and processes."""
+
+    def __init__(self, h, args):
+        self.h, self.args = h, args
+        self.dir = os.path.join(args.work, "identities")
+        shutil.rmtree(self.dir, ignore_errors=True)
+        self.make(self.dir)
+
+    def make(self, out, *names):
+        p = subprocess.run([os.path.join(self.args.source, "deploy", "security", "make-identities"), "--out", out]
+                           + list(names), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60)
+        check(p.returncode == 0, "make-identities failed:\n" + p.stdout)
+        return out
+
+    def profile(self, name):
+        return os.path.join(self.dir, name, "profiles.xml")
+
+    def plain(self):
+        return os.path.join(self.args.source, "deploy", "qos", "chorus-udp.xml")
+
+    def actor(self, profiles, *args, domain=None):
+        return self.h.start("actor", "chorus-actor", "--out", self.h.out("actor"), "--status-period", 0.25,
+                            "--profiles", profiles, "--domain", domain or self.h.domain, *args, dds=False)
+
+    def learner(self, task, profiles, *args, name=None, domain=None):
+        return self.h.start(name or task, "chorus-learner", "--task", task, "--out", self.h.out(name or task),
+                            "--status-period", 0.5, "--profiles", profiles, "--domain", domain or self.h.domain,
+                            *args, dds=False)
+
+    def rogue(self, name, profiles, topic, seconds, *args):
+        return self.h.start(name, self.args.rogue, "--profiles", profiles, "--topic", topic, "--seconds", seconds,
+                            "--domain", self.h.domain, *args, dds=False)
+
+
+def rogue_result(p):
+    """The JSON line chorus-rogue printed."""
+    import json
+    lines = [line for line in p.text().splitlines() if line.startswith("{")]
+    check(lines, "%s printed no result:\n%s" % (p.name, p.text()[-2000:]))
+    return json.loads(lines[-1])
+
+
+def learned(h, task, factor=2.0):
+    rows = [r for r in read_curves(os.path.join(h.out(task), "curves.csv")) if r[3] == task]
+    check(len(rows) >= 2 and rows[0][4] == "exact_goal_rate", task + ": no exact goal-rate curve")
+    first, last = float(rows[0][5]), float(rows[-1][5])
+    check(last >= factor * first and last >= first + 10.0,
+          "%s did not learn: goal rate %.2f -> %.2f" % (task, first, last))
+    return first, last
+
+
+def run_pair(s, actor_profile, learner_profiles, steps, seed, domain=None):
+    """Actor (switching) and one learner per (task, profile); checks exits and learning."""
+    learners = [s.learner(t, p, domain=domain) for t, p in learner_profiles]
+    a = s.actor(actor_profile, "--behavior", "switching", "--steps", steps, "--seed", seed, "--wait-learners",
+                len(learners), domain=domain)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for p in learners:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(s.h.out("actor"), "actor.json"))
+    check(summary["completed"] and summary["steps"] == steps, "actor did not complete %d steps" % steps)
+    result = {}
+    for t, _ in learner_profiles:
+        final = load_json(os.path.join(s.h.out(t), "final_params.json"))
+        check(final["steps"] == steps and final["finished_by"] == "end_of_stream",
+              "%s: %s steps, finished by %s" % (t, final["steps"], final["finished_by"]))
+        result[t] = learned(s.h, t)
+    return result
+
+
+def test_learn(s):
+    """Secure actor and two secure learners (identities actor, learner, learner-goal2): both learn."""
+    s.make(s.dir, "learner-goal2:learner")
+    rates = run_pair(s, s.profile("actor"), [("goal0", s.profile("learner")), ("goal2", s.profile("learner-goal2"))],
+                     100000, 5)
+    for t, (first, last) in rates.items():
+        print("secure %s: exact goal rate %.2f -> %.2f per 1000 steps" % (t, first, last))
+
+
+class Capture:
+    """tshark on lo for the UDP ports of one domain (7400 + 250 * domain ...)."""
+
+    def __init__(self, h, domain, name):
+        base = 7400 + 250 * domain
+        self.path = os.path.join(h.work, name + ".pcap")
+        self.p = h.start(name, "/usr/bin/env", "tshark", "-i", "lo", "-f", "udp portrange %d-%d" % (base, base + 249),
+                         "-w", self.path, dds=False)
+        wait_for_log(self.p, r"Capturing on", 20, "tshark capturing")
+
+    def stop(self):
+        self.p.signal(signal.SIGINT)
+        self.p.wait(20)
+        with open(self.path, "rb") as f:
+            return f.read()
+
+
+def test_encrypted(s):
+    """The wire carries no plain text of the stream when secure (and does when not: control)."""
+    if not shutil.which("tshark") or os.geteuid() != 0:
+        print("SKIP encrypted: needs tshark and root to capture on lo")
+        return SKIP
+    control_domain = s.h.domain + 1
+    cap = Capture(s.h, control_domain, "capture-plain")
+    run_pair(s, s.plain(), [("goal0", s.plain())], 30000, 3, domain=control_domain)
+    plain = cap.stop()
+    missing = [m for m in MARKERS if m not in plain]
+    check(not missing, "control run (no security): %s not seen in %d captured bytes - the capture is blind" % (
+        missing, len(plain)))
+    cap = Capture(s.h, s.h.domain, "capture-secure")
+    run_pair(s, s.profile("actor"), [("goal0", s.profile("learner"))], 30000, 3)
+    secure = cap.stop()
+    leaked = [m for m in MARKERS if m in secure]
+    check(not leaked, "secure run: plain text %s on the wire" % leaked)
+    floor = 30000 * 64  # transitions alone, at least 64 bytes per step
+    check(len(secure) > floor, "secure run: only %d bytes captured (< %d): data did not go over UDP" % (len(secure), floor))
+    print("plain run: %d bytes captured, all %d markers in clear; secure run: %d bytes, none of %s" % (
+        len(plain), len(MARKERS), len(secure), [m.decode() for m in MARKERS]))
+
+
+def test_no_identity(s):
+    """A participant without identity sees no data and cannot inject parameters; the same
+    injection with a learner identity (control) is accepted."""
+    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 0, "--rate", 2000)
+    wait_for_log(a, r"actor: step [1-9]", 30, "the actor stepping")
+    blind = s.learner("goal0", s.plain(), "--wait-timeout", 4, name="blind")
+    expect_exit(blind, 3, 30)
+    rogue = s.rogue("rogue-plain", s.plain(), "params", 4)
+    expect_exit(rogue, 0, 30)
+    r = rogue_result(rogue)
+    check(r["matched_max"] == 0, "an unauthenticated writer matched %d secure readers" % r["matched_max"])
+    check(ROGUE_ID not in a.text(), "the actor took parameters from the unauthenticated rogue:\n" + a.text()[-2000:])
+    check("joined the schedule" not in a.text(), "a task joined the schedule without any learner")
+    control = s.rogue("rogue-learner", s.profile("learner"), "params", 15)
+    wait_for_log(a, r"task goal0 joined the schedule at step \d+ \(learner %s" % ROGUE_ID, 20,
+                 "the control injection (learner identity) being accepted")
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    control.signal(signal.SIGINT)
+    control.wait(30)
+    print("unauthenticated: learner saw no actor (exit 3), rogue wrote %d parameter samples, 0 matched, none taken; "
+          "with the learner identity the same writer was accepted" % r["written"])
+
+
+def test_wrong_role(s):
+    """Writers outside an identity's permissions cannot be created (control: the actor's can)."""
+    s.make(s.dir, "intruder:monitor")
+    cases = [("learner", "transitions"), ("learner", "env_spec"), ("monitor", "params"), ("intruder", "transitions"),
+             ("actor", "params")]
+    for who, topic in cases:
+        p = s.rogue("%s-%s" % (who, topic), s.profile(who), topic, 1)
+        expect_exit(p, 4, 30)
+        r = rogue_result(p)
+        check(r["participant"] and not r["writer"], "%s writing %s: %s" % (who, topic, r))
+    allowed = s.rogue("actor-transitions", s.profile("actor"), "transitions", 0.5)
+    expect_exit(allowed, 0, 30)
+    print("refused writers: %s; the actor identity's transitions writer was created" % (
+        ", ".join("%s->%s" % c for c in cases)))
+
+
+def check_identity(s, profile):
+    """(exit code, output) of deploy/security/check-identity PROFILE."""
+    p = subprocess.run([os.path.join(s.args.source, "deploy", "security", "check-identity"), profile],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
+    return p.returncode, p.stdout.strip()
+
+
+def test_tampered(s):
+    """A tampered or foreign-signed permissions document is rejected at start: the service
+    exits non-zero (Fast DDS refuses the participant) and check-identity names the reason."""
+    check_start = s.learner("goal0", s.profile("learner"), "--wait-timeout", 1, name="intact")
+    expect_exit(check_start, 3, 30)  # the intact identity starts and waits for an actor
+    code, said = check_identity(s, s.profile("learner"))
+    check(code == 0 and "ok" in said, "check-identity refuses the intact identity: " + said)
+    tampered = os.path.join(s.args.work, "tampered")
+    shutil.rmtree(tampered, ignore_errors=True)
+    shutil.copytree(os.path.join(s.dir, "learner"), tampered)
+    signed = os.path.join(tampered, "permissions.p7s")
+    with open(signed) as f:
+        text = f.read()
+    check("<topic>chorus/params</topic>" in text, "permissions.p7s is not a clear-signed document")
+    with open(signed, "w") as f:  # a learner granting itself the transitions topic
+        f.write(text.replace("<topic>chorus/params</topic>", "<topic>chorus/transitions</topic>", 1))
+    foreign = s.make(os.path.join(s.args.work, "foreign"), "learner")
+    forged = os.path.join(s.args.work, "forged")
+    shutil.rmtree(forged, ignore_errors=True)
+    shutil.copytree(os.path.join(s.dir, "learner"), forged)
+    shutil.copy(os.path.join(foreign, "learner", "permissions.p7s"), os.path.join(forged, "permissions.p7s"))
+    learner_dir = os.path.join(s.dir, "learner")
+    for name, directory in [("tampered", tampered), ("forged", forged)]:
+        with open(s.profile("learner")) as f:
+            xml = f.read().replace(learner_dir + "/permissions.p7s", directory + "/permissions.p7s")
+        profile = os.path.join(directory, "profiles.xml")
+        with open(profile, "w") as f:
+            f.write(xml)
+        p = s.learner("goal0", profile, "--wait-timeout", 1, name=name)
+        code = p.wait(30)
+        text = re.sub(r"\x1b\[[0-9;]*m", "", p.text())
+        check(code not in (0, 3), "%s permissions: the learner started (exit %s):\n%s" % (name, code, text[-2000:]))
+        fatal = [line for line in text.splitlines() if "fatal" in line]
+        check(any("cannot create a participant" in line for line in fatal),
+              "%s permissions: exit %s without the participant error:\n%s" % (name, code, text[-2000:]))
+        checked, said = check_identity(s, profile)
+        check(checked == 1 and "permissions.p7s: signature does not verify" in said,
+              "check-identity on the %s permissions: exit %d: %s" % (name, checked, said))
+        print("%s permissions: service exit %d (%s); check-identity: %s" % (name, code, fatal[-1].strip(), said))
+
+
+TESTS = {"learn": test_learn, "encrypted": test_encrypted, "no_identity": test_no_identity,
+         "wrong_role": test_wrong_role, "tampered": test_tampered}
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("test", choices=sorted(TESTS))
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--rogue", required=True)
+    parser.add_argument("--work", required=True)
+    parser.add_argument("--domain", type=int, required=True)
+    parser.add_argument("--source", required=True)
+    args = parser.parse_args()
+    args.bin, args.rogue, args.work = (os.path.abspath(x) for x in (args.bin, args.rogue, args.work))
+    if not shutil.which("openssl"):
+        print("SKIP %s: openssl not found" % args.test)
+        return SKIP
+    start = time.monotonic()
+    try:
+        with Harness(args.bin, args.work, args.domain) as h:
+            code = TESTS[args.test](Secure(h, args))
+    except TestFailure as e:
+        print("FAIL %s (%.1f s): %s" % (args.test, time.monotonic() - start, e))
+        return 1
+    if code == SKIP:
+        return SKIP
+    print("PASS %s (%.1f s)" % (args.test, time.monotonic() - start))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -48,6 +48,7 @@ bool clears_ground(const CrawlerConfig& c, double q1, double q2, double clearanc
   return elbow_z >= clearance && tip_z >= clearance;
 }
 
+/// Planar pose (x, z, elevation of the local x axis) of a body.
 CrawlerPose::Planar planar_of(const btRigidBody& body) {
   const btTransform& t = body.getCenterOfMassTransform();
   const btVector3 axis = t.getBasis().getColumn(0);
@@ -241,8 +242,9 @@ struct CrawlerEnvironment::Physics {
     for (int m = 0; m < manifolds; ++m) {
       const btPersistentManifold* manifold = dispatcher.getManifoldByIndexInternal(m);
       const bool link_first = manifold->getBody0() == link2.get();
+      const bool link_second = manifold->getBody1() == link2.get();
       const btCollisionObject* other = link_first ? manifold->getBody1() : manifold->getBody0();
-      if ((!link_first && manifold->getBody1() != link2.get()) || other != ground.get()) continue;
+      if (!(link_first || link_second) || other != ground.get()) continue;
       for (int p = 0; p < manifold->getNumContacts(); ++p) {
         const btManifoldPoint& point = manifold->getContactPoint(p);
         const btVector3& local = link_first ? point.m_localPointA : point.m_localPointB;

@@ -61,6 +61,18 @@ TEST_CASE("crawler configuration round-trips through YAML and refuses bad values
   CHECK_THROWS_AS(CrawlerConfig::parse("[1, 2]", "list"), chorus::InputError);
 }
 
+TEST_CASE("the shipped deploy/envs/crawler.yaml holds the built-in defaults", "[crawler]") {
+  chorus::EnvOptions options;
+  options.env = "crawler";
+  options.crawler_file = std::string(CHORUS_SOURCE_DIR) + "/deploy/envs/crawler.yaml";
+  const CrawlerConfig shipped = CrawlerConfig::parse(chorus::load_env_config(options), "shipped");
+  const CrawlerConfig defaults;
+  for (const auto& p : chorus::crawler_parameters()) {
+    INFO(p.name);
+    CHECK(shipped.*(p.field) == defaults.*(p.field));
+  }
+}
+
 TEST_CASE("registry builds the crawler from its options", "[crawler]") {
   chorus::EnvOptions options;
   options.env = "crawler";

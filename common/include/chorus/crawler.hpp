@@ -25,6 +25,8 @@ namespace chorus {
 /// high, tip down). The motion is planar: every body moves in the x-z plane and turns only
 /// about y. Crawling is inchworm-like: the rubber tip grips, the body slides on its smooth
 /// skids (body_friction) and pitches up when the arm presses down.
+/// deploy/envs/crawler.yaml holds these defaults (a test keeps it in step). With
+/// chorus-experiment --crawler-config FILE, the --features flag overrides FILE's `features`.
 struct CrawlerConfig {
   std::string features = "broad";  ///< policy feature map: "broad" or "grid"
 
@@ -72,11 +74,11 @@ struct CrawlerConfig {
 
 /// One numeric constant of CrawlerConfig: name, accepted range and meaning.
 struct CrawlerParameter {
-  const char* name;
-  double CrawlerConfig::*field;
-  double min;
-  double max;
-  const char* unit_and_meaning;
+  const char* name;               ///< YAML key
+  double CrawlerConfig::*field;   ///< the field it sets
+  double min;                     ///< smallest accepted value
+  double max;                     ///< largest accepted value
+  const char* unit_and_meaning;   ///< unit and meaning, written as the YAML comment
 };
 
 /// The numeric constants of CrawlerConfig, in to_yaml() order.
@@ -104,7 +106,8 @@ struct CrawlerPose {
 
 /// The two-link crawling arm on Bullet rigid-body physics (paper §4.2).
 /// Observation: (φ1, φ2, φ3) = joint angles normalized to [0, 1] over their ranges, touch 0/1.
-/// Action: two commanded angles in [0, 1], clipped to [0, 1] (the joint range). Both servos
+/// Action: two commanded angles in [0, 1], clipped to [0, 1] (the joint range; a NaN command
+/// counts as 0). Both servos
 /// drive toward the command; the step ends when both joints are within reach_tolerance of it,
 /// the touch sensor changes, or step_time_cap passes. Rewards: channel `forward` = body
 /// displacement along +x during the step (m), channel `backward` = its negative.

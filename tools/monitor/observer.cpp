@@ -269,6 +269,7 @@ struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
   fdds::DomainParticipant* participant = nullptr;
   fdds::Subscriber* subscriber = nullptr;
   rtps::GuidPrefix_t own_prefix;
+  std::once_flag own_prefix_once;
   std::map<std::string, fdds::Topic*> topics;
   std::vector<std::unique_ptr<SubscriptionBase>> subscriptions;
   std::mutex subscribe_mutex;
@@ -285,7 +286,14 @@ struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
            std::equal(prefix.value + 6, prefix.value + 8, own_prefix.value + 6);
   }
 
-  void on_participant_discovery(fdds::DomainParticipant*, rtps::ParticipantDiscoveryInfo&& info) override {
+  /// Discovery callbacks can run before create_participant() returns: take our own GUID
+  /// prefix from the participant they are called on.
+  void learn_own_prefix(fdds::DomainParticipant* self) {
+    std::call_once(own_prefix_once, [&] { own_prefix = self->guid().guidPrefix; });
+  }
+
+  void on_participant_discovery(fdds::DomainParticipant* self, rtps::ParticipantDiscoveryInfo&& info) override {
+    learn_own_prefix(self);
     const auto& data = info.info;
     const rtps::GuidPrefix_t& prefix = data.m_guid.guidPrefix;
     if (is_own_process(prefix)) return;
@@ -369,10 +377,12 @@ struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
     e.alive = true;
   }
 
-  void on_publisher_discovery(fdds::DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
+  void on_publisher_discovery(fdds::DomainParticipant* self, rtps::WriterDiscoveryInfo&& info) override {
+    learn_own_prefix(self);
     on_endpoint(info.info, true, info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER);
   }
-  void on_subscriber_discovery(fdds::DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
+  void on_subscriber_discovery(fdds::DomainParticipant* self, rtps::ReaderDiscoveryInfo&& info) override {
+    learn_own_prefix(self);
     on_endpoint(info.info, false, info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER);
   }
 
@@ -452,7 +462,7 @@ DomainObserver::DomainObserver(const Options& options) : impl_(std::make_unique<
                                                    fdds::StatusMask::none());
   if (!impl_->participant)
     throw std::runtime_error("cannot create a participant on domain " + std::to_string(options.domain));
-  impl_->own_prefix = impl_->participant->guid().guidPrefix;
+  impl_->learn_own_prefix(impl_->participant);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!impl_->subscriber) throw std::runtime_error("cannot create a subscriber");
   Impl* impl = impl_.get();

@@ -123,12 +123,16 @@ int LearnerService::Run() {
 
   // 1. The actor's EnvSpec (latched), within the deadline.
   std::optional<dds::EnvSpecMsg> spec;
+  std::uint64_t spec_publisher = 0;
   const auto wait_start = Clock::now();
   while (!stop_.load() && !spec && seconds_since(wait_start) < config_.wait_timeout) {
     dds::EnvSpecMsg msg;
     dds::SampleMeta meta;
     while (!spec && spec_reader->take(msg, &meta))
-      if (meta.valid_data && (config_.actor_id == 0 || msg.actor_id == config_.actor_id)) spec = msg;
+      if (meta.valid_data && (config_.actor_id == 0 || msg.actor_id == config_.actor_id)) {
+        spec = msg;
+        spec_publisher = meta.publisher;
+      }
     if (!spec) notifier.wait_for(std::chrono::milliseconds(50));
   }
   if (!spec) {
@@ -206,6 +210,7 @@ int LearnerService::Run() {
   std::uint64_t next_eval = 0;
   bool started = false;
   std::uint32_t stream_epoch = spec->epoch;
+  std::uint64_t stream_actor = spec->actor_id;
   auto evaluate = [&](std::uint64_t step) {
     last_metric = evaluator->evaluate(task, learner.theta().data());
     last_eval_step = step;
@@ -242,10 +247,11 @@ int LearnerService::Run() {
   std::uint64_t next_publish = 0;
   auto handle_batch = [&](const TransitionBatch& b) {
     const std::size_t n = b.size();
-    if (!started || b.epoch != stream_epoch) {
+    if (!started || b.epoch != stream_epoch || b.actor_id != stream_actor) {
       if (!started) evaluate(b.first_seq);
       started = true;
       stream_epoch = b.epoch;
+      stream_actor = b.actor_id;
       next_eval = next_multiple(b.first_seq, config_.eval_every);
       next_publish = next_multiple(b.first_seq, config_.publish_every);
     }
@@ -316,9 +322,51 @@ int LearnerService::Run() {
     return status;
   };
 
+  // A replacement actor (the old one vanished or went silent) with the same environment,
+  // tasks and flow mode is followed: the Learner sees a new stream and resets its trace.
+  bool actor_gone = false;
+  auto follow_replacements = [&] {
+    for (std::uint64_t lost : spec_reader->take_lost_publishers())
+      if (lost == spec_publisher && !actor_gone) {
+        actor_gone = true;
+        spdlog::warn("actor {:016x} is gone without ending its stream; waiting for a replacement", spec->actor_id);
+      }
+    dds::EnvSpecMsg newer;
+    dds::SampleMeta meta;
+    while (spec_reader->take(newer, &meta)) {
+      if (!meta.valid_data || (config_.actor_id != 0 && newer.actor_id != config_.actor_id)) continue;
+      if (newer.actor_id == spec->actor_id) {
+        if (newer.epoch != spec->epoch)
+          spdlog::warn("actor {:016x} restarted (epoch {} -> {}); continuing on the new stream", newer.actor_id,
+                       spec->epoch, newer.epoch);
+        spec->epoch = newer.epoch;
+        spec_publisher = meta.publisher;
+        actor_gone = false;
+        continue;
+      }
+      const bool silent = seconds_since(last_data_at) > 2.0;
+      const bool compatible = newer.shape.name == shape.name && newer.config_text == spec->config_text &&
+                              newer.shape.reward_names == shape.reward_names && newer.flow == spec->flow;
+      if (!compatible) {
+        spdlog::warn("ignoring actor {:016x}: its environment, tasks or flow differ from actor {:016x}'s",
+                     newer.actor_id, spec->actor_id);
+      } else if (actor_gone || silent) {
+        spdlog::info("following actor {:016x} epoch {} (replaces {:016x})", newer.actor_id, newer.epoch,
+                     spec->actor_id);
+        *spec = newer;
+        spec_publisher = meta.publisher;
+        actor_gone = false;
+        end_total.reset();
+      } else {
+        spdlog::warn("ignoring actor {:016x}: following actor {:016x}", newer.actor_id, spec->actor_id);
+      }
+    }
+  };
+
   for (;;) {
     if (stop_.load()) break;
     notifier.wait_for(std::chrono::milliseconds(50));
+    follow_replacements();
     dds::SampleMeta meta;
     while (!stop_.load() && batch_reader->take(batch, &meta)) {
       if (!meta.valid_data) continue;
@@ -331,16 +379,11 @@ int LearnerService::Run() {
     }
     dds::EndOfStreamMsg eos;
     while (eos_reader->take(eos, &meta))
-      if (meta.valid_data && eos.actor_id == spec->actor_id && eos.epoch == stream_epoch && !end_total) {
+      if (meta.valid_data && eos.actor_id == spec->actor_id && eos.epoch == spec->epoch && !end_total) {
         end_total = eos.total_steps;
         end_seen_at = Clock::now();
         spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
       }
-    dds::EnvSpecMsg newer;
-    while (spec_reader->take(newer, &meta))
-      if (meta.valid_data && newer.actor_id == spec->actor_id && newer.epoch != spec->epoch)
-        spdlog::warn("actor {:016x} restarted (epoch {} -> {}); continuing on the new stream", newer.actor_id,
-                     spec->epoch, newer.epoch);
     dds::ActorStatusMsg actor_status;
     while (actor_status_reader->take(actor_status, &meta))
       if (meta.valid_data && actor_status.actor_id == spec->actor_id) actor_steps = actor_status.steps;
@@ -392,7 +435,7 @@ int LearnerService::Run() {
     j["task"] = config_.task;
     j["task_index"] = task;
     j["learner_id"] = learner_id;
-    j["actor_id"] = spec->actor_id;
+    j["actor_id"] = stream_actor;
     j["epoch"] = stream_epoch;
     j["env"] = shape.name;
     j["method"] = method;

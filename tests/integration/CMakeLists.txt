@@ -14,12 +14,15 @@ set(CHORUS_INTEGRATION_TESTS
   join_at_runtime
   learner_killed
   realtime_pause
+  actor_replaced
   bad_arguments
   malformed_samples
   launch
   launch_interrupt
 )
-set(domain 150)
+set(CHORUS_INTEGRATION_DOMAIN_BASE 150 CACHE STRING
+    "First DDS domain id of the integration tests (each test uses base + 2k and base + 2k + 1)")
+set(domain ${CHORUS_INTEGRATION_DOMAIN_BASE})
 foreach(test IN LISTS CHORUS_INTEGRATION_TESTS)
   add_test(NAME integration.${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_distributed.py ${test}

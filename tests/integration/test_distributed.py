@@ -147,6 +147,30 @@ def test_learner_killed(h):
     subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+def test_actor_replaced(h):
+    """A learner whose actor is killed follows a replacement actor (same environment) to its end."""
+    goal0 = learner(h, "goal0")
+    first = h.start("actor-a", "chorus-actor", "--steps", 0, "--rate", 20000, "--wait-learners", 1, "--seed", 8,
+                    "--status-period", 0.25)
+    wait_for_step(first, 20000, 60)
+    first.signal(signal.SIGKILL)
+    check(first.wait(10) == -signal.SIGKILL, "actor A was not killed")
+    second = actor(h, "--steps", 30000, "--wait-learners", 1, "--seed", 9)
+    wait_for_log(goal0, r"following actor ([0-9a-f]{16}) epoch \d+ \(replaces", 30, "the switch to actor B")
+    expect_exit(second, 0, EXIT_TIMEOUT)
+    expect_exit(goal0, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    final = load_json(os.path.join(h.out("goal0"), "final_params.json"))
+    check(final["actor_id"] == summary["actor_id"], "learner ended on actor %s, not the replacement %s" % (
+        final["actor_id"], summary["actor_id"]))
+    check(final["finished_by"] == "end_of_stream" and final["steps"] == 30000,
+          "learner: %s at step %s" % (final["finished_by"], final["steps"]))
+    check(final["counters"]["epoch_changes"] == 1, "epoch changes: %s" % final["counters"])
+    print("learner switched to the replacement actor and finished its 30000 steps (%d transitions seen)" %
+          final["counters"]["transitions_seen"])
+    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
 def test_realtime_pause(h):
     """realtime: a paused (SIGSTOP) learner does not slow the actor; after SIGCONT it reports the gap."""
     rate, steps = 50000, 250000
@@ -282,6 +306,7 @@ TESTS = {
     "join_at_runtime": test_join_at_runtime,
     "learner_killed": test_learner_killed,
     "realtime_pause": test_realtime_pause,
+    "actor_replaced": test_actor_replaced,
     "bad_arguments": test_bad_arguments,
     "malformed_samples": test_malformed_samples,
     "launch": test_launch,

@@ -2,7 +2,7 @@
 # by each test; root needed, skipped otherwise). Own namespaces, so the domain id cannot collide.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-foreach(test discovery_server no_server)
+foreach(test discovery_server secure_peers no_server)
   add_test(NAME multihost.${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_multihost.py ${test}
             --bin $<TARGET_FILE_DIR:chorus-actor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}

@@ -41,8 +41,21 @@ class Run:
     def __init__(self, args, lab):
         self.args, self.lab = args, lab
         self.processes = []
-        self.profiles = os.path.join(args.source, "deploy", "qos", "chorus-udp.xml")
+        self.plain = os.path.join(args.source, "deploy", "qos", "chorus-udp.xml")
+        self.identities = None  # secure: directory made by make-identities
         os.makedirs(args.work, exist_ok=True)
+
+    def make_identities(self, peers):
+        """Identities actor and learner (deploy/security/make-identities --peers PEERS)."""
+        self.identities = os.path.join(self.args.work, "identities")
+        p = subprocess.run([os.path.join(self.args.source, "deploy", "security", "make-identities"), "--out",
+                            self.identities, "--peers", peers, "actor", "learner"], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, timeout=60)
+        check(p.returncode == 0, "make-identities failed:\n" + p.stdout)
+
+    def profiles(self, role):
+        """Profiles file of `role`: its secure profile when identities exist, else chorus-udp.xml."""
+        return os.path.join(self.identities, role, "profiles.xml") if self.identities else self.plain
 
     def out(self, name):
         return os.path.join(self.args.work, "out", name)
@@ -61,11 +74,12 @@ class Run:
 
     def client_env(self, ds_host):
         # The standard variable: a SIMPLE participant (chorus-udp.xml) becomes a client of server 0.
-        return {"ROS_DISCOVERY_SERVER": "%s:%d" % (self.lab.address(ds_host), DS_PORT)}
+        return {"ROS_DISCOVERY_SERVER": "%s:%d" % (self.lab.address(ds_host), DS_PORT)} if ds_host else None
 
     def service(self, host, name, exe, args, ds_host):
+        role = "actor" if exe == "chorus-actor" else "learner"
         argv = [os.path.join(self.args.bin, exe)] + [str(a) for a in args] + [
-            "--profiles", self.profiles, "--domain", self.args.domain]
+            "--profiles", self.profiles(role), "--domain", self.args.domain]
         return self.start(host, name, argv, self.client_env(ds_host))
 
     def learner(self, host, task, ds_host, *extra):
@@ -82,18 +96,49 @@ class Run:
 def test_discovery_server(run):
     """DS + actor + 2 learners on 4 hosts; a 5th host's learner joins at runtime; all learn over
     the veth links; no multicast leaves any host."""
-    lab = run.lab
     for host in ["ds", "actor", "l0", "l2", "l3"]:
-        lab.add_host(host)
+        run.lab.add_host(host)
     run.discovery_server("ds")
+    learn_across_hosts(run, "ds")
+    drops = {h: run.lab.multicast_drops(h) for h in run.lab.hosts}
+    print("multicast packets dropped per host: %s" % drops)
+    check(all(d in (None, 0) for d in drops.values()), "a host tried to send multicast: %s" % drops)
+
+
+def test_secure_peers(run):
+    """The same under DDS-Security (identities from make-identities). Fast DDS 2.9 has no
+    secure discovery server, so discovery is unicast to the actor's host as initial peer;
+    multicast stays dropped on every link."""
+    for host in ["actor", "l0", "l2", "l3", "intruder"]:
+        run.lab.add_host(host)
+    run.make_identities(run.lab.address("actor"))
+    # A participant without identity on a further host, pointed at the actor: it sees nothing.
+    plain = os.path.join(run.args.work, "intruder.xml")
+    with open(run.plain) as f, open(plain, "w") as g:
+        g.write(f.read().replace("<builtin>", "<builtin><initialPeersList><locator><udpv4><address>%s</address>"
+                                 "</udpv4></locator></initialPeersList>" % run.lab.address("actor"), 1))
+    intruder = run.start("intruder", "intruder", [os.path.join(run.args.bin, "chorus-learner"), "--task", "goal1",
+                                                  "--profiles", plain, "--domain", run.args.domain,
+                                                  "--wait-timeout", 8])
+    learn_across_hosts(run, None)
+    expect_exit(intruder, 3, 30)
+    print("a learner without identity on host intruder found no actor (exit 3)")
+    print("multicast packets dropped per host: %s" % {
+        h: run.lab.multicast_drops(h) for h in run.lab.hosts})
+
+
+def learn_across_hosts(run, ds_host):
+    """Actor on host actor, learners goal0 (l0) and goal2 (l2), then goal3 (l3) joining at
+    runtime: all learn, and the bytes they learned from crossed their eth0."""
+    lab = run.lab
     steps = 200000
-    first = [run.learner("l0", "goal0", "ds"), run.learner("l2", "goal2", "ds")]
+    first = [run.learner("l0", "goal0", ds_host), run.learner("l2", "goal2", ds_host)]
     before = {h: lab.counters(h) for h in lab.hosts}
     actor = run.service("actor", "actor", "chorus-actor",
                         ["--behavior", "switching", "--steps", steps, "--rate", 25000, "--wait-learners", 2,
-                         "--seed", 7, "--out", run.out("actor"), "--status-period", 0.25], "ds")
+                         "--seed", 7, "--out", run.out("actor"), "--status-period", 0.25], ds_host)
     joined_after = wait_for_step(actor, 30000, 60)
-    late = run.learner("l3", "goal3", "ds")
+    late = run.learner("l3", "goal3", ds_host)
     wait_for_log(actor, r"task goal3 joined the schedule at step (\d+)", 30, "goal3 joining the schedule")
     expect_exit(actor, 0, EXIT_TIMEOUT)
     for p in first + [late]:
@@ -119,12 +164,11 @@ def test_discovery_server(run):
             task, host, lab.address(host), first_rate, last_rate, delta[host]["rx_bytes"] / 1e6, floor / 1e6))
     check(delta["actor"]["tx_bytes"] >= sum(delta[h]["rx_bytes"] for h in ["l0", "l2", "l3"]) * 0.9,
           "the actor sent less than its learners received: %s" % delta)
-    check(delta["ds"]["rx_packets"] > 0 and delta["ds"]["tx_packets"] > 0, "no traffic to/from the discovery server")
-    print("goal3 joined at step %d (host l3); actor eth0 tx %.1f MB; discovery server rx/tx %d/%d packets" % (
-        joins[0]["step"], delta["actor"]["tx_bytes"] / 1e6, delta["ds"]["rx_packets"], delta["ds"]["tx_packets"]))
-    drops = {h: lab.multicast_drops(h) for h in lab.hosts}
-    print("multicast packets dropped per host: %s" % drops)
-    check(all(d in (None, 0) for d in drops.values()), "a host tried to send multicast: %s" % drops)
+    print("goal3 joined at step %d (host l3); actor eth0 tx %.1f MB" % (joins[0]["step"], delta["actor"]["tx_bytes"] / 1e6))
+    if ds_host:
+        check(delta[ds_host]["rx_packets"] > 0 and delta[ds_host]["tx_packets"] > 0,
+              "no traffic to/from the discovery server")
+        print("discovery server rx/tx %d/%d packets" % (delta[ds_host]["rx_packets"], delta[ds_host]["tx_packets"]))
 
 
 def test_no_server(run):
@@ -142,7 +186,8 @@ def test_no_server(run):
     print("no server: the learner found no actor (exit 3), as it must")
 
 
-TESTS = {"discovery_server": test_discovery_server, "no_server": test_no_server}
+TESTS = {"discovery_server": test_discovery_server, "secure_peers": test_secure_peers,
+         "no_server": test_no_server}
 
 
 def remove_stale_labs():

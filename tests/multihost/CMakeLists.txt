@@ -10,3 +10,15 @@ foreach(test discovery_server secure_peers no_server)
   set_tests_properties(multihost.${test} PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77
                        RESOURCE_LOCK chorus_dds_processes)
 endforeach()
+
+# Deployment files: systemd units (systemd-analyze verify, skipped without it) and Kubernetes
+# manifests (parsed and cross-checked by chorus-check-manifests).
+add_executable(chorus-check-manifests check_manifests.cpp)
+target_link_libraries(chorus-check-manifests PRIVATE yaml-cpp chorus_warnings)
+foreach(test systemd k8s)
+  add_test(NAME deploy.${test}
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_deploy.py ${test}
+            --bin $<TARGET_FILE_DIR:chorus-actor> --checker $<TARGET_FILE:chorus-check-manifests>
+            --work ${CMAKE_CURRENT_BINARY_DIR}/work/deploy-${test} --source ${PROJECT_SOURCE_DIR})
+  set_tests_properties(deploy.${test} PROPERTIES LABELS integration TIMEOUT 60 SKIP_RETURN_CODE 77)
+endforeach()

@@ -1,0 +1,12 @@
+# Settings every chorus pod reads (the Kubernetes twin of deploy/systemd/chorus.env).
+apiVersion: v1
+kind: ConfigMap
+metadata:
+  name: chorus-config
+  labels: {app.kubernetes.io/name: chorus}
+data:
+  CHORUS_DOMAIN: "0"
+  # UDP only; the secure variant: /etc/chorus/security/ROLE/profiles.xml (see secret.yaml).
+  CHORUS_PROFILES: /usr/local/share/chorus/qos/chorus-udp.xml
+  # Makes the SIMPLE participant of chorus-udp.xml a client of the discovery server.
+  ROS_DISCOVERY_SERVER: chorus-discovery:11811

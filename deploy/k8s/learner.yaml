@@ -1,0 +1,61 @@
+# One learner per task: pod chorus-learner-N learns task goalN (maze: replicas 4 = goal0..3).
+# A StatefulSet keeps each task's name and output volume across restarts.
+apiVersion: apps/v1
+kind: StatefulSet
+metadata:
+  name: chorus-learner
+  labels: {app.kubernetes.io/name: chorus, app.kubernetes.io/component: learner}
+spec:
+  serviceName: chorus-learner
+  replicas: 4
+  podManagementPolicy: Parallel
+  selector:
+    matchLabels: {app.kubernetes.io/name: chorus, app.kubernetes.io/component: learner}
+  template:
+    metadata:
+      labels: {app.kubernetes.io/name: chorus, app.kubernetes.io/component: learner}
+    spec:
+      terminationGracePeriodSeconds: 30
+      containers:
+        - name: learner
+          image: chorus:latest
+          command: ["/bin/sh", "-c"]
+          args:
+            - exec chorus-learner --task "goal${HOSTNAME##*-}" --domain "$CHORUS_DOMAIN"
+              --profiles "$CHORUS_PROFILES" --wait-timeout 600 --out "/var/lib/chorus/$HOSTNAME"
+          envFrom:
+            - configMapRef: {name: chorus-config}
+          volumeMounts:
+            - {name: identities, mountPath: /etc/chorus/security, readOnly: true}
+            - {name: out, mountPath: /var/lib/chorus}
+          resources:
+            requests: {cpu: 250m, memory: 128Mi}
+      volumes:
+        - name: identities
+          secret:
+            secretName: chorus-identities
+            optional: true
+            defaultMode: 0400
+            items:
+              - {key: ca.pem, path: ca.pem}
+              - {key: governance.p7s, path: governance.p7s}
+              - {key: learner.cert.pem, path: learner/cert.pem}
+              - {key: learner.key.pem, path: learner/key.pem}
+              - {key: learner.permissions.p7s, path: learner/permissions.p7s}
+              - {key: learner.profiles.xml, path: learner/profiles.xml}
+  volumeClaimTemplates:
+    - metadata:
+        name: out
+      spec:
+        accessModes: ["ReadWriteOnce"]
+        resources:
+          requests: {storage: 1Gi}
+---
+apiVersion: v1
+kind: Service
+metadata:
+  name: chorus-learner
+  labels: {app.kubernetes.io/name: chorus, app.kubernetes.io/component: learner}
+spec:
+  clusterIP: None
+  selector: {app.kubernetes.io/name: chorus, app.kubernetes.io/component: learner}

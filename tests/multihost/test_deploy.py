@@ -1,0 +1,95 @@
+"""Checks the deployment files: deploy/systemd units with `systemd-analyze verify`, deploy/k8s
+manifests with chorus-check-manifests. Each check also runs on a broken copy (control): it
+must complain there. Exit 77 (skipped) without systemd-analyze."""
+import argparse
+import glob
+import os
+import shutil
+import subprocess
+import sys
+
+
+def verify_units(unit_dir):
+    """(exit code, output) of systemd-analyze verify on the units of unit_dir."""
+    units = sorted(glob.glob(os.path.join(unit_dir, "*.service")))
+    units = [u for u in units if not u.endswith("@.service")]
+    p = subprocess.run(["systemd-analyze", "verify"] + units, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                       text=True, timeout=60)
+    return p.returncode, p.stdout.strip()
+
+
+def copy_units(args, target, edit=lambda text: text):
+    """The units, with the install paths mapped to this tree, in `target` (+ an instance)."""
+    shutil.rmtree(target, ignore_errors=True)
+    os.makedirs(target)
+    for unit in glob.glob(os.path.join(args.source, "deploy", "systemd", "*.service")):
+        with open(unit) as f:
+            text = f.read()
+        text = text.replace("/usr/local/bin/", args.bin + "/")
+        text = text.replace("/usr/local/libexec/chorus/", os.path.join(args.source, "deploy", "security") + "/")
+        with open(os.path.join(target, os.path.basename(unit)), "w") as f:
+            f.write(edit(text))
+    os.symlink("chorus-learner@.service", os.path.join(target, "chorus-learner@goal0.service"))
+
+
+def test_systemd(args):
+    if not shutil.which("systemd-analyze"):
+        print("SKIP systemd: no systemd-analyze")
+        return 77
+    good = os.path.join(args.work, "units")
+    copy_units(args, good)
+    code, out = verify_units(good)
+    if code != 0 or out:
+        print("FAIL systemd: systemd-analyze verify (exit %d):\n%s" % (code, out))
+        return 1
+    broken = os.path.join(args.work, "broken")
+    copy_units(args, broken, lambda t: t.replace("Restart=on-failure", "Restart=sometimes"))
+    code, said = verify_units(broken)
+    if code == 0 and not said:
+        print("FAIL systemd: verify accepted Restart=sometimes (the check is blind)")
+        return 1
+    print("PASS systemd: %d units verified clean; the broken control was flagged: %s" % (
+        len(glob.glob(os.path.join(good, "*.service"))) - 1, said.splitlines()[0]))
+    return 0
+
+
+def check(args, files):
+    p = subprocess.run([args.checker] + files, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
+    return p.returncode, p.stdout.strip()
+
+
+def test_k8s(args):
+    files = sorted(glob.glob(os.path.join(args.source, "deploy", "k8s", "*.yaml")))
+    code, out = check(args, files)
+    if code != 0:
+        print("FAIL k8s: %s" % out)
+        return 1
+    os.makedirs(args.work, exist_ok=True)
+    broken = []
+    for f in files:
+        target = os.path.join(args.work, os.path.basename(f))
+        with open(f) as src, open(target, "w") as dst:
+            dst.write(src.read().replace("key: learner.key.pem", "key: learner.keys.pem"))
+        broken.append(target)
+    bad_code, said = check(args, broken)
+    if bad_code == 0:
+        print("FAIL k8s: the checker accepted a volume item naming an undeclared Secret key")
+        return 1
+    print("PASS k8s: %s; the broken control was flagged: %s" % (out, said.splitlines()[0]))
+    return 0
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("test", choices=["systemd", "k8s"])
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--checker", required=True)
+    parser.add_argument("--work", required=True)
+    parser.add_argument("--source", required=True)
+    args = parser.parse_args()
+    args.bin, args.checker, args.work = (os.path.abspath(x) for x in (args.bin, args.checker, args.work))
+    return {"systemd": test_systemd, "k8s": test_k8s}[args.test](args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

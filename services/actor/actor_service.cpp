@@ -142,6 +142,8 @@ int ActorService::Run() {
   auto task_event = [&](const std::string& event, std::size_t task) {
     schedule_events.push_back({{"event", event}, {"task", shape.reward_names[task]}, {"step", actor.next_seq()}});
   };
+  // Rejections are logged individually at first, then every 100th (a misbehaving peer must not flood the log).
+  auto log_rejection = [&] { return params_rejected <= 20 || params_rejected % 100 == 0; };
   auto poll_params = [&] {
     dds::PolicyParamsMsg msg;
     dds::SampleMeta meta;
@@ -150,15 +152,18 @@ int ActorService::Run() {
       const int task = shape.task_index(msg.task);
       if (task < 0) {
         ++params_rejected;
-        spdlog::warn("rejected parameters for unknown task '{}' from learner {:016x}", msg.task, msg.learner_id);
+        if (log_rejection())
+          spdlog::warn("rejected parameters for unknown task '{}' from learner {:016x}", msg.task, msg.learner_id);
         continue;
       }
       TaskParams& p = params[static_cast<std::size_t>(task)];
       const std::string problem = check_params(msg, num_params, p);
       if (!problem.empty()) {
         ++params_rejected;
-        spdlog::warn("rejected parameters of task {} version {} from learner {:016x}: {}; keeping version {}",
-                     msg.task, msg.version, msg.learner_id, problem, p.version);
+        if (log_rejection())
+          spdlog::warn("rejected parameters of task {} version {} from learner {:016x}: {}; keeping version {} ({} "
+                       "rejected so far)",
+                       msg.task, msg.version, msg.learner_id, problem, p.version, params_rejected);
         continue;
       }
       if (p.known && p.learner_id != msg.learner_id)

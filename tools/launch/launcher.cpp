@@ -274,6 +274,14 @@ LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string,
 Launcher::Launcher(LaunchFile file, LaunchOptions options) : file_(std::move(file)), options_(std::move(options)) {}
 
 int Launcher::Run() {
+  if (options_.dry_run) {
+    for (const LaunchProcess& p : file_.processes) {
+      std::string line = p.name + ": " + resolve_command(p.command);
+      for (const std::string& arg : p.args) line += " " + arg;
+      std::printf("%s%s\n", line.c_str(), p.respawn ? "  (respawn)" : "");
+    }
+    return 0;
+  }
   std::size_t width = 0;
   for (const LaunchProcess& p : file_.processes) width = std::max(width, p.name.size());
   Console console(std::max<std::size_t>(width, 6));

@@ -32,6 +32,7 @@ struct LaunchFile {
 struct LaunchOptions {
   double progress_period = 0.0;  ///< > 0: print a progress table from the status topics this often
   std::string report;            ///< if set: write the exit report JSON here
+  bool dry_run = false;          ///< print the resolved command lines and start nothing
 };
 
 /// Starts the processes of a launch file, prefixes and interleaves their output, forwards

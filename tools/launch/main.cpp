@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   app.add_option("--progress", options.progress_period, "print a progress table every S seconds (0 = off)")
       ->capture_default_str();
   app.add_option("--report", options.report, "write the exit report as JSON to this file");
+  app.add_flag("--dry-run", options.dry_run, "print the resolved command lines and exit");
 
   return chorus::run_cli(app, argc, argv, [&] {
     std::map<std::string, std::string> overrides;

@@ -196,12 +196,6 @@ bool Writer<Msg>::write(const Msg& msg) {
 }
 
 template <class Msg>
-bool Writer<Msg>::dispose(const Msg& msg) {
-  to_wire(msg, impl_->sample);
-  return impl_->writer->dispose(&impl_->sample, fdds::HANDLE_NIL) == ReturnCode_t::RETCODE_OK;
-}
-
-template <class Msg>
 int Writer<Msg>::matched() const {
   return impl_->listener.matched.load();
 }

@@ -97,8 +97,6 @@ class Writer {
   /// Publishes `msg`; false when the middleware refused it (e.g. lossless history full for
   /// longer than the profile's max_blocking_time). Nothing was sent then.
   bool write(const Msg& msg);
-  /// Disposes the instance whose key `msg` carries (keyed topics only).
-  bool dispose(const Msg& msg);
   /// Number of matched readers.
   int matched() const;
   /// Waits until every matched reader acknowledged everything written; false on timeout.

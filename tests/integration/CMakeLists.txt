@@ -11,6 +11,7 @@ set_target_properties(chorus_wire_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY $
 set(CHORUS_INTEGRATION_TESTS
   learn
   equivalence
+  switching_statistics
   join_at_runtime
   learner_killed
   realtime_pause

@@ -228,6 +228,30 @@ def test_malformed_samples(h):
     print("actor refused 4 bad parameter samples (kept the good one); learner refused 3 bad batches")
 
 
+def test_switching_statistics(h):
+    """switching: distributed curves agree with the in-process runner's within the trial spread."""
+    trials, steps = 6, 30000
+    table = os.path.join(h.work, "table.json")
+    run = subprocess.run([sys.executable, os.path.join(h.source, "tools", "launch", "reproduce-distributed"),
+                          "--bin", h.bin_dir, "--out", h.out("repro"), "--trials", str(trials), "--steps", str(steps),
+                          "--methods", "switching", "--report-steps", "10000,30000", "--domain", str(h.domain),
+                          "--json", table], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
+    check(run.returncode == 0, "reproduce-distributed failed:\n" + run.stdout[-3000:])
+    worst = 0.0
+    for row in load_json(table):
+        d, i = row["distributed"], row["in_process"]
+        check(len(d) == trials and len(i) == trials, "missing trials in %s" % row)
+        md, mi = sum(d) / trials, sum(i) / trials
+        sd = math.sqrt(sum((x - md) ** 2 for x in d) / (trials - 1))
+        si = math.sqrt(sum((x - mi) ** 2 for x in i) / (trials - 1))
+        # Welch's standard error of the difference of the means; 3.5 of them (or 2 goals) is a loud disagreement.
+        tolerance = max(3.5 * math.sqrt((sd * sd + si * si) / trials), 2.0)
+        worst = max(worst, abs(md - mi) / tolerance)
+        check(abs(md - mi) <= tolerance, "%s at step %d: distributed %.1f ± %.1f vs in process %.1f ± %.1f" % (
+            row["task"], row["step"], md, sd, mi, si))
+    print("switching, %d trials: every task and step within tolerance (worst %.2f of it)" % (trials, worst))
+
+
 def test_bad_arguments(h):
     """Bad values exit 2 naming the value; an unknown task exits 2; no actor exits 3."""
     cases = [
@@ -307,6 +331,7 @@ TESTS = {
     "learner_killed": test_learner_killed,
     "realtime_pause": test_realtime_pause,
     "actor_replaced": test_actor_replaced,
+    "switching_statistics": test_switching_statistics,
     "bad_arguments": test_bad_arguments,
     "malformed_samples": test_malformed_samples,
     "launch": test_launch,

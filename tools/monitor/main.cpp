@@ -104,7 +104,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   auto* status_cmd = app.add_subcommand("status", "live table of the actor and the learners");
-  add_common(status_cmd, "--once: seconds to collect before the snapshot (default 3)");
+  add_common(status_cmd, "--once: seconds to collect before the snapshot (default 3, with --transport 6)");
   status_cmd->add_option("--lease", status.lease, "seconds without status after which a process shows as gone")
       ->capture_default_str();
   status_cmd->add_option("--period", status.period, "seconds between refreshes")->capture_default_str();

@@ -371,7 +371,8 @@ int run_status(const CommonOptions& common, const StatusOptions& options) {
     observer.subscribe_statistics(transport_statistics_topics(), [&](const StatisticsSample& s) { model.on_statistics(s); });
 
   if (common.once) {
-    sleep_unless_stopped(common.duration > 0 ? common.duration : 3.0);
+    // statistics writers publish a few samples per second per writer/reader pair: wait longer
+    sleep_unless_stopped(common.duration > 0 ? common.duration : options.transport ? 6.0 : 3.0);
     nlohmann::json s = model.snapshot();
     s["domain"] = common.domain;
     if (common.json) std::cout << s.dump(2) << std::endl;

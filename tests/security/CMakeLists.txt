@@ -5,8 +5,12 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_executable(chorus-rogue chorus_rogue.cpp)
 target_link_libraries(chorus-rogue PRIVATE chorus_dds chorus_warnings)
 
+set(CHORUS_SECURITY_TESTS learn encrypted no_identity wrong_role tampered)
+if(TARGET chorus-monitor)
+  list(APPEND CHORUS_SECURITY_TESTS monitor)
+endif()
 set(domain 212)
-foreach(test learn encrypted no_identity wrong_role tampered)
+foreach(test IN LISTS CHORUS_SECURITY_TESTS)
   add_test(NAME security.${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_security.py ${test}
             --bin $<TARGET_FILE_DIR:chorus-actor> --rogue $<TARGET_FILE:chorus-rogue>

@@ -232,7 +232,29 @@ def test_tampered(s):
         print("%s permissions: service exit %d (%s); check-identity: %s" % (name, code, fatal[-1].strip(), said))
 
 
-TESTS = {"learn": test_learn, "encrypted": test_encrypted, "no_identity": test_no_identity,
+def test_monitor(s):
+    """The monitor identity reads the secure stream; a monitor without identity reads nothing."""
+    import json
+    a = s.actor(s.profile("actor"), "--steps", 0, "--rate", 5000)
+    wait_for_log(a, r"actor: step [1-9]", 30, "the actor stepping")
+    seen = {}
+    for name, profile in [("monitor", s.profile("monitor")), ("plain", s.plain())]:
+        p = s.h.start("hz-" + name, "chorus-monitor", "hz", "transitions", "--once", "--duration", 3, "--json",
+                      "--profiles", profile, "--domain", s.h.domain, dds=False)
+        expect_exit(p, 0, 30)
+        seen[name] = json.loads(p.text()[p.text().index("{"):])
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    check(seen["monitor"]["samples"] > 0 and seen["monitor"]["steps_per_second"] > 1000,
+          "the monitor identity saw %s" % seen["monitor"])
+    check(seen["plain"]["samples"] == 0 and seen["plain"]["writers"] == 0, "a monitor without identity saw %s" %
+          seen["plain"])
+    print("monitor identity: %d batches in 3 s (%.0f steps/s); without identity: %d samples, %d writers" % (
+        seen["monitor"]["samples"], seen["monitor"]["steps_per_second"], seen["plain"]["samples"],
+        seen["plain"]["writers"]))
+
+
+TESTS = {"learn": test_learn, "monitor": test_monitor, "encrypted": test_encrypted, "no_identity": test_no_identity,
          "wrong_role": test_wrong_role, "tampered": test_tampered}
 
 

@@ -32,6 +32,38 @@ def copy_units(args, target, edit=lambda text: text):
     os.symlink("chorus-learner@.service", os.path.join(target, "chorus-learner@goal0.service"))
 
 
+def pre_check(unit, profiles):
+    """Runs the unit's ExecStartPre= as systemd would ($$ -> $) with CHORUS_PROFILES=profiles."""
+    import shlex
+    with open(unit) as f:
+        line = [l for l in f.read().splitlines() if l.startswith("ExecStartPre=")][0]
+    argv = shlex.split(line[len("ExecStartPre="):].replace("$$", "$"))
+    p = subprocess.run(argv, env=dict(os.environ, CHORUS_PROFILES=profiles), stdout=subprocess.PIPE,
+                       stderr=subprocess.STDOUT, text=True, timeout=30)
+    return p.returncode, p.stdout.strip()
+
+
+def test_pre_check(args, unit):
+    """The identity check before start: passes plain and intact secure profiles, stops a
+    tampered one with the reason."""
+    ids = os.path.join(args.work, "identities")
+    shutil.rmtree(ids, ignore_errors=True)
+    subprocess.run([os.path.join(args.source, "deploy", "security", "make-identities"), "--out", ids, "actor"],
+                   check=True, stdout=subprocess.DEVNULL, timeout=60)
+    secure = os.path.join(ids, "actor", "profiles.xml")
+    results = {"plain": pre_check(unit, os.path.join(args.source, "deploy", "qos", "chorus-udp.xml")),
+               "secure": pre_check(unit, secure)}
+    signed = os.path.join(ids, "actor", "permissions.p7s")
+    with open(signed) as f:
+        text = f.read()
+    with open(signed, "w") as f:
+        f.write(text.replace("<topic>chorus/params</topic>", "<topic>chorus/learner_status</topic>"))
+    results["tampered"] = pre_check(unit, secure)
+    ok = (results["plain"] == (0, "") and results["secure"][0] == 0 and results["tampered"][0] == 1
+          and "signature does not verify" in results["tampered"][1])
+    return ok, results
+
+
 def test_systemd(args):
     if not shutil.which("systemd-analyze"):
         print("SKIP systemd: no systemd-analyze")
@@ -48,8 +80,15 @@ def test_systemd(args):
     if code == 0 and not said:
         print("FAIL systemd: verify accepted Restart=sometimes (the check is blind)")
         return 1
-    print("PASS systemd: %d units verified clean; the broken control was flagged: %s" % (
-        len(glob.glob(os.path.join(good, "*.service"))) - 1, said.splitlines()[0]))
+    for unit in ["chorus-actor.service", "chorus-learner@.service"]:
+        ok, results = test_pre_check(args, os.path.join(good, unit))
+        if not ok:
+            print("FAIL systemd: %s ExecStartPre: %s" % (unit, results))
+            return 1
+    print("PASS systemd: %d units verified clean; the broken control was flagged: %s; ExecStartPre passes plain "
+          "and intact secure profiles and stops a tampered one: %s" % (
+              len(glob.glob(os.path.join(good, "*.service"))) - 1, said.splitlines()[0],
+              results["tampered"][1].splitlines()[-1]))
     return 0
 
 

@@ -454,6 +454,10 @@ DomainObserver::DomainObserver(const Options& options) : impl_(std::make_unique<
     throw std::runtime_error("no participant profile '" + options.participant_profile + "' in '" +
                              options.profiles_file + "'");
   qos.name(options.name);
+  // A discovery-server CLIENT only hears of the endpoints it matches; a SUPER_CLIENT hears of all.
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  if (discovery.discoveryProtocol == rtps::DiscoveryProtocol_t::CLIENT)
+    discovery.discoveryProtocol = rtps::DiscoveryProtocol_t::SUPER_CLIENT;
   auto& properties = qos.properties().properties();
   properties.erase(std::remove_if(properties.begin(), properties.end(),
                                   [](const auto& p) { return p.name() == "fastdds.statistics"; }),

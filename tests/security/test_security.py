@@ -105,12 +105,13 @@ def test_learn(s):
 
 
 class Capture:
-    """tshark on lo for the UDP ports of one domain (7400 + 250 * domain ...)."""
+    """tshark on lo for the UDP packets to the ports of one domain (7400 + 250 * domain ...): every
+    RTPS packet goes to one; other programs' ephemeral source ports may fall in the range."""
 
     def __init__(self, h, domain, name):
         base = 7400 + 250 * domain
         self.path = os.path.join(h.work, name + ".pcap")
-        self.p = h.start(name, "/usr/bin/env", "tshark", "-i", "lo", "-f", "udp portrange %d-%d" % (base, base + 249),
+        self.p = h.start(name, "/usr/bin/env", "tshark", "-i", "lo", "-f", "udp dst portrange %d-%d" % (base, base + 249),
                          "-w", self.path, dds=False)
         wait_for_log(self.p, r"Capturing on", 20, "tshark capturing")
 

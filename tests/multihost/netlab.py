@@ -40,6 +40,7 @@ class Lab:
         self.subnet = subnet
         self.multicast = multicast
         self.hosts = {}  # name -> (namespace, address)
+        self.ports = {}  # name -> its veth peer on the bridge
         self.bridge_ns = self.prefix + "-br"
         self.namespaces = []
         self._add_ns(self.bridge_ns)
@@ -71,6 +72,7 @@ class Lab:
                          "  oifname \"eth0\" ip daddr 224.0.0.0/4 drop\n }\n}\n")
                 run("ip", "netns", "exec", ns, "nft", "-f", "-", stdin=rules)
         self.hosts[name] = (ns, address)
+        self.ports[name] = port
         return address
 
     def ns(self, name):
@@ -87,6 +89,10 @@ class Lab:
         if env:
             prefix += ["env"] + ["%s=%s" % kv for kv in sorted(env.items())]
         return prefix + [str(a) for a in argv]
+
+    def bridge_port(self, name):
+        """(bridge namespace, interface): where host `name`'s link meets the bridge."""
+        return self.bridge_ns, self.ports[name]
 
     def counters(self, name):
         """eth0 byte and packet counters of host `name` (from /sys/class/net inside it)."""

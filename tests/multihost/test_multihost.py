@@ -5,6 +5,7 @@ Exits 77 (skipped) when not root or without `ip netns`."""
 import argparse
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -127,12 +128,38 @@ def test_secure_peers(run):
         h: run.lab.multicast_drops(h) for h in run.lab.hosts})
 
 
+class VethCapture:
+    """tshark on the bridge side of one host's veth: what really crossed that link."""
+
+    def __init__(self, run, host):
+        ns, port = run.lab.bridge_port(host)
+        self.path = os.path.join(run.args.work, "veth-%s.pcap" % host)
+        self.p = Process(run.args.work, "tshark-" + host, ["ip", "netns", "exec", ns, "tshark", "-i", port, "-f", "udp",
+                                                            "-w", self.path])
+        run.processes.append(self.p)
+        wait_for_log(self.p, r"Capturing on", 20, "tshark capturing")
+
+    def stop(self):
+        self.p.signal(signal.SIGINT)
+        self.p.wait(30)
+
+    def flow(self, src, dst):
+        """(RTPS messages, IPv4 bytes) from address src to address dst in the capture."""
+        def fields(display_filter, field):
+            out = subprocess.run(["tshark", "-r", self.path, "-Y", display_filter, "-T", "fields", "-e", field],
+                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, timeout=120).stdout
+            return [int(v) for v in out.split() if v.isdigit()]
+        pair = "ip.src==%s && ip.dst==%s" % (src, dst)
+        return len(fields(pair + " && rtps", "frame.number")), sum(fields(pair, "ip.len"))
+
+
 def learn_across_hosts(run, ds_host):
     """Actor on host actor, learners goal0 (l0) and goal2 (l2), then goal3 (l3) joining at
     runtime: all learn, and the bytes they learned from crossed their eth0."""
     lab = run.lab
     steps = 200000
     first = [run.learner("l0", "goal0", ds_host), run.learner("l2", "goal2", ds_host)]
+    capture = VethCapture(run, "l0") if shutil.which("tshark") else None
     before = {h: lab.counters(h) for h in lab.hosts}
     actor = run.service("actor", "actor", "chorus-actor",
                         ["--behavior", "switching", "--steps", steps, "--rate", 25000, "--wait-learners", 2,
@@ -144,6 +171,8 @@ def learn_across_hosts(run, ds_host):
     for p in first + [late]:
         expect_exit(p, 0, EXIT_TIMEOUT)
     after = {h: lab.counters(h) for h in lab.hosts}
+    if capture:
+        capture.stop()
     delta = {h: {k: after[h][k] - before[h][k] for k in after[h]} for h in lab.hosts}
 
     summary = load_json(os.path.join(run.out("actor"), "actor.json"))
@@ -165,6 +194,12 @@ def learn_across_hosts(run, ds_host):
     check(delta["actor"]["tx_bytes"] >= sum(delta[h]["rx_bytes"] for h in ["l0", "l2", "l3"]) * 0.9,
           "the actor sent less than its learners received: %s" % delta)
     print("goal3 joined at step %d (host l3); actor eth0 tx %.1f MB" % (joins[0]["step"], delta["actor"]["tx_bytes"] / 1e6))
+    if capture:
+        messages, sent = capture.flow(lab.address("actor"), lab.address("l0"))
+        check(messages > 0 and sent >= BYTES_PER_STEP * steps, "tshark on l0's veth: %d RTPS messages, %d bytes from "
+              "the actor (floor %d)" % (messages, sent, BYTES_PER_STEP * steps))
+        print("tshark on l0's veth (bridge side): %d RTPS messages, %.1f MB of IPv4 from the actor %s to %s" % (
+            messages, sent / 1e6, lab.address("actor"), lab.address("l0")))
     if ds_host:
         check(delta[ds_host]["rx_packets"] > 0 and delta[ds_host]["tx_packets"] > 0,
               "no traffic to/from the discovery server")

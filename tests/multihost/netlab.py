@@ -3,6 +3,7 @@ an eth0 veth whose peer sits on a bridge inside a separate bridge namespace. Not
 created in the root namespace; everything is removed again by close() (also on failure)."""
 import os
 import shutil
+import signal
 import subprocess
 
 SKIP = 77  # ctest SKIP_RETURN_CODE of the multi-host and security suites
@@ -112,8 +113,14 @@ class Lab:
         return None
 
     def close(self):
-        """Deletes every namespace (and so every veth and the bridge) this lab created."""
+        """Kills what still runs inside this lab's namespaces (e.g. children of a killed
+        wrapper), then deletes every namespace (and so every veth and the bridge)."""
         for ns in reversed(self.namespaces):
+            for pid in run("ip", "netns", "pids", ns, check=False).split():
+                try:
+                    os.kill(int(pid), signal.SIGKILL)
+                except (ProcessLookupError, ValueError):
+                    pass
             subprocess.run(["ip", "netns", "del", ns], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.namespaces = []
 

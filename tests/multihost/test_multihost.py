@@ -67,9 +67,10 @@ class Run:
         return p
 
     def discovery_server(self, host):
-        """`fastdds discovery` (server id 0) listening on host's address; waits until it runs."""
-        ds = self.start(host, "discovery", ["fastdds", "discovery", "-i", 0, "-l", self.lab.address(host),
-                                            "-p", DS_PORT])
+        """`fastdds discovery` (server id 0) listening on host's address; waits until it runs.
+        Its server binary is started directly: killing the `fastdds` wrapper would orphan it."""
+        server = shutil.which("fast-discovery-server") or "fastdds discovery"
+        ds = self.start(host, "discovery", server.split() + ["-i", 0, "-l", self.lab.address(host), "-p", DS_PORT])
         wait_for_log(ds, r"Server is running", 20, "the discovery server running")
         return ds
 

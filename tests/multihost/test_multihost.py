@@ -130,15 +130,15 @@ def test_secure_peers(run):
 
 
 class VethCapture:
-    """tshark on the bridge side of one host's veth: what really crossed that link."""
+    """A capture (dumpcap) on the bridge side of one host's veth: what really crossed that link."""
 
     def __init__(self, run, host):
         ns, port = run.lab.bridge_port(host)
         self.path = os.path.join(run.args.work, "veth-%s.pcap" % host)
-        self.p = Process(run.args.work, "tshark-" + host, ["ip", "netns", "exec", ns, "tshark", "-i", port, "-f", "udp",
-                                                            "-w", self.path])
+        self.p = Process(run.args.work, "dumpcap-" + host,
+                         ["ip", "netns", "exec", ns, "dumpcap", "-i", port, "-f", "udp", "-w", self.path])
         run.processes.append(self.p)
-        wait_for_log(self.p, r"Capturing on", 20, "tshark capturing")
+        wait_for_log(self.p, r"Capturing on", 20, "dumpcap capturing")
 
     def stop(self):
         self.p.signal(signal.SIGINT)
@@ -160,7 +160,7 @@ def learn_across_hosts(run, ds_host):
     lab = run.lab
     steps = 200000
     first = [run.learner("l0", "goal0", ds_host), run.learner("l2", "goal2", ds_host)]
-    capture = VethCapture(run, "l0") if shutil.which("tshark") else None
+    capture = VethCapture(run, "l0") if shutil.which("tshark") and shutil.which("dumpcap") else None
     before = {h: lab.counters(h) for h in lab.hosts}
     actor = run.service("actor", "actor", "chorus-actor",
                         ["--behavior", "switching", "--steps", steps, "--rate", 25000, "--wait-learners", 2,
@@ -197,9 +197,9 @@ def learn_across_hosts(run, ds_host):
     print("goal3 joined at step %d (host l3); actor eth0 tx %.1f MB" % (joins[0]["step"], delta["actor"]["tx_bytes"] / 1e6))
     if capture:
         messages, sent = capture.flow(lab.address("actor"), lab.address("l0"))
-        check(messages > 0 and sent >= BYTES_PER_STEP * steps, "tshark on l0's veth: %d RTPS messages, %d bytes from "
+        check(messages > 0 and sent >= BYTES_PER_STEP * steps, "capture on l0's veth: %d RTPS messages, %d bytes from "
               "the actor (floor %d)" % (messages, sent, BYTES_PER_STEP * steps))
-        print("tshark on l0's veth (bridge side): %d RTPS messages, %.1f MB of IPv4 from the actor %s to %s" % (
+        print("capture on l0's veth (bridge side): %d RTPS messages, %.1f MB of IPv4 from the actor %s to %s" % (
             messages, sent / 1e6, lab.address("actor"), lab.address("l0")))
     if ds_host:
         check(delta[ds_host]["rx_packets"] > 0 and delta[ds_host]["tx_packets"] > 0,

@@ -105,15 +105,16 @@ def test_learn(s):
 
 
 class Capture:
-    """tshark on lo for the UDP packets to the ports of one domain (7400 + 250 * domain ...): every
+    """A capture on lo of the UDP packets to the ports of one domain (7400 + 250 * domain ...): every
     RTPS packet goes to one; other programs' ephemeral source ports may fall in the range."""
 
     def __init__(self, h, domain, name):
         base = 7400 + 250 * domain
         self.path = os.path.join(h.work, name + ".pcap")
-        self.p = h.start(name, "/usr/bin/env", "tshark", "-i", "lo", "-f", "udp dst portrange %d-%d" % (base, base + 249),
+        # dumpcap (tshark's capture engine) directly: one process, so the harness's kill stops it.
+        self.p = h.start(name, shutil.which("dumpcap"), "-i", "lo", "-f", "udp dst portrange %d-%d" % (base, base + 249),
                          "-w", self.path, dds=False)
-        wait_for_log(self.p, r"Capturing on", 20, "tshark capturing")
+        wait_for_log(self.p, r"Capturing on", 20, "dumpcap capturing")
 
     def stop(self):
         self.p.signal(signal.SIGINT)
@@ -124,8 +125,8 @@ class Capture:
 
 def test_encrypted(s):
     """The wire carries no plain text of the stream when secure (and does when not: control)."""
-    if not shutil.which("tshark") or os.geteuid() != 0:
-        print("SKIP encrypted: needs tshark and root to capture on lo")
+    if not shutil.which("dumpcap") or os.geteuid() != 0:
+        print("SKIP encrypted: needs dumpcap (tshark) and root to capture on lo")
         return SKIP
     control_domain = s.h.domain + 1
     cap = Capture(s.h, control_domain, "capture-plain")

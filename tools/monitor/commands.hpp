@@ -36,7 +36,9 @@ struct EchoOptions {
 
 /// Options of `status`.
 struct StatusOptions {
-  double lease = 3.0;       ///< seconds without a status sample after which a process shows as gone
+  double lease = 5.0;       ///< seconds without a status sample after which a process shows as gone;
+                            ///< above the status period plus the longest stall of a lossless actor
+                            ///< blocked on a dead learner (up to the 4 s participant lease)
   double period = 1.0;      ///< seconds between refreshes of the live table
   bool transport = false;   ///< also the Fast DDS statistics per writer / reader
 };

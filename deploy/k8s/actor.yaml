@@ -19,7 +19,10 @@ spec:
           image: chorus:latest
           command: ["/bin/sh", "-c"]
           args:
-            - exec chorus-actor --domain "$CHORUS_DOMAIN" --profiles "$CHORUS_PROFILES"
+            - if [ "$CHORUS_SECURE" = true ]; then
+                CHORUS_PROFILES=/etc/chorus/security/actor/profiles.xml; unset ROS_DISCOVERY_SERVER;
+              fi;
+              exec chorus-actor --domain "$CHORUS_DOMAIN" --profiles "$CHORUS_PROFILES"
               --behavior switching --steps 0 --wait-learners 1 --out /var/lib/chorus/actor
           envFrom:
             - configMapRef: {name: chorus-config}

@@ -21,7 +21,10 @@ spec:
           image: chorus:latest
           command: ["/bin/sh", "-c"]
           args:
-            - exec chorus-learner --task "goal${HOSTNAME##*-}" --domain "$CHORUS_DOMAIN"
+            - if [ "$CHORUS_SECURE" = true ]; then
+                CHORUS_PROFILES=/etc/chorus/security/learner/profiles.xml; unset ROS_DISCOVERY_SERVER;
+              fi;
+              exec chorus-learner --task "goal${HOSTNAME##*-}" --domain "$CHORUS_DOMAIN"
               --profiles "$CHORUS_PROFILES" --wait-timeout 600 --out "/var/lib/chorus/$HOSTNAME"
           envFrom:
             - configMapRef: {name: chorus-config}

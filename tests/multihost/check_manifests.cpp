@@ -2,6 +2,8 @@
 // what a typo would break: every document has apiVersion, kind and metadata.name; workloads'
 // selectors match their pod labels and every container has a name and an image; Services
 // select some workload; ConfigMaps, Secrets and Secret keys the pods use are defined.
+// With --commands: prints each workload's first container's command and args instead, one
+// per line as NAME<TAB>WORD<TAB>WORD... (for the test to run them with stub binaries).
 #include <cstdio>
 #include <map>
 #include <set>
@@ -32,18 +34,33 @@ bool labels_match(const YAML::Node& selector, const YAML::Node& labels) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: chorus-check-manifests FILE.yaml...\n");
+  const bool commands = argc > 1 && std::string(argv[1]) == "--commands";
+  const int first = commands ? 2 : 1;
+  if (argc <= first) {
+    std::fprintf(stderr, "usage: chorus-check-manifests [--commands] FILE.yaml...\n");
     return 2;
   }
   std::vector<std::pair<std::string, YAML::Node>> docs;
-  for (int i = 1; i < argc; ++i) {
+  for (int i = first; i < argc; ++i) {
     try {
       for (const YAML::Node& doc : YAML::LoadAllFromFile(argv[i]))
         if (doc && !doc.IsNull()) docs.emplace_back(argv[i], doc);
     } catch (const YAML::Exception& e) {
       fail(argv[i], std::string("YAML: ") + e.what());
     }
+  }
+  if (commands) {
+    for (const auto& [file, doc] : docs) {
+      const std::string kind = text(doc["kind"]);
+      if (kind != "Deployment" && kind != "StatefulSet") continue;
+      const YAML::Node c = doc["spec"]["template"]["spec"]["containers"][0];
+      std::string line = text(doc["metadata"]["name"]);
+      for (const char* field : {"command", "args"})
+        if (c[field])
+          for (const auto& word : c[field]) line += "\t" + text(word);
+      std::printf("%s\n", line.c_str());
+    }
+    return errors ? 1 : 0;
   }
   std::vector<YAML::Node> pod_labels;
   std::set<std::string> config_maps;
@@ -108,6 +125,6 @@ int main(int argc, char** argv) {
   }
   if (errors) return 1;
   std::printf("%zu manifests in %d files: ok (%zu workloads, %zu services, %zu config maps, %zu secrets)\n",
-              docs.size(), argc - 1, pod_labels.size(), services.size(), config_maps.size(), secrets.size());
+              docs.size(), argc - first, pod_labels.size(), services.size(), config_maps.size(), secrets.size());
   return 0;
 }

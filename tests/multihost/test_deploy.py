@@ -114,8 +114,42 @@ def test_k8s(args):
     if bad_code == 0:
         print("FAIL k8s: the checker accepted a volume item naming an undeclared Secret key")
         return 1
-    print("PASS k8s: %s; the broken control was flagged: %s" % (out, said.splitlines()[0]))
+    code, problem = check_k8s_commands(args, files)
+    if code:
+        print("FAIL k8s: %s" % problem)
+        return 1
+    print("PASS k8s: %s; the broken control was flagged: %s; %s" % (out, said.splitlines()[0], problem))
     return 0
+
+
+def check_k8s_commands(args, files):
+    """Runs the actor's and learners' container commands with stub binaries (plain and
+    CHORUS_SECURE=true); (0, summary) when each picks the right profiles, task and discovery."""
+    p = subprocess.run([args.checker, "--commands"] + files, stdout=subprocess.PIPE, text=True, timeout=30)
+    commands = {line.split("\t")[0]: line.split("\t")[1:] for line in p.stdout.splitlines()}
+    stubs = os.path.join(args.work, "stubs")
+    os.makedirs(stubs, exist_ok=True)
+    for exe in ["chorus-actor", "chorus-learner"]:
+        with open(os.path.join(stubs, exe), "w") as f:
+            f.write('#!/bin/sh\necho "$0 $* ROS_DISCOVERY_SERVER=${ROS_DISCOVERY_SERVER:-unset}"\n')
+        os.chmod(os.path.join(stubs, exe), 0o755)
+    expect = {("chorus-actor", "false"): ["chorus-actor", "--profiles /plain.xml", "=chorus-discovery:11811"],
+              ("chorus-actor", "true"): ["--profiles /etc/chorus/security/actor/profiles.xml", "=unset"],
+              ("chorus-learner", "false"): ["chorus-learner", "--task goal2 ", "--profiles /plain.xml",
+                                            "=chorus-discovery:11811"],
+              ("chorus-learner", "true"): ["--task goal2 ", "--profiles /etc/chorus/security/learner/profiles.xml",
+                                           "=unset"]}
+    for (name, secure), needles in expect.items():
+        if name not in commands:
+            return 1, "no workload " + name
+        env = dict(os.environ, PATH=stubs + ":" + os.environ["PATH"], HOSTNAME="chorus-learner-2", CHORUS_DOMAIN="0",
+                   CHORUS_PROFILES="/plain.xml", ROS_DISCOVERY_SERVER="chorus-discovery:11811", CHORUS_SECURE=secure)
+        out = subprocess.run(commands[name], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             timeout=30).stdout
+        missing = [n for n in needles if n not in out]
+        if missing:
+            return 1, "%s (CHORUS_SECURE=%s) ran %r: no %s" % (name, secure, out.strip(), missing)
+    return 0, "container commands pick profiles, task and discovery as intended (plain and secure)"
 
 
 def main():

@@ -1,15 +1,15 @@
 #include "actor_service.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cmath>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <thread>
-
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
+#include <thread>
 
 #include "chorus/actor.hpp"
 #include "chorus/dds/bus.hpp"
@@ -28,12 +28,12 @@ std::string policy_name(std::int32_t policy, const EnvShape& shape) {
 
 /// One task's behavior parameters as the actor holds them.
 struct TaskParams {
-  std::vector<double> theta;     ///< storage BehaviorActor points at (never reallocated)
+  std::vector<double> theta;  ///< storage BehaviorActor points at (never reallocated)
   bool known = false;
   std::uint64_t learner_id = 0;
-  std::uint64_t publisher = 0;   ///< writer handle hash of the accepted samples
+  std::uint64_t publisher = 0;  ///< writer handle hash of the accepted samples
   std::uint32_t version = 0;
-  std::uint64_t fresh_at = 0;    ///< actor step θ is current for: its stream_seq, or the join step
+  std::uint64_t fresh_at = 0;  ///< actor step θ is current for: its stream_seq, or the join step
 };
 
 /// Why a PolicyParams sample is refused (empty when accepted).
@@ -46,6 +46,119 @@ std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params
     return "stale version " + std::to_string(msg.version) + " (have " + std::to_string(current.version) + ")";
   return {};
 }
+
+/// The newest valid PolicyParams of each task, handed to the BehaviorActor as its behavior
+/// parameters; refuses malformed or stale samples, drops a task whose learner is gone, and
+/// records these schedule events.
+class BehaviorParams {
+ public:
+  /// Tracks the tasks of `shape` (θ of `num_params` values) for `actor`, reading `reader`.
+  BehaviorParams(const EnvShape& shape, std::size_t num_params, BehaviorActor& actor,
+                 dds::Reader<dds::PolicyParamsMsg>& reader)
+      : shape_(shape), num_params_(num_params), actor_(actor), reader_(reader), tasks_(shape.reward_names.size()) {
+    for (TaskParams& p : tasks_) p.theta.assign(num_params, 0.0);
+  }
+
+  /// Takes every waiting sample (accepting or refusing each) and drops departed learners' tasks.
+  void poll() {
+    dds::PolicyParamsMsg msg;
+    dds::SampleMeta meta;
+    while (reader_.take(msg, &meta))
+      if (meta.valid_data) receive(msg, meta.publisher);  // instance state changes: departures come by unmatching
+    for (std::uint64_t lost : reader_.take_lost_publishers())
+      for (std::size_t k = 0; k < tasks_.size(); ++k)
+        if (tasks_[k].known && tasks_[k].publisher == lost) forget(k);
+  }
+
+  /// Number of tasks with parameters (in the schedule).
+  std::size_t known_count() const {
+    std::size_t n = 0;
+    for (const TaskParams& p : tasks_) n += p.known;
+    return n;
+  }
+  /// Names of the tasks in the schedule.
+  std::vector<std::string> known_tasks() const {
+    std::vector<std::string> names;
+    for (std::size_t k = 0; k < tasks_.size(); ++k)
+      if (tasks_[k].known) names.push_back(shape_.reward_names[k]);
+    return names;
+  }
+  /// True when some scheduled task's θ is more than `max_lag` steps older than `step`.
+  bool stale(std::uint64_t step, std::uint64_t max_lag) const {
+    for (const TaskParams& p : tasks_)
+      if (p.known && p.fresh_at + max_lag < step) return true;
+    return false;
+  }
+  /// Samples accepted so far.
+  std::uint64_t accepted() const { return accepted_; }
+  /// Samples refused so far.
+  std::uint64_t rejected() const { return rejected_; }
+  /// Joins and departures: [{event, task, step}].
+  const nlohmann::json& events() const { return events_; }
+
+ private:
+  void receive(const dds::PolicyParamsMsg& msg, std::uint64_t publisher) {
+    const int task = shape_.task_index(msg.task);
+    if (task < 0) {
+      refuse(msg, "unknown task", 0);
+      return;
+    }
+    TaskParams& p = tasks_[static_cast<std::size_t>(task)];
+    const std::string problem = check_params(msg, num_params_, p);
+    if (!problem.empty()) {
+      refuse(msg, problem, p.version);
+      return;
+    }
+    if (p.known && p.learner_id != msg.learner_id)
+      spdlog::warn("task {}: now following learner {:016x} (was {:016x})", msg.task, msg.learner_id, p.learner_id);
+    std::copy(msg.theta.begin(), msg.theta.end(), p.theta.begin());
+    p.version = msg.version;
+    p.learner_id = msg.learner_id;
+    p.publisher = publisher;
+    p.fresh_at = std::max(p.fresh_at, msg.stream_seq);
+    ++accepted_;
+    if (!p.known) {
+      p.known = true;
+      p.fresh_at = std::max(msg.stream_seq, actor_.next_seq());  // a late joiner starts from the live stream
+      spdlog::info("task {} joined the schedule at step {} (learner {:016x}, version {})", msg.task, actor_.next_seq(),
+                   msg.learner_id, msg.version);
+      record("joined", static_cast<std::size_t>(task));
+    }
+    actor_.set_params(static_cast<std::size_t>(task), p.theta.data(), p.version);
+  }
+
+  void refuse(const dds::PolicyParamsMsg& msg, const std::string& problem, std::uint32_t kept_version) {
+    ++rejected_;
+    // Individually at first, then every 100th: a misbehaving peer must not flood the log.
+    if (rejected_ <= 20 || rejected_ % 100 == 0)
+      spdlog::warn(
+          "rejected parameters of task '{}' version {} from learner {:016x}: {}; keeping version {} ({} "
+          "rejected so far)",
+          msg.task, msg.version, msg.learner_id, problem, kept_version, rejected_);
+  }
+
+  void forget(std::size_t k) {
+    tasks_[k].known = false;
+    tasks_[k].fresh_at = 0;
+    actor_.forget_params(k);
+    spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", shape_.reward_names[k],
+                 actor_.next_seq(), tasks_[k].learner_id);
+    record("left", k);
+  }
+
+  void record(const char* event, std::size_t task) {
+    events_.push_back({{"event", event}, {"task", shape_.reward_names[task]}, {"step", actor_.next_seq()}});
+  }
+
+  const EnvShape& shape_;
+  std::size_t num_params_;
+  BehaviorActor& actor_;
+  dds::Reader<dds::PolicyParamsMsg>& reader_;
+  std::vector<TaskParams> tasks_;
+  std::uint64_t accepted_ = 0;
+  std::uint64_t rejected_ = 0;
+  nlohmann::json events_ = nlohmann::json::array();
+};
 
 }  // namespace
 
@@ -100,8 +213,9 @@ int ActorService::Run() {
   const dds::FlowMode flow = dds::parse_flow_mode(config_.flow);
   const std::uint64_t actor_id = config_.actor_id ? config_.actor_id : service::derive_process_id();
   const auto epoch = static_cast<std::uint32_t>(std::time(nullptr));
-  BehaviorActor actor(make_environment(config_.env.env, config_text, stream_seed(config_.seed, 0, Stream::kEnvironment)),
-                      *policy, schedule, stream_seed(config_.seed, 0, Stream::kActor), actor_id, epoch);
+  BehaviorActor actor(
+      make_environment(config_.env.env, config_text, stream_seed(config_.seed, 0, Stream::kEnvironment)), *policy,
+      schedule, stream_seed(config_.seed, 0, Stream::kActor), actor_id, epoch);
   const EnvShape shape = actor.shape();
   const std::size_t num_tasks = shape.reward_names.size();
   const std::size_t num_params = policy->num_params();
@@ -134,88 +248,26 @@ int ActorService::Run() {
   spec.batch_size = config_.batch;
   if (!spec_writer->write(spec)) throw dds::DdsError("cannot publish the EnvSpec");
 
-  std::vector<TaskParams> params(num_tasks);
-  for (TaskParams& p : params) p.theta.assign(num_params, 0.0);
-  std::uint64_t params_accepted = 0;
-  std::uint64_t params_rejected = 0;
-  nlohmann::json schedule_events = nlohmann::json::array();
-  auto task_event = [&](const std::string& event, std::size_t task) {
-    schedule_events.push_back({{"event", event}, {"task", shape.reward_names[task]}, {"step", actor.next_seq()}});
-  };
-  // Rejections are logged individually at first, then every 100th (a misbehaving peer must not flood the log).
-  auto log_rejection = [&] { return params_rejected <= 20 || params_rejected % 100 == 0; };
-  auto poll_params = [&] {
-    dds::PolicyParamsMsg msg;
-    dds::SampleMeta meta;
-    while (params_reader->take(msg, &meta)) {
-      if (!meta.valid_data) continue;  // instance state changes: departures are handled by unmatching
-      const int task = shape.task_index(msg.task);
-      if (task < 0) {
-        ++params_rejected;
-        if (log_rejection())
-          spdlog::warn("rejected parameters for unknown task '{}' from learner {:016x}", msg.task, msg.learner_id);
-        continue;
-      }
-      TaskParams& p = params[static_cast<std::size_t>(task)];
-      const std::string problem = check_params(msg, num_params, p);
-      if (!problem.empty()) {
-        ++params_rejected;
-        if (log_rejection())
-          spdlog::warn("rejected parameters of task {} version {} from learner {:016x}: {}; keeping version {} ({} "
-                       "rejected so far)",
-                       msg.task, msg.version, msg.learner_id, problem, p.version, params_rejected);
-        continue;
-      }
-      if (p.known && p.learner_id != msg.learner_id)
-        spdlog::warn("task {}: now following learner {:016x} (was {:016x})", msg.task, msg.learner_id, p.learner_id);
-      std::copy(msg.theta.begin(), msg.theta.end(), p.theta.begin());
-      p.version = msg.version;
-      p.learner_id = msg.learner_id;
-      p.publisher = meta.publisher;
-      p.fresh_at = std::max(p.fresh_at, msg.stream_seq);
-      ++params_accepted;
-      if (!p.known) {
-        p.known = true;
-        p.fresh_at = std::max(msg.stream_seq, actor.next_seq());  // a late joiner starts from the live stream
-        spdlog::info("task {} joined the schedule at step {} (learner {:016x}, version {})", msg.task,
-                     actor.next_seq(), msg.learner_id, msg.version);
-        task_event("joined", static_cast<std::size_t>(task));
-      }
-      actor.set_params(static_cast<std::size_t>(task), p.theta.data(), p.version);
-    }
-    for (std::uint64_t lost : params_reader->take_lost_publishers()) {
-      for (std::size_t k = 0; k < num_tasks; ++k) {
-        if (!params[k].known || params[k].publisher != lost) continue;
-        params[k].known = false;
-        params[k].fresh_at = 0;
-        actor.forget_params(k);
-        spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", shape.reward_names[k],
-                     actor.next_seq(), params[k].learner_id);
-        task_event("left", k);
-      }
-    }
-  };
-  auto known_count = [&] {
-    std::size_t n = 0;
-    for (const TaskParams& p : params) n += p.known;
-    return n;
-  };
+  BehaviorParams params(shape, num_params, actor, *params_reader);
 
   // Start once the requested learners are matched and have published their parameters.
   const auto wait_start = Clock::now();
   auto last_wait_log = wait_start;
   const std::size_t wanted_known = std::min<std::size_t>(config_.wait_learners, num_tasks);
   while (!stop_.load()) {
-    poll_params();
-    if (static_cast<std::uint32_t>(batch_writer->matched()) >= config_.wait_learners && known_count() >= wanted_known)
-      break;
+    params.poll();
+    const bool matched = static_cast<std::uint32_t>(batch_writer->matched()) >= config_.wait_learners;
+    if (matched && params.known_count() >= wanted_known) break;
     if (Clock::now() - last_wait_log > std::chrono::seconds(5)) {
       last_wait_log = Clock::now();
       spdlog::info("waiting for learners: {} of {} matched, {} tasks with parameters", batch_writer->matched(),
-                   config_.wait_learners, known_count());
+                   config_.wait_learners, params.known_count());
     }
     notifier.wait_for(std::chrono::milliseconds(20));
   }
+  // Learners already listening (e.g. for a replaced actor) must know this stream before it starts.
+  if (!spec_writer->wait_for_acknowledgments(std::chrono::seconds(5)))
+    spdlog::warn("not every matched learner acknowledged the EnvSpec within 5 s");
   if (config_.wait_learners > 0)
     spdlog::info("{} learners matched after {:.2f} s; stepping", batch_writer->matched(), seconds_since(wait_start));
 
@@ -234,8 +286,8 @@ int ActorService::Run() {
   const auto run_start = Clock::now();
   auto window_start = run_start;
   auto next_status = run_start;
-  const auto step_interval = config_.rate > 0 ? std::chrono::duration<double>(1.0 / config_.rate)
-                                              : std::chrono::duration<double>(0.0);
+  const auto step_interval =
+      config_.rate > 0 ? std::chrono::duration<double>(1.0 / config_.rate) : std::chrono::duration<double>(0.0);
   auto next_step_time = run_start;
   std::int32_t last_policy = kInitialPolicy - 1;
 
@@ -250,15 +302,15 @@ int ActorService::Run() {
     status.steps = actor.next_seq();
     status.steps_per_second = elapsed > 0 ? static_cast<double>(actor.next_seq() - window_start_seq) / elapsed : 0.0;
     status.current_policy = actor.current_policy();
-    for (std::size_t k = 0; k < num_tasks; ++k)
-      if (params[k].known) status.known_tasks.push_back(shape.reward_names[k]);
+    status.known_tasks = params.known_tasks();
     status.matched_learners = static_cast<std::uint32_t>(batch_writer->matched());
     status.batches_written = batches_written;
     status.write_failures = write_failures;
     status.blocked_seconds = blocked_seconds;
-    status.params_accepted = params_accepted;
-    status.params_rejected = params_rejected;
-    for (double r : window_reward) status.avg_reward.push_back(window_steps ? r / static_cast<double>(window_steps) : 0.0);
+    status.params_accepted = params.accepted();
+    status.params_rejected = params.rejected();
+    for (double r : window_reward)
+      status.avg_reward.push_back(window_steps ? r / static_cast<double>(window_steps) : 0.0);
     status.finished = finished;
     status_writer->write(status);
     std::fill(window_reward.begin(), window_reward.end(), 0.0);
@@ -291,7 +343,7 @@ int ActorService::Run() {
         spdlog::warn("lossless: batch at step {} waiting {:.1f} s for the slowest of {} learners", batch.first_seq,
                      seconds_since(batch_start), batch_writer->matched());
       }
-      poll_params();  // a dead learner unmatches here
+      params.poll();  // a dead learner unmatches here
       if (stop_.load()) return;
     }
     ++batches_written;
@@ -302,10 +354,8 @@ int ActorService::Run() {
     const auto wait_start_time = Clock::now();
     bool warned = false;
     for (;;) {
-      poll_params();
-      bool stale = false;
-      for (const TaskParams& p : params) stale = stale || (p.known && p.fresh_at + config_.max_lag < actor.next_seq());
-      if (!stale || stop_.load()) break;
+      params.poll();
+      if (!params.stale(actor.next_seq(), config_.max_lag) || stop_.load()) break;
       if (!warned && seconds_since(wait_start_time) > 2.0) {
         warned = true;
         spdlog::warn("step {}: waiting {:.1f} s for parameters newer than --max-lag {} steps", actor.next_seq(),
@@ -320,7 +370,7 @@ int ActorService::Run() {
     if (config_.max_lag > 0 && flow == dds::FlowMode::kLossless)
       wait_for_fresh_params();
     else
-      poll_params();
+      params.poll();
     actor.begin_batch(batch);
     for (std::uint32_t i = 0; i < config_.batch && (config_.steps == 0 || actor.next_seq() < config_.steps); ++i) {
       if (config_.rate > 0) {
@@ -386,9 +436,9 @@ int ActorService::Run() {
     j["max_write_seconds"] = max_write_seconds;
     j["lag_wait_seconds"] = lag_wait_seconds;
     j["max_lag"] = config_.max_lag;
-    j["params_accepted"] = params_accepted;
-    j["params_rejected"] = params_rejected;
-    j["schedule_events"] = schedule_events;
+    j["params_accepted"] = params.accepted();
+    j["params_rejected"] = params.rejected();
+    j["schedule_events"] = params.events();
     nlohmann::json by_policy = nlohmann::json::object();
     for (const auto& [id, n] : steps_by_policy) by_policy[policy_name(id, shape)] = n;
     j["steps_by_policy"] = by_policy;

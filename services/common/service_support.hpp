@@ -1,14 +1,14 @@
 #pragma once
 // Small pieces shared by the service processes (header-only; no DDS here).
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdint>
 #include <random>
 #include <string>
-#include <unistd.h>
-
-#include <spdlog/spdlog.h>
 
 #include "chorus/environment.hpp"
 #include "chorus/random.hpp"

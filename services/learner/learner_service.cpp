@@ -1,15 +1,15 @@
 #include "learner_service.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <memory>
-#include <optional>
-
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
+#include <optional>
 
 #include "chorus/dds/bus.hpp"
 #include "chorus/experiment.hpp"
@@ -44,11 +44,16 @@ void slice(const TransitionBatch& in, std::size_t offset, std::size_t count, Tra
 }
 
 nlohmann::json counters_json(const LearnerCounters& c) {
-  return {{"transitions_seen", c.transitions_seen}, {"steps_trained", c.steps_trained},
-          {"steps_skipped_other", c.steps_skipped_other}, {"trace_resets", c.trace_resets},
-          {"gaps", c.gaps}, {"steps_missed", c.steps_missed},
-          {"duplicates", c.duplicates}, {"epoch_changes", c.epoch_changes},
-          {"bad_batches", c.bad_batches}, {"nonfinite_updates", c.nonfinite_updates}};
+  return {{"transitions_seen", c.transitions_seen},
+          {"steps_trained", c.steps_trained},
+          {"steps_skipped_other", c.steps_skipped_other},
+          {"trace_resets", c.trace_resets},
+          {"gaps", c.gaps},
+          {"steps_missed", c.steps_missed},
+          {"duplicates", c.duplicates},
+          {"epoch_changes", c.epoch_changes},
+          {"bad_batches", c.bad_batches},
+          {"nonfinite_updates", c.nonfinite_updates}};
 }
 
 std::string join(const std::vector<std::string>& items) {
@@ -235,8 +240,7 @@ int LearnerService::Run() {
 
   auto consume = [&](const TransitionBatch& b) {
     const BatchProblem problem = learner.consume(b, shape);
-    if (problem != BatchProblem::kOk)
-      spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
+    if (problem != BatchProblem::kOk) spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
   };
   // Evaluations and publications happen at multiples of --eval-every / --publish-every of the
   // actor's step count, splitting batches there. Reading θ brings the core learner's lazily
@@ -322,15 +326,21 @@ int LearnerService::Run() {
     return status;
   };
 
-  // A replacement actor (the old one vanished or went silent) with the same environment,
-  // tasks and flow mode is followed: the Learner sees a new stream and resets its trace.
+  // A replacement actor with the same environment, tasks and flow mode is followed once the
+  // current one is gone (its EnvSpec writer lost) or silent (no batch and no status for 3 s):
+  // the Learner then sees a new stream and resets its trace. Candidates wait until then.
   bool actor_gone = false;
+  auto last_heard_at = Clock::now();  // last batch or ActorStatus of the followed actor
+  std::optional<dds::EnvSpecMsg> candidate;
+  std::uint64_t candidate_publisher = 0;
   auto follow_replacements = [&] {
-    for (std::uint64_t lost : spec_reader->take_lost_publishers())
+    for (std::uint64_t lost : spec_reader->take_lost_publishers()) {
       if (lost == spec_publisher && !actor_gone) {
         actor_gone = true;
         spdlog::warn("actor {:016x} is gone without ending its stream; waiting for a replacement", spec->actor_id);
       }
+      if (candidate && lost == candidate_publisher) candidate.reset();
+    }
     dds::EnvSpecMsg newer;
     dds::SampleMeta meta;
     while (spec_reader->take(newer, &meta)) {
@@ -344,22 +354,26 @@ int LearnerService::Run() {
         actor_gone = false;
         continue;
       }
-      const bool silent = seconds_since(last_data_at) > 2.0;
       const bool compatible = newer.shape.name == shape.name && newer.config_text == spec->config_text &&
                               newer.shape.reward_names == shape.reward_names && newer.flow == spec->flow;
       if (!compatible) {
         spdlog::warn("ignoring actor {:016x}: its environment, tasks or flow differ from actor {:016x}'s",
                      newer.actor_id, spec->actor_id);
-      } else if (actor_gone || silent) {
-        spdlog::info("following actor {:016x} epoch {} (replaces {:016x})", newer.actor_id, newer.epoch,
-                     spec->actor_id);
-        *spec = newer;
-        spec_publisher = meta.publisher;
-        actor_gone = false;
-        end_total.reset();
-      } else {
-        spdlog::warn("ignoring actor {:016x}: following actor {:016x}", newer.actor_id, spec->actor_id);
+        continue;
       }
+      spdlog::info("actor {:016x} is a possible replacement of {:016x}", newer.actor_id, spec->actor_id);
+      candidate = newer;
+      candidate_publisher = meta.publisher;
+    }
+    if (candidate && (actor_gone || seconds_since(last_heard_at) > 3.0)) {
+      spdlog::info("following actor {:016x} epoch {} (replaces {:016x})", candidate->actor_id, candidate->epoch,
+                   spec->actor_id);
+      *spec = *candidate;
+      spec_publisher = candidate_publisher;
+      candidate.reset();
+      actor_gone = false;
+      end_total.reset();
+      last_heard_at = Clock::now();
     }
   };
 
@@ -375,6 +389,7 @@ int LearnerService::Run() {
         continue;
       }
       last_data_at = Clock::now();
+      last_heard_at = last_data_at;
       handle_batch(batch);
     }
     dds::EndOfStreamMsg eos;
@@ -386,7 +401,10 @@ int LearnerService::Run() {
       }
     dds::ActorStatusMsg actor_status;
     while (actor_status_reader->take(actor_status, &meta))
-      if (meta.valid_data && actor_status.actor_id == spec->actor_id) actor_steps = actor_status.steps;
+      if (meta.valid_data && actor_status.actor_id == spec->actor_id) {
+        actor_steps = actor_status.steps;
+        last_heard_at = Clock::now();
+      }
 
     if (Clock::now() >= next_status) {
       const dds::LearnerStatusMsg status = publish_status(false);
@@ -428,8 +446,8 @@ int LearnerService::Run() {
   const LearnerCounters& c = learner.counters();
   const double seconds = seconds_since(run_start);
   spdlog::info("{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
-               finished_by, c.transitions_seen, c.steps_trained, c.trace_resets, c.gaps, c.steps_missed,
-               c.bad_batches, evaluator->metric(), last_metric);
+               finished_by, c.transitions_seen, c.steps_trained, c.trace_resets, c.gaps, c.steps_missed, c.bad_batches,
+               evaluator->metric(), last_metric);
   if (!config_.out.empty()) {
     nlohmann::json j;
     j["task"] = config_.task;

@@ -1,8 +1,8 @@
 #include <iostream>
 
 #include "chorus/dds/bus.hpp"
-#include "service_support.hpp"
 #include "learner_service.hpp"
+#include "service_support.hpp"
 
 int main(int argc, char** argv) {
   chorus::LearnerConfig config;

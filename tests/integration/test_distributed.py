@@ -155,7 +155,7 @@ def test_actor_replaced(h):
     wait_for_step(first, 20000, 60)
     first.signal(signal.SIGKILL)
     check(first.wait(10) == -signal.SIGKILL, "actor A was not killed")
-    second = actor(h, "--steps", 30000, "--wait-learners", 1, "--seed", 9)
+    second = actor(h, "--steps", 80000, "--rate", 10000, "--wait-learners", 1, "--seed", 9)
     wait_for_log(goal0, r"following actor ([0-9a-f]{16}) epoch \d+ \(replaces", 30, "the switch to actor B")
     expect_exit(second, 0, EXIT_TIMEOUT)
     expect_exit(goal0, 0, EXIT_TIMEOUT)
@@ -163,10 +163,10 @@ def test_actor_replaced(h):
     final = load_json(os.path.join(h.out("goal0"), "final_params.json"))
     check(final["actor_id"] == summary["actor_id"], "learner ended on actor %s, not the replacement %s" % (
         final["actor_id"], summary["actor_id"]))
-    check(final["finished_by"] == "end_of_stream" and final["steps"] == 30000,
+    check(final["finished_by"] == "end_of_stream" and final["steps"] == 80000,
           "learner: %s at step %s" % (final["finished_by"], final["steps"]))
     check(final["counters"]["epoch_changes"] == 1, "epoch changes: %s" % final["counters"])
-    print("learner switched to the replacement actor and finished its 30000 steps (%d transitions seen)" %
+    print("learner switched to the replacement actor and finished its 80000 steps (%d transitions seen)" %
           final["counters"]["transitions_seen"])
     subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 

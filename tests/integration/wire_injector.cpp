@@ -18,7 +18,8 @@ using Clock = std::chrono::steady_clock;
 
 template <class Predicate>
 bool wait_until(Predicate done, dds::Notifier& notifier, double seconds) {
-  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  const auto deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   while (Clock::now() < deadline) {
     if (done()) return true;
     notifier.wait_for(std::chrono::milliseconds(20));
@@ -45,7 +46,12 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
         have_status = true;
       }
   };
-  if (!wait_until([&] { poll(); return have_status && writer->matched() > 0; }, notifier, 20))
+  if (!wait_until(
+          [&] {
+            poll();
+            return have_status && writer->matched() > 0;
+          },
+          notifier, 20))
     return fail("no actor status / no matched actor");
   const std::size_t n = spec.shape.num_states * spec.shape.num_actions;
   dds::PolicyParamsMsg good;
@@ -69,8 +75,11 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
     bool accepted;
     const char* what;
   };
-  const Step steps[] = {{&bad_length, false, "wrong length"}, {&non_finite, false, "NaN"}, {&good, true, "good"},
-                        {&stale, false, "stale version"}, {&unknown, false, "unknown task"}};
+  const Step steps[] = {{&bad_length, false, "wrong length"},
+                        {&non_finite, false, "NaN"},
+                        {&good, true, "good"},
+                        {&stale, false, "stale version"},
+                        {&unknown, false, "unknown task"}};
   for (const Step& step : steps) {
     poll();
     const auto accepted = status.params_accepted;

@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <chrono>
 #include <cmath>
@@ -13,12 +14,10 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <thread>
-
-#include <nlohmann/json.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
@@ -190,18 +189,18 @@ void progress_loop(const std::map<std::string, std::string>& vars, double period
                                        ? names[static_cast<std::size_t>(s.current_policy)]
                                        : std::to_string(s.current_policy);
       char line[256];
-      std::snprintf(line, sizeof line, "  actor %016llx  step %llu  %s steps/s  behavior %s  tasks %zu  learners %u%s\n",
+      std::snprintf(line, sizeof line,
+                    "  actor %016llx  step %llu  %s steps/s  behavior %s  tasks %zu  learners %u%s\n",
                     static_cast<unsigned long long>(id), static_cast<unsigned long long>(s.steps),
-                    format_double(s.steps_per_second, "%.0f").c_str(),
-                    behavior.c_str(), s.known_tasks.size(),
+                    format_double(s.steps_per_second, "%.0f").c_str(), behavior.c_str(), s.known_tasks.size(),
                     s.matched_learners, s.finished ? "  (finished)" : "");
       table += line;
     }
     if (!learners.empty()) {
       char head[256];
-      std::snprintf(head, sizeof head, "  %-10s %10s %10s %16s %9s %9s %8s %7s %6s %9s %6s\n", "task", "step", "steps/s",
-                    learners.begin()->second.metric.c_str(), "rho_mean", "rho_max", "ess", "resets", "gaps", "missed",
-                    "ver");
+      std::snprintf(head, sizeof head, "  %-10s %10s %10s %16s %9s %9s %8s %7s %6s %9s %6s\n", "task", "step",
+                    "steps/s", learners.begin()->second.metric.c_str(), "rho_mean", "rho_max", "ess", "resets", "gaps",
+                    "missed", "ver");
       table += head;
     }
     for (const auto& [task, s] : learners) {
@@ -309,7 +308,8 @@ int Launcher::Run() {
   for (;;) {
     if (stop_.load() && !stopping) {
       stopping = true;
-      kill_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(file_.stop_timeout));
+      kill_at =
+          Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(file_.stop_timeout));
       console.line("launch", "stopping: SIGINT to every process");
       for (Child& child : children) {
         child.respawn_pending = false;
@@ -320,8 +320,8 @@ int Launcher::Run() {
       killed = true;
       for (Child& child : children)
         if (child.running) {
-          console.line("launch", child.spec->name + " did not stop within " + format_double(file_.stop_timeout, "%.0f") +
-                                     " s: SIGKILL");
+          console.line("launch", child.spec->name + " did not stop within " +
+                                     format_double(file_.stop_timeout, "%.0f") + " s: SIGKILL");
           ::kill(child.pid, SIGKILL);
         }
     }
@@ -337,7 +337,8 @@ int Launcher::Run() {
       const int ready = ::poll(fds.data(), fds.size(), 100);
       if (ready > 0)
         for (std::size_t j = 0; j < fds.size(); ++j)
-          if (fds[j].revents & (POLLIN | POLLHUP | POLLERR)) drain(children[owners[j].first], owners[j].second, console);
+          if (fds[j].revents & (POLLIN | POLLHUP | POLLERR))
+            drain(children[owners[j].first], owners[j].second, console);
     } else {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
@@ -391,7 +392,9 @@ int Launcher::Run() {
                                     : ("exit " + std::to_string(child.exit_code)).c_str(),
                   child.respawns ? (", respawned " + std::to_string(child.respawns) + "x").c_str() : "");
     summary += line;
-    report.push_back({{"name", child.spec->name}, {"exit_code", child.exit_code}, {"signal", child.term_signal},
+    report.push_back({{"name", child.spec->name},
+                      {"exit_code", child.exit_code},
+                      {"signal", child.term_signal},
                       {"respawns", child.respawns}});
   }
   console.block(summary);

@@ -21,7 +21,7 @@ struct LaunchFile {
   std::string name;
   std::map<std::string, std::string> vars;  ///< ${name} values: file `vars:`, then --set, then built-ins
   std::vector<LaunchProcess> processes;
-  double stop_timeout = 15.0;               ///< seconds between the forwarded signal and SIGKILL
+  double stop_timeout = 15.0;  ///< seconds between the forwarded signal and SIGKILL
 
   /// Reads `path`, applies `overrides` (--set NAME=VALUE) and substitutes ${var} in the
   /// commands and arguments; throws InputError naming the file and the problem.

@@ -1,8 +1,6 @@
 #include "chorus/dds/bus.hpp"
 
 #include <atomic>
-#include <map>
-
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -14,9 +12,10 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <map>
 
-#include "chorusPubSubTypes.h"
 #include "chorus/environment.hpp"
+#include "chorusPubSubTypes.h"
 #include "convert.hpp"
 
 namespace chorus::dds {
@@ -82,7 +81,8 @@ std::uint64_t hash_handle(const fdds::InstanceHandle_t& handle) {
 
 eprosima::fastrtps::Duration_t to_duration(std::chrono::milliseconds ms) {
   const auto count = ms.count();
-  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(count / 1000), static_cast<std::uint32_t>((count % 1000) * 1000000));
+  return eprosima::fastrtps::Duration_t(static_cast<std::int32_t>(count / 1000),
+                                        static_cast<std::uint32_t>((count % 1000) * 1000000));
 }
 
 class WriterListener final : public fdds::DataWriterListener {
@@ -168,19 +168,20 @@ std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std:
   impl->publisher = publisher;
   impl->writer = publisher->create_datawriter_with_profile(topics.at(WireOf<Msg>::topic), profile, &impl->listener,
                                                            fdds::StatusMask::publication_matched());
-  if (!impl->writer) throw DdsError("cannot create a writer with profile '" + profile + "' (is it in the profiles file?)");
+  if (!impl->writer)
+    throw DdsError("cannot create a writer with profile '" + profile + "' (is it in the profiles file?)");
   return impl;
 }
 
 template <class Msg>
-std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std::string& profile,
-                                                                      Notifier* notifier) {
+std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std::string& profile, Notifier* notifier) {
   auto impl = std::make_unique<typename Reader<Msg>::Impl>(notifier);
   impl->subscriber = subscriber;
-  impl->reader = subscriber->create_datareader_with_profile(
-      topics.at(WireOf<Msg>::topic), profile, &impl->listener,
-      fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
-  if (!impl->reader) throw DdsError("cannot create a reader with profile '" + profile + "' (is it in the profiles file?)");
+  impl->reader = subscriber->create_datareader_with_profile(topics.at(WireOf<Msg>::topic), profile, &impl->listener,
+                                                            fdds::StatusMask::data_available()
+                                                                << fdds::StatusMask::subscription_matched());
+  if (!impl->reader)
+    throw DdsError("cannot create a reader with profile '" + profile + "' (is it in the profiles file?)");
   return impl;
 }
 
@@ -276,7 +277,8 @@ const char* transitions_profile(FlowMode flow, bool writer) {
 }  // namespace
 
 std::unique_ptr<Writer<EnvSpecMsg>> Participant::env_spec_writer() {
-  return std::unique_ptr<Writer<EnvSpecMsg>>(new Writer<EnvSpecMsg>(impl_->writer<EnvSpecMsg>("chorus.latched.writer")));
+  return std::unique_ptr<Writer<EnvSpecMsg>>(
+      new Writer<EnvSpecMsg>(impl_->writer<EnvSpecMsg>("chorus.latched.writer")));
 }
 std::unique_ptr<Reader<EnvSpecMsg>> Participant::env_spec_reader(Notifier* notifier) {
   return std::unique_ptr<Reader<EnvSpecMsg>>(

@@ -44,10 +44,10 @@ constexpr const char* kActorStatus = "chorus/actor_status";
 
 /// Where and how to join the DDS domain.
 struct ParticipantConfig {
-  int domain = 0;                                       ///< DDS domain id, [0, kMaxDomainId]
-  std::string profiles_file;                            ///< Fast DDS XML profiles (deploy/qos/)
+  int domain = 0;             ///< DDS domain id, [0, kMaxDomainId]
+  std::string profiles_file;  ///< Fast DDS XML profiles (deploy/qos/)
   std::string participant_profile = "chorus.participant";
-  std::string name = "chorus";                          ///< participant name (seen by tools)
+  std::string name = "chorus";  ///< participant name (seen by tools)
 };
 
 /// Path of the default profiles file (deploy/qos/chorus-shm-udp.xml of the source tree).

@@ -12,15 +12,15 @@ namespace chorus::dds {
 struct EnvSpecMsg {
   std::uint64_t actor_id = 0;
   std::uint32_t epoch = 0;
-  EnvShape shape;                  ///< name, dims, reward channel (= task) names
-  std::string config_text;         ///< full environment configuration
-  double gamma = 0.9;              ///< discount the run was configured with
-  std::string behavior;            ///< BehaviorSchedule::to_string()
+  EnvShape shape;           ///< name, dims, reward channel (= task) names
+  std::string config_text;  ///< full environment configuration
+  double gamma = 0.9;       ///< discount the run was configured with
+  std::string behavior;     ///< BehaviorSchedule::to_string()
   std::uint64_t switch_every = 0;
-  std::string flow;                ///< "lossless" or "realtime"
-  std::uint64_t seed = 0;          ///< run seed
-  std::uint64_t planned_steps = 0; ///< 0 = until stopped
-  std::uint32_t batch_size = 0;    ///< steps per TransitionBatch sample
+  std::string flow;                 ///< "lossless" or "realtime"
+  std::uint64_t seed = 0;           ///< run seed
+  std::uint64_t planned_steps = 0;  ///< 0 = until stopped
+  std::uint32_t batch_size = 0;     ///< steps per TransitionBatch sample
 };
 
 /// Core twin of wire::EndOfStream: every step with sequence number < total_steps was written.
@@ -36,7 +36,7 @@ struct PolicyParamsMsg {
   std::uint32_t version = 0;
   std::uint64_t learner_id = 0;
   std::uint64_t steps_trained = 0;
-  std::uint64_t stream_seq = 0;    ///< actor steps consumed when θ was taken
+  std::uint64_t stream_seq = 0;  ///< actor steps consumed when θ was taken
   std::vector<double> theta;
 };
 

@@ -2,6 +2,7 @@
 test). Run by ctest: test_distributed.py TEST --bin DIR --work DIR --domain N."""
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -324,6 +325,44 @@ def test_launch_interrupt(h):
     print("stopped at step %d; 5 processes exited 0 and wrote their outputs" % actor_summary["steps"])
 
 
+def test_launch_respawn(h):
+    """chorus-launch respawns a crashing process up to max_respawns, SIGKILLs one that ignores
+    SIGINT after stop_timeout, and reports each exit."""
+    launch_file = os.path.join(h.work, "respawn.yaml")
+    marker = os.path.join(h.work, "stubborn-started")
+    with open(launch_file, "w") as f:
+        f.write("""name: respawn
+stop_timeout: 1
+processes:
+  - name: crasher
+    command: /bin/sh
+    args: [-c, "echo crashing; exit 3"]
+    respawn: true
+    max_respawns: 2
+    respawn_delay: 0.1
+  - name: stubborn
+    command: /bin/sh
+    args: [-c, "trap '' INT; touch ${marker}; while true; do sleep 1; done"]
+vars:
+  marker: %s
+""" % marker)
+    report = os.path.join(h.work, "report.json")
+    launch = h.start("launch", "chorus-launch", launch_file, "--report", report, dds=False)
+    wait_for_log(launch, r"crasher exited with code 3(.|\n)*crasher exited with code 3(.|\n)*crasher exited with code 3",
+                 30, "three crasher exits")
+    deadline = time.monotonic() + 20
+    while not os.path.exists(marker) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    check(os.path.exists(marker), "stubborn process did not start")
+    launch.signal(signal.SIGINT)
+    expect_exit(launch, 1, 30)
+    entries = {e["name"]: e for e in load_json(report)}
+    check(entries["crasher"]["respawns"] == 2 and entries["crasher"]["exit_code"] == 3, "crasher: %s" % entries)
+    check(entries["stubborn"]["signal"] == signal.SIGKILL, "stubborn was not SIGKILLed: %s" % entries)
+    check(len(re.findall(r"\[crasher *\] crashing", launch.text())) == 3, "crasher output not prefixed 3 times")
+    print("crasher respawned 2 times then reported exit 3; stubborn SIGKILLed after stop_timeout")
+
+
 TESTS = {
     "learn": test_learn,
     "equivalence": test_equivalence,
@@ -336,6 +375,7 @@ TESTS = {
     "malformed_samples": test_malformed_samples,
     "launch": test_launch,
     "launch_interrupt": test_launch_interrupt,
+    "launch_respawn": test_launch_respawn,
 }
 
 if __name__ == "__main__":

@@ -505,8 +505,6 @@ bool DomainObserver::find_participant(const std::string& guid, ParticipantInfo& 
   return true;
 }
 
-std::string DomainObserver::own_guid() const { return prefix_text(impl_->own_prefix); }
-
 void DomainObserver::subscribe(const std::string& topic, bool with_json, SampleCallback callback) {
   namespace t = chorus::dds::topics;
   namespace w = chorus::wire;

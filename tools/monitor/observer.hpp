@@ -119,12 +119,8 @@ class DomainObserver {
   /// runs any more. Call it before what the callbacks use goes away; idempotent.
   void close();
 
-  /// GUID prefix of this observer's participant.
-  std::string own_guid() const;
-
-  struct Impl;
-
  private:
+  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -309,8 +309,8 @@ def test_bad_arguments(h):
     """Bad arguments: a clear message naming the value, exit code 2; --help exits 0."""
     monitor = os.path.join(h.bin, "chorus-monitor")
     cases = [
-        ([], "A subcommand"),
-        (["frobnicate"], "subcommand"),
+        ([], "a subcommand is required"),
+        (["frobnicate"], "frobnicate"),
         (["list", "--domain", "999"], "--domain 999"),
         (["hz", "chorus/nope"], "unknown topic 'chorus/nope'"),
         (["echo", "params", "--max-items", "0"], "--max-items"),

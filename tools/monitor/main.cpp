@@ -6,6 +6,7 @@
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
 #include "commands.hpp"
+#include "text.hpp"
 
 namespace chorus::monitor {
 
@@ -53,7 +54,7 @@ void validate(const chorus::monitor::CommonOptions& common) {
   if (!std::filesystem::is_regular_file(common.profiles))
     throw chorus::InputError("--profiles '" + common.profiles + "' is not a readable file");
   if (common.duration != -1.0 && !(common.duration > 0.0 && common.duration <= 86400.0))
-    throw chorus::InputError("--duration " + std::to_string(common.duration) + " is out of range (0, 86400] seconds");
+    throw chorus::InputError("--duration " + chorus::monitor::fmt(common.duration, 6) + " is out of range (0, 86400] seconds");
 }
 
 std::string resolve_or_throw(const std::string& name) {
@@ -75,7 +76,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"chorus-monitor: watch a running chorus system over DDS (read-only: it never writes a sample).",
                "chorus-monitor"};
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);  // none: InputError below, so an unknown word is named as such
   auto add_common = [&](CLI::App* sub, const char* duration_help) {
     sub->add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
     sub->add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
@@ -112,6 +113,8 @@ int main(int argc, char** argv) {
                        "also Fast DDS statistics per writer/reader (services started with chorus-statistics.xml)");
 
   return chorus::run_cli(app, argc, argv, [&]() -> int {
+    if (app.get_subcommands().empty())
+      throw chorus::InputError("a subcommand is required: list, hz, echo or status (see --help)");
     validate(common);
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -119,7 +122,7 @@ int main(int argc, char** argv) {
     if (*hz_cmd) {
       hz.topic = resolve_or_throw(hz.topic);
       if (!(hz.window > 0.0 && hz.window <= 3600.0))
-        throw chorus::InputError("--window " + std::to_string(hz.window) + " is out of range (0, 3600] seconds");
+        throw chorus::InputError("--window " + fmt(hz.window, 6) + " is out of range (0, 3600] seconds");
       return run_hz(common, hz);
     }
     if (*echo_cmd) {
@@ -129,9 +132,9 @@ int main(int argc, char** argv) {
       return run_echo(common, echo);
     }
     if (!(status.lease > 0.0 && status.lease <= 3600.0))
-      throw chorus::InputError("--lease " + std::to_string(status.lease) + " is out of range (0, 3600] seconds");
+      throw chorus::InputError("--lease " + fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
     if (!(status.period >= 0.1 && status.period <= 3600.0))
-      throw chorus::InputError("--period " + std::to_string(status.period) + " is out of range [0.1, 3600] seconds");
+      throw chorus::InputError("--period " + fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
     return run_status(common, status);
   });
 }

@@ -103,8 +103,9 @@ CrawlerConfig CrawlerConfig::parse(const std::string& yaml_text, const std::stri
   if (root.IsMap()) {
     const auto& parameters = crawler_parameters();
     for (const auto& entry : root) {
-      const std::string key = entry.first.as<std::string>();
+      const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
       try {
+        if (!entry.first.IsScalar()) throw InputError(source + ": keys must be plain words");
         if (key == "features") {
           config.features = entry.second.as<std::string>();
           continue;

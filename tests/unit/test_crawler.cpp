@@ -59,6 +59,8 @@ TEST_CASE("crawler configuration round-trips through YAML and refuses bad values
   CHECK_THROWS_AS(CrawlerConfig::parse("features: fine", "features"), chorus::InputError);
   CHECK_THROWS_AS(CrawlerConfig::parse("joint1_min: 1.1\njoint1_max: 1.0", "range"), chorus::InputError);
   CHECK_THROWS_AS(CrawlerConfig::parse("[1, 2]", "list"), chorus::InputError);
+  CHECK_THROWS_AS(CrawlerConfig::parse("? [a, b]\n: 1", "complex key"), chorus::InputError);
+  CHECK_THROWS_AS(CrawlerConfig::parse("body_mass: [1]", "list value"), chorus::InputError);
 }
 
 TEST_CASE("the shipped deploy/envs/crawler.yaml holds the built-in defaults", "[crawler]") {

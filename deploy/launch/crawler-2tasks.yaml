@@ -9,7 +9,7 @@ vars:
   flow: lossless
   behavior: switching
   rate: "0"
-  max_lag: "1000"   # lossless: behavior parameters at most this many steps old (0 = off)
+  max_lag: "300"   # lossless: behavior parameters at most this many steps old (0 = off)
   eval_every: "5000"
   publish_every: "100"
   eval_steps: "2000"

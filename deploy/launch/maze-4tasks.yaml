@@ -10,7 +10,7 @@ vars:
   behavior: switching
   mode: offpolicy
   rate: "0"
-  max_lag: "1000"   # lossless: behavior parameters at most this many steps old (0 = off)
+  max_lag: "300"   # lossless: behavior parameters at most this many steps old (0 = off)
   eval_every: "1000"
   publish_every: "100"   # fresher behavior parameters; fixed + bit-for-bit needs a multiple of eval_every
   log_level: info

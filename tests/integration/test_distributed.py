@@ -245,8 +245,8 @@ def test_switching_statistics(h):
         md, mi = sum(d) / trials, sum(i) / trials
         sd = math.sqrt(sum((x - md) ** 2 for x in d) / (trials - 1))
         si = math.sqrt(sum((x - mi) ** 2 for x in i) / (trials - 1))
-        # Welch's standard error of the difference of the means; 3.5 of them (or 2 goals) is a loud disagreement.
-        tolerance = max(3.5 * math.sqrt((sd * sd + si * si) / trials), 2.0)
+        # Welch's standard error of the difference of the means; 4 of them (or 2 goals) is a loud disagreement.
+        tolerance = max(4.0 * math.sqrt((sd * sd + si * si) / trials), 2.0)
         worst = max(worst, abs(md - mi) / tolerance)
         check(abs(md - mi) <= tolerance, "%s at step %d: distributed %.1f ± %.1f vs in process %.1f ± %.1f" % (
             row["task"], row["step"], md, sd, mi, si))

@@ -34,6 +34,7 @@ struct TaskParams {
   std::uint64_t publisher = 0;  ///< writer handle hash of the accepted samples
   std::uint32_t version = 0;
   std::uint64_t fresh_at = 0;  ///< actor step θ is current for: its stream_seq, or the join step
+  std::uint64_t publish_every = 0;  ///< the learner's publication period (steps)
 };
 
 /// Why a PolicyParams sample is refused (empty when accepted).
@@ -83,10 +84,13 @@ class BehaviorParams {
       if (tasks_[k].known) names.push_back(shape_.reward_names[k]);
     return names;
   }
-  /// True when some scheduled task's θ is more than `max_lag` steps older than `step`.
-  bool stale(std::uint64_t step, std::uint64_t max_lag) const {
+  /// True when some scheduled task's θ is more than `max_lag` steps older than `step`. A
+  /// learner cannot be fresher than its publication period: its bound is raised to
+  /// publish_every + `batch` (otherwise the actor would wait for a θ that needs steps it has
+  /// not written yet).
+  bool stale(std::uint64_t step, std::uint64_t max_lag, std::uint64_t batch) const {
     for (const TaskParams& p : tasks_)
-      if (p.known && p.fresh_at + max_lag < step) return true;
+      if (p.known && p.fresh_at + std::max(max_lag, p.publish_every + batch) < step) return true;
     return false;
   }
   /// Samples accepted so far.
@@ -116,6 +120,7 @@ class BehaviorParams {
     p.learner_id = msg.learner_id;
     p.publisher = publisher;
     p.fresh_at = std::max(p.fresh_at, msg.stream_seq);
+    p.publish_every = msg.publish_every;
     ++accepted_;
     if (!p.known) {
       p.known = true;
@@ -355,7 +360,7 @@ int ActorService::Run() {
     bool warned = false;
     for (;;) {
       params.poll();
-      if (!params.stale(actor.next_seq(), config_.max_lag) || stop_.load()) break;
+      if (!params.stale(actor.next_seq(), config_.max_lag, config_.batch) || stop_.load()) break;
       if (!warned && seconds_since(wait_start_time) > 2.0) {
         warned = true;
         spdlog::warn("step {}: waiting {:.1f} s for parameters newer than --max-lag {} steps", actor.next_seq(),

@@ -204,6 +204,7 @@ int LearnerService::Run() {
     msg.learner_id = learner_id;
     msg.steps_trained = learner.counters().steps_trained;
     msg.stream_seq = learner.next_seq();
+    msg.publish_every = config_.publish_every;
     msg.theta = learner.theta();
     if (!params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version);
   };

@@ -62,8 +62,9 @@ def test_equivalence(h):
     seed, steps = 11, 30000
     # A batch size that does not divide --eval-every, so evaluations fall inside batches.
     learners = [learner(h, t, "--eval-every", 1000) for t in tasks]
+    # --max-lag below the learners' --publish-every: the actor must not wait for θ it cannot get.
     a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps", steps, "--seed", seed,
-              "--wait-learners", len(tasks))
+              "--wait-learners", len(tasks), "--max-lag", 300)
     reference = h.start("experiment", "chorus-experiment", "--env", "maze", "--methods", "fixed", "--trials", 1,
                         "--seed", seed, "--steps", steps, "--eval-every", 1000, "--out", h.out("experiment"),
                         "--quiet", dds=False)

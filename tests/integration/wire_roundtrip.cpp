@@ -105,10 +105,11 @@ int main() {
   params.learner_id = 0xabcdefULL;
   params.steps_trained = 5000;
   params.stream_seq = 5100;
+  params.publish_every = 100;
   for (int i = 0; i < 96; ++i) params.theta.push_back((i - 48) * 0.013);
   const dds::PolicyParamsMsg p = round_trip<wire::PolicyParamsPubSubType, wire::PolicyParams>(params);
   expect(p.task == "goal1" && p.version == 17 && p.learner_id == 0xabcdefULL && p.steps_trained == 5000 &&
-             p.stream_seq == 5100 && same_bits(p.theta, params.theta),
+             p.stream_seq == 5100 && p.publish_every == 100 && same_bits(p.theta, params.theta),
          "PolicyParams fields");
 
   dds::EndOfStreamMsg eos{42, 7, 100000};

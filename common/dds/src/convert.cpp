@@ -90,6 +90,7 @@ void to_wire(const PolicyParamsMsg& in, wire::PolicyParams& out) {
   out.learner_id(in.learner_id);
   out.steps_trained(in.steps_trained);
   out.stream_seq(in.stream_seq);
+  out.publish_every(in.publish_every);
   out.theta().assign(in.theta.begin(), in.theta.end());
 }
 
@@ -99,6 +100,7 @@ void from_wire(const wire::PolicyParams& in, PolicyParamsMsg& out) {
   out.learner_id = in.learner_id();
   out.steps_trained = in.steps_trained();
   out.stream_seq = in.stream_seq();
+  out.publish_every = in.publish_every();
   out.theta.assign(in.theta().begin(), in.theta().end());
 }
 

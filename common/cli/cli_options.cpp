@@ -9,7 +9,7 @@ double default_alpha(const std::string& env) { return env == "crawler" ? 0.02 : 
 LearnerOptions LearnerFlags::resolve(const std::string& env) const {
   LearnerOptions options;
   options.gamma = gamma;
-  options.alpha = alpha < 0.0 ? default_alpha(env) : alpha;
+  options.alpha = alpha_option != nullptr && alpha_option->count() > 0 ? alpha : default_alpha(env);
   options.baseline = parse_baseline(baseline);
   options.baseline_value = baseline_value;
   options.baseline_rate = baseline_rate;
@@ -21,7 +21,8 @@ LearnerOptions LearnerFlags::resolve(const std::string& env) const {
 
 void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
   app.add_option("--gamma", flags.gamma, "discount factor, 0 <= gamma < 1")->capture_default_str();
-  app.add_option("--alpha", flags.alpha, "step size (default: 0.01 maze, 0.02 crawler, as in the paper)");
+  flags.alpha_option =
+      app.add_option("--alpha", flags.alpha, "step size >= 0 (default: 0.01 maze, 0.02 crawler, as in the paper)");
   app.add_option("--baseline", flags.baseline, "reinforcement baseline: constant | average")->capture_default_str();
   app.add_option("--baseline-value", flags.baseline_value, "b for constant, initial b for average")
       ->capture_default_str();

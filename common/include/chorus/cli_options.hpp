@@ -14,7 +14,8 @@ constexpr int kExitBadInput = 2;
 /// Text forms of the learner options as flags hold them before parsing into LearnerOptions.
 struct LearnerFlags {
   double gamma = 0.9;
-  double alpha = -1.0;  ///< < 0: the environment's paper default (maze 0.01, crawler 0.02)
+  double alpha = -1.0;  ///< -1 until --alpha is given; then any given value (validated); else the env's paper default
+  const CLI::Option* alpha_option = nullptr;  ///< set by add_learner_flags
   std::string baseline = "constant";
   double baseline_value = 0.0;
   double baseline_rate = 0.001;

@@ -423,11 +423,12 @@ RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy,
 RolloutResult record_crawler_rollout(const std::string& config_text, const Policy& policy, const double* theta,
                                      std::uint64_t steps, std::uint64_t seed, const std::string& csv_path) {
   const CrawlerConfig config = CrawlerConfig::parse(config_text, "crawler config");
+  const std::uint64_t env_seed = mix_seed(seed ^ 0x6372617765720003ULL);
+  const std::uint64_t action_seed = mix_seed(seed ^ 0x6372617765720004ULL);
+  if (csv_path.empty()) return crawler_rollout(config, policy, theta, steps, env_seed, action_seed);
   std::ofstream out(csv_path);
   if (!out) throw InputError("cannot write crawler pose log '" + csv_path + "'");
-  const RolloutResult result =
-      crawler_rollout(config, policy, theta, steps, mix_seed(seed ^ 0x6372617765720003ULL),
-                      mix_seed(seed ^ 0x6372617765720004ULL), &out);
+  const RolloutResult result = crawler_rollout(config, policy, theta, steps, env_seed, action_seed, &out);
   out.flush();
   if (!out) throw InputError("failed writing crawler pose log '" + csv_path + "'");
   return result;

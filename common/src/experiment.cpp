@@ -9,6 +9,9 @@
 #include <thread>
 
 #include "chorus/actor.hpp"
+#ifdef CHORUS_HAVE_BULLET
+#include "chorus/crawler.hpp"
+#endif
 #include "chorus/random.hpp"
 
 namespace chorus {
@@ -28,6 +31,8 @@ void ExperimentConfig::validate() const {
   if (eval_every == 0) throw InputError("eval-every 0 is out of range (expected >= 1)");
   if (switch_every == 0) throw InputError("switch-every 0 is out of range (expected >= 1)");
   if (jobs == 0) throw InputError("jobs 0 is out of range (expected >= 1)");
+  if (record_steps > 0 && env.env != "crawler")
+    throw InputError("--record-steps is for the crawler (env is '" + env.env + "')");
   if (eval.rollout_steps == 0) throw InputError("eval-steps 0 is out of range (expected >= 1)");
   learner.validate();
 }
@@ -126,6 +131,7 @@ std::string config_json(const ExperimentConfig& config) {
   j["variant"] = config.learner.describe();
   j["out"] = config.out_dir;
   j["jobs"] = config.jobs;
+  j["record_steps"] = config.record_steps;
   return j.dump(2);
 }
 
@@ -256,6 +262,32 @@ std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
                        {"trace_resets", results[i].counters[k].trace_resets}});
     final_params[jobs[i].method.name][std::to_string(jobs[i].trial)] = tasks;
   }
+#ifdef CHORUS_HAVE_BULLET
+  if (config.record_steps > 0) {
+    const std::string text = load_env_config(config.env);
+    const std::unique_ptr<Policy> policy = make_policy(config.env.env, text);
+    const std::unique_ptr<Environment> env = make_environment(config.env.env, text, 0);
+    nlohmann::json rollouts = nlohmann::json::array();
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      for (std::size_t k = 0; k < results[i].final_theta.size(); ++k) {
+        const std::string& task = env->shape().reward_names[k];
+        const std::uint64_t seed = stream_seed(config.seed, jobs[i].trial, Stream::kEvaluation);
+        const std::string csv =
+            jobs[i].trial == 0 ? (dir / ("poses_" + jobs[i].method.name + "_trial0_" + task + ".csv")).string() : "";
+        const RolloutResult r =
+            record_crawler_rollout(text, *policy, results[i].final_theta[k].data(), config.record_steps, seed, csv);
+        rollouts.push_back({{"method", jobs[i].method.name},
+                            {"trial", jobs[i].trial},
+                            {"task", task},
+                            {"steps", config.record_steps},
+                            {"distance_m", r.distance},
+                            {"sim_time_s", r.sim_time},
+                            {"speed_m_per_s", r.sim_time > 0 ? r.distance / r.sim_time : 0.0}});
+      }
+    }
+    summary["final_rollouts"] = rollouts;
+  }
+#endif
   write_text(dir / "summary.json", summary.dump(2));
   write_text(dir / "final_params.json", final_params.dump());
   return all_rows;

@@ -122,11 +122,40 @@ class ExperimentCli(unittest.TestCase):
         self.assertIn("| switching | 2000 |", table)
         self.assertIn("(best ", table)  # the maze knows its optimal goal rates
 
+    def test_crawler_experiment_and_rollouts(self):
+        if not ARGS.with_crawler:
+            self.skipTest("built without the Bullet crawler")
+        out = os.path.join(self.work, "crawler")
+        run(self.exe, "--env", "crawler", "--features", "grid", "--steps", 300, "--trials", 2, "--eval-every", 150,
+            "--eval-steps", 20, "--record-steps", 30, "--out", out, expect=0)
+        with open(os.path.join(out, "curves.csv"), newline="") as handle:
+            body = list(csv.reader(handle))[1:]
+        self.assertEqual({r[3] for r in body}, {"forward", "backward"})
+        self.assertEqual({r[4] for r in body}, {"avg_reward"})
+        self.assertEqual(len(body), 3 * 2 * 3 * 2)
+        with open(os.path.join(out, "summary.json")) as handle:
+            summary = json.load(handle)
+        self.assertEqual(summary["config"]["alpha"], 0.02)  # the paper's crawler default
+        self.assertEqual(len(summary["final_rollouts"]), 3 * 2 * 2)
+        poses = os.path.join(out, "poses_switching_trial0_forward.csv")
+        self.assertGreater(os.path.getsize(poses), 1000)
+        png = os.path.join(self.work, "film.png")
+        run(os.path.join(ARGS.source, "tools", "render-crawler"), poses, "-o", png, expect=0)
+        with open(png, "rb") as handle:
+            self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
+        for extra, needle in ((["--env", "crawler", "--features", "fine"], "fine"),
+                              (["--env", "maze", "--record-steps", "5"], "record-steps")):
+            with self.subTest(extra=extra):
+                args = ["--steps", 10, "--trials", 1, "--eval-every", 10, "--eval-steps", 5, "--out", out] + extra
+                proc = run(self.exe, *args, expect=2)
+                self.assertIn(needle, proc.stderr)
+
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()
     parser.add_argument("--bin", required=True)
     parser.add_argument("--source", required=True)
     parser.add_argument("--work", required=True)
+    parser.add_argument("--with-crawler", action="store_true")
     ARGS, rest = parser.parse_known_args()
     unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)

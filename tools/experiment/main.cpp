@@ -65,6 +65,9 @@ int main(int argc, char** argv) {
   app.add_option("--switch-every", config.switch_every, "steps per task of the switching behavior")
       ->capture_default_str();
   app.add_option("--jobs", config.jobs, "trials run in parallel threads")->capture_default_str();
+  app.add_option("--record-steps", config.record_steps,
+                 "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 poses as CSV)")
+      ->capture_default_str();
   app.add_option("--out", config.out_dir, "output directory (curves.csv, summary.json, final_params.json)")
       ->capture_default_str();
   chorus::add_learner_flags(app, learner_flags);

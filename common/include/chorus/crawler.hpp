@@ -189,8 +189,8 @@ RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy,
 
 /// Records a `steps`-step rollout of `theta` (environment and action seeds derived from
 /// `seed`) as a pose CSV at `csv_path` for tools/render-crawler, and returns its result.
-/// `config_text` is the environment's configuration text. Throws InputError when the file
-/// cannot be written.
+/// `config_text` is the environment's configuration text. An empty `csv_path` logs nothing.
+/// Throws InputError when the file cannot be written.
 RolloutResult record_crawler_rollout(const std::string& config_text, const Policy& policy, const double* theta,
                                      std::uint64_t steps, std::uint64_t seed, const std::string& csv_path);
 

@@ -33,6 +33,8 @@ struct ExperimentConfig {
   EvalOptions eval;
   std::string out_dir = "out";
   unsigned jobs = 1;                ///< trials run in parallel threads (results do not depend on it)
+  std::uint64_t record_steps = 0;   ///< crawler: > 0 rolls out every final policy this many steps
+                                    ///< (speed in summary.json; trial 0's poses to DIR/poses_*.csv)
 
   /// Throws InputError naming the first bad value.
   void validate() const;
@@ -80,7 +82,9 @@ std::string config_json(const ExperimentConfig& config);
 
 /// Runs every method and trial, writes DIR/curves.csv, DIR/summary.json (config, then mean
 /// and sample standard deviation over trials per method/task/step) and DIR/final_params.json
-/// (each trial's final θ per task); reports progress through
+/// (each trial's final θ per task), and for the crawler with record_steps > 0 a rollout of
+/// every final policy (summary.json "final_rollouts"; trial 0's poses as
+/// DIR/poses_METHOD_trial0_TASK.csv for tools/render-crawler); reports progress through
 /// `on_progress(done_steps, total_steps)` (from worker threads). Returns the rows.
 std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
                                      const std::function<void(std::uint64_t, std::uint64_t)>& on_progress);

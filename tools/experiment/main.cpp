@@ -29,9 +29,14 @@ class ProgressLine {
     const double seconds = std::chrono::duration<double>(now - start_).count();
     const double rate = seconds > 0 ? static_cast<double>(done) / seconds : 0.0;
     const double eta = rate > 0 ? static_cast<double>(total - done) / rate : 0.0;
-    std::fprintf(stderr, "\rchorus-experiment: %llu/%llu steps (%.0f%%), %.2f Msteps/s, ETA %.0f s   ",
+    char speed[32];
+    if (rate >= 1e5)
+      std::snprintf(speed, sizeof speed, "%.2f M steps/s", rate / 1e6);
+    else
+      std::snprintf(speed, sizeof speed, "%.0f steps/s", rate);
+    std::fprintf(stderr, "\rchorus-experiment: %llu/%llu steps (%.0f%%), %s, ETA %.0f s   ",
                  static_cast<unsigned long long>(done), static_cast<unsigned long long>(total),
-                 100.0 * static_cast<double>(done) / static_cast<double>(total), rate / 1e6, eta);
+                 100.0 * static_cast<double>(done) / static_cast<double>(total), speed, eta);
     if (done >= total) std::fprintf(stderr, "\n");
   }
 

@@ -33,7 +33,7 @@ struct TaskParams {
   std::uint64_t learner_id = 0;
   std::uint64_t publisher = 0;  ///< writer handle hash of the accepted samples
   std::uint32_t version = 0;
-  std::uint64_t fresh_at = 0;  ///< actor step θ is current for: its stream_seq, or the join step
+  std::uint64_t fresh_at = 0;       ///< actor step θ is current for: its stream_seq, or the join step
   std::uint64_t publish_every = 0;  ///< the learner's publication period (steps)
 };
 

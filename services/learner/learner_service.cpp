@@ -62,6 +62,44 @@ std::string join(const std::vector<std::string>& items) {
   return out;
 }
 
+/// What a learner builds from an actor's EnvSpec.
+struct ServedSpec {
+  std::size_t task = 0;                  ///< reward channel learned
+  std::unique_ptr<Policy> policy;        ///< the policy family (same as the actor's)
+  std::unique_ptr<Evaluator> evaluator;  ///< on the learner's own environment copy
+  dds::FlowMode flow = dds::FlowMode::kLossless;
+  LearnerOptions options;  ///< in force (γ from the EnvSpec unless --gamma)
+};
+
+/// Builds the learner's side of `spec`; throws InputError when it cannot serve it (unknown
+/// task, an environment this build lacks, shapes that disagree with the announced ones).
+ServedSpec serve(const LearnerConfig& config, const dds::EnvSpecMsg& spec) {
+  const EnvShape& shape = spec.shape;
+  const int task_index = shape.task_index(config.task);
+  if (task_index < 0)
+    throw InputError("task '" + config.task +
+                     "' is not one of its reward channels (expected one of: " + join(shape.reward_names) + ")");
+  ServedSpec served;
+  served.task = static_cast<std::size_t>(task_index);
+  const std::unique_ptr<Environment> copy = make_environment(shape.name, spec.config_text, 0);
+  const EnvShape& own = copy->shape();
+  if (own.observation_dim != shape.observation_dim || own.action_dim != shape.action_dim ||
+      own.num_actions != shape.num_actions || own.num_states != shape.num_states ||
+      own.reward_names != shape.reward_names)
+    throw InputError("the environment built from its configuration has other shapes than announced");
+  served.policy = make_policy(shape.name, spec.config_text);
+  EvalOptions eval;
+  eval.rollout_steps = config.eval_steps;
+  eval.seed = stream_seed(spec.seed, 0, Stream::kEvaluation);
+  served.evaluator = make_evaluator(shape.name, spec.config_text, *served.policy, eval);
+  served.flow = dds::parse_flow_mode(spec.flow);
+  served.options = config.learner.resolve(shape.name);
+  if (!config.gamma_given) served.options.gamma = spec.gamma;
+  served.options.mode = parse_learner_mode(config.mode);
+  served.options.validate();
+  return served;
+}
+
 }  // namespace
 
 void LearnerConfig::validate() const {
@@ -151,39 +189,19 @@ int LearnerService::Run() {
                spec->epoch, shape.name, join(shape.reward_names), spec->behavior, spec->flow, spec->seed);
 
   // 2. Can this learner serve it?
-  const int task_index = shape.task_index(config_.task);
-  if (task_index < 0) {
-    spdlog::error("task '{}' is not a reward channel of actor {:016x} (expected one of: {})", config_.task,
-                  spec->actor_id, join(shape.reward_names));
-    return kExitBadInput;
-  }
-  const auto task = static_cast<std::size_t>(task_index);
-  std::unique_ptr<Policy> policy;
-  std::unique_ptr<Evaluator> evaluator;
-  dds::FlowMode flow;
-  LearnerOptions options;
+  std::optional<ServedSpec> served;
   try {
-    std::unique_ptr<Environment> copy = make_environment(shape.name, spec->config_text, 0);
-    const EnvShape& own = copy->shape();
-    if (own.observation_dim != shape.observation_dim || own.action_dim != shape.action_dim ||
-        own.num_actions != shape.num_actions || own.num_states != shape.num_states ||
-        own.reward_names != shape.reward_names)
-      throw InputError("the environment built from the EnvSpec's configuration has other shapes than announced");
-    policy = make_policy(shape.name, spec->config_text);
-    EvalOptions eval;
-    eval.rollout_steps = config_.eval_steps;
-    eval.seed = stream_seed(spec->seed, 0, Stream::kEvaluation);
-    evaluator = make_evaluator(shape.name, spec->config_text, *policy, eval);
-    flow = dds::parse_flow_mode(spec->flow);
-    options = config_.learner.resolve(shape.name);
-    if (!config_.gamma_given) options.gamma = spec->gamma;
-    options.mode = parse_learner_mode(config_.mode);
-    options.validate();
+    served = serve(config_, *spec);
   } catch (const InputError& e) {
     spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec->actor_id, e.what());
     return kExitBadInput;
   }
-  Learner learner(*policy, task, shape.reward_names.size(), options);
+  const std::size_t task = served->task;
+  const Policy& policy = *served->policy;
+  Evaluator* evaluator = served->evaluator.get();
+  const dds::FlowMode flow = served->flow;
+  const LearnerOptions& options = served->options;
+  Learner learner(policy, task, shape.reward_names.size(), options);
   const std::string method = options.mode == LearnerMode::kOnPolicy ? "onpolicy" : spec->behavior;
   spdlog::info("learning task {} (channel {}), {}, method {}", config_.task, task, options.describe(), method);
 

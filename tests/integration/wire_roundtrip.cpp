@@ -1,10 +1,10 @@
 // Every wire type survives core -> wire -> CDR bytes -> wire -> core unchanged (no DDS traffic).
+#include <fastdds/rtps/common/SerializedPayload.h>
+
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
-
-#include <fastdds/rtps/common/SerializedPayload.h>
 
 #include "chorusPubSubTypes.h"
 #include "convert.hpp"

@@ -36,7 +36,7 @@ struct PolicyParamsMsg {
   std::uint32_t version = 0;
   std::uint64_t learner_id = 0;
   std::uint64_t steps_trained = 0;
-  std::uint64_t stream_seq = 0;  ///< actor steps consumed when θ was taken
+  std::uint64_t stream_seq = 0;     ///< actor steps consumed when θ was taken
   std::uint64_t publish_every = 0;  ///< the learner publishes at least every this many steps
   std::vector<double> theta;
 };

@@ -72,7 +72,7 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   for (std::size_t k = 0; k < tasks; ++k) {
     learners.emplace_back(*policy, k, tasks, options);
     // In process the behavior follows each learner's live θ (its storage never moves).
-    actor.set_params(k, learners[k].theta().data(), 0);
+    actor.set_params(k, learners[k].live_params(), 0);
   }
   EvalOptions eval = config.eval;
   eval.seed = stream_seed(config.seed, trial, Stream::kEvaluation);

@@ -77,7 +77,7 @@ void Learner::set_theta(const std::vector<double>& theta) {
   std::fill(synced_at_.begin(), synced_at_.end(), 0.0);
 }
 
-void Learner::materialize_theta() const {
+void Learner::materialize_theta() {
   if (pending_steps_ != 0.0) {
     const std::size_t n = theta_.size();
     for (std::size_t i = 0; i < n; ++i) theta_[i] += (pending_steps_ - synced_at_[i]) * update_[i];
@@ -96,8 +96,10 @@ void Learner::sync_params_at(const double* obs) const {
 }
 
 const std::vector<double>& Learner::theta() const {
-  materialize_theta();
-  return theta_;
+  theta_copy_.resize(theta_.size());
+  for (std::size_t i = 0; i < theta_.size(); ++i)
+    theta_copy_[i] = theta_[i] + (pending_steps_ - synced_at_[i]) * update_[i];
+  return theta_copy_;
 }
 
 const std::vector<double>& Learner::trace() const {

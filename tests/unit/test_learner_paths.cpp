@@ -130,3 +130,28 @@ TEST_CASE("the in-process actor sees the learners' current parameters at every s
     CHECK(max_abs_difference(fast.final_theta[k], learners[k].theta()) < 1e-9);
   }
 }
+
+TEST_CASE("reading theta never changes later numbers", "[learner]") {
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  BehaviorActor actor(make_environment("maze", text, 31), *policy, BehaviorSchedule::parse("fixed"), 32);
+  TransitionBatch stream;
+  actor.begin_batch(stream);
+  for (int i = 0; i < 20000; ++i) actor.step(stream);
+  Learner quiet(*policy, 3, 4, LearnerOptions{});
+  Learner curious(*policy, 3, 4, LearnerOptions{});
+  double sum = 0.0;
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    quiet.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+               stream.behavior_policy[i]);
+    curious.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                 stream.behavior_policy[i]);
+    if (i % 7 == 0) {
+      sum += curious.theta()[i % 96] + curious.trace()[0] + curious.averaged_update()[0];
+      (void)curious.state();
+    }
+  }
+  CHECK(std::isfinite(sum));
+  CHECK(quiet.theta() == curious.theta());  // bit for bit
+  CHECK(quiet.trace() == curious.trace());
+}

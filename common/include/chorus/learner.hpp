@@ -121,10 +121,15 @@ class Learner {
   /// Sets L and ē to zero (Δθ̄ and θ are kept) and counts it.
   void reset_trace();
 
-  /// Current parameters θ (brings every entry up to date: O(|θ|)).
+  /// Current parameters θ: a copy made on demand, O(|θ|). Reading it changes nothing, so
+  /// when and how often θ is read never alters the numbers of later steps.
   const std::vector<double>& theta() const;
-  /// Brings up to date the entries of θ that π(·|obs) reads, so that theta().data() (taken
-  /// once; the storage never moves) is exact at `obs` without a full refresh. O(support).
+  /// The learner's own θ storage (it never moves). Exact only where sync_params_at() last
+  /// brought it up to date: for an actor that samples from the learner's live θ in process.
+  const double* live_params() const { return theta_.data(); }
+  /// Brings up to date the entries of the live θ that π(·|obs) reads. O(support). The learner
+  /// does the same at the start of each step, so calling it for the step's observation
+  /// changes no number.
   void sync_params_at(const double* obs) const;
   /// Replaces θ (e.g. from a checkpoint); size must match.
   void set_theta(const std::vector<double>& theta);
@@ -156,7 +161,7 @@ class Learner {
  private:
   void train(const double* obs, const double* action, double behavior_prob, double reward);
   void train_dense(double likelihood, double decay, double advantage);
-  void materialize_theta() const;
+  void materialize_theta();
   void clear_averaged_update();
 
   const Policy& policy_;
@@ -166,13 +171,14 @@ class Learner {
   // θ = theta_ + (pending_steps_ − synced_at_[i]) · update_[i], entry by entry.
   mutable std::vector<double> theta_;
   mutable std::vector<double> synced_at_;
-  mutable double pending_steps_ = 0.0;
+  double pending_steps_ = 0.0;
   // ē = trace_scale_ · trace_,  Δθ̄ = update_scale_ · update_,  update_norm_ = |update_|₁.
   std::vector<double> trace_;
   double trace_scale_ = 1.0;
   std::vector<double> update_;
   double update_scale_ = 1.0;
   double update_norm_ = 0.0;
+  mutable std::vector<double> theta_copy_;
   mutable std::vector<double> trace_copy_;
   mutable std::vector<double> update_copy_;
   mutable std::vector<std::uint32_t> support_;

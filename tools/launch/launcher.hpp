@@ -16,7 +16,7 @@ struct LaunchProcess {
   double respawn_delay = 1.0;     ///< seconds before a respawn
 };
 
-/// A parsed launch file (YAML; see deploy/launch/*.yaml and docs/distributed.md).
+/// A parsed launch file (YAML; see deploy/launch/*.yaml and README.md, "Launching").
 struct LaunchFile {
   std::string name;
   std::map<std::string, std::string> vars;  ///< ${name} values: file `vars:`, then --set, then built-ins

@@ -12,7 +12,7 @@ vars:
   rate: "0"
   max_lag: "300"   # lossless: behavior parameters at most this many steps old (0 = off)
   eval_every: "1000"
-  publish_every: "100"   # fresher behavior parameters; fixed + bit-for-bit needs a multiple of eval_every
+  publish_every: "100"   # fresher behavior parameters (any cadence keeps fixed + lossless bit-for-bit)
   log_level: info
 stop_timeout: 15
 processes:

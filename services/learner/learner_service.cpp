@@ -262,10 +262,8 @@ int LearnerService::Run() {
     if (problem != BatchProblem::kOk) spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
   };
   // Evaluations and publications happen at multiples of --eval-every / --publish-every of the
-  // actor's step count, splitting batches there. Reading θ brings the core learner's lazily
-  // applied steps up to date, which can change the last bits of later steps; reading it at the
-  // in-process runner's points only (its evaluations) keeps the two bit-for-bit equal, which
-  // holds when --publish-every is a multiple of --eval-every.
+  // actor's step count, splitting batches there (reading θ changes no later number, so the
+  // learner stays bit-for-bit equal to the in-process runner at any cadence).
   auto next_multiple = [](std::uint64_t x, std::uint64_t m) { return (x / m + 1) * m; };
   std::uint64_t next_publish = 0;
   auto handle_batch = [&](const TransitionBatch& b) {

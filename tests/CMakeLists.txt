@@ -1,10 +1,9 @@
 add_subdirectory(unit)
 add_subdirectory(cli)
 if(CHORUS_WITH_DDS)
-  # Process-level suites; each folder is added once it exists in the tree.
-  foreach(suite integration monitor multihost security)
-    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${suite}/CMakeLists.txt)
-      add_subdirectory(${suite})
-    endif()
-  endforeach()
+  # Process-level suites over real DDS.
+  add_subdirectory(integration)
+  add_subdirectory(monitor)
+  add_subdirectory(multihost)
+  add_subdirectory(security)
 endif()

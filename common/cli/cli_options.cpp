@@ -1,6 +1,7 @@
 #include "chorus/cli_options.hpp"
 
 #include <iostream>
+#include <sstream>
 
 namespace chorus {
 
@@ -38,6 +39,15 @@ void add_env_flags(CLI::App& app, EnvOptions& options) {
   app.add_option("--maze", options.maze_file, "maze file (default: " + default_maze_path() + ")");
   app.add_option("--features", options.features, "crawler feature map: broad | grid")->capture_default_str();
   app.add_option("--crawler-config", options.crawler_file, "crawler YAML of physical constants (default: built in)");
+}
+
+std::vector<std::string> split_commas(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
 }
 
 int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "chorus/json_io.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/experiment.hpp"
 #include "chorus/learner.hpp"
@@ -31,29 +32,7 @@ void slice(const TransitionBatch& in, std::size_t offset, std::size_t count, Tra
   out.action_dim = in.action_dim;
   out.num_rewards = in.num_rewards;
   out.clear(in.first_seq + offset);
-  auto copy = [&](const auto& from, auto& to, std::size_t width) {
-    to.assign(from.begin() + static_cast<std::ptrdiff_t>(offset * width),
-              from.begin() + static_cast<std::ptrdiff_t>((offset + count) * width));
-  };
-  copy(in.observations, out.observations, in.observation_dim);
-  copy(in.actions, out.actions, in.action_dim);
-  copy(in.behavior_prob, out.behavior_prob, 1);
-  copy(in.behavior_policy, out.behavior_policy, 1);
-  copy(in.param_version, out.param_version, 1);
-  copy(in.rewards, out.rewards, in.num_rewards);
-}
-
-nlohmann::json counters_json(const LearnerCounters& c) {
-  return {{"transitions_seen", c.transitions_seen},
-          {"steps_trained", c.steps_trained},
-          {"steps_skipped_other", c.steps_skipped_other},
-          {"trace_resets", c.trace_resets},
-          {"gaps", c.gaps},
-          {"steps_missed", c.steps_missed},
-          {"duplicates", c.duplicates},
-          {"epoch_changes", c.epoch_changes},
-          {"bad_batches", c.bad_batches},
-          {"nonfinite_updates", c.nonfinite_updates}};
+  append_steps(out, in, offset, offset + count);
 }
 
 std::string join(const std::vector<std::string>& items) {
@@ -487,7 +466,7 @@ int LearnerService::Run() {
     j["version"] = version;
     j["metric"] = evaluator->metric();
     j["final_metric"] = std::isfinite(last_metric) ? nlohmann::json(last_metric) : nlohmann::json(nullptr);
-    j["counters"] = counters_json(c);
+    j["counters"] = c;  // chorus/json_io.hpp
     j["foreign_batches"] = foreign_batches;
     j["theta"] = learner.theta();
     const std::string path = config_.out + "/final_params.json";

@@ -6,6 +6,7 @@
 #include <limits>
 #include <vector>
 
+#include "policy_test_support.hpp"
 #include "chorus/gaussian_policy.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
@@ -17,25 +18,12 @@ using chorus::GaussianPolicy;
 using chorus::Rng;
 using chorus::SparseGradient;
 
+using chorus::test::dense;
+using chorus::test::random_theta;
+
 namespace {
 
 constexpr double kHalfLogTwoPi = 0.91893853320467274178;
-
-std::vector<double> random_theta(std::size_t n, std::uint64_t seed, double scale) {
-  Rng rng(seed);
-  std::vector<double> theta(n);
-  for (double& t : theta) t = scale * rng.normal();
-  return theta;
-}
-
-std::vector<double> dense(const SparseGradient& g, std::size_t n) {
-  std::vector<double> out(n, 0.0);
-  for (std::size_t i = 0; i < g.count; ++i) {
-    REQUIRE(g.index[i] < n);
-    out[g.index[i]] += g.value[i];
-  }
-  return out;
-}
 
 std::array<double, 3> random_obs(Rng& rng) { return {rng.uniform(), rng.uniform(), rng.uniform() < 0.5 ? 0.0 : 1.0}; }
 

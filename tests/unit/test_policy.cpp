@@ -4,6 +4,7 @@
 #include <cmath>
 #include <vector>
 
+#include "policy_test_support.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/random.hpp"
 
@@ -11,25 +12,10 @@ using chorus::Rng;
 using chorus::SparseGradient;
 using chorus::TabularSoftmaxPolicy;
 
+using chorus::test::dense;
+using chorus::test::random_theta;
+
 namespace {
-
-/// θ with independent N(0, scale²) entries.
-std::vector<double> random_theta(std::size_t n, std::uint64_t seed, double scale) {
-  Rng rng(seed);
-  std::vector<double> theta(n);
-  for (double& t : theta) t = scale * rng.normal();
-  return theta;
-}
-
-/// The eligibility as a dense vector (summing repeated indices, if any).
-std::vector<double> dense(const SparseGradient& g, std::size_t n) {
-  std::vector<double> out(n, 0.0);
-  for (std::size_t i = 0; i < g.count; ++i) {
-    REQUIRE(g.index[i] < n);
-    out[g.index[i]] += g.value[i];
-  }
-  return out;
-}
 
 /// Softmax of row `s`, computed here in long double.
 std::vector<double> reference_probs(const std::vector<double>& theta, std::size_t s, std::size_t A) {

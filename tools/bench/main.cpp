@@ -15,15 +15,6 @@
 
 namespace {
 
-std::vector<std::string> split_commas(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 void print_learner(const char* label, const chorus::bench::LearnerBenchResult& r) {
   std::printf("learner %s, %zu params: %.2f M updates/s; reference loops %.2f M/s; ratio %.2fx; ", label, r.params,
               r.updates_per_s / 1e6, r.reference_updates_per_s / 1e6, r.updates_per_s / r.reference_updates_per_s);
@@ -60,7 +51,7 @@ int main(int argc, char** argv) {
 
   return chorus::run_cli(app, argc, argv, [&] {
     nlohmann::json out;
-    for (const std::string& name : split_commas(cases)) {
+    for (const std::string& name : chorus::split_commas(cases)) {
       if (name == "learner") {
         chorus::LearnerOptions options;
         const std::string text = chorus::load_env_config({});

@@ -9,15 +9,6 @@
 
 namespace {
 
-std::vector<std::string> split_commas(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
-
 /// Rate-limited single-line progress on stderr.
 class ProgressLine {
  public:
@@ -80,7 +71,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no progress line");
 
   return chorus::run_cli(app, argc, argv, [&] {
-    config.methods = split_commas(methods);
+    config.methods = chorus::split_commas(methods);
     config.learner = learner_flags.resolve(config.env.env);
     config.validate();
     if (dump_config) {

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "chorus/learner.hpp"
 #include "chorus/registry.hpp"
@@ -34,6 +35,9 @@ void add_learner_flags(CLI::App& app, LearnerFlags& flags);
 
 /// Adds --env --maze --features --crawler-config.
 void add_env_flags(CLI::App& app, EnvOptions& options);
+
+/// Splits "a,b,,c" into {"a", "b", "c"} (empty items dropped).
+std::vector<std::string> split_commas(const std::string& text);
 
 /// Parses argv into `app` and runs `body`: --help exits 0; a parse error or an InputError
 /// thrown by `body` prints "NAME: error: ..." and returns kExitBadInput; other exceptions

@@ -1,6 +1,7 @@
 #include "learner_service.hpp"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "chorus/checkpoint.hpp"
 #include "chorus/json_io.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/experiment.hpp"
@@ -86,6 +88,8 @@ void LearnerConfig::validate() const {
   (void)parse_learner_mode(mode);
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
   if (publish_every == 0) throw InputError("--publish-every 0 is out of range (expected >= 1)");
+  if (!(checkpoint_every > 0.0 && std::isfinite(checkpoint_every)))
+    throw InputError("--checkpoint-every " + std::to_string(checkpoint_every) + " is out of range (expected > 0 seconds)");
   if (eval_every == 0) throw InputError("--eval-every 0 is out of range (expected >= 1)");
   if (eval_steps == 0) throw InputError("--eval-steps 0 is out of range (expected >= 1)");
   if (domain < 0 || domain > dds::kMaxDomainId)
@@ -122,6 +126,8 @@ std::string LearnerConfig::to_json() const {
   j["end_grace"] = end_grace;
   j["actor_id"] = actor_id;
   j["status_period"] = status_period;
+  j["checkpoint"] = checkpoint;
+  j["checkpoint_every"] = checkpoint_every;
   return j.dump();
 }
 
@@ -130,6 +136,22 @@ LearnerService::LearnerService(LearnerConfig config) : config_(std::move(config)
 int LearnerService::Run() {
   const std::uint64_t learner_id = service::derive_process_id();
   spdlog::info("learner {:016x} config {}", learner_id, config_.to_json());
+  // The checkpoint is read (and its directory checked) before anything else, so a corrupt or
+  // misplaced one is a clear error at start.
+  std::optional<LearnerCheckpoint> resumed;
+  if (!config_.checkpoint.empty()) {
+    try {
+      if (std::filesystem::exists(config_.checkpoint)) resumed = load_checkpoint(config_.checkpoint);
+      if (resumed && resumed->task != config_.task)
+        throw InputError(config_.checkpoint + ": a checkpoint of task '" + resumed->task + "', not '" + config_.task + "'");
+      const std::filesystem::path dir = std::filesystem::absolute(config_.checkpoint).parent_path();
+      if (::access(dir.c_str(), W_OK) != 0)
+        throw InputError(config_.checkpoint + ": the directory " + dir.string() + " is not writable");
+    } catch (const InputError& e) {
+      spdlog::error("{}", e.what());
+      return kExitBadInput;
+    }
+  }
 
   dds::ParticipantConfig participant_config;
   participant_config.domain = config_.domain;
@@ -181,6 +203,33 @@ int LearnerService::Run() {
   const dds::FlowMode flow = served->flow;
   const LearnerOptions& options = served->options;
   Learner learner(policy, task, shape.reward_names.size(), options);
+  std::uint32_t version = 0;
+  // A checkpoint resumes θ, traces, stream position and parameter version; the Learner itself
+  // resets the trace when the stream moved on meanwhile (new epoch or a sequence gap).
+  if (resumed) {
+    try {
+      learner.restore(resumed->state);
+    } catch (const InputError& e) {
+      spdlog::error("{}: {}", config_.checkpoint, e.what());
+      return kExitBadInput;
+    }
+    version = resumed->param_version;
+    spdlog::info("resumed from {}: parameter version {}, {} steps trained, next step {}", config_.checkpoint, version,
+                 learner.counters().steps_trained, learner.next_seq());
+  }
+  auto save = [&] {
+    save_checkpoint(config_.checkpoint, {config_.task, options.describe(), version, learner.state()});
+  };
+  if (!config_.checkpoint.empty()) {
+    try {
+      save();  // now, so an unwritable path fails at start, not after an hour of learning
+    } catch (const std::exception& e) {
+      spdlog::error("cannot write the checkpoint: {}", e.what());
+      return kExitBadInput;
+    }
+  }
+  auto next_checkpoint = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(config_.checkpoint_every));
   const std::string method = options.mode == LearnerMode::kOnPolicy ? "onpolicy" : spec->behavior;
   spdlog::info("learning task {} (channel {}), {}, method {}", config_.task, task, options.describe(), method);
 
@@ -193,7 +242,6 @@ int LearnerService::Run() {
   auto batch_reader = participant.transition_reader(flow, &notifier);
 
   // 3. Parameters out: now (so the actor's schedule includes this task), then periodically.
-  std::uint32_t version = 0;
   auto publish = [&] {
     dds::PolicyParamsMsg msg;
     msg.task = config_.task;
@@ -402,6 +450,15 @@ int LearnerService::Run() {
         last_heard_at = Clock::now();
       }
 
+    if (!config_.checkpoint.empty() && Clock::now() >= next_checkpoint) {
+      try {
+        save();
+      } catch (const std::exception& e) {
+        spdlog::warn("checkpoint failed (learning goes on): {}", e.what());
+      }
+      next_checkpoint = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(config_.checkpoint_every));
+    }
     if (Clock::now() >= next_status) {
       const dds::LearnerStatusMsg status = publish_status(false);
       const LearnerCounters& c = learner.counters();
@@ -437,6 +494,13 @@ int LearnerService::Run() {
   if (started && (!last_eval_step || *last_eval_step != learner.next_seq())) evaluate(learner.next_seq());
   publish();
   publish_status(true);
+  if (!config_.checkpoint.empty()) {
+    try {
+      save();
+    } catch (const std::exception& e) {
+      spdlog::error("final checkpoint failed: {}", e.what());
+    }
+  }
   if (!params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
     spdlog::debug("final parameters not acknowledged by every reader");
   const LearnerCounters& c = learner.counters();

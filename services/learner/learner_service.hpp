@@ -26,6 +26,8 @@ struct LearnerConfig {
   double end_grace = 2.0;           ///< realtime: seconds without data after EndOfStream before finishing
   std::uint64_t actor_id = 0;       ///< follow only this actor (0 = the first one seen)
   double status_period = 1.0;       ///< seconds between LearnerStatus samples
+  std::string checkpoint;           ///< if set: resume from this file when it exists, and save to it
+  double checkpoint_every = 60.0;   ///< seconds between checkpoints (and one at clean shutdown), > 0
 
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;

@@ -1,5 +1,6 @@
 """Process-level tests of the distributed actor and learners over real DDS (one domain per
 test). Run by ctest: test_distributed.py TEST --bin DIR --work DIR --domain N."""
+import json
 import math
 import os
 import re
@@ -364,6 +365,62 @@ vars:
     print("crasher respawned 2 times then reported exit 3; stubborn SIGKILLed after stop_timeout")
 
 
+def read_checkpoint(path):
+    """The JSON body of a learner checkpoint (after its format and checksum lines)."""
+    with open(path) as f:
+        f.readline()
+        f.readline()
+        return json.loads(f.read())
+
+
+def test_checkpoint_restart(h):
+    """kill -9 a learner, restart it from its checkpoint: version and policy quality continue."""
+    ckpt = os.path.join(h.work, "goal0.ckpt")
+    if os.path.exists(ckpt):
+        os.remove(ckpt)  # from an earlier run of this test
+    first = learner(h, "goal0", "--checkpoint", ckpt, "--checkpoint-every", 0.3, "--eval-every", 2000)
+    a = actor(h, "--behavior", "fixed", "--steps", 0, "--rate", 5000, "--wait-learners", 1, "--seed", 6)
+    wait_for_step(a, 40000, 60)
+    before = [r for r in read_curves(os.path.join(h.out("goal0"), "curves.csv"))]
+    check(len(before) >= 10, "too few evaluations before the kill")
+    initial, last_before = float(before[0][5]), float(before[-1][5])
+    first.signal(signal.SIGKILL)
+    check(first.wait(10) == -signal.SIGKILL, "learner was not killed")
+    saved = read_checkpoint(ckpt)
+    check(saved["task"] == "goal0" and saved["next_seq"] > 30000, "checkpoint at step %s" % saved["next_seq"])
+    second = h.start("goal0-b", "chorus-learner", "--task", "goal0", "--out", h.out("goal0-b"), "--status-period",
+                     "0.5", "--checkpoint", ckpt, "--checkpoint-every", 0.3, "--eval-every", 2000)
+    wait_for_log(second, r"resumed from .*parameter version (\d+)", 30, "the resume")
+    wait_for_step(a, saved["next_seq"] + 20000, 60)
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    expect_exit(second, 0, EXIT_TIMEOUT)
+    after = read_curves(os.path.join(h.out("goal0-b"), "curves.csv"))
+    first_after = float(after[0][5])
+    final = load_json(os.path.join(h.out("goal0-b"), "final_params.json"))
+    check(final["version"] > saved["param_version"], "version %s did not continue past %s" % (
+        final["version"], saved["param_version"]))
+    check(final["counters"]["steps_trained"] > saved["counters"]["steps_trained"], "no training after the resume")
+    check(final["counters"]["gaps"] >= 1, "the steps missed while down were not seen as a gap: %s" % final["counters"])
+    # Quality kept: the first evaluation after the restart is near the last one before the kill
+    # (at most 0.3 s of learning lost), far above the random policy's.
+    check(first_after > 0.8 * last_before and first_after > 3 * initial,
+          "goal rate %.2f after the restart vs %.2f before (random %.2f)" % (first_after, last_before, initial))
+    print("checkpoint at step %d (version %d); goal rate %.2f before the kill, %.2f right after the restart; "
+          "final version %d, %d gaps" % (saved["next_seq"], saved["param_version"], last_before, first_after,
+                                          final["version"], final["counters"]["gaps"]))
+    # A corrupted checkpoint is refused at start (exit 2, named), never half-loaded.
+    with open(ckpt, "rb") as f:
+        data = bytearray(f.read())
+    data[-5] ^= 0x01
+    with open(ckpt, "wb") as f:
+        f.write(bytes(data))
+    third = h.start("goal0-c", "chorus-learner", "--task", "goal0", "--checkpoint", ckpt, "--wait-timeout", 30)
+    expect_exit(third, 2, 20)
+    check("checksum mismatch" in third.text(), "corrupt checkpoint not named: " + third.text()[-500:])
+    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
 TESTS = {
     "learn": test_learn,
     "equivalence": test_equivalence,
@@ -377,6 +434,7 @@ TESTS = {
     "launch": test_launch,
     "launch_interrupt": test_launch_interrupt,
     "launch_respawn": test_launch_respawn,
+    "checkpoint_restart": test_checkpoint_restart,
 }
 
 if __name__ == "__main__":

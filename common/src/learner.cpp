@@ -172,12 +172,20 @@ void Learner::restore(const LearnerState& state) {
   counters_ = state.counters;
 }
 
-BatchProblem Learner::consume(const TransitionBatch& batch, const EnvShape& shape) {
+BatchProblem Learner::check(const TransitionBatch& batch, const EnvShape& shape) {
   const BatchProblem problem = validate_batch(batch, shape);
-  if (problem != BatchProblem::kOk) {
-    ++counters_.bad_batches;
-    return problem;
-  }
+  if (problem != BatchProblem::kOk) ++counters_.bad_batches;
+  return problem;
+}
+
+BatchProblem Learner::consume(const TransitionBatch& batch, const EnvShape& shape) {
+  const BatchProblem problem = check(batch, shape);
+  if (problem == BatchProblem::kOk) consume_steps(batch, 0, batch.size());
+  return problem;
+}
+
+void Learner::consume_steps(const TransitionBatch& batch, std::size_t begin, std::size_t end) {
+  const std::uint64_t first_seq = batch.first_seq + begin;
   if (!have_stream_ || batch.actor_id != actor_id_ || batch.epoch != epoch_) {
     if (have_stream_) {
       ++counters_.epoch_changes;
@@ -186,24 +194,23 @@ BatchProblem Learner::consume(const TransitionBatch& batch, const EnvShape& shap
     have_stream_ = true;
     actor_id_ = batch.actor_id;
     epoch_ = batch.epoch;
-    next_seq_ = batch.first_seq;
+    next_seq_ = first_seq;
   }
-  std::size_t begin = 0;
-  const std::size_t n = batch.size();
-  if (batch.first_seq > next_seq_) {
+  const std::size_t n = end - begin;
+  std::size_t skip = 0;
+  if (first_seq > next_seq_) {
     ++counters_.gaps;
-    counters_.steps_missed += batch.first_seq - next_seq_;
+    counters_.steps_missed += first_seq - next_seq_;
     reset_trace();
-    next_seq_ = batch.first_seq;
-  } else if (batch.first_seq < next_seq_) {
-    begin = static_cast<std::size_t>(std::min<std::uint64_t>(n, next_seq_ - batch.first_seq));
-    counters_.duplicates += begin;
+    next_seq_ = first_seq;
+  } else if (first_seq < next_seq_) {
+    skip = static_cast<std::size_t>(std::min<std::uint64_t>(n, next_seq_ - first_seq));
+    counters_.duplicates += skip;
   }
-  for (std::size_t i = begin; i < n; ++i)
+  for (std::size_t i = begin + skip; i < end; ++i)
     step(batch.observation(i), batch.action(i), batch.behavior_prob[i], batch.reward(i), batch.behavior_policy[i]);
-  counters_.transitions_seen += n - begin;
-  next_seq_ = std::max<std::uint64_t>(next_seq_, batch.first_seq + n);
-  return BatchProblem::kOk;
+  counters_.transitions_seen += n - skip;
+  next_seq_ = std::max<std::uint64_t>(next_seq_, first_seq + n);
 }
 
 void Learner::step(const double* obs, const double* action, double behavior_prob, const double* rewards,

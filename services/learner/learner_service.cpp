@@ -26,17 +26,6 @@ namespace {
 using service::Clock;
 using service::seconds_since;
 
-/// Copies steps [offset, offset + count) of `in` into `out` (a batch of its own).
-void slice(const TransitionBatch& in, std::size_t offset, std::size_t count, TransitionBatch& out) {
-  out.actor_id = in.actor_id;
-  out.epoch = in.epoch;
-  out.observation_dim = in.observation_dim;
-  out.action_dim = in.action_dim;
-  out.num_rewards = in.num_rewards;
-  out.clear(in.first_seq + offset);
-  append_steps(out, in, offset, offset + count);
-}
-
 std::string join(const std::vector<std::string>& items) {
   std::string out;
   for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
@@ -271,7 +260,6 @@ int LearnerService::Run() {
     }
   };
   TransitionBatch batch;
-  TransitionBatch part;
   std::uint64_t foreign_batches = 0;
   std::optional<std::uint64_t> end_total;
   auto end_seen_at = Clock::now();
@@ -284,10 +272,6 @@ int LearnerService::Run() {
   LearnerCounters logged = learner.counters();
   std::string finished_by = "stopped";
 
-  auto consume = [&](const TransitionBatch& b) {
-    const BatchProblem problem = learner.consume(b, shape);
-    if (problem != BatchProblem::kOk) spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
-  };
   // Evaluations and publications happen at multiples of --eval-every / --publish-every of the
   // actor's step count, splitting batches there (reading θ changes no later number, so the
   // learner stays bit-for-bit equal to the in-process runner at any cadence).
@@ -312,17 +296,15 @@ int LearnerService::Run() {
       publish();
       next_publish = next_multiple(b.first_seq, config_.publish_every);
     }
+    // Validated once; the steps are then learned in place, stopping at each boundary.
+    const BatchProblem problem = learner.check(b, shape);
+    if (problem != BatchProblem::kOk) spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
     std::size_t offset = 0;
     while (offset < n) {
       const std::uint64_t first = b.first_seq + offset;
       const std::uint64_t boundary = std::min(next_eval, next_publish);
       const std::size_t count = boundary < b.first_seq + n ? static_cast<std::size_t>(boundary - first) : n - offset;
-      if (offset == 0 && count == n) {
-        consume(b);
-      } else {
-        slice(b, offset, count, part);
-        consume(part);
-      }
+      if (problem == BatchProblem::kOk) learner.consume_steps(b, offset, offset + count);
       offset += count;
       const std::uint64_t position = b.first_seq + offset;
       if (position == next_eval) {

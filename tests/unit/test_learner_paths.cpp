@@ -51,6 +51,17 @@ struct DenseFigure1 {
   }
 };
 
+/// `steps` maze transitions under the fixed behavior, environment seed `seed`, actions `seed + 1`.
+TransitionBatch fixed_maze_stream(int steps, std::uint64_t seed) {
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  BehaviorActor actor(make_environment("maze", text, seed), *policy, BehaviorSchedule::parse("fixed"), seed + 1);
+  TransitionBatch stream;
+  actor.begin_batch(stream);
+  for (int i = 0; i < steps; ++i) actor.step(stream);
+  return stream;
+}
+
 double max_abs_difference(const std::vector<double>& x, const std::vector<double>& y) {
   double worst = 0.0;
   for (std::size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::fabs(x[i] - y[i]));
@@ -63,10 +74,7 @@ TEST_CASE("Learner equals a dense Figure-1 implementation off-policy, for every 
   const std::string text = load_env_config({});
   const MazeLayout layout = MazeLayout::parse(text, "maze");
   const TabularSoftmaxPolicy policy(layout.num_states(), 4);
-  BehaviorActor actor(make_environment("maze", text, 21), policy, BehaviorSchedule::parse("fixed"), 22);
-  TransitionBatch stream;
-  actor.begin_batch(stream);
-  for (int i = 0; i < 20000; ++i) actor.step(stream);
+  const TransitionBatch stream = fixed_maze_stream(20000, 21);
 
   struct Variant {
     const char* name;
@@ -134,10 +142,7 @@ TEST_CASE("the in-process actor sees the learners' current parameters at every s
 TEST_CASE("reading theta never changes later numbers", "[learner]") {
   const std::string text = load_env_config({});
   const auto policy = make_policy("maze", text);
-  BehaviorActor actor(make_environment("maze", text, 31), *policy, BehaviorSchedule::parse("fixed"), 32);
-  TransitionBatch stream;
-  actor.begin_batch(stream);
-  for (int i = 0; i < 20000; ++i) actor.step(stream);
+  const TransitionBatch stream = fixed_maze_stream(20000, 31);
   Learner quiet(*policy, 3, 4, LearnerOptions{});
   Learner curious(*policy, 3, 4, LearnerOptions{});
   double sum = 0.0;
@@ -154,4 +159,22 @@ TEST_CASE("reading theta never changes later numbers", "[learner]") {
   CHECK(std::isfinite(sum));
   CHECK(quiet.theta() == curious.theta());  // bit for bit
   CHECK(quiet.trace() == curious.trace());
+}
+
+TEST_CASE("consuming a batch in pieces equals consuming it whole, bit for bit", "[learner]") {
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  const auto env = make_environment("maze", text, 41);
+  const TransitionBatch batch = fixed_maze_stream(5000, 41);
+  Learner whole(*policy, 2, 4, LearnerOptions{});
+  Learner pieces(*policy, 2, 4, LearnerOptions{});
+  REQUIRE(whole.consume(batch, env->shape()) == BatchProblem::kOk);
+  REQUIRE(pieces.check(batch, env->shape()) == BatchProblem::kOk);
+  for (std::size_t begin = 0, piece = 1; begin < batch.size(); begin += piece, piece = piece * 3 % 997 + 1)
+    pieces.consume_steps(batch, begin, std::min(batch.size(), begin + piece));
+  CHECK(pieces.theta() == whole.theta());
+  CHECK(pieces.next_seq() == 5000);
+  CHECK(pieces.counters().transitions_seen == 5000);
+  CHECK(pieces.counters().gaps == 0);
+  CHECK(pieces.counters().duplicates == 0);
 }

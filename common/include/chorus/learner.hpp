@@ -114,6 +114,14 @@ class Learner {
   /// learns from each step in order. Returns the validation result.
   BatchProblem consume(const TransitionBatch& batch, const EnvShape& shape);
 
+  /// Validates a batch against `shape`, counting a refused one (bad_batches). consume() is
+  /// check() followed by consume_steps() over the whole batch.
+  BatchProblem check(const TransitionBatch& batch, const EnvShape& shape);
+  /// Learns from steps [begin, end) of a batch check() accepted, with the sequence bookkeeping
+  /// of consume() (step i has sequence number first_seq + i). Lets a caller stop between
+  /// steps (e.g. to evaluate at a step count) without copying the batch or validating it again.
+  void consume_steps(const TransitionBatch& batch, std::size_t begin, std::size_t end);
+
   /// Learns from one step (no sequence bookkeeping). `behavior_prob` must be > 0.
   void step(const double* obs, const double* action, double behavior_prob, const double* rewards,
             std::int32_t behavior_policy);

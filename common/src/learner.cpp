@@ -54,7 +54,7 @@ const char* to_string(StepRule rule) { return rule == StepRule::kNormalized ? "n
 const char* to_string(BaselineKind kind) { return kind == BaselineKind::kConstant ? "constant" : "average"; }
 
 Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards, LearnerOptions options)
-    : policy_(policy), task_(task), num_rewards_(num_rewards), options_(options) {
+    : policy_(policy), tabular_(dynamic_cast<const TabularSoftmaxPolicy*>(&policy)), task_(task), num_rewards_(num_rewards), options_(options) {
   options_.validate();
   if (task >= num_rewards)
     throw InputError("task index " + std::to_string(task) + " is out of range (expected < " +
@@ -88,6 +88,19 @@ void Learner::materialize_theta() {
 
 void Learner::sync_params_at(const double* obs) const {
   if (pending_steps_ == 0.0) return;
+  if (tabular_ != nullptr) {
+    // Local copies: a store to θ may not alias them, so the compiler keeps them in registers.
+    const double pending = pending_steps_;
+    const std::size_t begin = tabular_->row_begin(obs), count = tabular_->num_actions();
+    double* __restrict theta = theta_.data() + begin;
+    double* __restrict synced = synced_at_.data() + begin;
+    const double* __restrict update = update_.data() + begin;
+    for (std::size_t k = 0; k < count; ++k) {
+      theta[k] += (pending - synced[k]) * update[k];
+      synced[k] = pending;
+    }
+    return;
+  }
   policy_.param_support(obs, support_);
   for (const std::uint32_t i : support_) {
     theta_[i] += (pending_steps_ - synced_at_[i]) * update_[i];
@@ -238,9 +251,10 @@ constexpr double kMaxScale = 1e150;
 
 void Learner::train(const double* obs, const double* action, double behavior_prob, double reward) {
   sync_params_at(obs);
-  const double log_p = policy_.log_prob_and_eligibility(theta_.data(), obs, action, eligibility_);
-  // π'_t arrives as a probability (density), so its logarithm would add nothing but time.
-  double rho = std::exp(log_p) / behavior_prob;
+  // π'_t arrives as a probability (density), so π is wanted as one too, not as its logarithm.
+  const double p = tabular_ != nullptr ? tabular_->prob_and_eligibility(theta_.data(), obs, action, eligibility_)
+                                       : policy_.prob_and_eligibility(theta_.data(), obs, action, eligibility_);
+  double rho = p / behavior_prob;
   if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
   const double gamma = options_.gamma;
   const double likelihood = (1.0 + gamma * likelihood_ratio_) * rho;
@@ -259,8 +273,12 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
       next_update_scale >= kMinScale) {
     // Sparse step. ē ← L e + γρ ē: scale, then add L e / scale at e's non-zeros.
     trace_scale_ = next_trace_scale;
-    const double added = likelihood / trace_scale_;
-    for (std::size_t j = 0; j < eligibility_.count; ++j) trace_[eligibility_.index[j]] += added * eligibility_.value[j];
+    const double added = likelihood / next_trace_scale;
+    double* __restrict trace = trace_.data();
+    const std::uint32_t* __restrict index = eligibility_.index.data();
+    const double* __restrict value = eligibility_.value.data();
+    const std::size_t count = eligibility_.count;
+    for (std::size_t j = 0; j < count; ++j) trace[index[j]] += added * value[j];
     // Δθ̄ ← γ Δθ̄: only its scale changes, so its direction, and θ's step, stay the same.
     update_scale_ = next_update_scale;
     double increment = options_.alpha * update_scale_;  // plain: θ += α Δθ̄

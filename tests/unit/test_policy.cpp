@@ -136,6 +136,31 @@ TEST_CASE_METHOD(Fixture, "TabularSoftmaxPolicy: log_prob agrees with log_prob_a
   }
 }
 
+TEST_CASE_METHOD(Fixture, "TabularSoftmaxPolicy: prob_and_eligibility is the probability with the same eligibility",
+                 "[policy]") {
+  const auto theta = random_theta(policy.num_params(), 9, 6.0);
+  const chorus::Policy& generic = policy;  // the virtual call, as other callers make it
+  SparseGradient from_log;
+  from_log.reserve(policy.max_eligibility_nonzeros());
+  for (std::size_t s = 0; s < S; ++s) {
+    const auto expected = reference_probs(theta, s, A);
+    for (std::size_t a = 0; a < A; ++a) {
+      const double obs = static_cast<double>(s), act = static_cast<double>(a);
+      const double lp = policy.log_prob_and_eligibility(theta.data(), &obs, &act, from_log);
+      const double p = generic.prob_and_eligibility(theta.data(), &obs, &act, grad);
+      CHECK(p == Approx(expected[a]).epsilon(1e-14));
+      CHECK(p == Approx(std::exp(lp)).epsilon(1e-14));
+      CHECK(dense(grad, policy.num_params()) == dense(from_log, policy.num_params()));  // bit for bit
+    }
+  }
+}
+
+TEST_CASE("TabularSoftmaxPolicy: more actions than its stack buffers hold are refused at construction",
+          "[policy]") {
+  CHECK_NOTHROW(TabularSoftmaxPolicy(3, 64));
+  CHECK_THROWS_WITH(TabularSoftmaxPolicy(3, 65), Catch::Contains("at most 64 actions, not 65"));
+}
+
 TEST_CASE_METHOD(Fixture, "TabularSoftmaxPolicy: sample frequencies match the probabilities", "[policy]") {
   // Row 3 gets the probabilities (0.1, 0.2, 0.3, 0.4) exactly: θ = ln p.
   std::vector<double> theta = random_theta(policy.num_params(), 5, 1.0);

@@ -173,6 +173,8 @@ class Learner {
   void clear_averaged_update();
 
   const Policy& policy_;
+  // policy_ when it is the tabular softmax, else null: calls through it are direct and inline.
+  const TabularSoftmaxPolicy* tabular_ = nullptr;
   std::size_t task_;
   std::size_t num_rewards_;
   LearnerOptions options_;

@@ -1,4 +1,6 @@
 #pragma once
+#include <cassert>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -45,6 +47,13 @@ class Policy {
   /// ln π(action | obs; θ) and, into `eligibility`, its gradient ∂ ln π / ∂θ (overwritten).
   virtual double log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                           SparseGradient& eligibility) const = 0;
+  /// π(action | obs; θ) itself (probability, or density for continuous actions) and, into
+  /// `eligibility`, ∂ ln π / ∂θ. The default is exp of log_prob_and_eligibility(); a policy
+  /// overrides it when the probability is cheaper to compute directly.
+  virtual double prob_and_eligibility(const double* theta, const double* obs, const double* action,
+                                      SparseGradient& eligibility) const {
+    return std::exp(log_prob_and_eligibility(theta, obs, action, eligibility));
+  }
   /// Indices of θ that π(·|obs) depends on, into `indices` (overwritten). The default is all
   /// of θ; policies whose probabilities read few parameters say which.
   virtual void param_support(const double* obs, std::vector<std::uint32_t>& indices) const;
@@ -64,17 +73,66 @@ class TabularSoftmaxPolicy final : public Policy {
   double log_prob(const double* theta, const double* obs, const double* action) const override;
   double log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                   SparseGradient& eligibility) const override;
+  /// P(action | obs) as exp(θ_a − max) / Σ exp(θ_k − max), with no ln/exp round trip; inline,
+  /// so a caller holding the concrete type (the learner's hot loop) pays no virtual call.
+  double prob_and_eligibility(const double* theta, const double* obs, const double* action,
+                              SparseGradient& eligibility) const override {
+    const auto chosen = static_cast<std::size_t>(action[0]);
+    assert(chosen < num_actions_);
+    double shifted_chosen = 0.0;
+    const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen);
+    return std::exp(shifted_chosen) / total;
+  }
   void param_support(const double* obs, std::vector<std::uint32_t>& indices) const override;
 
   /// Writes the action probabilities of `state` (num_actions doubles) into `probs`.
   void probabilities(const double* theta, std::size_t state, double* probs) const;
+  /// First index of the row of θ that π(·|obs) reads: [row_begin(obs), row_begin(obs) + num_actions()).
+  std::size_t row_begin(const double* obs) const { return state_of(obs) * num_actions_; }
   /// Number of states.
   std::size_t num_states() const { return num_states_; }
   /// Number of actions.
   std::size_t num_actions() const { return num_actions_; }
 
  private:
-  std::size_t state_of(const double* obs) const;
+  static constexpr std::size_t kMaxActions = 64;  // bound of the stack buffers of the hot paths
+  std::size_t state_of(const double* obs) const {
+    const auto state = static_cast<std::size_t>(obs[0]);
+    assert(state < num_states_);
+    return state;
+  }
+  /// Writes exp(θ_k − m) of obs's row into `shifted` (num_actions values), sets m = max_k θ_k,
+  /// and returns Σ_k exp(θ_k − m): the shared, overflow-free core of every softmax path.
+  double shifted_exponentials(const double* row, double* shifted, double& max_theta) const {
+    std::size_t arg_max = 0;
+    for (std::size_t a = 1; a < num_actions_; ++a)
+      if (row[a] > row[arg_max]) arg_max = a;
+    max_theta = row[arg_max];
+    double total = 0.0;
+    for (std::size_t a = 0; a < num_actions_; ++a) {
+      shifted[a] = a == arg_max ? 1.0 : std::exp(row[a] - max_theta);  // exp(0) = 1 exactly: one exp saved
+      total += shifted[a];
+    }
+    return total;
+  }
+  /// Writes the eligibility [k = chosen] − P(a_k|s) of `chosen` at obs's state, sets
+  /// `shifted_chosen` = θ_chosen − max_k θ_k, and returns Σ_k exp(θ_k − max_k θ_k).
+  double softmax_eligibility(const double* theta, const double* obs, std::size_t chosen, SparseGradient& eligibility,
+                             double& shifted_chosen) const {
+    const std::size_t base = row_begin(obs);
+    double shifted[kMaxActions];
+    double max_theta = 0.0;
+    const double total = shifted_exponentials(theta + base, shifted, max_theta);
+    const double inv_total = 1.0 / total;
+    // ∂ ln P(a_i|s) / ∂θ_k(s) = [k == i] − P(a_k|s)
+    eligibility.count = num_actions_;
+    for (std::size_t a = 0; a < num_actions_; ++a) {
+      eligibility.index[a] = static_cast<std::uint32_t>(base + a);
+      eligibility.value[a] = (a == chosen ? 1.0 : 0.0) - shifted[a] * inv_total;
+    }
+    shifted_chosen = theta[base + chosen] - max_theta;
+    return total;
+  }
   std::size_t num_states_;
   std::size_t num_actions_;
 };

@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
       std::cout << config.to_json() << '\n';
       return 0;
     }
+    chorus::service::prepare_output_dir("--out", config.out);  // fails now, not at the end
     return chorus::service::run_until_signalled(service);
   });
 }

@@ -33,13 +33,25 @@ set(CHORUS_INTEGRATION_TESTS
 )
 set(CHORUS_INTEGRATION_DOMAIN_BASE 150 CACHE STRING
     "First DDS domain id of the integration tests (each test uses base + 2k and base + 2k + 1)")
-set(domain ${CHORUS_INTEGRATION_DOMAIN_BASE})
-foreach(test IN LISTS CHORUS_INTEGRATION_TESTS)
-  add_test(NAME integration.${test}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_distributed.py ${test}
-            --bin $<TARGET_FILE_DIR:chorus-actor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}
-            --domain ${domain} --source ${PROJECT_SOURCE_DIR})
-  set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 180
-                       RESOURCE_LOCK chorus_dds_processes)
-  math(EXPR domain "${domain} + 2")
-endforeach()
+
+# integration.TEST for each TEST of SCRIPT, on domains FIRST_DOMAIN + 2k (and + 2k + 1).
+function(chorus_process_tests script first_domain)
+  set(domain ${first_domain})
+  foreach(test IN LISTS ARGN)
+    add_test(NAME integration.${test}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${test}
+              --bin $<TARGET_FILE_DIR:chorus-actor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}
+              --domain ${domain} --source ${PROJECT_SOURCE_DIR})
+    set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 180
+                         RESOURCE_LOCK chorus_dds_processes)
+    math(EXPR domain "${domain} + 2")
+  endforeach()
+endfunction()
+chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHORUS_INTEGRATION_TESTS})
+
+# Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 189 by default).
+math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")
+chorus_process_tests(test_faults.py ${fault_domain_base}
+  bad_output_dir
+  bad_launch_files
+)

@@ -7,6 +7,7 @@
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -219,49 +220,114 @@ void progress_loop(const std::map<std::string, std::string>& vars, double period
 
 }  // namespace
 
+namespace {
+
+/// "FILE:LINE" of `node` (just FILE when the node has no position).
+std::string where_in(const std::string& path, const YAML::Node& node) {
+  const YAML::Mark mark = node.Mark();
+  return mark.line >= 0 ? path + ":" + std::to_string(mark.line + 1) : path;
+}
+
+/// Refuses keys of map `node` outside `allowed`, naming the key, its line and what is allowed.
+void check_keys(const YAML::Node& node, const std::vector<std::string>& allowed, const std::string& path,
+                const std::string& what) {
+  for (const auto& item : node) {
+    const std::string key = item.first.IsScalar() ? item.first.Scalar() : "?";
+    if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+    std::string list;
+    for (const std::string& a : allowed) list += (list.empty() ? "" : ", ") + a;
+    throw InputError(where_in(path, item.first) + ": unknown key '" + key + "' in " + what + " (expected one of " +
+                     list + ")");
+  }
+}
+
+/// The scalar `node` (value of `key`) as a T; InputError naming file, line, key and value otherwise.
+template <class T>
+T scalar(const YAML::Node& node, const std::string& path, const std::string& key, const char* expected) {
+  if (!node.IsScalar())
+    throw InputError(where_in(path, node) + ": " + key + " must be " + expected + ", not a list or map");
+  try {
+    return node.as<T>();
+  } catch (const YAML::BadConversion&) {
+    throw InputError(where_in(path, node) + ": " + key + ": '" + node.Scalar() + "' is not " + expected);
+  }
+}
+
+const std::vector<std::string> kFileKeys = {"name", "vars", "stop_timeout", "processes"};
+const std::vector<std::string> kProcessKeys = {"name", "command", "args", "respawn", "max_respawns", "respawn_delay"};
+
+}  // namespace
+
 LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string, std::string>& overrides) {
   YAML::Node root;
   try {
     root = YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
     throw InputError(path + ": cannot read the launch file");
+  } catch (const YAML::ParserException& e) {
+    throw InputError(path + ":" + std::to_string(e.mark.line + 1) + ": YAML syntax error: " + e.msg);
   } catch (const YAML::Exception& e) {
     throw InputError(path + ": " + e.what());
   }
+  if (!root.IsMap()) throw InputError(path + ": a launch file is a YAML map with a 'processes' list");
   LaunchFile file;
   try {
-    file.name = root["name"] ? root["name"].as<std::string>() : std::filesystem::path(path).stem().string();
+    check_keys(root, kFileKeys, path, "the launch file");
+    file.name = root["name"] ? scalar<std::string>(root["name"], path, "name", "a string")
+                             : std::filesystem::path(path).stem().string();
     file.vars["bin"] = self_dir();
     file.vars["source"] = CHORUS_SOURCE_DIR;
     file.vars["name"] = file.name;
     file.vars["domain"] = "0";
     file.vars["profiles"] = dds::default_profiles_file();
     file.vars["out"] = "out/" + file.name;
-    if (root["vars"])
-      for (const auto& item : root["vars"]) file.vars[item.first.as<std::string>()] = item.second.as<std::string>();
+    if (root["vars"]) {
+      if (!root["vars"].IsMap()) throw InputError(where_in(path, root["vars"]) + ": vars must be a map NAME: VALUE");
+      for (const auto& item : root["vars"]) {
+        const std::string name = scalar<std::string>(item.first, path, "a variable name", "a string");
+        file.vars[name] = scalar<std::string>(item.second, path, "vars." + name, "a string");
+      }
+    }
     for (const auto& [k, v] : overrides) file.vars[k] = v;
     // Variables may refer to each other (e.g. out: ${source}/out): resolve in a few passes.
     for (int pass = 0; pass < 4; ++pass)
       for (auto& [k, v] : file.vars) v = substitute(v, file.vars, path + ": vars." + k);
-    if (root["stop_timeout"]) file.stop_timeout = root["stop_timeout"].as<double>();
-    if (!(file.stop_timeout > 0.0)) throw InputError(path + ": stop_timeout must be > 0 seconds");
+    if (root["stop_timeout"]) {
+      file.stop_timeout = scalar<double>(root["stop_timeout"], path, "stop_timeout", "a number of seconds");
+      if (!(file.stop_timeout > 0.0 && std::isfinite(file.stop_timeout)))
+        throw InputError(where_in(path, root["stop_timeout"]) + ": stop_timeout must be > 0 seconds");
+    }
     if (!root["processes"] || !root["processes"].IsSequence() || root["processes"].size() == 0)
       throw InputError(path + ": 'processes' must be a non-empty list");
     std::set<std::string> names;
     for (const auto& node : root["processes"]) {
+      const std::string at = where_in(path, node);
+      if (!node.IsMap()) throw InputError(at + ": a process is a map with 'name' and 'command'");
+      check_keys(node, kProcessKeys, path, "a process");
+      if (!node["name"]) throw InputError(at + ": a process without 'name'");
       LaunchProcess p;
-      if (!node["name"] || !node["command"]) throw InputError(path + ": every process needs 'name' and 'command'");
-      p.name = node["name"].as<std::string>();
-      if (!names.insert(p.name).second) throw InputError(path + ": process name '" + p.name + "' used twice");
+      p.name = scalar<std::string>(node["name"], path, "name", "a string");
+      if (p.name.empty()) throw InputError(at + ": a process with an empty name");
+      if (!names.insert(p.name).second) throw InputError(at + ": process name '" + p.name + "' used twice");
+      if (!node["command"]) throw InputError(at + ": process '" + p.name + "' has no 'command'");
       const std::string where = path + ": process " + p.name;
-      p.command = substitute(node["command"].as<std::string>(), file.vars, where);
-      if (node["args"])
-        for (const auto& arg : node["args"]) p.args.push_back(substitute(arg.as<std::string>(), file.vars, where));
-      if (node["respawn"]) p.respawn = node["respawn"].as<bool>();
-      if (node["max_respawns"]) p.max_respawns = node["max_respawns"].as<int>();
-      if (node["respawn_delay"]) p.respawn_delay = node["respawn_delay"].as<double>();
+      p.command = substitute(scalar<std::string>(node["command"], path, "command", "a string"), file.vars, where);
+      if (p.command.empty()) throw InputError(where_in(path, node["command"]) + ": process '" + p.name +
+                                              "' has an empty command");
+      if (node["args"]) {
+        if (!node["args"].IsSequence())
+          throw InputError(where_in(path, node["args"]) + ": args of process '" + p.name + "' must be a list");
+        for (const auto& arg : node["args"])
+          p.args.push_back(substitute(scalar<std::string>(arg, path, "args", "a string"), file.vars, where));
+      }
+      if (node["respawn"]) p.respawn = scalar<bool>(node["respawn"], path, "respawn", "true or false");
+      if (node["max_respawns"])
+        p.max_respawns = scalar<int>(node["max_respawns"], path, "max_respawns", "an integer");
+      if (node["respawn_delay"])
+        p.respawn_delay = scalar<double>(node["respawn_delay"], path, "respawn_delay", "a number of seconds");
       if (p.max_respawns < 0) throw InputError(where + ": max_respawns must be >= 0");
-      if (!(p.respawn_delay >= 0.0)) throw InputError(where + ": respawn_delay must be >= 0 seconds");
+      if (!(p.respawn_delay >= 0.0 && std::isfinite(p.respawn_delay)))
+        throw InputError(where + ": respawn_delay must be >= 0 seconds");
       file.processes.push_back(std::move(p));
     }
   } catch (const YAML::Exception& e) {

@@ -70,8 +70,8 @@ double TabularSoftmaxPolicy::log_prob_and_eligibility(const double* theta, const
                                                       SparseGradient& eligibility) const {
   const auto chosen = static_cast<std::size_t>(action[0]);
   assert(chosen < num_actions_);
-  double shifted_chosen = 0.0;
-  const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen);
+  double shifted_chosen = 0.0, weight_chosen = 0.0;
+  const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen, weight_chosen);
   return shifted_chosen - std::log(total);
 }
 

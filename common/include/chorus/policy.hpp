@@ -79,9 +79,9 @@ class TabularSoftmaxPolicy final : public Policy {
                               SparseGradient& eligibility) const override {
     const auto chosen = static_cast<std::size_t>(action[0]);
     assert(chosen < num_actions_);
-    double shifted_chosen = 0.0;
-    const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen);
-    return std::exp(shifted_chosen) / total;
+    double shifted_chosen = 0.0, weight_chosen = 0.0;
+    const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen, weight_chosen);
+    return weight_chosen / total;
   }
   void param_support(const double* obs, std::vector<std::uint32_t>& indices) const override;
 
@@ -116,9 +116,10 @@ class TabularSoftmaxPolicy final : public Policy {
     return total;
   }
   /// Writes the eligibility [k = chosen] − P(a_k|s) of `chosen` at obs's state, sets
-  /// `shifted_chosen` = θ_chosen − max_k θ_k, and returns Σ_k exp(θ_k − max_k θ_k).
+  /// `shifted_chosen` = θ_chosen − max_k θ_k and `weight_chosen` = exp(shifted_chosen), and
+  /// returns Σ_k exp(θ_k − max_k θ_k).
   double softmax_eligibility(const double* theta, const double* obs, std::size_t chosen, SparseGradient& eligibility,
-                             double& shifted_chosen) const {
+                             double& shifted_chosen, double& weight_chosen) const {
     const std::size_t base = row_begin(obs);
     double shifted[kMaxActions];
     double max_theta = 0.0;
@@ -131,6 +132,7 @@ class TabularSoftmaxPolicy final : public Policy {
       eligibility.value[a] = (a == chosen ? 1.0 : 0.0) - shifted[a] * inv_total;
     }
     shifted_chosen = theta[base + chosen] - max_theta;
+    weight_chosen = shifted[chosen];
     return total;
   }
   std::size_t num_states_;

@@ -2,14 +2,20 @@
 # by each test; root needed, skipped otherwise). Own namespaces, so the domain id cannot collide.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
-foreach(test discovery_server secure_peers no_server)
-  add_test(NAME multihost.${test}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_multihost.py ${test}
-            --bin $<TARGET_FILE_DIR:chorus-actor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}
-            --domain 7 --source ${PROJECT_SOURCE_DIR})
-  set_tests_properties(multihost.${test} PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77
-                       RESOURCE_LOCK chorus_dds_processes)
-endforeach()
+# multihost.PREFIX<TEST> for each TEST of SCRIPT (skipped, code 77, without root or ip netns).
+function(chorus_namespace_tests script prefix)
+  foreach(test IN LISTS ARGN)
+    add_test(NAME multihost.${prefix}${test}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${test}
+              --bin $<TARGET_FILE_DIR:chorus-actor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${prefix}${test}
+              --domain 7 --source ${PROJECT_SOURCE_DIR})
+    set_tests_properties(multihost.${prefix}${test} PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77
+                         RESOURCE_LOCK chorus_dds_processes)
+  endforeach()
+endfunction()
+chorus_namespace_tests(test_multihost.py "" discovery_server secure_peers no_server)
+# 10% random packet loss (nftables) between the actor's host and each learner's (issue 7).
+chorus_namespace_tests(test_packet_loss.py packet_loss_ lossless realtime)
 
 # Deployment files: systemd units (systemd-analyze verify, skipped without it) and Kubernetes
 # manifests (parsed and cross-checked by chorus-check-manifests).

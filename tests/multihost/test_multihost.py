@@ -235,9 +235,11 @@ def remove_stale_labs():
             subprocess.run(["ip", "netns", "del", m.group(1)], stderr=subprocess.DEVNULL)
 
 
-def main():
+def main(tests=None):
+    """Runs the test named by argv (one of `tests`, default this file's) in a fresh lab."""
+    tests = tests or TESTS
     parser = argparse.ArgumentParser()
-    parser.add_argument("test", choices=sorted(TESTS))
+    parser.add_argument("test", choices=sorted(tests))
     parser.add_argument("--bin", required=True)
     parser.add_argument("--work", required=True)
     parser.add_argument("--domain", type=int, required=True)
@@ -255,7 +257,7 @@ def main():
         with netlab.Lab() as lab:
             run = Run(args, lab)
             try:
-                TESTS[args.test](run)
+                tests[args.test](run)
                 code = 0
             finally:
                 run.kill_all()

@@ -66,9 +66,9 @@ def test_actor_restart(h):
     check(twin_epochs[0] != twin_epochs[1], "two actor starts got the same epoch %d" % twin_epochs[0])
 
     common = ["--actor-id", actor_id, "--behavior", "switching", "--flow", "lossless", "--rate", 20000,
-              "--seed", 21, "--status-period", 0.25]
+              "--seed", 21]
     learners = {t: learner(h, t, "--publish-every", 100) for t in TASKS}
-    first = h.start("actor-a", "chorus-actor", *common, "--steps", 0, "--wait-learners", 4)
+    first = h.start("actor-a", "chorus-actor", *common, "--steps", 0, "--wait-learners", 4, "--status-period", 0.25)
     epoch_a = epoch_of(first)
     killed_at = wait_for_step(first, 40000, 60)
     since = {t: status_lines(p) for t, p in learners.items()}
@@ -193,6 +193,11 @@ def test_lossless_pause(h):
                                                           summary["blocked_seconds"], steps))
 
 
+def clean_shm():
+    """`fastdds shm clean`: removes the shared-memory files no live process holds."""
+    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
+
+
 def shm_files():
     return set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
 
@@ -202,6 +207,7 @@ def test_shm_leftovers(h):
     the same domain starts, learns and finishes all the same."""
     if not os.path.isdir("/dev/shm"):
         raise TestFailure("no /dev/shm on this machine")
+    clean_shm()  # leftovers of earlier runs on this domain would hide this run's
     before = shm_files()
     tasks = ["goal0", "goal2"]
     crashed = [h.start("crashed-" + t, "chorus-learner", "--task", t, "--status-period", 0.5) for t in tasks]
@@ -232,7 +238,7 @@ def test_shm_leftovers(h):
         first_rate, last_rate = learned(h, t)
         print("%s on the same domain after the crash: goal rate %.1f -> %.1f, %d steps, 0 gaps" % (
             t, first_rate, last_rate, steps))
-    subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    clean_shm()
 
 
 def test_bad_output_dir(h):

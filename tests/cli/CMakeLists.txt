@@ -5,3 +5,12 @@ add_test(NAME cli.experiment
                  --work ${CMAKE_CURRENT_BINARY_DIR}/experiment_cli
                  $<$<BOOL:${CHORUS_WITH_BULLET}>:--with-crawler>)
 set_tests_properties(cli.experiment PROPERTIES LABELS cli TIMEOUT 300)
+
+# chorus-bench's distributed cases with tiny sizes (real DDS processes, domains 200..203):
+# JSON keys and sane values, bad flags; no timing checks.
+if(CHORUS_WITH_DDS)
+  add_test(NAME cli.bench_smoke
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_cli.py
+                   --bench $<TARGET_FILE:chorus-bench> --work ${CMAKE_CURRENT_BINARY_DIR}/bench_cli --domain-base 200)
+  set_tests_properties(cli.bench_smoke PROPERTIES LABELS cli TIMEOUT 300 RESOURCE_LOCK chorus_dds_processes)
+endif()

@@ -1,2 +1,12 @@
-add_executable(chorus-bench main.cpp bench_learner.cpp)
+set(CHORUS_BENCH_SOURCES main.cpp bench_learner.cpp)
+if(CHORUS_WITH_DDS)
+  # The distributed cases (transport, latency) start chorus-actor / chorus-learner processes.
+  list(APPEND CHORUS_BENCH_SOURCES bench_transport.cpp bench_latency.cpp child_process.cpp)
+endif()
+add_executable(chorus-bench ${CHORUS_BENCH_SOURCES})
 target_link_libraries(chorus-bench PRIVATE chorus_cli chorus_core chorus_warnings nlohmann_json::nlohmann_json)
+if(CHORUS_WITH_DDS)
+  target_link_libraries(chorus-bench PRIVATE chorus_dds)
+  target_compile_definitions(chorus-bench PRIVATE CHORUS_BENCH_WITH_DDS=1)
+  add_dependencies(chorus-bench chorus-actor chorus-learner)
+endif()

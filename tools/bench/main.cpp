@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -7,6 +8,16 @@
 
 #include "bench_learner.hpp"
 #include "chorus/cli_options.hpp"
+#ifdef CHORUS_BENCH_WITH_DDS
+#include <unistd.h>
+
+#include <filesystem>
+
+#include "bench_latency.hpp"
+#include "bench_transport.hpp"
+#include "child_process.hpp"
+#include "chorus/dds/bus.hpp"
+#endif
 #ifdef CHORUS_HAVE_BULLET
 #include <chrono>
 
@@ -24,34 +35,166 @@ void print_learner(const char* label, const chorus::bench::LearnerBenchResult& r
     std::printf("the unguarded reference became non-finite\n");
 }
 
-std::string supported_cases() {
-#ifdef CHORUS_HAVE_BULLET
-  return "learner, crawler";
-#else
-  return "learner";
+/// Every case this build has, in the order "all" runs them.
+std::vector<std::string> supported_cases() {
+  std::vector<std::string> cases{"learner"};
+#ifdef CHORUS_BENCH_WITH_DDS
+  cases.push_back("transport");
+  cases.push_back("latency");
 #endif
+#ifdef CHORUS_HAVE_BULLET
+  cases.push_back("crawler");
+#endif
+  return cases;
 }
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
+  return out;
+}
+
+/// Parses a comma-separated list of integers in [low, high]; InputError names `flag`.
+std::vector<long> parse_list(const std::string& flag, const std::string& text, long low, long high) {
+  std::vector<long> values;
+  for (const std::string& item : chorus::split_commas(text)) {
+    std::size_t used = 0;
+    long v = 0;
+    try {
+      v = std::stol(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || v < low || v > high)
+      throw chorus::InputError(flag + " '" + text + "': '" + item + "' is not an integer in " + std::to_string(low) +
+                               ".." + std::to_string(high));
+    values.push_back(v);
+  }
+  if (values.empty()) throw chorus::InputError(flag + " '" + text + "' names no value");
+  return values;
+}
+
+#ifdef CHORUS_BENCH_WITH_DDS
+/// Directory of this executable (chorus-actor and chorus-learner are built beside it).
+std::string own_directory() {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : self.parent_path().string();
+}
+
+#endif
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string cases = "learner";
+  std::string cases = "all";
   std::string json_path;
   std::size_t steps = 2000000;
   int repeats = 5;
   CLI::App app{"chorus benchmarks, each case measured side by side in one run.", "chorus-bench"};
   std::size_t crawler_steps = 4000;
-  app.add_option("--cases", cases, "comma-separated: " + supported_cases())->capture_default_str();
+  app.add_option("--cases", cases, "comma-separated: all | " + join(supported_cases()))->capture_default_str();
   app.add_option("--crawler-steps", crawler_steps, "crawler: environment steps per timed run (learner: 50x)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_option("--steps", steps, "learner: updates per timed run")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--repeats", repeats, "timed runs per measurement (best kept)")->capture_default_str()->check(CLI::PositiveNumber);
   app.add_option("--json", json_path, "also write the results as JSON to this file");
+#ifdef CHORUS_BENCH_WITH_DDS
+  chorus::bench::ProcessBenchOptions processes;
+  processes.bin_dir = own_directory();
+  processes.profiles = chorus::dds::default_profiles_file();
+  std::string udp_profiles = std::filesystem::path(processes.profiles).parent_path().string() + "/chorus-udp.xml";
+  processes.work_dir = "/tmp/chorus-bench-" + std::to_string(::getpid());
+  std::string transport_learners = "1,2,4,8";
+  std::string transport_batches = "1,16,64,256";
+  chorus::bench::LatencyOptions latency;
+  std::string latency_probe;
+  app.add_option("--latency-probe", latency_probe, "internal: run one latency transport in this process")
+      ->group("")
+      ->check(CLI::IsMember({"shm", "udp"}));
+  app.add_option("--transport-learners", transport_learners, "transport: learner process counts")
+      ->capture_default_str();
+  app.add_option("--transport-batches", transport_batches, "transport: steps per TransitionBatch sample")
+      ->capture_default_str();
+  app.add_option("--warmup", processes.warmup_s, "transport: seconds of stepping before the measured window")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 600.0));
+  app.add_option("--seconds", processes.seconds, "transport: seconds of the measured window (also in process)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.2, 3600.0));
+  app.add_option("--latency-samples", latency.samples, "latency: parameter versions published per transport")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--latency-interval-ms", latency.interval_ms, "latency: milliseconds between publications")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 10000.0));
+  app.add_option("--latency-rate", latency.rate, "latency: actor steps per second (batch 1)")
+      ->capture_default_str()
+      ->check(CLI::Range(10.0, 1000000.0));
+  app.add_option("--domain-base", processes.domain_base, "first DDS domain id; each run takes the next one")
+      ->capture_default_str()
+      ->check(CLI::Range(0, chorus::dds::kMaxDomainId));
+  app.add_option("--discovery-timeout", processes.discovery_timeout_s, "seconds for processes to match and start")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 600.0));
+  app.add_option("--bin", processes.bin_dir, "directory of chorus-actor and chorus-learner")->capture_default_str();
+  app.add_option("--profiles", processes.profiles, "Fast DDS profiles: transport and latency (shared memory)")
+      ->capture_default_str();
+  app.add_option("--udp-profiles", udp_profiles, "Fast DDS profiles of the UDP loopback latency")
+      ->capture_default_str();
+  app.add_option("--work", processes.work_dir, "directory for the child processes' logs")->capture_default_str();
+#endif
 
   return chorus::run_cli(app, argc, argv, [&] {
+#ifdef CHORUS_BENCH_WITH_DDS
+    if (!latency_probe.empty()) {  // one latency transport, started by the latency case
+      chorus::bench::install_interrupt_handler();
+      try {
+        const auto r = chorus::bench::run_latency(processes, latency, latency_probe, processes.domain_base);
+        std::ofstream(json_path) << chorus::bench::to_json(r).dump(2) << '\n';
+      } catch (const chorus::bench::Interrupted&) {
+        return 130;
+      }
+      return 0;
+    }
+#endif
+    std::vector<std::string> selected = chorus::split_commas(cases);
+    if (selected.size() == 1 && selected[0] == "all") selected = supported_cases();
+    const std::vector<std::string> known = supported_cases();
+    for (const std::string& name : selected)
+      if (std::find(known.begin(), known.end(), name) == known.end())
+        throw chorus::InputError("--cases: unknown case '" + name + "' (expected all or some of: " + join(known) + ")");
+#ifdef CHORUS_BENCH_WITH_DDS
+    chorus::bench::install_interrupt_handler();
+    int next_domain = processes.domain_base;
+    auto take_domain = [&] {
+      if (next_domain > chorus::dds::kMaxDomainId)
+        throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) +
+                                 ": the runs need domain ids past " + std::to_string(chorus::dds::kMaxDomainId));
+      return next_domain++;
+    };
+    auto wanted = [&](const char* name) { return std::find(selected.begin(), selected.end(), name) != selected.end(); };
+    std::vector<long> learner_counts, batch_sizes;
+    if (wanted("transport")) {
+      learner_counts = parse_list("--transport-learners", transport_learners, 1, 64);
+      batch_sizes = parse_list("--transport-batches", transport_batches, 1, 100000);
+    }
+    if (wanted("transport") || wanted("latency")) {
+      if (!std::filesystem::is_regular_file(processes.profiles))
+        throw chorus::InputError("--profiles '" + processes.profiles + "' is not a readable file");
+      if (wanted("latency") && !std::filesystem::is_regular_file(udp_profiles))
+        throw chorus::InputError("--udp-profiles '" + udp_profiles + "' is not a readable file");
+      for (const char* exe : {"chorus-actor", "chorus-learner"})
+        if (::access((processes.bin_dir + "/" + exe).c_str(), X_OK) != 0)
+          throw chorus::InputError("--bin '" + processes.bin_dir + "' has no executable " + exe);
+    }
+#endif
     nlohmann::json out;
-    for (const std::string& name : chorus::split_commas(cases)) {
+#ifdef CHORUS_BENCH_WITH_DDS
+    try {
+#endif
+    for (const std::string& name : selected) {
       if (name == "learner") {
         chorus::LearnerOptions options;
         const std::string text = chorus::load_env_config({});
@@ -106,10 +249,71 @@ int main(int argc, char** argv) {
         out["crawler_env_steps_per_s"] = static_cast<double>(crawler_steps) / seconds;
         out["crawler_substeps_per_step"] = substeps;
 #endif
-      } else {
-        throw chorus::InputError("unknown case '" + name + "' (expected one of: " + supported_cases() + ")");
+#ifdef CHORUS_BENCH_WITH_DDS
+      } else if (name == "transport") {
+        std::filesystem::create_directories(processes.work_dir);
+        std::printf("transport: maze, --behavior fixed --flow lossless, learner evaluation and publication off "
+                    "(once at start and end), %.1f s warm-up + %.1f s window; logs in %s\n",
+                    processes.warmup_s, processes.seconds, processes.work_dir.c_str());
+        nlohmann::json rows = nlohmann::json::array();
+        for (long n : learner_counts)
+          for (long b : batch_sizes) {
+            const int domain = take_domain();
+            const auto batch = static_cast<std::uint32_t>(b);
+            std::printf("transport N=%ld batch=%ld: running (domain %d, load %.2f)...\n", n, b, domain,
+                        chorus::bench::load_average_1min());
+            std::fflush(stdout);
+            chorus::bench::TransportResult r = chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain);
+            r.inproc_transitions_per_s =
+                chorus::bench::inprocess_transitions_per_s(static_cast<int>(n), batch, processes.warmup_s, processes.seconds);
+            r.ratio = r.transitions_per_s_per_learner / r.inproc_transitions_per_s;
+            std::printf("transport N=%d batch=%u: %.0f transitions/s to every learner (fastest %.0f); in process "
+                        "%.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core)\n",
+                        r.learners, r.batch, r.transitions_per_s_per_learner, r.fastest_learner_transitions_per_s,
+                        r.inproc_transitions_per_s, r.ratio, r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction);
+            std::fflush(stdout);
+            rows.push_back({{"learners", r.learners},
+                            {"batch", r.batch},
+                            {"transitions_per_s_per_learner", r.transitions_per_s_per_learner},
+                            {"fastest_learner_transitions_per_s", r.fastest_learner_transitions_per_s},
+                            {"actor_steps_per_s", r.actor_steps_per_s},
+                            {"inproc_transitions_per_s", r.inproc_transitions_per_s},
+                            {"ratio", r.ratio},
+                            {"actor_cpu_ns_per_transition", r.actor_cpu_ns_per_transition},
+                            {"actor_cpu_fraction", r.actor_cpu_fraction},
+                            {"window_s", r.window_s},
+                            {"domain", r.domain},
+                            {"load_average", r.load_average}});
+          }
+        out["transport"] = rows;
+      } else if (name == "latency") {
+        std::filesystem::create_directories(processes.work_dir);
+        for (const char* transport : {"shm", "udp"}) {
+          chorus::bench::ProcessBenchOptions o = processes;
+          if (std::string(transport) == "udp") o.profiles = udp_profiles;
+          const int domain = take_domain();
+          std::printf("latency %s: %zu versions every %.1f ms, actor paced at %.0f steps/s, batch 1 (domain %d, "
+                      "load %.2f)...\n",
+                      transport, latency.samples, latency.interval_ms, latency.rate, domain,
+                      chorus::bench::load_average_1min());
+          std::fflush(stdout);
+          const chorus::bench::LatencyResult r =
+              chorus::bench::run_latency_in_child(own_directory() + "/chorus-bench", o, latency, transport, domain);
+          std::printf("latency %s: parameters published -> first step using them received back: median %.3f ms, "
+                      "p99 %.3f ms, max %.3f ms (%zu versions, %zu replaced unused)\n",
+                      transport, r.median_ms, r.p99_ms, r.max_ms, r.count, r.missed);
+          std::fflush(stdout);
+          out[std::string("latency_") + transport + "_ms"] = chorus::bench::to_json(r);
+        }
+#endif
       }
     }
+#ifdef CHORUS_BENCH_WITH_DDS
+    } catch (const chorus::bench::Interrupted&) {
+      std::fprintf(stderr, "chorus-bench: interrupted; its processes were stopped\n");
+      return 130;
+    }
+#endif
     if (!json_path.empty()) {
       std::ofstream file(json_path);
       file << out.dump(2) << '\n';

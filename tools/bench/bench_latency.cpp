@@ -1,0 +1,197 @@
+#include "bench_latency.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "child_process.hpp"
+#include "chorus/dds/bus.hpp"
+#include "chorus/registry.hpp"
+
+namespace chorus::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+/// The q-quantile (nearest rank) of `values` (sorted in place).
+double quantile(std::vector<double>& values, double q) {
+  if (values.empty()) return std::nan("");
+  std::sort(values.begin(), values.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size())));
+  return values[std::min(values.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+/// The parameters writer of `task`: the partitioned bus takes the task, the earlier one did not.
+template <class P>
+auto params_writer_for(P& participant, const std::string& task, int) -> decltype(participant.params_writer(task)) {
+  return participant.params_writer(task);
+}
+template <class P>
+auto params_writer_for(P& participant, const std::string&, long) -> decltype(participant.params_writer()) {
+  return participant.params_writer();
+}
+
+}  // namespace
+
+LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptions& latency,
+                          const std::string& transport, int domain) {
+  LatencyResult result;
+  result.transport = transport;
+  result.profiles = options.profiles;
+  result.domain = domain;
+  result.load_average = load_average_1min();
+  const std::string dir = options.work_dir + "/latency-" + transport;
+  std::filesystem::create_directories(dir);
+  const std::string task = "goal0";
+  const std::size_t num_params = make_policy("maze", load_env_config({}))->num_params();
+
+  const auto participant = bench_participant(options.profiles, domain);
+  dds::Notifier notifier;
+  auto params_writer = params_writer_for(*participant, task, 0);
+  auto batches = participant->transition_reader(dds::FlowMode::kRealtime, &notifier);
+
+  dds::PolicyParamsMsg params;
+  params.task = task;
+  params.learner_id = 0xbe7c4;
+  params.publish_every = 1;
+  params.theta.assign(num_params, 0.0);
+  std::map<std::uint32_t, std::int64_t> published_at;  // version -> wall clock ns
+  auto publish = [&](std::uint32_t version) {
+    params.version = version;
+    published_at[version] = wall_ns();
+    if (!params_writer->write(params)) throw std::runtime_error("latency: cannot publish parameters");
+  };
+  publish(1);  // the actor starts once this task has parameters and a reader is matched
+
+  ChildProcess actor("actor",
+                     {options.bin_dir + "/chorus-actor", "--behavior", "task:" + task, "--flow", "realtime", "--batch",
+                      "1", "--rate", std::to_string(latency.rate), "--steps", "0", "--wait-learners", "1", "--domain",
+                      std::to_string(domain), "--profiles", options.profiles, "--log-level", "warn"},
+                     dir + "/actor.log");
+
+  std::vector<double> latencies_ms;
+  std::uint32_t newest_seen = 0;
+  bool stepping = false;
+  TransitionBatch batch;
+  auto drain = [&] {
+    dds::SampleMeta meta;
+    while (batches->take(batch, &meta)) {
+      if (!meta.valid_data) continue;
+      const std::int64_t received = wall_ns();
+      stepping = true;
+      for (std::size_t i = 0; i < batch.size(); ++i) {
+        const std::uint32_t v = batch.param_version[i];
+        if (batch.behavior_policy[i] != 0 || v <= newest_seen) continue;
+        newest_seen = v;
+        const auto it = published_at.find(v);
+        if (it != published_at.end() && v > 1) latencies_ms.push_back(static_cast<double>(received - it->second) * 1e-6);
+      }
+    }
+  };
+
+  const auto start = Clock::now();
+  while (!stepping) {
+    check_interrupted();
+    if (const auto code = actor.poll())
+      throw std::runtime_error("latency: the actor exited with code " + std::to_string(*code) + "; log tail:\n" +
+                               actor.log_tail());
+    if (std::chrono::duration<double>(Clock::now() - start).count() > options.discovery_timeout_s)
+      throw std::runtime_error("latency: no transition within " + std::to_string(options.discovery_timeout_s) +
+                               " s; actor log tail:\n" + actor.log_tail());
+    notifier.wait_for(std::chrono::milliseconds(20));
+    drain();
+  }
+  // Let the actor settle on version 1 before the measured versions.
+  const auto interval = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(latency.interval_ms));
+  auto next = Clock::now() + std::chrono::milliseconds(200);
+  for (std::uint32_t v = 2; v < latency.samples + 2; ++v) {
+    while (Clock::now() < next) {
+      check_interrupted();
+      notifier.wait_for(std::chrono::milliseconds(1));
+      drain();
+    }
+    if (const auto code = actor.poll())
+      throw std::runtime_error("latency: the actor exited with code " + std::to_string(*code) + "; log tail:\n" +
+                               actor.log_tail());
+    publish(v);
+    next += interval;
+  }
+  const auto tail_end = Clock::now() + std::chrono::milliseconds(200);
+  while (Clock::now() < tail_end) {
+    notifier.wait_for(std::chrono::milliseconds(1));
+    drain();
+  }
+  actor.stop(5.0);
+
+  result.count = latencies_ms.size();
+  result.missed = latency.samples - result.count;
+  if (latencies_ms.empty()) throw std::runtime_error("latency: the actor never used a published version");
+  result.max_ms = *std::max_element(latencies_ms.begin(), latencies_ms.end());
+  result.median_ms = quantile(latencies_ms, 0.5);
+  result.p99_ms = quantile(latencies_ms, 0.99);
+  return result;
+}
+
+nlohmann::json to_json(const LatencyResult& r) {
+  return {{"median", r.median_ms}, {"p99", r.p99_ms},   {"max", r.max_ms},
+          {"count", r.count},      {"missed", r.missed}, {"transport", r.transport},
+          {"profiles", r.profiles}, {"domain", r.domain}, {"load_average", r.load_average}};
+}
+
+LatencyResult latency_from_json(const nlohmann::json& j) {
+  LatencyResult r;
+  r.median_ms = j.at("median").get<double>();
+  r.p99_ms = j.at("p99").get<double>();
+  r.max_ms = j.at("max").get<double>();
+  r.count = j.at("count").get<std::size_t>();
+  r.missed = j.at("missed").get<std::size_t>();
+  r.transport = j.at("transport").get<std::string>();
+  r.profiles = j.at("profiles").get<std::string>();
+  r.domain = j.at("domain").get<int>();
+  r.load_average = j.at("load_average").get<double>();
+  return r;
+}
+
+LatencyResult run_latency_in_child(const std::string& bench_exe, const ProcessBenchOptions& options,
+                                   const LatencyOptions& latency, const std::string& transport, int domain) {
+  const std::string dir = options.work_dir + "/latency-" + transport;
+  std::filesystem::create_directories(dir);
+  const std::string json_path = dir + "/probe.json";
+  std::filesystem::remove(json_path);
+  ChildProcess probe("latency probe " + transport,
+                     {bench_exe, "--latency-probe", transport, "--profiles", options.profiles, "--domain-base",
+                      std::to_string(domain), "--bin", options.bin_dir, "--work", options.work_dir,
+                      "--discovery-timeout", std::to_string(options.discovery_timeout_s), "--latency-samples",
+                      std::to_string(latency.samples), "--latency-interval-ms", std::to_string(latency.interval_ms),
+                      "--latency-rate", std::to_string(latency.rate), "--json", json_path},
+                     dir + "/probe.log");
+  const double budget = options.discovery_timeout_s + 30.0 + static_cast<double>(latency.samples) * latency.interval_ms * 1e-3;
+  const auto start = Clock::now();
+  std::optional<int> code;
+  while (!(code = probe.poll())) {
+    check_interrupted();  // ~ChildProcess stops the probe, which stops its actor
+    if (std::chrono::duration<double>(Clock::now() - start).count() > budget)
+      throw std::runtime_error("latency " + transport + ": the probe did not finish within " + std::to_string(budget) +
+                               " s; log tail:\n" + probe.log_tail());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (*code != 0)
+    throw std::runtime_error("latency " + transport + ": the probe exited with code " + std::to_string(*code) +
+                             "; log tail:\n" + probe.log_tail());
+  std::ifstream file(json_path);
+  return latency_from_json(nlohmann::json::parse(file));
+}
+
+}  // namespace chorus::bench

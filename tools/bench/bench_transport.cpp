@@ -1,0 +1,219 @@
+#include "bench_transport.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <memory>
+#include <stdexcept>
+
+#include "child_process.hpp"
+#include "chorus/actor.hpp"
+#include "chorus/cli_options.hpp"
+#include "chorus/dds/bus.hpp"
+#include "chorus/learner.hpp"
+#include "chorus/random.hpp"
+#include "chorus/registry.hpp"
+
+namespace chorus::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+/// One reading of a counter: when it arrived, its value and (for the actor) its CPU time.
+struct Point {
+  double t = 0;
+  std::uint64_t value = 0;
+  std::uint64_t cpu_ns = 0;
+};
+
+/// The first point at or after `from` and the last at or before `to` (null when fewer than two).
+std::pair<const Point*, const Point*> window(const std::vector<Point>& points, double from, double to) {
+  const Point* first = nullptr;
+  const Point* last = nullptr;
+  for (const Point& p : points) {
+    if (p.t >= from && !first) first = &p;
+    if (p.t <= to) last = &p;
+  }
+  if (!first || !last || last->t <= first->t) return {nullptr, nullptr};
+  return {first, last};
+}
+
+double rate(const std::pair<const Point*, const Point*>& w) {
+  return static_cast<double>(w.second->value - w.first->value) / (w.second->t - w.first->t);
+}
+
+/// Throws (with its log tail) when a child exited.
+void require_running(ChildProcess& child, const char* during) {
+  if (const auto code = child.poll())
+    throw std::runtime_error(child.name() + " exited with code " + std::to_string(*code) + " during " + during +
+                             "; log tail:\n" + child.log_tail());
+}
+
+}  // namespace
+
+std::unique_ptr<dds::Participant> bench_participant(const std::string& profiles, int domain) {
+  dds::ParticipantConfig config;
+  config.domain = domain;
+  config.profiles_file = profiles;
+  config.name = "chorus-bench";
+  return std::make_unique<dds::Participant>(config);
+}
+
+double inprocess_transitions_per_s(int learners, std::uint32_t batch, double warmup_s, double seconds) {
+  const std::string text = load_env_config({});
+  const std::unique_ptr<Policy> policy = make_policy("maze", text);
+  BehaviorActor actor(make_environment("maze", text, stream_seed(1, 0, Stream::kEnvironment)), *policy,
+                      BehaviorSchedule::parse("fixed"), stream_seed(1, 0, Stream::kActor));
+  const EnvShape shape = actor.shape();
+  const std::size_t tasks = shape.reward_names.size();
+  const LearnerOptions options = LearnerFlags{}.resolve("maze");
+  std::vector<Learner> team;
+  team.reserve(static_cast<std::size_t>(learners));
+  for (int i = 0; i < learners; ++i) team.emplace_back(*policy, static_cast<std::size_t>(i) % tasks, tasks, options);
+  TransitionBatch b;
+  actor.begin_batch(b);
+  b.reserve(batch);
+  const auto start = Clock::now();
+  Clock::time_point measured_from{};
+  std::uint64_t measured_steps = 0;
+  bool measuring = false;
+  // The clock is read every ~4096 steps, so it costs nothing at batch 1 either.
+  const std::uint32_t batches_per_check = std::max<std::uint32_t>(1, 4096 / batch);
+  for (std::uint64_t n = 0;; ++n) {
+    actor.begin_batch(b);
+    for (std::uint32_t i = 0; i < batch; ++i) actor.step(b);
+    for (Learner& learner : team)
+      if (learner.check(b, shape) == BatchProblem::kOk) learner.consume_steps(b, 0, b.size());
+    if (measuring) measured_steps += batch;
+    if (n % batches_per_check != 0) continue;
+    check_interrupted();
+    const double elapsed = seconds_since(start);
+    if (!measuring && elapsed >= warmup_s) {
+      measuring = true;
+      measured_from = Clock::now();
+    } else if (measuring && seconds_since(measured_from) >= seconds) {
+      return static_cast<double>(measured_steps) / seconds_since(measured_from);
+    }
+  }
+}
+
+TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain) {
+  TransportResult result;
+  result.learners = learners;
+  result.batch = batch;
+  result.domain = domain;
+  result.load_average = load_average_1min();
+  const std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch);
+  std::filesystem::create_directories(dir);
+  const std::string domain_text = std::to_string(domain);
+
+  // The benchmark's own participant only reads the ~5 Hz status topics.
+  const auto participant = bench_participant(options.profiles, domain);
+  dds::Notifier notifier;
+  auto actor_status = participant->actor_status_reader(&notifier);
+  auto learner_status = participant->learner_status_reader(&notifier);
+
+  // Evaluation and publication would happen at multiples of these step counts: never within a
+  // run (the learner evaluates once on its first batch and once at the end, before and after
+  // the measured window).
+  const std::string never = "1000000000000000";
+  std::vector<std::unique_ptr<ChildProcess>> team;
+  static const char* const kTasks[] = {"goal0", "goal1", "goal2", "goal3"};
+  for (int i = 0; i < learners; ++i) {
+    const std::string name = "learner" + std::to_string(i);
+    team.push_back(std::make_unique<ChildProcess>(
+        name,
+        std::vector<std::string>{options.bin_dir + "/chorus-learner", "--task", kTasks[i % 4], "--domain", domain_text,
+                                 "--profiles", options.profiles, "--eval-every", never, "--publish-every", never,
+                                 "--status-period", "0.2", "--wait-timeout",
+                                 std::to_string(options.discovery_timeout_s), "--log-level", "warn"},
+        dir + "/" + name + ".log"));
+  }
+  ChildProcess actor("actor",
+                     {options.bin_dir + "/chorus-actor", "--behavior", "fixed", "--flow", "lossless", "--batch",
+                      std::to_string(batch), "--steps", "0", "--wait-learners", std::to_string(learners), "--domain",
+                      domain_text, "--profiles", options.profiles, "--status-period", "0.2", "--log-level", "warn"},
+                     dir + "/actor.log");
+
+  std::vector<Point> actor_points;
+  std::map<std::uint64_t, std::vector<Point>> learner_points;
+  const auto start = Clock::now();
+  double first_step_at = -1;
+  auto collect = [&] {
+    dds::ActorStatusMsg a;
+    dds::SampleMeta meta;
+    while (actor_status->take(a, &meta)) {
+      if (!meta.valid_data || a.steps == 0) continue;
+      const auto cpu = actor.cpu_ns();
+      if (!cpu) continue;
+      const double t = seconds_since(start);
+      if (first_step_at < 0) first_step_at = t;
+      actor_points.push_back({t, a.steps, *cpu});
+    }
+    dds::LearnerStatusMsg l;
+    while (learner_status->take(l, &meta))
+      if (meta.valid_data) learner_points[l.learner_id].push_back({seconds_since(start), l.transitions_seen, 0});
+  };
+
+  // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
+  while (first_step_at < 0) {
+    check_interrupted();
+    require_running(actor, "start-up");
+    for (auto& child : team) require_running(*child, "start-up");
+    if (seconds_since(start) > options.discovery_timeout_s)
+      throw std::runtime_error("transport: the actor did not start stepping within " +
+                               std::to_string(options.discovery_timeout_s) + " s; actor log tail:\n" +
+                               actor.log_tail());
+    notifier.wait_for(std::chrono::milliseconds(20));
+    collect();
+  }
+  const double from = first_step_at + options.warmup_s;
+  const double to = from + options.seconds;
+  while (seconds_since(start) < to + 0.5) {  // a little past the window, for its last readings
+    check_interrupted();
+    require_running(actor, "the measurement");
+    for (auto& child : team) require_running(*child, "the measurement");
+    notifier.wait_for(std::chrono::milliseconds(20));
+    collect();
+  }
+
+  // Stop: the actor ends its stream (SIGINT) and the learners finish it; whatever still runs
+  // after a few seconds is stopped (the measurement is complete already).
+  actor.signal(SIGINT);
+  for (auto& child : team)
+    if (!child->wait(5.0)) {
+      std::printf("transport: %s had not finished the stream 5 s after the actor stopped; stopping it\n",
+                  child->name().c_str());
+      child->stop(5.0);
+    }
+  if (!actor.wait(10.0)) actor.stop(5.0);
+
+  const auto aw = window(actor_points, from, to);
+  if (!aw.first) throw std::runtime_error("transport: fewer than two actor status samples in the window");
+  result.window_s = aw.second->t - aw.first->t;
+  result.actor_steps_per_s = rate(aw);
+  const double steps = static_cast<double>(aw.second->value - aw.first->value);
+  const double cpu = static_cast<double>(aw.second->cpu_ns - aw.first->cpu_ns);
+  result.actor_cpu_ns_per_transition = steps > 0 ? cpu / steps : std::numeric_limits<double>::quiet_NaN();
+  result.actor_cpu_fraction = cpu * 1e-9 / result.window_s;
+  if (static_cast<int>(learner_points.size()) < learners)
+    throw std::runtime_error("transport: status of only " + std::to_string(learner_points.size()) + " of " +
+                             std::to_string(learners) + " learners received");
+  result.transitions_per_s_per_learner = std::numeric_limits<double>::infinity();
+  for (const auto& [id, points] : learner_points) {
+    const auto lw = window(points, from, to);
+    if (!lw.first) throw std::runtime_error("transport: fewer than two status samples of a learner in the window");
+    result.transitions_per_s_per_learner = std::min(result.transitions_per_s_per_learner, rate(lw));
+    result.fastest_learner_transitions_per_s = std::max(result.fastest_learner_transitions_per_s, rate(lw));
+  }
+  return result;
+}
+
+}  // namespace chorus::bench

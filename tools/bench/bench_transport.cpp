@@ -141,6 +141,16 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
                       std::to_string(batch), "--steps", "0", "--wait-learners", std::to_string(learners), "--domain",
                       domain_text, "--profiles", options.profiles, "--status-period", "0.2", "--log-level", "warn"},
                      dir + "/actor.log");
+  // On any exit path every process is asked to stop at once (then each is reaped, or killed
+  // after a grace period, by its destructor).
+  struct StopAll {
+    std::vector<ChildProcess*> children;
+    ~StopAll() {
+      for (ChildProcess* child : children) child->signal(SIGINT);
+    }
+  } stop_all;
+  stop_all.children.push_back(&actor);
+  for (auto& child : team) stop_all.children.push_back(child.get());
 
   std::vector<Point> actor_points;
   std::map<std::uint64_t, std::vector<Point>> learner_points;

@@ -79,6 +79,12 @@
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>VOLATILE</kind></durability>
             </qos>
+            <!-- Acknowledge a heartbeat at once (Fast DDS waits 5 ms by default): the writer's
+                 bounded history is freed only by acknowledgments, so that delay capped the
+                 lossless throughput (chorus-bench transport: +30% at batch 64). -->
+            <times>
+                <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+            </times>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_reader>
 

@@ -65,7 +65,7 @@ class BehaviorParams {
     dds::PolicyParamsMsg msg;
     dds::SampleMeta meta;
     while (reader_.take(msg, &meta))
-      if (meta.valid_data) receive(msg, meta.publisher);  // instance state changes: departures come by unmatching
+      if (meta.valid_data) receive(msg, meta);  // instance state changes: departures come by unmatching
     for (std::uint64_t lost : reader_.take_lost_publishers())
       for (std::size_t k = 0; k < tasks_.size(); ++k)
         if (tasks_[k].known && tasks_[k].publisher == lost) forget(k);
@@ -101,10 +101,16 @@ class BehaviorParams {
   const nlohmann::json& events() const { return events_; }
 
  private:
-  void receive(const dds::PolicyParamsMsg& msg, std::uint64_t publisher) {
+  void receive(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta) {
     const int task = shape_.task_index(msg.task);
     if (task < 0) {
       refuse(msg, "unknown task", 0);
+      return;
+    }
+    // Only the partition tells who may write a task (DDS-Security grants partitions, not keys).
+    if (meta.partition_task && *meta.partition_task != msg.task) {
+      refuse(msg, "written in the partition of task '" + *meta.partition_task + "'",
+             tasks_[static_cast<std::size_t>(task)].version);
       return;
     }
     TaskParams& p = tasks_[static_cast<std::size_t>(task)];
@@ -118,7 +124,7 @@ class BehaviorParams {
     std::copy(msg.theta.begin(), msg.theta.end(), p.theta.begin());
     p.version = msg.version;
     p.learner_id = msg.learner_id;
-    p.publisher = publisher;
+    p.publisher = meta.publisher;
     p.fresh_at = std::max(p.fresh_at, msg.stream_seq);
     p.publish_every = msg.publish_every;
     ++accepted_;
@@ -217,7 +223,7 @@ int ActorService::Run() {
   const BehaviorSchedule schedule = BehaviorSchedule::parse(config_.behavior, config_.switch_every);
   const dds::FlowMode flow = dds::parse_flow_mode(config_.flow);
   const std::uint64_t actor_id = config_.actor_id ? config_.actor_id : service::derive_process_id();
-  const auto epoch = static_cast<std::uint32_t>(std::time(nullptr));
+  const auto epoch = service::derive_epoch();  // new at every start, even within one second
   BehaviorActor actor(
       make_environment(config_.env.env, config_text, stream_seed(config_.seed, 0, Stream::kEnvironment)), *policy,
       schedule, stream_seed(config_.seed, 0, Stream::kActor), actor_id, epoch);
@@ -237,7 +243,7 @@ int ActorService::Run() {
   auto batch_writer = participant.transition_writer(flow);
   auto eos_writer = participant.end_of_stream_writer();
   auto status_writer = participant.actor_status_writer();
-  auto params_reader = participant.params_reader(&notifier);
+  auto params_reader = participant.params_reader(&notifier, shape.reward_names);  // one reader per task partition
 
   dds::EnvSpecMsg spec;
   spec.actor_id = actor_id;

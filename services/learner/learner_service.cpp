@@ -74,6 +74,7 @@ ServedSpec serve(const LearnerConfig& config, const dds::EnvSpecMsg& spec) {
 
 void LearnerConfig::validate() const {
   if (task.empty()) throw InputError("--task must name a reward channel of the actor's EnvSpec");
+  (void)dds::task_partition(task);  // the task's parameters go to its own DDS partition
   (void)parse_learner_mode(mode);
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
   if (publish_every == 0) throw InputError("--publish-every 0 is out of range (expected >= 1)");
@@ -151,8 +152,8 @@ int LearnerService::Run() {
   auto spec_reader = participant.env_spec_reader(&notifier);
   auto eos_reader = participant.end_of_stream_reader(&notifier);
   auto actor_status_reader = participant.actor_status_reader(nullptr);
-  auto params_writer = participant.params_writer();
-  auto status_writer = participant.learner_status_writer();
+  auto params_writer = participant.params_writer(config_.task);
+  auto status_writer = participant.learner_status_writer(config_.task);
 
   // 1. The actor's EnvSpec (latched), within the deadline.
   std::optional<dds::EnvSpecMsg> spec;

@@ -219,16 +219,19 @@ def test_malformed_samples(h):
     expect_exit(a, 0, 30)
     expect_exit(goal0, 0, 30)
     summary = load_json(os.path.join(h.out("actor"), "actor.json"))
-    check(summary["params_rejected"] == 4, "actor refused %s parameter samples, expected 4" % summary["params_rejected"])
+    check(summary["params_rejected"] == 5, "actor refused %s parameter samples, expected 5" % summary["params_rejected"])
     warnings = a.text().count("rejected parameters")
-    check(warnings == 4, "%d 'rejected parameters' warnings, expected 4" % warnings)
+    check(warnings == 5, "%d 'rejected parameters' warnings, expected 5" % warnings)
+    check("task 'goal0' version 13" in a.text() and "written in the partition of task 'goal1'" in a.text(),
+          "goal0 parameters written in goal1's partition were not refused for the partition:\n" + a.text()[-2000:])
     joined = [e["task"] for e in summary["schedule_events"] if e["event"] == "joined"]
     check("goal1" in joined, "the good goal1 parameters were not followed: %s" % summary["schedule_events"])
     final = load_json(os.path.join(h.out("goal0"), "final_params.json"))
     c = final["counters"]
     check(c["bad_batches"] == 3, "learner refused %d batches, expected 3: %s" % (c["bad_batches"], c))
     check(c["transitions_seen"] > 0 and all(math.isfinite(x) for x in final["theta"]), "learner state damaged: %s" % c)
-    print("actor refused 4 bad parameter samples (kept the good one); learner refused 3 bad batches")
+    print("actor refused 5 bad parameter samples, one in another task's partition (kept the good one); "
+          "learner refused 3 bad batches")
 
 
 def test_switching_statistics(h):

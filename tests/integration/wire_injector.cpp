@@ -1,6 +1,6 @@
 // Test helper: publishes malformed samples on the chorus topics, as a faulty or hostile peer
 // would, so that the integration tests can check that the actor and the learners refuse them.
-//   chorus_wire_injector params  DOMAIN PROFILES   bad PolicyParams (actor must refuse 4)
+//   chorus_wire_injector params  DOMAIN PROFILES   bad PolicyParams (actor must refuse 5)
 //   chorus_wire_injector batches DOMAIN PROFILES   bad TransitionBatch samples (learners must refuse 3)
 // Exit 0 when every sample was delivered (and, for params, the actor counted each refusal).
 #include <chrono>
@@ -33,7 +33,7 @@ int fail(const std::string& what) {
 }
 
 int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dds::Notifier& notifier) {
-  auto writer = participant.params_writer();
+  auto writer = participant.params_writer(spec.shape.reward_names.at(1));
   auto status_reader = participant.actor_status_reader(&notifier);
   dds::ActorStatusMsg status;
   bool have_status = false;
@@ -70,6 +70,9 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
   auto unknown = good;
   unknown.task = "no-such-task";
   unknown.version = 12;
+  auto foreign = good;  // task 0's parameters in task 1's partition
+  foreign.task = spec.shape.reward_names.at(0);
+  foreign.version = 13;
   struct Step {
     const dds::PolicyParamsMsg* msg;
     bool accepted;
@@ -79,7 +82,8 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
                         {&non_finite, false, "NaN"},
                         {&good, true, "good"},
                         {&stale, false, "stale version"},
-                        {&unknown, false, "unknown task"}};
+                        {&unknown, false, "unknown task"},
+                        {&foreign, false, "another task's partition"}};
   for (const Step& step : steps) {
     poll();
     const auto accepted = status.params_accepted;

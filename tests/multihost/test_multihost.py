@@ -47,16 +47,18 @@ class Run:
         os.makedirs(args.work, exist_ok=True)
 
     def make_identities(self, peers):
-        """Identities actor and learner (deploy/security/make-identities --peers PEERS)."""
+        """Identities actor and learner-TASK, confined to its task (deploy/security/make-identities
+        --peers PEERS)."""
         self.identities = os.path.join(self.args.work, "identities")
+        learners = ["learner-%s:learner:%s" % (t, t) for t in ("goal0", "goal2", "goal3")]
         p = subprocess.run([os.path.join(self.args.source, "deploy", "security", "make-identities"), "--out",
-                            self.identities, "--peers", peers, "actor", "learner"], stdout=subprocess.PIPE,
+                            self.identities, "--peers", peers, "actor"] + learners, stdout=subprocess.PIPE,
                            stderr=subprocess.STDOUT, text=True, timeout=60)
         check(p.returncode == 0, "make-identities failed:\n" + p.stdout)
 
-    def profiles(self, role):
-        """Profiles file of `role`: its secure profile when identities exist, else chorus-udp.xml."""
-        return os.path.join(self.identities, role, "profiles.xml") if self.identities else self.plain
+    def profiles(self, identity):
+        """Profiles file of `identity`: its secure profile when identities exist, else chorus-udp.xml."""
+        return os.path.join(self.identities, identity, "profiles.xml") if self.identities else self.plain
 
     def out(self, name):
         return os.path.join(self.args.work, "out", name)
@@ -79,9 +81,9 @@ class Run:
         return {"ROS_DISCOVERY_SERVER": "%s:%d" % (self.lab.address(ds_host), DS_PORT)} if ds_host else None
 
     def service(self, host, name, exe, args, ds_host):
-        role = "actor" if exe == "chorus-actor" else "learner"
+        identity = "actor" if exe == "chorus-actor" else "learner-" + name  # learners are named by task
         argv = [os.path.join(self.args.bin, exe)] + [str(a) for a in args] + [
-            "--profiles", self.profiles(role), "--domain", self.args.domain]
+            "--profiles", self.profiles(identity), "--domain", self.args.domain]
         return self.start(host, name, argv, self.client_env(ds_host))
 
     def learner(self, host, task, ds_host, *extra):

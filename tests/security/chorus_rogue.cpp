@@ -1,5 +1,6 @@
 // chorus-rogue: a participant that tries to write one chorus topic for a while, to test what
-// DDS-Security lets through. Prints one JSON line; exit 0 (writer created), 4 (writer
+// DDS-Security lets through (params: --task's parameters, in --partition's task partition, default
+// --task's). Prints one JSON line; exit 0 (writer created), 4 (writer
 // refused), 5 (participant refused), 2 (bad arguments).
 #include <chrono>
 #include <cstdio>
@@ -18,6 +19,7 @@ struct Options {
   int domain = 0;
   std::string topic = "params";  // params | transitions | env_spec
   std::string task = "goal0";
+  std::string partition;  // task whose partition the params writer uses (default: --task)
   std::size_t theta_size = 96;
   double seconds = 5.0;
 };
@@ -61,7 +63,7 @@ int run(const Options& o) {
   }
   try {
     if (o.topic == "params") {
-      auto writer = participant->params_writer();
+      auto writer = participant->params_writer(o.partition.empty() ? o.task : o.partition);
       return flood(*writer, o.seconds, [&](std::uint32_t i) {
         chorus::dds::PolicyParamsMsg msg;
         msg.task = o.task;
@@ -106,6 +108,7 @@ int main(int argc, char** argv) {
     else if (flag == "--domain") o.domain = std::atoi(value.c_str());
     else if (flag == "--topic") o.topic = value;
     else if (flag == "--task") o.task = value;
+    else if (flag == "--partition") o.partition = value;
     else if (flag == "--theta-size") o.theta_size = std::strtoul(value.c_str(), nullptr, 10);
     else if (flag == "--seconds") o.seconds = std::atof(value.c_str());
     else {
@@ -115,7 +118,7 @@ int main(int argc, char** argv) {
   }
   if (o.profiles.empty() || argc % 2 == 0) {
     std::fprintf(stderr, "usage: chorus-rogue --profiles FILE [--domain N] [--topic params|transitions|env_spec] "
-                         "[--task NAME] [--theta-size N] [--seconds S]\n");
+                         "[--task NAME] [--partition TASK] [--theta-size N] [--seconds S]\n");
     return 2;
   }
   return run(o);

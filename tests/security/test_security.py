@@ -96,10 +96,11 @@ def run_pair(s, actor_profile, learner_profiles, steps, seed, domain=None):
 
 
 def test_learn(s):
-    """Secure actor and two secure learners (identities actor, learner, learner-goal2): both learn."""
-    s.make(s.dir, "learner-goal2:learner")
-    rates = run_pair(s, s.profile("actor"), [("goal0", s.profile("learner")), ("goal2", s.profile("learner-goal2"))],
-                     100000, 5)
+    """Secure actor and two secure learners, each identity confined to its task (learner-goal0,
+    learner-goal2): both learn."""
+    s.make(s.dir, "learner-goal0:learner:goal0", "learner-goal2:learner:goal2")
+    rates = run_pair(s, s.profile("actor"), [("goal0", s.profile("learner-goal0")),
+                                             ("goal2", s.profile("learner-goal2"))], 100000, 5)
     for t, (first, last) in rates.items():
         print("secure %s: exact goal rate %.2f -> %.2f per 1000 steps" % (t, first, last))
 
@@ -146,6 +147,18 @@ def test_encrypted(s):
         len(plain), len(MARKERS), len(secure), [m.decode() for m in MARKERS]))
 
 
+def accept_then_stop(s, a, profile, who):
+    """Control: a rogue with `profile` writes goal0 parameters and actor `a` takes them; then
+    both are stopped."""
+    control = s.rogue("rogue-control", profile, "params", 15, "--task", "goal0")
+    wait_for_log(a, r"task goal0 joined the schedule at step \d+ \(learner %s" % ROGUE_ID, 20,
+                 "the control injection (%s) being accepted" % who)
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    control.signal(signal.SIGINT)
+    control.wait(30)
+
+
 def test_no_identity(s):
     """A participant without identity sees no data and cannot inject parameters; the same
     injection with a learner identity (control) is accepted."""
@@ -159,13 +172,7 @@ def test_no_identity(s):
     check(r["matched_max"] == 0, "an unauthenticated writer matched %d secure readers" % r["matched_max"])
     check(ROGUE_ID not in a.text(), "the actor took parameters from the unauthenticated rogue:\n" + a.text()[-2000:])
     check("joined the schedule" not in a.text(), "a task joined the schedule without any learner")
-    control = s.rogue("rogue-learner", s.profile("learner"), "params", 15)
-    wait_for_log(a, r"task goal0 joined the schedule at step \d+ \(learner %s" % ROGUE_ID, 20,
-                 "the control injection (learner identity) being accepted")
-    a.signal(signal.SIGINT)
-    expect_exit(a, 0, 30)
-    control.signal(signal.SIGINT)
-    control.wait(30)
+    accept_then_stop(s, a, s.profile("learner"), "learner identity")
     print("unauthenticated: learner saw no actor (exit 3), rogue wrote %d parameter samples, 0 matched, none taken; "
           "with the learner identity the same writer was accepted" % r["written"])
 
@@ -184,6 +191,48 @@ def test_wrong_role(s):
     expect_exit(allowed, 0, 30)
     print("refused writers: %s; the actor identity's transitions writer was created" % (
         ", ".join("%s->%s" % c for c in cases)))
+
+
+def test_foreign_task(s):
+    """A learner identity of task goal0 cannot write goal1's parameters: its writer in goal1's
+    partition is refused (the rogue, and a chorus-learner --task goal1, with the hint naming the
+    partition); goal1's key in goal0's own partition reaches the actor, which refuses it by the
+    partition; goal1 never joins the schedule. Control: the same identity's goal0 parameters are taken."""
+    s.make(s.dir, "learner-goal0:learner:goal0")
+    own = s.profile("learner-goal0")
+    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 0, "--rate", 2000)
+    wait_for_log(a, r"actor: step [1-9]", 30, "the actor stepping")
+    # 1. Writer in the other task's partition: not created.
+    p = s.rogue("rogue-goal1", own, "params", 1, "--task", "goal1")
+    expect_exit(p, 4, 30)
+    r = rogue_result(p)
+    check(r["participant"] and not r["writer"], "goal0 identity writing goal1: %s" % r)
+    check("DDS-Security refused it" in r["error"] and "partition chorus.task.goal1" in r["error"],
+          "the refusal does not name security and the partition: %s" % r["error"])
+    # 2. The learner service with the wrong task fails at start with the same hint.
+    wrong = s.learner("goal1", own, "--wait-timeout", 4, name="learner-wrong-task")
+    code = wrong.wait(30)
+    text = re.sub(r"\x1b\[[0-9;]*m", "", wrong.text())
+    check(code not in (0, 3) and "DDS-Security refused it" in text and "chorus.task.goal1" in text,
+          "chorus-learner --task goal1 with the goal0 identity: exit %s:\n%s" % (code, text[-2000:]))
+    # 3. goal1's key inside goal0's partition (allowed to write there): matched, but refused.
+    inside = s.rogue("rogue-goal1-in-goal0", own, "params", 4, "--task", "goal1", "--partition", "goal0")
+    expect_exit(inside, 0, 30)
+    r_inside = rogue_result(inside)
+    check(r_inside["matched_max"] >= 1 and r_inside["written"] > 0, "the in-partition rogue did not reach the actor: %s"
+          % r_inside)
+    wait_for_log(a, r"rejected parameters of task 'goal1' .* written in the partition of task 'goal0'", 20,
+                 "the actor refusing goal1 parameters from goal0's partition")
+    check("task goal1 joined" not in a.text(), "goal1 joined the schedule:\n" + a.text()[-2000:])
+    # 4. Control: the identity's own task.
+    accept_then_stop(s, a, own, "goal0 identity, goal0 parameters")
+    summary = load_json(os.path.join(s.h.out("actor"), "actor.json"))
+    joined = sorted({e["task"] for e in summary["schedule_events"] if e["event"] == "joined"})
+    check(joined == ["goal0"], "tasks joined: %s (expected only goal0)" % joined)
+    check(summary["params_rejected"] >= 1, "the actor counted no refusal: %s" % summary["params_rejected"])
+    print("goal0 identity: writer of goal1 refused (%s); chorus-learner --task goal1 exit %d; goal1 key in goal0's "
+          "partition: %d written, matched %d, actor refused %d; goal0 control accepted; joined %s" % (
+              r["error"][:80], code, r_inside["written"], r_inside["matched_max"], summary["params_rejected"], joined))
 
 
 def check_identity(s, profile):
@@ -226,8 +275,10 @@ def test_tampered(s):
         text = re.sub(r"\x1b\[[0-9;]*m", "", p.text())
         check(code not in (0, 3), "%s permissions: the learner started (exit %s):\n%s" % (name, code, text[-2000:]))
         fatal = [line for line in text.splitlines() if "fatal" in line]
-        check(any("cannot create a participant" in line for line in fatal),
-              "%s permissions: exit %s without the participant error:\n%s" % (name, code, text[-2000:]))
+        check(any("cannot create a participant" in line and "with the DDS-Security identity in " + directory in line
+                  and "check-identity" in line for line in fatal),
+              "%s permissions: exit %s without the participant error naming the identity:\n%s" % (
+                  name, code, text[-2000:]))
         checked, said = check_identity(s, profile)
         check(checked == 1 and "permissions.p7s: signature does not verify" in said,
               "check-identity on the %s permissions: exit %d: %s" % (name, checked, said))
@@ -257,7 +308,7 @@ def test_monitor(s):
 
 
 TESTS = {"learn": test_learn, "monitor": test_monitor, "encrypted": test_encrypted, "no_identity": test_no_identity,
-         "wrong_role": test_wrong_role, "tampered": test_tampered}
+         "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task}
 
 
 def main():

@@ -268,6 +268,7 @@ const std::vector<std::string>& transport_statistics_topics() {
 struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
   fdds::DomainParticipant* participant = nullptr;
   fdds::Subscriber* subscriber = nullptr;
+  fdds::Subscriber* task_subscriber = nullptr;  ///< partition chorus.task.*: params, learner status
   rtps::GuidPrefix_t own_prefix;
   std::once_flag own_prefix_once;
   std::map<std::string, fdds::Topic*> topics;
@@ -402,8 +403,11 @@ struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
     fdds::Topic* t = topic(name, type);
     auto sub = std::make_unique<ChorusSubscription<PubSub, Wire>>(with_json, std::move(callback),
                                                                   participant->find_type(t->get_type_name()).get());
-    sub->reader = subscriber->create_datareader_with_profile(t, reader_profile(name), sub.get(),
-                                                             fdds::StatusMask::data_available());
+    // Learners publish their task's topics in the task's partition (chorus/dds/bus.hpp).
+    namespace topics = chorus::dds::topics;
+    fdds::Subscriber* in = name == topics::kParams || name == topics::kLearnerStatus ? task_subscriber : subscriber;
+    sub->reader = in->create_datareader_with_profile(t, reader_profile(name), sub.get(),
+                                                     fdds::StatusMask::data_available());
     if (!sub->reader)
       throw std::runtime_error(std::string("cannot create a reader of ") + name + " with profile " +
                                reader_profile(name) + " (is it in the profiles file?)");
@@ -468,7 +472,10 @@ DomainObserver::DomainObserver(const Options& options) : impl_(std::make_unique<
     throw std::runtime_error("cannot create a participant on domain " + std::to_string(options.domain));
   impl_->learn_own_prefix(impl_->participant);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!impl_->subscriber) throw std::runtime_error("cannot create a subscriber");
+  fdds::SubscriberQos task_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  task_qos.partition().push_back(chorus::dds::partitions::kAllTasks);
+  impl_->task_subscriber = impl_->participant->create_subscriber(task_qos);
+  if (!impl_->subscriber || !impl_->task_subscriber) throw std::runtime_error("cannot create a subscriber");
   Impl* impl = impl_.get();
   fdds::Topic* physical = impl_->statistics_topic<stats::PhysicalDataPubSubType>(
       "physical_data", "eprosima::fastdds::statistics::PhysicalData");

@@ -12,6 +12,7 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <cctype>
 #include <map>
 
 #include "chorus/environment.hpp"
@@ -28,6 +29,20 @@ FlowMode parse_flow_mode(const std::string& text) {
 }
 
 const char* to_string(FlowMode mode) { return mode == FlowMode::kLossless ? "lossless" : "realtime"; }
+
+bool is_partition_safe(const std::string& task) {
+  if (task.empty() || task.size() > 64) return false;
+  for (char c : task)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) return false;
+  return true;
+}
+
+std::string task_partition(const std::string& task) {
+  if (!is_partition_safe(task))
+    throw InputError("task name '" + task +
+                     "' cannot name a DDS partition (expected 1 to 64 letters, digits, '_' or '-')");
+  return partitions::kTaskPrefix + task;
+}
 
 std::string default_profiles_file() { return std::string(CHORUS_SOURCE_DIR) + "/deploy/qos/chorus-shm-udp.xml"; }
 
@@ -122,6 +137,7 @@ struct Participant::Impl {
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
   std::map<std::string, fdds::Topic*> topics;
+  std::string security_dir;  ///< directory of the DDS-Security permissions document; empty: not secure
 
   template <class Msg>
   void add_topic() {
@@ -133,55 +149,117 @@ struct Participant::Impl {
     topics[WireOf<Msg>::topic] = topic;
   }
 
+  /// The likely reason an endpoint of `topic` in `partition` was refused: the permissions of
+  /// a secure participant, else a profile missing from the profiles file.
+  std::string refusal_reason(const char* what, const std::string& topic, const std::string& partition) const {
+    const std::string where = partition.empty() ? " in the default partition" : " in partition " + partition;
+    if (security_dir.empty()) return "is the profile in the profiles file?";
+    return "DDS-Security refused it: the permissions of the identity in " + security_dir + " do not allow " + what +
+           " " + topic + where + " (see " + security_dir +
+           "/permissions.xml: wrong role, or a learner identity of another task; make one with "
+           "deploy/security/make-identities NAME:learner:TASK)";
+  }
+
+  /// A writer of `profile`; in partition `partition` (own publisher) unless empty.
   template <class Msg>
-  std::unique_ptr<typename Writer<Msg>::Impl> writer(const std::string& profile);
+  std::unique_ptr<typename Writer<Msg>::Impl> writer(const std::string& profile, const std::string& partition = {});
+  /// A reader of `profile`: one DDS reader per task partition of `tasks` (own subscribers),
+  /// the wildcard of every task partition when `task_partitioned` and `tasks` is empty, else
+  /// one reader in the default partition.
   template <class Msg>
-  std::unique_ptr<typename Reader<Msg>::Impl> reader(const std::string& profile, Notifier* notifier);
+  std::unique_ptr<typename Reader<Msg>::Impl> reader(const std::string& profile, Notifier* notifier,
+                                                     bool task_partitioned = false,
+                                                     const std::vector<std::string>& tasks = {});
 };
 
 template <class Msg>
 struct Writer<Msg>::Impl {
+  fdds::DomainParticipant* participant = nullptr;
   fdds::Publisher* publisher = nullptr;
+  bool own_publisher = false;  ///< a publisher of its own (partition), deleted with the writer
   fdds::DataWriter* writer = nullptr;
   WriterListener listener;
   typename WireOf<Msg>::Wire sample;
   ~Impl() {
     if (writer) publisher->delete_datawriter(writer);
+    if (own_publisher) participant->delete_publisher(publisher);
   }
+};
+
+/// One DDS reader of a chorus Reader (one per task partition).
+struct ReaderEndpoint {
+  explicit ReaderEndpoint(Notifier* notifier) : listener(notifier) {}
+  ~ReaderEndpoint() {
+    if (reader) subscriber->delete_datareader(reader);
+    if (own_subscriber) participant->delete_subscriber(subscriber);
+  }
+  fdds::DomainParticipant* participant = nullptr;
+  fdds::Subscriber* subscriber = nullptr;
+  bool own_subscriber = false;  ///< a subscriber of its own (partition), deleted with the reader
+  fdds::DataReader* reader = nullptr;
+  ReaderListener listener;
+  std::string task;  ///< the task of the reader's partition; empty for wildcard/default
 };
 
 template <class Msg>
 struct Reader<Msg>::Impl {
-  explicit Impl(Notifier* notifier) : listener(notifier) {}
-  fdds::Subscriber* subscriber = nullptr;
-  fdds::DataReader* reader = nullptr;
-  ReaderListener listener;
+  std::vector<std::unique_ptr<ReaderEndpoint>> endpoints;
+  std::size_t next = 0;  ///< endpoint take() tries first (round robin between partitions)
   typename WireOf<Msg>::Wire sample;
-  ~Impl() {
-    if (reader) subscriber->delete_datareader(reader);
-  }
 };
 
 template <class Msg>
-std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std::string& profile) {
+std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std::string& profile,
+                                                                      const std::string& partition) {
   auto impl = std::make_unique<typename Writer<Msg>::Impl>();
+  impl->participant = participant;
   impl->publisher = publisher;
-  impl->writer = publisher->create_datawriter_with_profile(topics.at(WireOf<Msg>::topic), profile, &impl->listener,
-                                                           fdds::StatusMask::publication_matched());
+  if (!partition.empty()) {
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    qos.partition().push_back(partition.c_str());
+    impl->publisher = participant->create_publisher(qos);
+    if (!impl->publisher) throw DdsError("cannot create a publisher in partition " + partition);
+    impl->own_publisher = true;
+  }
+  impl->writer = impl->publisher->create_datawriter_with_profile(topics.at(WireOf<Msg>::topic), profile,
+                                                                 &impl->listener,
+                                                                 fdds::StatusMask::publication_matched());
   if (!impl->writer)
-    throw DdsError("cannot create a writer with profile '" + profile + "' (is it in the profiles file?)");
+    throw DdsError(std::string("cannot create a writer of ") + WireOf<Msg>::topic + " with profile '" + profile +
+                   "': " + refusal_reason("publishing", WireOf<Msg>::topic, partition));
   return impl;
 }
 
 template <class Msg>
-std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std::string& profile, Notifier* notifier) {
-  auto impl = std::make_unique<typename Reader<Msg>::Impl>(notifier);
-  impl->subscriber = subscriber;
-  impl->reader = subscriber->create_datareader_with_profile(topics.at(WireOf<Msg>::topic), profile, &impl->listener,
-                                                            fdds::StatusMask::data_available()
-                                                                << fdds::StatusMask::subscription_matched());
-  if (!impl->reader)
-    throw DdsError("cannot create a reader with profile '" + profile + "' (is it in the profiles file?)");
+std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std::string& profile, Notifier* notifier,
+                                                                      bool task_partitioned,
+                                                                      const std::vector<std::string>& tasks) {
+  auto impl = std::make_unique<typename Reader<Msg>::Impl>();
+  std::vector<std::pair<std::string, std::string>> parts;  // (task, partition)
+  if (!task_partitioned) parts.emplace_back("", "");
+  else if (tasks.empty()) parts.emplace_back("", partitions::kAllTasks);
+  else
+    for (const std::string& task : tasks) parts.emplace_back(task, task_partition(task));
+  for (const auto& [task, partition] : parts) {
+    auto endpoint = std::make_unique<ReaderEndpoint>(notifier);
+    endpoint->participant = participant;
+    endpoint->subscriber = subscriber;
+    endpoint->task = task;
+    if (!partition.empty()) {
+      fdds::SubscriberQos qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+      qos.partition().push_back(partition.c_str());
+      endpoint->subscriber = participant->create_subscriber(qos);
+      if (!endpoint->subscriber) throw DdsError("cannot create a subscriber in partition " + partition);
+      endpoint->own_subscriber = true;
+    }
+    endpoint->reader = endpoint->subscriber->create_datareader_with_profile(
+        topics.at(WireOf<Msg>::topic), profile, &endpoint->listener,
+        fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
+    if (!endpoint->reader)
+      throw DdsError(std::string("cannot create a reader of ") + WireOf<Msg>::topic + " with profile '" + profile +
+                     "': " + refusal_reason("subscribing to", WireOf<Msg>::topic, partition));
+    impl->endpoints.push_back(std::move(endpoint));
+  }
   return impl;
 }
 
@@ -214,26 +292,39 @@ Reader<Msg>::~Reader() = default;
 template <class Msg>
 bool Reader<Msg>::take(Msg& msg, SampleMeta* meta) {
   fdds::SampleInfo info;
-  if (impl_->reader->take_next_sample(&impl_->sample, &info) != ReturnCode_t::RETCODE_OK) return false;
-  if (info.valid_data) from_wire(impl_->sample, msg);
-  if (meta) {
-    meta->publisher = hash_handle(info.publication_handle);
-    meta->valid_data = info.valid_data;
-    meta->alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
+  const std::size_t n = impl_->endpoints.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t k = (impl_->next + i) % n;
+    ReaderEndpoint& endpoint = *impl_->endpoints[k];
+    if (endpoint.reader->take_next_sample(&impl_->sample, &info) != ReturnCode_t::RETCODE_OK) continue;
+    impl_->next = (k + 1) % n;
+    if (info.valid_data) from_wire(impl_->sample, msg);
+    if (meta) {
+      meta->publisher = hash_handle(info.publication_handle);
+      meta->valid_data = info.valid_data;
+      meta->alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
+      meta->partition_task = endpoint.task.empty() ? nullptr : &endpoint.task;
+    }
+    return true;
   }
-  return true;
+  return false;
 }
 
 template <class Msg>
 int Reader<Msg>::matched() const {
-  return impl_->listener.matched.load();
+  int matched = 0;
+  for (const auto& endpoint : impl_->endpoints) matched += endpoint->listener.matched.load();
+  return matched;
 }
 
 template <class Msg>
 std::vector<std::uint64_t> Reader<Msg>::take_lost_publishers() {
-  std::lock_guard<std::mutex> lock(impl_->listener.mutex);
   std::vector<std::uint64_t> lost;
-  lost.swap(impl_->listener.lost);
+  for (const auto& endpoint : impl_->endpoints) {
+    std::lock_guard<std::mutex> lock(endpoint->listener.mutex);
+    lost.insert(lost.end(), endpoint->listener.lost.begin(), endpoint->listener.lost.end());
+    endpoint->listener.lost.clear();
+  }
   return lost;
 }
 
@@ -248,8 +339,25 @@ Participant::Participant(const ParticipantConfig& config) : config_(config), imp
   if (factory->get_participant_qos_from_profile(config.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config.participant_profile + "' in '" + config.profiles_file + "'");
   qos.name(config.name);
+  for (const auto& property : qos.properties().properties())
+    if (property.name() == "dds.sec.access.builtin.Access-Permissions.permissions") {
+      std::string path = property.value();
+      if (path.rfind("file://", 0) == 0) path = path.substr(7);
+      const auto slash = path.rfind('/');
+      impl_->security_dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+    }
   impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), qos);
-  if (!impl_->participant) throw DdsError("cannot create a participant on domain " + std::to_string(config.domain));
+  if (!impl_->participant) {
+    std::string message = "cannot create a participant on domain " + std::to_string(config.domain);
+    if (!impl_->security_dir.empty())
+      message += " with the DDS-Security identity in " + impl_->security_dir +
+                 " (profiles " + config.profiles_file +
+                 "): Fast DDS refused it; likely an expired or foreign certificate, a permissions or governance "
+                 "document that is tampered, expired or signed by another CA, or permissions that do not cover "
+                 "domain " + std::to_string(config.domain) + "; run deploy/security/check-identity " +
+                 config.profiles_file + " for the reason";
+    throw DdsError(message);
+  }
   impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!impl_->publisher || !impl_->subscriber) throw DdsError("cannot create a publisher/subscriber");
@@ -300,21 +408,23 @@ std::unique_ptr<Reader<EndOfStreamMsg>> Participant::end_of_stream_reader(Notifi
   return std::unique_ptr<Reader<EndOfStreamMsg>>(
       new Reader<EndOfStreamMsg>(impl_->reader<EndOfStreamMsg>("chorus.latched.reader", notifier)));
 }
-std::unique_ptr<Writer<PolicyParamsMsg>> Participant::params_writer() {
+std::unique_ptr<Writer<PolicyParamsMsg>> Participant::params_writer(const std::string& task) {
   return std::unique_ptr<Writer<PolicyParamsMsg>>(
-      new Writer<PolicyParamsMsg>(impl_->writer<PolicyParamsMsg>("chorus.params.writer")));
+      new Writer<PolicyParamsMsg>(impl_->writer<PolicyParamsMsg>("chorus.params.writer", task_partition(task))));
 }
-std::unique_ptr<Reader<PolicyParamsMsg>> Participant::params_reader(Notifier* notifier) {
+std::unique_ptr<Reader<PolicyParamsMsg>> Participant::params_reader(Notifier* notifier,
+                                                                    const std::vector<std::string>& tasks) {
   return std::unique_ptr<Reader<PolicyParamsMsg>>(
-      new Reader<PolicyParamsMsg>(impl_->reader<PolicyParamsMsg>("chorus.params.reader", notifier)));
+      new Reader<PolicyParamsMsg>(impl_->reader<PolicyParamsMsg>("chorus.params.reader", notifier, true, tasks)));
 }
-std::unique_ptr<Writer<LearnerStatusMsg>> Participant::learner_status_writer() {
+std::unique_ptr<Writer<LearnerStatusMsg>> Participant::learner_status_writer(const std::string& task) {
   return std::unique_ptr<Writer<LearnerStatusMsg>>(
-      new Writer<LearnerStatusMsg>(impl_->writer<LearnerStatusMsg>("chorus.status.writer")));
+      new Writer<LearnerStatusMsg>(impl_->writer<LearnerStatusMsg>("chorus.status.writer", task_partition(task))));
 }
-std::unique_ptr<Reader<LearnerStatusMsg>> Participant::learner_status_reader(Notifier* notifier) {
+std::unique_ptr<Reader<LearnerStatusMsg>> Participant::learner_status_reader(Notifier* notifier,
+                                                                            const std::vector<std::string>& tasks) {
   return std::unique_ptr<Reader<LearnerStatusMsg>>(
-      new Reader<LearnerStatusMsg>(impl_->reader<LearnerStatusMsg>("chorus.status.reader", notifier)));
+      new Reader<LearnerStatusMsg>(impl_->reader<LearnerStatusMsg>("chorus.status.reader", notifier, true, tasks)));
 }
 std::unique_ptr<Writer<ActorStatusMsg>> Participant::actor_status_writer() {
   return std::unique_ptr<Writer<ActorStatusMsg>>(

@@ -42,6 +42,22 @@ constexpr const char* kLearnerStatus = "chorus/learner_status";
 constexpr const char* kActorStatus = "chorus/actor_status";
 }  // namespace topics
 
+/// DDS partitions. The learner of task T publishes chorus/params and chorus/learner_status in
+/// partition task_partition(T) only, so that DDS-Security permissions can grant a learner
+/// identity the parameters of its own task (deploy/security/make-identities); every other
+/// topic uses the default partition.
+namespace partitions {
+constexpr const char* kTaskPrefix = "chorus.task.";  ///< task_partition(T) = kTaskPrefix + T
+constexpr const char* kAllTasks = "chorus.task.*";   ///< wildcard: every task's partition
+}  // namespace partitions
+
+/// True when `task` may be put into a partition name: 1 to 64 letters, digits, '_' or '-'
+/// (no '.', and none of the partition wildcard characters * ? [ ] \).
+bool is_partition_safe(const std::string& task);
+/// The partition of task `task` ("chorus.task." + task); throws InputError naming the task
+/// when it is not partition-safe.
+std::string task_partition(const std::string& task);
+
 /// Where and how to join the DDS domain.
 struct ParticipantConfig {
   int domain = 0;             ///< DDS domain id, [0, kMaxDomainId]
@@ -83,6 +99,9 @@ struct SampleMeta {
   std::uint64_t publisher = 0;  ///< hash of the publishing writer's handle
   bool valid_data = true;       ///< false: an instance state change (disposed / no writers)
   bool alive = true;            ///< instance state ALIVE
+  /// Readers of given task partitions: the task whose partition the sample came through
+  /// (compare it with the task inside the sample); null for the wildcard or no partition.
+  const std::string* partition_task = nullptr;
 };
 
 class Participant;
@@ -155,14 +174,18 @@ class Participant {
   std::unique_ptr<Writer<EndOfStreamMsg>> end_of_stream_writer();
   /// End-of-stream reader.
   std::unique_ptr<Reader<EndOfStreamMsg>> end_of_stream_reader(Notifier* notifier);
-  /// Policy parameters, keyed by task, latched, KEEP_LAST 1.
-  std::unique_ptr<Writer<PolicyParamsMsg>> params_writer();
-  /// Policy parameters reader.
-  std::unique_ptr<Reader<PolicyParamsMsg>> params_reader(Notifier* notifier);
-  /// Learner status, keyed by task.
-  std::unique_ptr<Writer<LearnerStatusMsg>> learner_status_writer();
-  /// Learner status reader.
-  std::unique_ptr<Reader<LearnerStatusMsg>> learner_status_reader(Notifier* notifier);
+  /// Policy parameters of task `task`, keyed by task, latched, KEEP_LAST 1, in the task's
+  /// partition; throws InputError (task name not partition-safe) or DdsError (refused, e.g.
+  /// by DDS-Security permissions).
+  std::unique_ptr<Writer<PolicyParamsMsg>> params_writer(const std::string& task);
+  /// Policy parameters reader of the partitions of `tasks` (one DDS reader each; see
+  /// SampleMeta::partition_task), or of every task partition (wildcard) when `tasks` is empty.
+  std::unique_ptr<Reader<PolicyParamsMsg>> params_reader(Notifier* notifier, const std::vector<std::string>& tasks = {});
+  /// Learner status of task `task`, keyed by task, in the task's partition.
+  std::unique_ptr<Writer<LearnerStatusMsg>> learner_status_writer(const std::string& task);
+  /// Learner status reader of the partitions of `tasks`, or of every task when empty.
+  std::unique_ptr<Reader<LearnerStatusMsg>> learner_status_reader(Notifier* notifier,
+                                                                  const std::vector<std::string>& tasks = {});
   /// Actor status, keyed by actor id.
   std::unique_ptr<Writer<ActorStatusMsg>> actor_status_writer();
   /// Actor status reader.

@@ -50,8 +50,28 @@ std::vector<std::string> split_commas(const std::string& text) {
   return out;
 }
 
+namespace {
+
+/// CLI11 2.1 reads "-1" into a 64-bit unsigned option as 2^64 - 1 (`--steps -1`: a run without
+/// end): every unsigned option of `app` and its subcommands refuses a negative value.
+void refuse_negative_unsigned(CLI::App& app) {
+  static const CLI::Validator not_negative(
+      [](std::string& value) {
+        const auto first = value.find_first_not_of(" \t");
+        return first != std::string::npos && value[first] == '-' ? value + " is out of range (expected >= 0)"
+                                                                 : std::string();
+      },
+      "", "not negative");
+  for (CLI::Option* option : app.get_options())
+    if (option->get_type_name() == "UINT") option->check(not_negative);
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) refuse_negative_unsigned(*sub);
+}
+
+}  // namespace
+
 int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   const std::string name = app.get_name();
+  refuse_negative_unsigned(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

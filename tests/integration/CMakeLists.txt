@@ -54,6 +54,7 @@ math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")
 chorus_process_tests(test_faults.py ${fault_domain_base}
   bad_output_dir
   bad_launch_files
+  bad_values
   lossless_pause
   shm_leftovers
 )

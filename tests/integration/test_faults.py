@@ -65,10 +65,10 @@ def test_actor_restart(h):
         t.wait(10)
     check(twin_epochs[0] != twin_epochs[1], "two actor starts got the same epoch %d" % twin_epochs[0])
 
-    common = ["--actor-id", actor_id, "--behavior", "switching", "--flow", "lossless", "--rate", 20000,
-              "--seed", 21]
+    common = ["--actor-id", actor_id, "--behavior", "switching", "--flow", "lossless", "--seed", 21]
     learners = {t: learner(h, t, "--publish-every", 100) for t in TASKS}
-    first = h.start("actor-a", "chorus-actor", *common, "--steps", 0, "--wait-learners", 4, "--status-period", 0.25)
+    first = h.start("actor-a", "chorus-actor", *common, "--steps", 0, "--rate", 20000, "--wait-learners", 4,
+                    "--status-period", 0.25)
     epoch_a = epoch_of(first)
     killed_at = wait_for_step(first, 40000, 60)
     since = {t: status_lines(p) for t, p in learners.items()}
@@ -80,9 +80,10 @@ def test_actor_restart(h):
 
     # A monitor reading the stream from the new actor's first batch on: its reader is matched
     # before the actor steps because the actor waits for 5 matched readers (4 learners + it).
+    # Paced slowly enough that its best-effort history (16 batches) keeps the first batches.
     echo = h.start("echo", "chorus-monitor", "echo", "transitions", "--json", "--full", "--count", 20)
-    steps_b = 40000
-    second = actor(h, *common, "--steps", steps_b, "--wait-learners", 5)
+    steps_b = 20000
+    second = actor(h, *common, "--steps", steps_b, "--rate", 5000, "--wait-learners", 5)
     epoch_b = epoch_of(second)
     check(epoch_b != epoch_a, "the restarted actor reused epoch %d" % epoch_a)
     expect_exit(second, 0, EXIT_TIMEOUT)
@@ -273,6 +274,42 @@ def test_bad_output_dir(h):
                   "%s on a read-only mount: exit %d\n%s" % (exe, p.returncode, p.stdout))
             mounted += 1
     print("%d unusable --out cases exit 2 at start for both services (+%d on a read-only mount)" % (len(cases), mounted))
+
+
+BAD_VALUES = [
+    # (executable, arguments, what the message must name) - beyond integration.bad_arguments
+    ("chorus-actor", ["--switch-every", "0"], "--switch-every 0"),
+    ("chorus-actor", ["--gamma", "1.5"], "--gamma 1.5"),
+    ("chorus-actor", ["--status-period", "0"], "--status-period 0"),
+    ("chorus-actor", ["--batch", "100001"], "--batch 100001"),
+    ("chorus-actor", ["--steps", "-1"], "--steps: -1 is out of range"),  # was read as 2^64 - 1
+    ("chorus-actor", ["--max-lag", "-1"], "--max-lag: -1 is out of range"),
+    ("chorus-actor", ["--seed", "x"], "--seed"),
+    ("chorus-actor", ["--log-level", "loud"], "loud"),
+    ("chorus-learner", ["--task", "goal0", "--publish-every", "0"], "--publish-every 0"),
+    ("chorus-learner", ["--task", "goal0", "--checkpoint-every", "0"], "--checkpoint-every 0"),
+    ("chorus-learner", ["--task", "goal0", "--wait-timeout", "0"], "--wait-timeout 0"),
+    ("chorus-learner", ["--task", "goal0", "--end-grace", "-1"], "--end-grace -1"),
+    ("chorus-learner", ["--task", "goal0", "--alpha", "-3"], "alpha -3"),
+    ("chorus-learner", ["--task", "goal0", "--truncate", "-1"], "truncate -1"),
+    ("chorus-learner", ["--task", "goal0", "--baseline", "median"], "median"),
+    ("chorus-learner", ["--task", "goal0", "--step", "sideways"], "sideways"),
+    ("chorus-learner", ["--task", "goal0", "--eval-every", "-1"], "--eval-every: -1 is out of range"),
+    ("chorus-learner", ["--task", "goal0", "--domain", "233"], "--domain 233"),
+    ("chorus-experiment", ["--steps", "-1"], "--steps: -1 is out of range"),
+    ("chorus-launch", ["--progress", "-1", "x.yaml"], "--progress"),
+    ("chorus-launch", ["--set", "novalue", "x.yaml"], "novalue"),
+]
+
+
+def test_bad_values(h):
+    """Out-of-range and malformed flag values of every tool: exit 2 at once, naming the flag
+    and the value (a negative value of an unsigned flag is no longer read as 2^64 - 1)."""
+    for i, (exe, args, needle) in enumerate(BAD_VALUES):
+        p = h.start("bad%d" % i, exe, *args, dds=False)
+        expect_exit(p, 2, 20)
+        check(needle in p.text(), "%s %s: message does not name %r:\n%s" % (exe, " ".join(args), needle, p.text()))
+    print("%d bad values exit 2 naming the flag and value" % len(BAD_VALUES))
 
 
 LAUNCH_CASES = [

@@ -368,6 +368,66 @@ vars:
     print("crasher respawned 2 times then reported exit 3; stubborn SIGKILLed after stop_timeout")
 
 
+def client_profile(h, port):
+    """deploy/qos/chorus-discovery-client.xml pointed at a server on 127.0.0.1:`port`: a CLIENT
+    participant discovers only through the server (no multicast, no initial peers)."""
+    with open(os.path.join(h.source, "deploy", "qos", "chorus-discovery-client.xml")) as f:
+        text = f.read()
+    check("<port>11811</port>" in text, "chorus-discovery-client.xml has no server port 11811")
+    path = os.path.join(h.work, "discovery-client.xml")
+    with open(path, "w") as f:
+        f.write(text.replace("<port>11811</port>", "<port>%d</port>" % port))
+    return path
+
+
+def test_launch_discovery_server(h):
+    """deploy/launch/maze-discovery.yaml: chorus-launch starts the discovery server first, waits
+    until it listens, runs actor + 2 learners as its clients (they learn) and stops it last. A
+    server that cannot take its port (held by another socket) starts nothing else (exit 1)."""
+    port = 24000 + h.domain
+    launch_file = os.path.join(h.source, "deploy", "launch", "maze-discovery.yaml")
+    report = os.path.join(h.work, "report.json")
+    launch = h.start("launch", "chorus-launch", launch_file, "--domain", h.domain, "--out", h.out("ds"), "--set",
+                     "ds_port=%d" % port, "--set", "profiles=" + client_profile(h, port), "--set", "steps=40000",
+                     "--report", report, dds=False)
+    expect_exit(launch, 0, EXIT_TIMEOUT)
+    text = launch.text()
+    entries = load_json(report)
+    check([e["name"] for e in entries] == ["discovery", "goal0", "goal2", "actor"] and
+          all(e["exit_code"] == 0 and e["signal"] == 0 for e in entries), "exit report: %s" % entries)
+    listening = text.find("discovery server discovery listening on UDP port %d" % port)
+    check(listening >= 0, "no 'listening' line:\n" + text[-3000:])
+    check("ROS_DISCOVERY_SERVER=127.0.0.1:%d" % port in text, "the clients' environment is not announced")
+    started = [text.find("[%-9s] started pid" % name) for name in ("goal0", "goal2", "actor")]
+    check(all(listening < i for i in started), "a process started before the server listened: %s" % started)
+    exits = [text.find("%s exited with code 0" % name) for name in ("goal0", "goal2", "actor")]
+    server_stop = text.find("SIGINT to the discovery server")
+    check(all(0 <= i < server_stop for i in exits), "the server was stopped before the others exited: %s, %d" % (
+        exits, server_stop))
+    rates = {}
+    for t in ("goal0", "goal2"):
+        rows = [r for r in read_curves(os.path.join(h.out("ds"), t, "curves.csv")) if r[3] == t]
+        check(len(rows) >= 2, t + ": fewer than two evaluations")
+        first, last = float(rows[0][5]), float(rows[-1][5])
+        check(last >= 2.0 * first and last >= first + 10.0, "%s did not learn: %.2f -> %.2f" % (t, first, last))
+        rates[t] = (first, last)
+    # The port already taken: the server exits before listening, nothing else starts.
+    import socket
+    holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        holder.bind(("127.0.0.1", port))
+        blocked = h.start("launch-blocked", "chorus-launch", launch_file, "--domain", h.domain, "--out",
+                          h.out("blocked"), "--set", "ds_port=%d" % port, dds=False)
+        expect_exit(blocked, 1, 60)
+    finally:
+        holder.close()
+    check("starting nothing else" in blocked.text() and "[actor" not in blocked.text(),
+          "a blocked server still started the processes:\n" + blocked.text()[-2000:])
+    print("discovery server on port %d listened before the 3 clients started and stopped after them; goal rate "
+          "goal0 %.1f -> %.1f, goal2 %.1f -> %.1f; with the port taken: exit 1, nothing started" % (
+              port, rates["goal0"][0], rates["goal0"][1], rates["goal2"][0], rates["goal2"][1]))
+
+
 def read_checkpoint(path):
     """The JSON body of a learner checkpoint (after its format and checksum lines)."""
     with open(path) as f:
@@ -437,6 +497,7 @@ TESTS = {
     "launch": test_launch,
     "launch_interrupt": test_launch_interrupt,
     "launch_respawn": test_launch_respawn,
+    "launch_discovery_server": test_launch_discovery_server,
     "checkpoint_restart": test_checkpoint_restart,
 }
 

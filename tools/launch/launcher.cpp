@@ -1,5 +1,6 @@
 #include "launcher.hpp"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -17,6 +18,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <sstream>
 #include <set>
 #include <thread>
 
@@ -80,6 +82,7 @@ class Console {
 
 struct Child {
   const LaunchProcess* spec = nullptr;
+  bool server = false;  ///< the discovery server: started first, stopped last
   pid_t pid = -1;
   int fds[2] = {-1, -1};  // stdout, stderr read ends
   std::string partial[2];
@@ -253,10 +256,104 @@ T scalar(const YAML::Node& node, const std::string& path, const std::string& key
   }
 }
 
-const std::vector<std::string> kFileKeys = {"name", "vars", "stop_timeout", "processes"};
+const std::vector<std::string> kFileKeys = {"name", "vars", "stop_timeout", "processes", "discovery_server"};
 const std::vector<std::string> kProcessKeys = {"name", "command", "args", "respawn", "max_respawns", "respawn_delay"};
 
+/// True when process `pid` has a socket bound to UDP port `port` (/proc/net/udp and udp6 give
+/// the sockets of the port, /proc/PID/fd the process's): another program on the port does not count.
+bool udp_port_bound_by(pid_t pid, int port) {
+  std::set<std::string> inodes;
+  for (const char* table : {"/proc/net/udp", "/proc/net/udp6"}) {
+    std::ifstream in(table);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      // sl local_address:PORT rem_address st tx_queue:rx_queue tr:tm->when retrnsmt uid timeout inode
+      std::istringstream fields(line);
+      std::string slot, local, remote, state, queues, timer, retransmits, uid, timeout, inode;
+      if (!(fields >> slot >> local >> remote >> state >> queues >> timer >> retransmits >> uid >> timeout >> inode))
+        continue;
+      const auto colon = local.rfind(':');
+      if (colon != std::string::npos && std::stoi(local.substr(colon + 1), nullptr, 16) == port)
+        inodes.insert("socket:[" + inode + "]");
+    }
+  }
+  if (inodes.empty()) return false;
+  std::error_code ec;
+  for (const auto& fd : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+    const auto target = std::filesystem::read_symlink(fd.path(), ec);
+    if (!ec && inodes.count(target.string())) return true;
+  }
+  return false;
+}
+
+/// An integer field of the launch file in [lo, hi]; throws InputError naming `where`.
+int parse_int_field(const std::string& text, const std::string& where, int lo, int hi) {
+  std::size_t used = 0;
+  long value = 0;
+  try {
+    value = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size()) throw InputError(where + ": '" + text + "' is not an integer");
+  if (value < lo || value > hi)
+    throw InputError(where + ": " + text + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<int>(value);
+}
+
+const std::vector<std::string> kDiscoveryServerKeys = {"id", "address", "port", "ready_timeout", "command", "name"};
+
+/// The `discovery_server:` entry; every field optional, ${var}s substituted; throws InputError
+/// naming the file, line and field.
+DiscoveryServerEntry parse_discovery_server(const YAML::Node& node, const std::map<std::string, std::string>& vars,
+                                            const std::string& path) {
+  if (!node.IsMap())
+    throw InputError(where_in(path, node) + ": discovery_server must be a map (keys id, address, port, ...)");
+  check_keys(node, kDiscoveryServerKeys, path, "discovery_server");
+  DiscoveryServerEntry ds;
+  std::string text, where;
+  auto field = [&](const char* key) {
+    if (!node[key]) return false;
+    where = where_in(path, node[key]) + ": discovery_server." + key;
+    text = substitute(scalar<std::string>(node[key], path, std::string("discovery_server.") + key, "a value"), vars,
+                      where);
+    return true;
+  };
+  if (field("id")) ds.id = parse_int_field(text, where, 0, 255);
+  if (field("port")) ds.port = parse_int_field(text, where, 1, 65535);
+  if (field("address")) {
+    in_addr parsed{};
+    if (::inet_pton(AF_INET, text.c_str(), &parsed) != 1)
+      throw InputError(where + ": '" + text + "' is not an IPv4 address (e.g. 127.0.0.1 or 10.0.0.5)");
+    ds.address = text;
+  }
+  if (field("ready_timeout")) {
+    char* end = nullptr;
+    ds.ready_timeout = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !(ds.ready_timeout > 0.0) || !std::isfinite(ds.ready_timeout))
+      throw InputError(where + ": '" + text + "' must be a number of seconds > 0");
+  }
+  if (field("command")) {
+    if (text.empty()) throw InputError(where + ": must not be empty");
+    ds.command = text;
+  }
+  if (field("name")) {
+    if (text.empty()) throw InputError(where + ": must not be empty");
+    ds.name = text;
+  }
+  return ds;
+}
+
 }  // namespace
+
+LaunchProcess DiscoveryServerEntry::process() const {
+  LaunchProcess p;
+  p.name = name;
+  p.command = command;
+  p.args = {"-i", std::to_string(id), "-l", address, "-p", std::to_string(port)};
+  return p;
+}
 
 LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string, std::string>& overrides) {
   YAML::Node root;
@@ -300,6 +397,12 @@ LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string,
     if (!root["processes"] || !root["processes"].IsSequence() || root["processes"].size() == 0)
       throw InputError(path + ": 'processes' must be a non-empty list");
     std::set<std::string> names;
+    if (root["discovery_server"]) {
+      file.discovery_server = parse_discovery_server(root["discovery_server"], file.vars, path);
+      file.has_discovery_server = true;
+      file.vars["discovery_server"] = file.discovery_server.locator();
+      names.insert(file.discovery_server.name);
+    }
     for (const auto& node : root["processes"]) {
       const std::string at = where_in(path, node);
       if (!node.IsMap()) throw InputError(at + ": a process is a map with 'name' and 'command'");
@@ -308,7 +411,8 @@ LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string,
       LaunchProcess p;
       p.name = scalar<std::string>(node["name"], path, "name", "a string");
       if (p.name.empty()) throw InputError(at + ": a process with an empty name");
-      if (!names.insert(p.name).second) throw InputError(at + ": process name '" + p.name + "' used twice");
+      if (!names.insert(p.name).second)
+        throw InputError(at + ": process name '" + p.name + "' used twice (or by the discovery server)");
       if (!node["command"]) throw InputError(at + ": process '" + p.name + "' has no 'command'");
       const std::string where = path + ": process " + p.name;
       p.command = substitute(scalar<std::string>(node["command"], path, "command", "a string"), file.vars, where);
@@ -339,7 +443,15 @@ LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string,
 Launcher::Launcher(LaunchFile file, LaunchOptions options) : file_(std::move(file)), options_(std::move(options)) {}
 
 int Launcher::Run() {
+  const DiscoveryServerEntry& ds = file_.discovery_server;
+  const LaunchProcess server_spec = file_.has_discovery_server ? ds.process() : LaunchProcess{};
   if (options_.dry_run) {
+    if (file_.has_discovery_server) {
+      std::string line = server_spec.name + ": " + resolve_command(server_spec.command);
+      for (const std::string& arg : server_spec.args) line += " " + arg;
+      std::printf("%s  (discovery server, first)\nenvironment: ROS_DISCOVERY_SERVER=%s\n", line.c_str(),
+                  ds.environment_value().c_str());
+    }
     for (const LaunchProcess& p : file_.processes) {
       std::string line = p.name + ": " + resolve_command(p.command);
       for (const std::string& arg : p.args) line += " " + arg;
@@ -347,11 +459,65 @@ int Launcher::Run() {
     }
     return 0;
   }
-  std::size_t width = 0;
+  std::size_t width = file_.has_discovery_server ? server_spec.name.size() : 0;
   for (const LaunchProcess& p : file_.processes) width = std::max(width, p.name.size());
   Console console(std::max<std::size_t>(width, 6));
-  std::vector<Child> children(file_.processes.size());
-  for (std::size_t i = 0; i < children.size(); ++i) children[i].spec = &file_.processes[i];
+  std::vector<Child> children;
+  if (file_.has_discovery_server) {
+    children.emplace_back();
+    children.back().spec = &server_spec;
+    children.back().server = true;
+  }
+  for (const LaunchProcess& p : file_.processes) {
+    children.emplace_back();
+    children.back().spec = &p;
+  }
+
+  if (file_.has_discovery_server) {
+    // Every process (and the progress table's participant) becomes a client of the server.
+    ::setenv("ROS_DISCOVERY_SERVER", ds.environment_value().c_str(), 1);
+    console.line("launch", "discovery server " + ds.name + " (id " + std::to_string(ds.id) + ") on " + ds.locator() +
+                               "; every process gets ROS_DISCOVERY_SERVER=" + ds.environment_value());
+    Child& server = children.front();
+    spawn(server, console);
+    const auto deadline =
+        Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ds.ready_timeout));
+    bool listening = false;
+    int status = 0;
+    while (!listening && server.running && !stop_.load() && Clock::now() < deadline) {
+      std::vector<pollfd> fds;
+      for (int k = 0; k < 2; ++k)
+        if (server.fds[k] >= 0) fds.push_back({server.fds[k], POLLIN, 0});
+      if (!fds.empty() && ::poll(fds.data(), fds.size(), 50) > 0)
+        for (int k = 0; k < 2; ++k)
+          for (const pollfd& f : fds)
+            if (f.fd == server.fds[k] && (f.revents & (POLLIN | POLLHUP | POLLERR))) drain(server, k, console);
+      if (fds.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (::waitpid(server.pid, &status, WNOHANG) == server.pid) {
+        server.running = false;
+        server.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+        server.term_signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+      }
+      listening = server.running && udp_port_bound_by(server.pid, ds.port);
+    }
+    if (!listening) {
+      const std::string why = !server.running ? "exited (code " + std::to_string(server.exit_code) +
+                                                    ") before listening; is fastdds-tools installed and the port free?"
+                                              : (stop_.load() ? "stop requested"
+                                                              : "not listening on UDP port " + std::to_string(ds.port) +
+                                                                    " after " + format_double(ds.ready_timeout, "%.0f") +
+                                                                    " s");
+      console.line("launch", "discovery server " + ds.name + ": " + why + "; starting nothing else");
+      if (server.running) {
+        ::kill(server.pid, SIGKILL);
+        ::waitpid(server.pid, &status, 0);
+      }
+      for (int k = 0; k < 2; ++k)
+        while (server.fds[k] >= 0) drain(server, k, console);
+      return 1;
+    }
+    console.line("launch", "discovery server " + ds.name + " listening on UDP port " + std::to_string(ds.port));
+  }
 
   std::atomic<bool> progress_done{false};
   std::thread progress;
@@ -364,13 +530,17 @@ int Launcher::Run() {
       }
     });
 
-  console.line("launch", file_.name + ": starting " + std::to_string(children.size()) + " processes (domain " +
-                             file_.vars["domain"] + ", out " + file_.vars["out"] + ")");
-  for (Child& child : children) spawn(child, console);
+  console.line("launch", file_.name + ": starting " + std::to_string(file_.processes.size()) +
+                             " processes (domain " + file_.vars["domain"] + ", out " + file_.vars["out"] + ")");
+  for (Child& child : children)
+    if (!child.server) spawn(child, console);
 
   bool stopping = false;
   Clock::time_point kill_at;
   bool killed = false;
+  bool server_stopping = false;  // the discovery server was sent SIGINT (it stops last)
+  bool server_killed = false;
+  Clock::time_point server_kill_at;
   for (;;) {
     if (stop_.load() && !stopping) {
       stopping = true;
@@ -379,13 +549,13 @@ int Launcher::Run() {
       console.line("launch", "stopping: SIGINT to every process");
       for (Child& child : children) {
         child.respawn_pending = false;
-        if (child.running) ::kill(child.pid, SIGINT);
+        if (child.running && !child.server) ::kill(child.pid, SIGINT);
       }
     }
     if (stopping && !killed && Clock::now() >= kill_at) {
       killed = true;
       for (Child& child : children)
-        if (child.running) {
+        if (child.running && !child.server) {
           console.line("launch", child.spec->name + " did not stop within " +
                                      format_double(file_.stop_timeout, "%.0f") + " s: SIGKILL");
           ::kill(child.pid, SIGKILL);
@@ -440,7 +610,25 @@ int Launcher::Run() {
       }
     bool active = false;
     for (const Child& child : children)
-      active = active || child.running || child.respawn_pending || child.fds[0] >= 0 || child.fds[1] >= 0;
+      if (!child.server)
+        active = active || child.running || child.respawn_pending || child.fds[0] >= 0 || child.fds[1] >= 0;
+    // The discovery server goes last: SIGINT once every other process is done, SIGKILL after stop_timeout.
+    if (!active && file_.has_discovery_server) {
+      Child& server = children.front();
+      if (server.running && !server_stopping) {
+        server_stopping = true;
+        server_kill_at = Clock::now() +
+                         std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(file_.stop_timeout));
+        console.line("launch", "every process is done: SIGINT to the discovery server " + server.spec->name);
+        ::kill(server.pid, SIGINT);
+      } else if (server.running && !server_killed && Clock::now() >= server_kill_at) {
+        server_killed = true;
+        console.line("launch", server.spec->name + " did not stop within " +
+                                   format_double(file_.stop_timeout, "%.0f") + " s: SIGKILL");
+        ::kill(server.pid, SIGKILL);
+      }
+      active = server.running || server.fds[0] >= 0 || server.fds[1] >= 0;
+    }
     if (!active) break;
   }
   progress_done.store(true);
@@ -450,7 +638,8 @@ int Launcher::Run() {
   nlohmann::json report = nlohmann::json::array();
   std::string summary = "---- exit report (" + file_.name + ")\n";
   for (const Child& child : children) {
-    const bool ok = child.term_signal == 0 && child.exit_code == 0;
+    const bool ok = (child.term_signal == 0 && child.exit_code == 0) ||
+                    (child.server && server_stopping && !server_killed && child.term_signal == SIGINT);
     if (!ok) code = 1;
     char line[256];
     std::snprintf(line, sizeof line, "  %-12s %s%s\n", child.spec->name.c_str(),

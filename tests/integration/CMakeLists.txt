@@ -52,6 +52,7 @@ chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHO
 # Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 189 by default).
 math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")
 chorus_process_tests(test_faults.py ${fault_domain_base}
+  actor_restart
   bad_output_dir
   bad_launch_files
   bad_values

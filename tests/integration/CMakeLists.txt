@@ -30,6 +30,7 @@ set(CHORUS_INTEGRATION_TESTS
   launch_interrupt
   launch_respawn
   checkpoint_restart
+  launch_discovery_server
 )
 set(CHORUS_INTEGRATION_DOMAIN_BASE 150 CACHE STRING
     "First DDS domain id of the integration tests (each test uses base + 2k and base + 2k + 1)")

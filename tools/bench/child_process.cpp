@@ -11,7 +11,6 @@
 #include <csignal>
 #include <cstring>
 #include <fstream>
-#include <limits>
 #include <sstream>
 #include <thread>
 
@@ -131,13 +130,6 @@ std::string ChildProcess::log_tail(std::size_t bytes) const {
   std::ifstream file(log_path_);
   std::string text((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
   return text.size() > bytes ? text.substr(text.size() - bytes) : text;
-}
-
-double load_average_1min() {
-  std::ifstream file("/proc/loadavg");
-  double load = std::numeric_limits<double>::quiet_NaN();
-  file >> load;
-  return load;
 }
 
 }  // namespace chorus::bench

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "load_average.hpp"
+
 namespace chorus::bench {
 
 /// Thrown by check_interrupted() after SIGINT / SIGTERM reached the benchmark.
@@ -58,8 +60,5 @@ class ChildProcess {
   pid_t pid_ = -1;
   std::optional<int> code_;
 };
-
-/// Reads `uptime`'s 1-minute load average from /proc/loadavg (NaN when unreadable).
-double load_average_1min();
 
 }  // namespace chorus::bench

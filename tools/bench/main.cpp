@@ -8,6 +8,7 @@
 
 #include "bench_learner.hpp"
 #include "chorus/cli_options.hpp"
+#include "load_average.hpp"
 #ifdef CHORUS_BENCH_WITH_DDS
 #include <unistd.h>
 
@@ -72,6 +73,29 @@ std::vector<long> parse_list(const std::string& flag, const std::string& text, l
   }
   if (values.empty()) throw chorus::InputError(flag + " '" + text + "' names no value");
   return values;
+}
+
+/// Markdown tables of the transport and latency results (what README "Performance" shows).
+void print_tables(const nlohmann::json& out) {
+  if (out.contains("transport")) {
+    std::printf("\n| learners | batch | to every learner (transitions/s) | in process (transitions/s) | ratio | actor CPU "
+                "ns/transition | load |\n|---|---|---|---|---|---|---|\n");
+    for (const auto& r : out["transport"])
+      std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.2f |\n", r["learners"].get<int>(), r["batch"].get<int>(),
+                  r["transitions_per_s_per_learner"].get<double>(), r["inproc_transitions_per_s"].get<double>(),
+                  r["ratio"].get<double>(), r["actor_cpu_ns_per_transition"].get<double>(),
+                  r["load_average"].get<double>());
+  }
+  bool header = false;
+  for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
+    if (!out.contains(key)) continue;
+    if (!header) std::printf("\n| parameter latency | median ms | p99 ms | max ms | versions | load |\n|---|---|---|---|---|---|\n");
+    header = true;
+    const auto& r = out[key];
+    std::printf("| %s | %.3f | %.3f | %.3f | %d | %.2f |\n", r["transport"].get<std::string>().c_str(),
+                r["median"].get<double>(), r["p99"].get<double>(), r["max"].get<double>(), r["count"].get<int>(),
+                r["load_average"].get<double>());
+  }
 }
 
 #ifdef CHORUS_BENCH_WITH_DDS
@@ -191,6 +215,9 @@ int main(int argc, char** argv) {
     }
 #endif
     nlohmann::json out;
+    out["load_average_start"] = chorus::bench::load_average_1min();
+    std::printf("chorus-bench: cases %s; load average %.2f at start\n", join(selected).c_str(),
+                out["load_average_start"].get<double>());
 #ifdef CHORUS_BENCH_WITH_DDS
     try {
 #endif
@@ -314,6 +341,9 @@ int main(int argc, char** argv) {
       return 130;
     }
 #endif
+    out["load_average_end"] = chorus::bench::load_average_1min();
+    print_tables(out);
+    std::printf("load average %.2f at the end\n", out["load_average_end"].get<double>());
     if (!json_path.empty()) {
       std::ofstream file(json_path);
       file << out.dump(2) << '\n';

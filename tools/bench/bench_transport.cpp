@@ -31,6 +31,7 @@ struct Point {
   double t = 0;
   std::uint64_t value = 0;
   std::uint64_t cpu_ns = 0;
+  double blocked_s = 0;  ///< actor: seconds spent inside write() so far
 };
 
 /// The first point at or after `from` and the last at or before `to` (null when fewer than two).
@@ -165,11 +166,11 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
       if (!cpu) continue;
       const double t = seconds_since(start);
       if (first_step_at < 0) first_step_at = t;
-      actor_points.push_back({t, a.steps, *cpu});
+      actor_points.push_back({t, a.steps, *cpu, a.blocked_seconds});
     }
     dds::LearnerStatusMsg l;
     while (learner_status->take(l, &meta))
-      if (meta.valid_data) learner_points[l.learner_id].push_back({seconds_since(start), l.transitions_seen, 0});
+      if (meta.valid_data) learner_points[l.learner_id].push_back({seconds_since(start), l.transitions_seen, 0, 0});
   };
 
   // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
@@ -213,6 +214,7 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
   const double cpu = static_cast<double>(aw.second->cpu_ns - aw.first->cpu_ns);
   result.actor_cpu_ns_per_transition = steps > 0 ? cpu / steps : std::numeric_limits<double>::quiet_NaN();
   result.actor_cpu_fraction = cpu * 1e-9 / result.window_s;
+  result.actor_blocked_fraction = (aw.second->blocked_s - aw.first->blocked_s) / result.window_s;
   if (static_cast<int>(learner_points.size()) < learners)
     throw std::runtime_error("transport: status of only " + std::to_string(learner_points.size()) + " of " +
                              std::to_string(learners) + " learners received");

@@ -35,6 +35,7 @@ struct TransportResult {
   double ratio = 0;                          ///< distributed / in-process
   double actor_cpu_ns_per_transition = 0;    ///< actor utime+stime over the window / its steps
   double actor_cpu_fraction = 0;             ///< actor CPU seconds per wall second in the window
+  double actor_blocked_fraction = 0;         ///< share of the window the actor spent inside write()
   double window_s = 0;
   double load_average = 0;                   ///< 1-minute load average at the start
 };

@@ -79,11 +79,12 @@ std::vector<long> parse_list(const std::string& flag, const std::string& text, l
 void print_tables(const nlohmann::json& out) {
   if (out.contains("transport")) {
     std::printf("\n| learners | batch | to every learner (transitions/s) | in process (transitions/s) | ratio | actor CPU "
-                "ns/transition | load |\n|---|---|---|---|---|---|---|\n");
+                "ns/transition | actor in write() | load |\n|---|---|---|---|---|---|---|---|\n");
     for (const auto& r : out["transport"])
-      std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.2f |\n", r["learners"].get<int>(), r["batch"].get<int>(),
-                  r["transitions_per_s_per_learner"].get<double>(), r["inproc_transitions_per_s"].get<double>(),
-                  r["ratio"].get<double>(), r["actor_cpu_ns_per_transition"].get<double>(),
+      std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.0f%% | %.2f |\n", r["learners"].get<int>(),
+                  r["batch"].get<int>(), r["transitions_per_s_per_learner"].get<double>(),
+                  r["inproc_transitions_per_s"].get<double>(), r["ratio"].get<double>(),
+                  r["actor_cpu_ns_per_transition"].get<double>(), 100 * r["actor_blocked_fraction"].get<double>(),
                   r["load_average"].get<double>());
   }
   bool header = false;
@@ -295,9 +296,10 @@ int main(int argc, char** argv) {
                 chorus::bench::inprocess_transitions_per_s(static_cast<int>(n), batch, processes.warmup_s, processes.seconds);
             r.ratio = r.transitions_per_s_per_learner / r.inproc_transitions_per_s;
             std::printf("transport N=%d batch=%u: %.0f transitions/s to every learner (fastest %.0f); in process "
-                        "%.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core)\n",
+                        "%.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core, %.0f%% of the time in write())\n",
                         r.learners, r.batch, r.transitions_per_s_per_learner, r.fastest_learner_transitions_per_s,
-                        r.inproc_transitions_per_s, r.ratio, r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction);
+                        r.inproc_transitions_per_s, r.ratio, r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction,
+                        100 * r.actor_blocked_fraction);
             std::fflush(stdout);
             rows.push_back({{"learners", r.learners},
                             {"batch", r.batch},
@@ -308,6 +310,7 @@ int main(int argc, char** argv) {
                             {"ratio", r.ratio},
                             {"actor_cpu_ns_per_transition", r.actor_cpu_ns_per_transition},
                             {"actor_cpu_fraction", r.actor_cpu_fraction},
+                            {"actor_blocked_fraction", r.actor_blocked_fraction},
                             {"window_s", r.window_s},
                             {"domain", r.domain},
                             {"load_average", r.load_average}});

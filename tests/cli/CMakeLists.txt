@@ -1,9 +1,13 @@
 # Process-level smoke tests of the command-line tools (no DDS).
+# (A plain list, not a generator expression: an empty one would pass "" as an argument.)
+set(experiment_cli_extra "")
+if(CHORUS_WITH_BULLET)
+  set(experiment_cli_extra --with-crawler)
+endif()
 add_test(NAME cli.experiment
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_cli.py
                  --bin $<TARGET_FILE_DIR:chorus-experiment> --source ${PROJECT_SOURCE_DIR}
-                 --work ${CMAKE_CURRENT_BINARY_DIR}/experiment_cli
-                 $<$<BOOL:${CHORUS_WITH_BULLET}>:--with-crawler>)
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/experiment_cli ${experiment_cli_extra})
 set_tests_properties(cli.experiment PROPERTIES LABELS cli TIMEOUT 300)
 
 # chorus-bench's distributed cases with tiny sizes (real DDS processes, domains 200..203):

@@ -111,6 +111,11 @@
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
             </qos>
+            <!-- Repairs a lost sample within 0.1 s (Fast DDS's default heartbeat, 3 s, let an
+                 EndOfStream miss the actor's 10 s acknowledgement wait under 10% packet loss). -->
+            <times>
+                <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+            </times>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_writer>
         <data_reader profile_name="chorus.latched.reader">
@@ -144,6 +149,9 @@
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
             </qos>
+            <times>
+                <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+            </times>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_writer>
         <data_reader profile_name="chorus.params.reader">

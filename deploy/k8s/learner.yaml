@@ -1,5 +1,6 @@
 # One learner per task: pod chorus-learner-N learns task goalN (maze: replicas 4 = goal0..3).
-# A StatefulSet keeps each task's name and output volume across restarts.
+# A StatefulSet keeps each task's name and output volume across restarts. Secure variant: pod N
+# uses identity learner-goalN, which may publish only task goalN's parameters (secret.yaml).
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
@@ -22,7 +23,7 @@ spec:
           command: ["/bin/sh", "-c"]
           args:
             - if [ "$CHORUS_SECURE" = true ]; then
-                CHORUS_PROFILES=/etc/chorus/security/learner/profiles.xml; unset ROS_DISCOVERY_SERVER;
+                CHORUS_PROFILES="/etc/chorus/security/learner-goal${HOSTNAME##*-}/profiles.xml"; unset ROS_DISCOVERY_SERVER;
               fi;
               exec chorus-learner --task "goal${HOSTNAME##*-}" --domain "$CHORUS_DOMAIN"
               --profiles "$CHORUS_PROFILES" --wait-timeout 600 --out "/var/lib/chorus/$HOSTNAME"
@@ -42,10 +43,22 @@ spec:
             items:
               - {key: ca.pem, path: ca.pem}
               - {key: governance.p7s, path: governance.p7s}
-              - {key: learner.cert.pem, path: learner/cert.pem}
-              - {key: learner.key.pem, path: learner/key.pem}
-              - {key: learner.permissions.p7s, path: learner/permissions.p7s}
-              - {key: learner.profiles.xml, path: learner/profiles.xml}
+              - {key: learner-goal0.cert.pem, path: learner-goal0/cert.pem}
+              - {key: learner-goal0.key.pem, path: learner-goal0/key.pem}
+              - {key: learner-goal0.permissions.p7s, path: learner-goal0/permissions.p7s}
+              - {key: learner-goal0.profiles.xml, path: learner-goal0/profiles.xml}
+              - {key: learner-goal1.cert.pem, path: learner-goal1/cert.pem}
+              - {key: learner-goal1.key.pem, path: learner-goal1/key.pem}
+              - {key: learner-goal1.permissions.p7s, path: learner-goal1/permissions.p7s}
+              - {key: learner-goal1.profiles.xml, path: learner-goal1/profiles.xml}
+              - {key: learner-goal2.cert.pem, path: learner-goal2/cert.pem}
+              - {key: learner-goal2.key.pem, path: learner-goal2/key.pem}
+              - {key: learner-goal2.permissions.p7s, path: learner-goal2/permissions.p7s}
+              - {key: learner-goal2.profiles.xml, path: learner-goal2/profiles.xml}
+              - {key: learner-goal3.cert.pem, path: learner-goal3/cert.pem}
+              - {key: learner-goal3.key.pem, path: learner-goal3/key.pem}
+              - {key: learner-goal3.permissions.p7s, path: learner-goal3/permissions.p7s}
+              - {key: learner-goal3.profiles.xml, path: learner-goal3/profiles.xml}
   volumeClaimTemplates:
     - metadata:
         name: out

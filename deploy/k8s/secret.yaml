@@ -1,13 +1,13 @@
 # Identities for the secure variant. Do not fill this file in by hand: make them with
-#   deploy/security/make-identities --out ids --files-at /etc/chorus/security --peers 10.96.0.50 actor learner
-# and create the Secret from the files (keys as the pods' volume items expect):
-#   kubectl create secret generic chorus-identities --from-file=ca.pem=ids/ca.pem \
-#     --from-file=governance.p7s=ids/governance.p7s \
-#     --from-file=actor.cert.pem=ids/actor/cert.pem --from-file=actor.key.pem=ids/actor/key.pem \
-#     --from-file=actor.permissions.p7s=ids/actor/permissions.p7s --from-file=actor.profiles.xml=ids/actor/profiles.xml \
-#     --from-file=learner.cert.pem=ids/learner/cert.pem --from-file=learner.key.pem=ids/learner/key.pem \
-#     --from-file=learner.permissions.p7s=ids/learner/permissions.p7s \
-#     --from-file=learner.profiles.xml=ids/learner/profiles.xml
+#   deploy/security/make-identities --out ids --files-at /etc/chorus/security --peers 10.96.0.50 actor \
+#     learner-goal0:learner:goal0 learner-goal1:learner:goal1 learner-goal2:learner:goal2 learner-goal3:learner:goal3
+# (learner pod N gets identity learner-goalN: it may publish task goalN's parameters only), and
+# create the Secret from the files (keys as the pods' volume items expect):
+#   args="--from-file=ca.pem=ids/ca.pem --from-file=governance.p7s=ids/governance.p7s"
+#   for id in actor learner-goal0 learner-goal1 learner-goal2 learner-goal3; do
+#     for f in cert.pem key.pem permissions.p7s profiles.xml; do args="$args --from-file=$id.$f=ids/$id/$f"; done
+#   done
+#   kubectl create secret generic chorus-identities $args
 # This manifest only declares the Secret's shape (the CA key ids/ca.key never goes in).
 apiVersion: v1
 kind: Secret
@@ -22,7 +22,19 @@ stringData:
   actor.key.pem: ""
   actor.permissions.p7s: ""
   actor.profiles.xml: ""
-  learner.cert.pem: ""
-  learner.key.pem: ""
-  learner.permissions.p7s: ""
-  learner.profiles.xml: ""
+  learner-goal0.cert.pem: ""
+  learner-goal0.key.pem: ""
+  learner-goal0.permissions.p7s: ""
+  learner-goal0.profiles.xml: ""
+  learner-goal1.cert.pem: ""
+  learner-goal1.key.pem: ""
+  learner-goal1.permissions.p7s: ""
+  learner-goal1.profiles.xml: ""
+  learner-goal2.cert.pem: ""
+  learner-goal2.key.pem: ""
+  learner-goal2.permissions.p7s: ""
+  learner-goal2.profiles.xml: ""
+  learner-goal3.cert.pem: ""
+  learner-goal3.key.pem: ""
+  learner-goal3.permissions.p7s: ""
+  learner-goal3.profiles.xml: ""

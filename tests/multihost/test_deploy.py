@@ -108,7 +108,7 @@ def test_k8s(args):
     for f in files:
         target = os.path.join(args.work, os.path.basename(f))
         with open(f) as src, open(target, "w") as dst:
-            dst.write(src.read().replace("key: learner.key.pem", "key: learner.keys.pem"))
+            dst.write(src.read().replace("key: learner-goal1.key.pem", "key: learner-goal1.keys.pem"))
         broken.append(target)
     bad_code, said = check(args, broken)
     if bad_code == 0:
@@ -137,7 +137,7 @@ def check_k8s_commands(args, files):
               ("chorus-actor", "true"): ["--profiles /etc/chorus/security/actor/profiles.xml", "=unset"],
               ("chorus-learner", "false"): ["chorus-learner", "--task goal2 ", "--profiles /plain.xml",
                                             "=chorus-discovery:11811"],
-              ("chorus-learner", "true"): ["--task goal2 ", "--profiles /etc/chorus/security/learner/profiles.xml",
+              ("chorus-learner", "true"): ["--task goal2 ", "--profiles /etc/chorus/security/learner-goal2/profiles.xml",
                                            "=unset"]}
     for (name, secure), needles in expect.items():
         if name not in commands:

@@ -331,6 +331,7 @@ int ActorService::Run() {
     return status;
   };
 
+  std::uint64_t stream_end = 0;  // steps in the published stream (what EndOfStream announces)
   auto send_batch = [&] {
     if (batch.size() == 0) return;
     const auto batch_start = Clock::now();
@@ -355,9 +356,15 @@ int ActorService::Run() {
                      seconds_since(batch_start), batch_writer->matched());
       }
       params.poll();  // a dead learner unmatches here
-      if (stop_.load()) return;
+      if (stop_.load()) {
+        // Stopped while a learner holds the stream back: this batch never enters it, and the
+        // end of stream must not announce it (lossless learners would wait for it).
+        spdlog::warn("stopped: batch at step {} ({} steps) not sent", batch.first_seq, batch.size());
+        return;
+      }
     }
     ++batches_written;
+    stream_end = batch.first_seq + batch.size();  // realtime: also when dropped (the learners see the gap)
   };
 
   // Lossless with --max-lag: the behavior never follows parameters older than max_lag steps.
@@ -417,15 +424,15 @@ int ActorService::Run() {
   dds::EndOfStreamMsg eos;
   eos.actor_id = actor_id;
   eos.epoch = epoch;
-  eos.total_steps = actor.next_seq();
+  eos.total_steps = stream_end;
   eos_writer->write(eos);
   publish_status(true);
   const bool drained = batch_writer->wait_for_acknowledgments(std::chrono::seconds(30)) &&
                        eos_writer->wait_for_acknowledgments(std::chrono::seconds(10));
   if (!drained) spdlog::warn("not every learner acknowledged the end of the stream");
   spdlog::info("{} after {} steps in {:.2f} s ({:.0f} steps/s), {} batches, {} write failures, blocked {:.2f} s",
-               completed ? "finished" : "stopped", actor.next_seq(), run_seconds,
-               run_seconds > 0 ? static_cast<double>(actor.next_seq()) / run_seconds : 0.0, batches_written,
+               completed ? "finished" : "stopped", stream_end, run_seconds,
+               run_seconds > 0 ? static_cast<double>(stream_end) / run_seconds : 0.0, batches_written,
                write_failures, blocked_seconds);
 
   if (!config_.out.empty()) {
@@ -437,10 +444,11 @@ int ActorService::Run() {
     j["behavior"] = spec.behavior;
     j["flow"] = spec.flow;
     j["seed"] = config_.seed;
-    j["steps"] = actor.next_seq();
+    j["steps"] = stream_end;
+    j["steps_unsent"] = actor.next_seq() - stream_end;
     j["completed"] = completed;
     j["seconds"] = run_seconds;
-    j["steps_per_second"] = run_seconds > 0 ? static_cast<double>(actor.next_seq()) / run_seconds : 0.0;
+    j["steps_per_second"] = run_seconds > 0 ? static_cast<double>(stream_end) / run_seconds : 0.0;
     j["batches_written"] = batches_written;
     j["write_failures"] = write_failures;
     j["blocked_seconds"] = blocked_seconds;

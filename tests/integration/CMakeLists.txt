@@ -50,13 +50,14 @@ function(chorus_process_tests script first_domain)
 endfunction()
 chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHORUS_INTEGRATION_TESTS})
 
-# Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 189 by default).
+# Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 193 by default).
 math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")
 chorus_process_tests(test_faults.py ${fault_domain_base}
   actor_restart
+  lossless_pause
+  lossless_stop_stalled
+  shm_leftovers
   bad_output_dir
   bad_launch_files
   bad_values
-  lossless_pause
-  shm_leftovers
 )

@@ -199,6 +199,36 @@ def clean_shm():
     subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=60)
 
 
+def test_lossless_stop_stalled(h):
+    """lossless: the actor stopped (SIGINT) while a stopped learner stalls it announces as its
+    end only the steps it wrote; after SIGCONT every learner consumes them all and finishes by
+    end of stream (the unsent batch was once counted, and the learners waited for it)."""
+    profiles = long_lease_profiles(h, 20)
+    learners = {t: learner(h, t, "--profiles", profiles) for t in ["goal0", "goal1"]}
+    a = actor(h, "--behavior", "switching", "--flow", "lossless", "--steps", 0, "--rate", 40000,
+              "--wait-learners", 2, "--seed", 15, "--profiles", profiles)
+    wait_for_step(a, 20000, 60)
+    learners["goal1"].signal(signal.SIGSTOP)
+    stall = wait_for_log(a, r"lossless: batch at step (\d+) waiting", 30, "the actor waiting for the slowest learner")
+    a.signal(signal.SIGINT)  # stop while the batch at the stall cannot be written
+    # The running learner sees the end announced while goal1 is still stopped.
+    announced = int(wait_for_log(learners["goal0"], r"end of its stream at (\d+) steps", 30, "the end").group(1))
+    learners["goal1"].signal(signal.SIGCONT)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for p in learners.values():
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    check(announced >= int(stall.group(1)), "end announced at %d, before the stall at %s" % (announced, stall.group(1)))
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    check(summary["steps"] == announced, "actor.json: %s steps, %d announced" % (summary["steps"], announced))
+    for t in learners:
+        final = load_json(os.path.join(h.out(t), "final_params.json"))
+        c = final["counters"]
+        check(final["finished_by"] == "end_of_stream" and final["steps"] == announced and c["gaps"] == 0,
+              "%s: %s at step %s of the %d announced, %s" % (t, final["finished_by"], final["steps"], announced, c))
+    print("stopped while stalled at step %s: end announced at %d; both learners consumed all of it, 0 gaps" % (
+        stall.group(1), announced))
+
+
 def shm_files():
     return set(os.listdir("/dev/shm")) if os.path.isdir("/dev/shm") else set()
 

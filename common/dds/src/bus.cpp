@@ -304,6 +304,7 @@ bool Reader<Msg>::take(Msg& msg, SampleMeta* meta) {
       meta->valid_data = info.valid_data;
       meta->alive = info.instance_state == fdds::ALIVE_INSTANCE_STATE;
       meta->partition_task = endpoint.task.empty() ? nullptr : &endpoint.task;
+      meta->source_time_ns = info.source_timestamp.to_ns();
     }
     return true;
   }

@@ -102,6 +102,9 @@ struct SampleMeta {
   /// Readers of given task partitions: the task whose partition the sample came through
   /// (compare it with the task inside the sample); null for the wildcard or no partition.
   const std::string* partition_task = nullptr;
+  /// When the writer wrote it: nanoseconds since the epoch of the writer's system clock
+  /// (comparable with std::chrono::system_clock on the same host).
+  std::int64_t source_time_ns = 0;
 };
 
 class Participant;

@@ -33,16 +33,6 @@ double quantile(std::vector<double>& values, double q) {
   return values[std::min(values.size() - 1, rank == 0 ? 0 : rank - 1)];
 }
 
-/// The parameters writer of `task`: the partitioned bus takes the task, the earlier one did not.
-template <class P>
-auto params_writer_for(P& participant, const std::string& task, int) -> decltype(participant.params_writer(task)) {
-  return participant.params_writer(task);
-}
-template <class P>
-auto params_writer_for(P& participant, const std::string&, long) -> decltype(participant.params_writer()) {
-  return participant.params_writer();
-}
-
 }  // namespace
 
 LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptions& latency,
@@ -59,7 +49,7 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
 
   const auto participant = bench_participant(options.profiles, domain);
   dds::Notifier notifier;
-  auto params_writer = params_writer_for(*participant, task, 0);
+  auto params_writer = participant->params_writer(task);
   auto batches = participant->transition_reader(dds::FlowMode::kRealtime, &notifier);
 
   dds::PolicyParamsMsg params;
@@ -81,7 +71,7 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
                       std::to_string(domain), "--profiles", options.profiles, "--log-level", "warn"},
                      dir + "/actor.log");
 
-  std::vector<double> latencies_ms;
+  std::vector<double> latencies_ms, delivery_ms, upper_bound_ms;
   std::uint32_t newest_seen = 0;
   bool stepping = false;
   TransitionBatch batch;
@@ -91,12 +81,15 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
       if (!meta.valid_data) continue;
       const std::int64_t received = wall_ns();
       stepping = true;
+      delivery_ms.push_back(static_cast<double>(received - meta.source_time_ns) * 1e-6);
       for (std::size_t i = 0; i < batch.size(); ++i) {
         const std::uint32_t v = batch.param_version[i];
         if (batch.behavior_policy[i] != 0 || v <= newest_seen) continue;
         newest_seen = v;
         const auto it = published_at.find(v);
-        if (it != published_at.end() && v > 1) latencies_ms.push_back(static_cast<double>(received - it->second) * 1e-6);
+        if (it == published_at.end() || v == 1) continue;
+        latencies_ms.push_back(static_cast<double>(meta.source_time_ns - it->second) * 1e-6);
+        upper_bound_ms.push_back(static_cast<double>(received - it->second) * 1e-6);
       }
     }
   };
@@ -141,13 +134,27 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
   result.max_ms = *std::max_element(latencies_ms.begin(), latencies_ms.end());
   result.median_ms = quantile(latencies_ms, 0.5);
   result.p99_ms = quantile(latencies_ms, 0.99);
+  result.received_median_ms = quantile(upper_bound_ms, 0.5);
+  result.received_p99_ms = quantile(upper_bound_ms, 0.99);
+  result.delivery_median_ms = quantile(delivery_ms, 0.5);
+  result.delivery_p99_ms = quantile(delivery_ms, 0.99);
   return result;
 }
 
 nlohmann::json to_json(const LatencyResult& r) {
-  return {{"median", r.median_ms}, {"p99", r.p99_ms},   {"max", r.max_ms},
-          {"count", r.count},      {"missed", r.missed}, {"transport", r.transport},
-          {"profiles", r.profiles}, {"domain", r.domain}, {"load_average", r.load_average}};
+  return {{"median", r.median_ms},
+          {"p99", r.p99_ms},
+          {"max", r.max_ms},
+          {"count", r.count},
+          {"missed", r.missed},
+          {"received_median", r.received_median_ms},
+          {"received_p99", r.received_p99_ms},
+          {"delivery_median", r.delivery_median_ms},
+          {"delivery_p99", r.delivery_p99_ms},
+          {"transport", r.transport},
+          {"profiles", r.profiles},
+          {"domain", r.domain},
+          {"load_average", r.load_average}};
 }
 
 LatencyResult latency_from_json(const nlohmann::json& j) {
@@ -156,6 +163,10 @@ LatencyResult latency_from_json(const nlohmann::json& j) {
   r.p99_ms = j.at("p99").get<double>();
   r.max_ms = j.at("max").get<double>();
   r.count = j.at("count").get<std::size_t>();
+  r.received_median_ms = j.at("received_median").get<double>();
+  r.received_p99_ms = j.at("received_p99").get<double>();
+  r.delivery_median_ms = j.at("delivery_median").get<double>();
+  r.delivery_p99_ms = j.at("delivery_p99").get<double>();
   r.missed = j.at("missed").get<std::size_t>();
   r.transport = j.at("transport").get<std::string>();
   r.profiles = j.at("profiles").get<std::string>();

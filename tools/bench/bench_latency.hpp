@@ -22,19 +22,25 @@ struct LatencyResult {
   int domain = 0;
   std::size_t count = 0;     ///< versions seen in use
   std::size_t missed = 0;    ///< versions replaced before the actor used them (or never seen)
-  double median_ms = 0;      ///< publication -> receipt of the first step using it
+  double median_ms = 0;      ///< publication -> the actor's write of the first step using it
   double p99_ms = 0;
   double max_ms = 0;
+  double received_median_ms = 0;  ///< publication -> receipt of that step by the benchmark (upper bound)
+  double received_p99_ms = 0;
+  double delivery_median_ms = 0;  ///< one transition sample: the actor's write -> receipt
+  double delivery_p99_ms = 0;
   double load_average = 0;   ///< 1-minute load average at the start
 };
 
 /// The benchmark plays the learner of task goal0: it publishes PolicyParams (version 1, 2, …,
 /// every interval) while chorus-actor runs `--behavior task:goal0 --flow realtime --batch 1
 /// --rate R`, and reads the TransitionBatch stream for the first step whose param_version is v.
-/// Latency of v = receipt of that step's sample minus the publication of v: an upper bound of
-/// "published -> first used" that includes the actor's polling granularity (one step, 1/R) and
-/// one transition delivery back to the benchmark. Throws std::runtime_error when the actor
-/// fails or a deadline passes.
+/// Latency of v = source timestamp of that step's sample (the actor writes it right after the
+/// step; same host, same clock) minus the publication of v: "published -> first used", with
+/// the actor's polling granularity (once per batch: 1/R) in it. Beside it: publication ->
+/// receipt of that step by the benchmark (an upper bound needing no writer clock), and the
+/// one-way delivery of a transition sample. Throws std::runtime_error when the actor fails
+/// or a deadline passes.
 LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptions& latency, const std::string& transport,
                           int domain);
 

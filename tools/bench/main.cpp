@@ -90,11 +90,15 @@ void print_tables(const nlohmann::json& out) {
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;
-    if (!header) std::printf("\n| parameter latency | median ms | p99 ms | max ms | versions | load |\n|---|---|---|---|---|---|\n");
+    if (!header)
+      std::printf("\n| parameter latency | median ms | p99 ms | max ms | received back: median / p99 ms | one "
+                  "transition: median / p99 ms | versions | load |\n|---|---|---|---|---|---|---|---|\n");
     header = true;
     const auto& r = out[key];
-    std::printf("| %s | %.3f | %.3f | %.3f | %d | %.2f |\n", r["transport"].get<std::string>().c_str(),
-                r["median"].get<double>(), r["p99"].get<double>(), r["max"].get<double>(), r["count"].get<int>(),
+    std::printf("| %s | %.3f | %.3f | %.3f | %.3f / %.3f | %.3f / %.3f | %d | %.2f |\n",
+                r["transport"].get<std::string>().c_str(), r["median"].get<double>(), r["p99"].get<double>(),
+                r["max"].get<double>(), r["received_median"].get<double>(), r["received_p99"].get<double>(),
+                r["delivery_median"].get<double>(), r["delivery_p99"].get<double>(), r["count"].get<int>(),
                 r["load_average"].get<double>());
   }
 }
@@ -329,9 +333,11 @@ int main(int argc, char** argv) {
           std::fflush(stdout);
           const chorus::bench::LatencyResult r =
               chorus::bench::run_latency_in_child(own_directory() + "/chorus-bench", o, latency, transport, domain);
-          std::printf("latency %s: parameters published -> first step using them received back: median %.3f ms, "
-                      "p99 %.3f ms, max %.3f ms (%zu versions, %zu replaced unused)\n",
-                      transport, r.median_ms, r.p99_ms, r.max_ms, r.count, r.missed);
+          std::printf("latency %s: parameters published -> first step using them written: median %.3f ms, p99 %.3f "
+                      "ms, max %.3f ms (%zu versions, %zu replaced unused); that step received back: median %.3f "
+                      "ms, p99 %.3f ms; one transition delivery: median %.3f ms, p99 %.3f ms\n",
+                      transport, r.median_ms, r.p99_ms, r.max_ms, r.count, r.missed, r.received_median_ms,
+                      r.received_p99_ms, r.delivery_median_ms, r.delivery_p99_ms);
           std::fflush(stdout);
           out[std::string("latency_") + transport + "_ms"] = chorus::bench::to_json(r);
         }

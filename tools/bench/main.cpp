@@ -210,6 +210,11 @@ int main(int argc, char** argv) {
       batch_sizes = parse_list("--transport-batches", transport_batches, 1, 100000);
     }
     if (wanted("transport") || wanted("latency")) {
+      const long runs = static_cast<long>(learner_counts.size() * batch_sizes.size()) + (wanted("latency") ? 2 : 0);
+      if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
+        throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
+                                 " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
+                                 " (expected at most " + std::to_string(chorus::dds::kMaxDomainId) + ")");
       if (!std::filesystem::is_regular_file(processes.profiles))
         throw chorus::InputError("--profiles '" + processes.profiles + "' is not a readable file");
       if (wanted("latency") && !std::filesystem::is_regular_file(udp_profiles))

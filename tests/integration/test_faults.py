@@ -53,8 +53,17 @@ def epoch_of(actor_process):
 def test_actor_restart(h):
     """kill -9 the actor and restart it (same --actor-id): the new one has a new epoch, takes
     every learner's latest parameters (TRANSIENT_LOCAL) before its first step, and every
-    learner resets its trace, keeps its parameters and goes on to the new stream's end."""
+    learner resets its trace, keeps its parameters and goes on to the new stream's end.
+
+    Every process of the restart uses the UDP-only profile. On shared memory, Fast DDS 2.9
+    can lose the restarted actor's traffic for good (eProsima/Fast-DDS#4728, fixed upstream
+    after 2.9): the new process may take over the killed one's shared-memory port, removing its
+    segment while the surviving learners keep writing into the removed one; both sides stay
+    matched and no data flows. This test hit it once in a loaded CI trial (the new actor,
+    matched to 5 readers, never received a parameter, and the learners never saw its EnvSpec).
+    README "Reliability" says so."""
     actor_id = 4242
+    udp = ["--profiles", os.path.join(h.source, "deploy", "qos", "chorus-udp.xml")]
     # Two actors started together under one id get different epochs (with whole seconds of
     # time(nullptr) they mostly shared one). Another domain, no learners: they only announce.
     twins = [h.start("twin%d" % i, "chorus-actor", "--actor-id", actor_id, "--steps", 0, "--wait-learners", 1,
@@ -65,8 +74,8 @@ def test_actor_restart(h):
         t.wait(10)
     check(twin_epochs[0] != twin_epochs[1], "two actor starts got the same epoch %d" % twin_epochs[0])
 
-    common = ["--actor-id", actor_id, "--behavior", "switching", "--flow", "lossless", "--seed", 21]
-    learners = {t: learner(h, t, "--publish-every", 100) for t in TASKS}
+    common = ["--actor-id", actor_id, "--behavior", "switching", "--flow", "lossless", "--seed", 21] + udp
+    learners = {t: learner(h, t, "--publish-every", 100, *udp) for t in TASKS}
     first = h.start("actor-a", "chorus-actor", *common, "--steps", 0, "--rate", 20000, "--wait-learners", 4,
                     "--status-period", 0.25)
     epoch_a = epoch_of(first)
@@ -81,7 +90,7 @@ def test_actor_restart(h):
     # A monitor reading the stream from the new actor's first batch on: its reader is matched
     # before the actor steps because the actor waits for 5 matched readers (4 learners + it).
     # Paced slowly enough that its best-effort history (16 batches) keeps the first batches.
-    echo = h.start("echo", "chorus-monitor", "echo", "transitions", "--json", "--full", "--count", 20)
+    echo = h.start("echo", "chorus-monitor", "echo", "transitions", "--json", "--full", "--count", 20, *udp)
     steps_b = 20000
     second = actor(h, *common, "--steps", steps_b, "--rate", 5000, "--wait-learners", 5)
     epoch_b = epoch_of(second)

@@ -26,6 +26,13 @@ def actor(h, *args):
     return h.start("actor", "chorus-actor", "--out", h.out("actor"), "--status-period", "0.25", *args)
 
 
+def udp_only(h):
+    """--profiles of the UDP-only profile, for tests that restart a process on this host while
+    others keep running: on shared memory, Fast DDS 2.9 can lose the restarted process's traffic
+    for good when it takes over the killed one's port (eProsima/Fast-DDS#4728; README "Reliability")."""
+    return ["--profiles", os.path.join(h.source, "deploy", "qos", "chorus-udp.xml")]
+
+
 def learned(h, task, factor=2.0):
     """Checks that task's final exact goal rate is well above the initial (random) policy's."""
     rows = [r for r in read_curves(os.path.join(h.out(task), "curves.csv")) if r[3] == task]
@@ -152,13 +159,14 @@ def test_learner_killed(h):
 
 def test_actor_replaced(h):
     """A learner whose actor is killed follows a replacement actor (same environment) to its end."""
-    goal0 = learner(h, "goal0")
+    udp = udp_only(h)
+    goal0 = learner(h, "goal0", *udp)
     first = h.start("actor-a", "chorus-actor", "--steps", 0, "--rate", 20000, "--wait-learners", 1, "--seed", 8,
-                    "--status-period", 0.25)
+                    "--status-period", 0.25, *udp)
     wait_for_step(first, 20000, 60)
     first.signal(signal.SIGKILL)
     check(first.wait(10) == -signal.SIGKILL, "actor A was not killed")
-    second = actor(h, "--steps", 80000, "--rate", 10000, "--wait-learners", 1, "--seed", 9)
+    second = actor(h, "--steps", 80000, "--rate", 10000, "--wait-learners", 1, "--seed", 9, *udp)
     wait_for_log(goal0, r"following actor ([0-9a-f]{16}) epoch \d+ \(replaces", 30, "the switch to actor B")
     expect_exit(second, 0, EXIT_TIMEOUT)
     expect_exit(goal0, 0, EXIT_TIMEOUT)
@@ -441,8 +449,9 @@ def test_checkpoint_restart(h):
     ckpt = os.path.join(h.work, "goal0.ckpt")
     if os.path.exists(ckpt):
         os.remove(ckpt)  # from an earlier run of this test
-    first = learner(h, "goal0", "--checkpoint", ckpt, "--checkpoint-every", 0.3, "--eval-every", 2000)
-    a = actor(h, "--behavior", "fixed", "--steps", 0, "--rate", 5000, "--wait-learners", 1, "--seed", 6)
+    udp = udp_only(h)
+    first = learner(h, "goal0", "--checkpoint", ckpt, "--checkpoint-every", 0.3, "--eval-every", 2000, *udp)
+    a = actor(h, "--behavior", "fixed", "--steps", 0, "--rate", 5000, "--wait-learners", 1, "--seed", 6, *udp)
     wait_for_step(a, 40000, 60)
     before = [r for r in read_curves(os.path.join(h.out("goal0"), "curves.csv"))]
     check(len(before) >= 10, "too few evaluations before the kill")
@@ -452,7 +461,7 @@ def test_checkpoint_restart(h):
     saved = read_checkpoint(ckpt)
     check(saved["task"] == "goal0" and saved["next_seq"] > 30000, "checkpoint at step %s" % saved["next_seq"])
     second = h.start("goal0-b", "chorus-learner", "--task", "goal0", "--out", h.out("goal0-b"), "--status-period",
-                     "0.5", "--checkpoint", ckpt, "--checkpoint-every", 0.3, "--eval-every", 2000)
+                     "0.5", "--checkpoint", ckpt, "--checkpoint-every", 0.3, "--eval-every", 2000, *udp)
     wait_for_log(second, r"resumed from .*parameter version (\d+)", 30, "the resume")
     wait_for_step(a, saved["next_seq"] + 20000, 60)
     a.signal(signal.SIGINT)

@@ -12,7 +12,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from chorus_processes import TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_log, wait_for_step
-from test_distributed import EXIT_TIMEOUT, actor, learned, learner
+from test_distributed import EXIT_TIMEOUT, actor, learned, learner, udp_only
 
 TASKS = ["goal0", "goal1", "goal2", "goal3"]
 STATUS_LINE = re.compile(r": step (\d+) .* gaps \d+ v(\d+)$", re.M)
@@ -63,7 +63,7 @@ def test_actor_restart(h):
     matched to 5 readers, never received a parameter, and the learners never saw its EnvSpec).
     README "Reliability" says so."""
     actor_id = 4242
-    udp = ["--profiles", os.path.join(h.source, "deploy", "qos", "chorus-udp.xml")]
+    udp = udp_only(h)
     # Two actors started together under one id get different epochs (with whole seconds of
     # time(nullptr) they mostly shared one). Another domain, no learners: they only announce.
     twins = [h.start("twin%d" % i, "chorus-actor", "--actor-id", actor_id, "--steps", 0, "--wait-learners", 1,

@@ -87,8 +87,8 @@ def test_actor_restart(h):
     last = {t: wait_quiescent(p, since[t], 30) for t, p in learners.items()}
     before_rows = {t: read_curves(os.path.join(h.out(t), "curves.csv")) for t in TASKS}
 
-    # A monitor reading the stream from the new actor's first batch on: its reader is matched
-    # before the actor steps because the actor waits for 5 matched readers (4 learners + it).
+    # A monitor reading the stream from the new actor's first batches on: the actor waits for
+    # 5 matched readers (4 learners + it) before it steps.
     # Paced slowly enough that its best-effort history (16 batches) keeps the first batches.
     echo = h.start("echo", "chorus-monitor", "echo", "transitions", "--json", "--full", "--count", 20, *udp)
     steps_b = 20000
@@ -108,7 +108,10 @@ def test_actor_restart(h):
               "%s: joined %s, learner's last version %d" % (t, joined.get(t), last[t][1]))
     batches = [json.loads(line)["data"] for line in echo.text().splitlines() if line.startswith("{")]
     batches = sorted((b for b in batches if b["epoch"] == epoch_b), key=lambda b: b["first_seq"])
-    check(batches and batches[0]["first_seq"] == 0, "the monitor saw no batch from step 0 of the new actor: %s" % (
+    # The monitor's reader is best effort: the writer may count it matched (the actor waits
+    # for that) a moment before the reader has matched the writer, and over UDP the first
+    # batches can then pass it by. Step 0 itself is covered by "joined ... at step 0" above.
+    check(batches and batches[0]["first_seq"] <= 500, "the monitor saw none of the new actor's first 5 batches: %s" % (
         [b["first_seq"] for b in batches]))
     seen_policies = set()
     for b in batches:
@@ -144,7 +147,7 @@ def test_actor_restart(h):
         print("%s: last version %d before, joined with %d, final %d; goal rate %.1f -> %.1f across the restart" % (
             t, last[t][1], joined[t][1], final["version"], last_before, first_after))
     print("actor killed at step ~%d (epoch %d); restarted as epoch %d; twin starts got epochs %s; %d batches "
-          "checked from step 0" % (killed_at, epoch_a, epoch_b, twin_epochs, len(batches)))
+          "checked from step %d" % (killed_at, epoch_a, epoch_b, twin_epochs, len(batches), batches[0]["first_seq"]))
 
 
 def long_lease_profiles(h, seconds):

@@ -50,6 +50,18 @@ std::vector<std::string> split_commas(const std::string& text) {
   return out;
 }
 
+std::optional<long> parse_whole_integer(const std::string& text) {
+  std::size_t used = 0;
+  long value = 0;
+  try {
+    value = std::stol(text, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (used != text.size()) return std::nullopt;
+  return value;
+}
+
 namespace {
 
 /// CLI11 2.1 reads "-1" into a 64-bit unsigned option as 2^64 - 1 (`--steps -1`: a run without

@@ -88,24 +88,22 @@ void Learner::materialize_theta() {
 
 void Learner::sync_params_at(const double* obs) const {
   if (pending_steps_ == 0.0) return;
-  if (tabular_ != nullptr) {
-    // Local copies: a store to θ may not alias them, so the compiler keeps them in registers.
-    const double pending = pending_steps_;
-    const std::size_t begin = tabular_->row_begin(obs), count = tabular_->num_actions();
-    double* __restrict theta = theta_.data() + begin;
-    double* __restrict synced = synced_at_.data() + begin;
-    const double* __restrict update = update_.data() + begin;
-    for (std::size_t k = 0; k < count; ++k) {
-      theta[k] += (pending - synced[k]) * update[k];
-      synced[k] = pending;
-    }
+  // Local copies: a store to θ may not alias them, so the compiler keeps them in registers.
+  const double pending = pending_steps_;
+  double* __restrict theta = theta_.data();
+  double* __restrict synced = synced_at_.data();
+  const double* __restrict update = update_.data();
+  const auto sync = [&](std::size_t i) {
+    theta[i] += (pending - synced[i]) * update[i];
+    synced[i] = pending;
+  };
+  if (tabular_ != nullptr) {  // the row of obs's state, without the virtual call
+    const std::size_t begin = tabular_->row_begin(obs), end = begin + tabular_->num_actions();
+    for (std::size_t i = begin; i < end; ++i) sync(i);
     return;
   }
   policy_.param_support(obs, support_);
-  for (const std::uint32_t i : support_) {
-    theta_[i] += (pending_steps_ - synced_at_[i]) * update_[i];
-    synced_at_[i] = pending_steps_;
-  }
+  for (const std::uint32_t i : support_) sync(i);
 }
 
 const std::vector<double>& Learner::theta() const {

@@ -59,17 +59,11 @@ std::string join(const std::vector<std::string>& items) {
 std::vector<long> parse_list(const std::string& flag, const std::string& text, long low, long high) {
   std::vector<long> values;
   for (const std::string& item : chorus::split_commas(text)) {
-    std::size_t used = 0;
-    long v = 0;
-    try {
-      v = std::stol(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || v < low || v > high)
+    const std::optional<long> v = chorus::parse_whole_integer(item);
+    if (!v || *v < low || *v > high)
       throw chorus::InputError(flag + " '" + text + "': '" + item + "' is not an integer in " + std::to_string(low) +
                                ".." + std::to_string(high));
-    values.push_back(v);
+    values.push_back(*v);
   }
   if (values.empty()) throw chorus::InputError(flag + " '" + text + "' names no value");
   return values;

@@ -22,6 +22,7 @@
 #include <set>
 #include <thread>
 
+#include "chorus/cli_options.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
 
@@ -289,17 +290,11 @@ bool udp_port_bound_by(pid_t pid, int port) {
 
 /// An integer field of the launch file in [lo, hi]; throws InputError naming `where`.
 int parse_int_field(const std::string& text, const std::string& where, int lo, int hi) {
-  std::size_t used = 0;
-  long value = 0;
-  try {
-    value = std::stol(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) throw InputError(where + ": '" + text + "' is not an integer");
-  if (value < lo || value > hi)
+  const std::optional<long> value = parse_whole_integer(text);
+  if (!value) throw InputError(where + ": '" + text + "' is not an integer");
+  if (*value < lo || *value > hi)
     throw InputError(where + ": " + text + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  return static_cast<int>(value);
+  return static_cast<int>(*value);
 }
 
 const std::vector<std::string> kDiscoveryServerKeys = {"id", "address", "port", "ready_timeout", "command", "name"};

@@ -1,6 +1,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,10 @@ void add_env_flags(CLI::App& app, EnvOptions& options);
 
 /// Splits "a,b,,c" into {"a", "b", "c"} (empty items dropped).
 std::vector<std::string> split_commas(const std::string& text);
+
+/// The integer that all of `text` spells (e.g. "42", "-7"), or nullopt ("", "4x", "1e3",
+/// out of long's range).
+std::optional<long> parse_whole_integer(const std::string& text);
 
 /// Parses argv into `app` and runs `body`: --help exits 0; a parse error or an InputError
 /// thrown by `body` prints "NAME: error: ..." and returns kExitBadInput; other exceptions

@@ -3,7 +3,9 @@ set(CHORUS_CORE_SOURCES
   src/actor.cpp
   src/checkpoint.cpp
   src/experiment.cpp
+  src/critic.cpp
   src/learner.cpp
+  src/learner_settings.cpp
   src/maze.cpp
   src/policy.cpp
   src/registry.cpp

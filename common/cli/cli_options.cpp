@@ -5,33 +5,29 @@
 
 namespace chorus {
 
-double default_alpha(const std::string& env) { return env == "crawler" ? 0.02 : 0.01; }
-
 LearnerOptions LearnerFlags::resolve(const std::string& env) const {
-  LearnerOptions options;
-  options.gamma = gamma;
-  options.alpha = alpha_option != nullptr && alpha_option->count() > 0 ? alpha : default_alpha(env);
-  options.baseline = parse_baseline(baseline);
-  options.baseline_value = baseline_value;
-  options.baseline_rate = baseline_rate;
-  options.truncate = truncate;
-  options.step = parse_step_rule(step);
-  options.validate();
-  return options;
+  return resolve_learner_options(env, preset, given);
+}
+
+nlohmann::json LearnerFlags::given_json() const {
+  nlohmann::json j = nlohmann::json::object();
+  j["preset"] = preset;
+  for (const auto& [name, value] : given) j[name] = value;
+  return j;
 }
 
 void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
-  app.add_option("--gamma", flags.gamma, "discount factor, 0 <= gamma < 1")->capture_default_str();
-  flags.alpha_option =
-      app.add_option("--alpha", flags.alpha, "step size >= 0 (default: 0.01 maze, 0.02 crawler, as in the paper)");
-  app.add_option("--baseline", flags.baseline, "reinforcement baseline: constant | average")->capture_default_str();
-  app.add_option("--baseline-value", flags.baseline_value, "b for constant, initial b for average")
+  std::string names;
+  for (const LearnerPreset& preset : learner_presets())
+    names += std::string(names.empty() ? "" : " | ") + preset.name + ": " + preset.summary;
+  app.add_option("--preset", flags.preset, "learner preset, overridden by the flags given: " + names)
       ->capture_default_str();
-  app.add_option("--baseline-rate", flags.baseline_rate, "running-average rate of the average baseline, (0, 1]")
-      ->capture_default_str();
-  app.add_option("--truncate", flags.truncate, "truncate importance weights at c (0 = off)")->capture_default_str();
-  app.add_option("--step", flags.step, "normalized (paper: alpha * dbar / |dbar|_1) | plain (alpha * dbar)")
-      ->capture_default_str();
+  for (const LearnerSetting& setting : learner_settings()) {
+    const std::string name = setting.name;
+    app.add_option_function<std::string>(
+        "--" + name, [&flags, name](const std::string& value) { flags.given.emplace_back(name, value); },
+        setting.help);
+  }
 }
 
 void add_env_flags(CLI::App& app, EnvOptions& options) {

@@ -43,6 +43,21 @@ void sync_directory(const std::filesystem::path& dir) {
   ::close(fd);
 }
 
+/// The critic estimator's part of a checkpoint body into `s`.
+void read_critic_state(const nlohmann::json& c, LearnerState& s) {
+  s.critic.weights = c.at("weights").get<std::vector<double>>();
+  s.critic.trace = c.at("trace").get<std::vector<double>>();
+  s.critic.reward_rate = c.at("reward_rate");
+  s.actor_trace = c.at("actor_trace").get<std::vector<double>>();
+  s.have_pending = c.at("have_pending");
+  s.pending_index = c.at("pending_index").get<std::vector<std::uint32_t>>();
+  s.pending_value = c.at("pending_value").get<std::vector<double>>();
+  s.pending_feature_index = c.at("pending_feature_index").get<std::vector<std::uint32_t>>();
+  s.pending_feature_value = c.at("pending_feature_value").get<std::vector<double>>();
+  s.pending_rho = c.at("pending_rho");
+  s.pending_reward = c.at("pending_reward");
+}
+
 }  // namespace
 
 void to_json(nlohmann::json& j, const LearnerCounters& c) {
@@ -77,7 +92,7 @@ std::uint64_t fnv1a64(const std::string& bytes) {
 
 void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoint) {
   const LearnerState& s = checkpoint.state;
-  const nlohmann::json body_json = {
+  const nlohmann::json body_json = {  // the reinforce estimator's state; "critic" below
       {"task", checkpoint.task},
       {"variant", checkpoint.variant},
       {"param_version", checkpoint.param_version},
@@ -93,7 +108,20 @@ void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoin
       {"next_seq", s.next_seq},
       {"counters", s.counters},
   };
-  const std::string body = body_json.dump();
+  nlohmann::json full = body_json;
+  if (!s.critic.weights.empty())
+    full["critic"] = {{"weights", s.critic.weights},
+                      {"trace", s.critic.trace},
+                      {"reward_rate", s.critic.reward_rate},
+                      {"actor_trace", s.actor_trace},
+                      {"have_pending", s.have_pending},
+                      {"pending_index", s.pending_index},
+                      {"pending_value", s.pending_value},
+                      {"pending_feature_index", s.pending_feature_index},
+                      {"pending_feature_value", s.pending_feature_value},
+                      {"pending_rho", s.pending_rho},
+                      {"pending_reward", s.pending_reward}};
+  const std::string body = full.dump();
   char header[96];
   std::snprintf(header, sizeof header, "%s\n%zu %016llx\n", kMagic, body.size(),
                 static_cast<unsigned long long>(fnv1a64(body)));
@@ -142,6 +170,7 @@ LearnerCheckpoint load_checkpoint(const std::string& path) {
     s.epoch = j.at("epoch");
     s.next_seq = j.at("next_seq");
     s.counters = j.at("counters").get<LearnerCounters>();
+    if (j.contains("critic")) read_critic_state(j.at("critic"), s);
     return out;
   } catch (const nlohmann::json::exception& e) {
     throw InputError(path + ": checkpoint body is not valid (" + std::string(e.what()) + ")");

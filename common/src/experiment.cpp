@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "chorus/actor.hpp"
+#include "chorus/learner_settings.hpp"
 #ifdef CHORUS_HAVE_BULLET
 #include "chorus/crawler.hpp"
 #endif
@@ -129,6 +130,8 @@ std::string config_json(const ExperimentConfig& config) {
   j["truncate"] = config.learner.truncate;
   j["step"] = to_string(config.learner.step);
   j["variant"] = config.learner.describe();
+  j["preset"] = config.learner.preset;
+  j["learner_settings"] = settings_json(config.learner);
   j["out"] = config.out_dir;
   j["jobs"] = config.jobs;
   j["record_steps"] = config.record_steps;

@@ -86,6 +86,13 @@ double GaussianPolicy::log_density(const Moments& m, const double* action) {
   return log_p;
 }
 
+void GaussianPolicy::value_features(const double* obs, SparseGradient& features) const {
+  ActiveFeatures active;
+  features_.compute(obs, active);
+  features.count = 0;
+  for (std::size_t j = 0; j < active.count; ++j) features.push(active.index[j], active.value[j]);
+}
+
 void GaussianPolicy::mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const {
   ActiveFeatures active;
   features_.compute(obs, active);

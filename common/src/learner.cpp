@@ -16,10 +16,23 @@ void LearnerOptions::validate() const {
     fail("baseline rate " + std::to_string(baseline_rate) + " is out of range (expected 0 < rate <= 1)");
   if (!(truncate >= 0.0 && std::isfinite(truncate)))
     fail("truncate " + std::to_string(truncate) + " is out of range (expected 0 = off, or a finite c > 0)");
+  if (!(actor_lambda >= 0.0 && actor_lambda <= 1.0))
+    fail("--actor-lambda " + std::to_string(actor_lambda) + " is out of range (expected 0 <= lambda <= 1)");
+  if (estimator == Estimator::kCritic) DifferentialCritic::validate(critic);
 }
 
 std::string LearnerOptions::describe() const {
   std::ostringstream out;
+  if (estimator == Estimator::kCritic) {
+    out << to_string(mode) << " estimator=critic alpha=" << alpha << " actor_lambda=" << actor_lambda
+        << " critic_step=" << critic.step << " rate_ratio=" << critic.rate_ratio << " critic_lambda=" << critic.lambda
+        << " truncate=";
+    if (truncate > 0)
+      out << truncate;
+    else
+      out << "off";
+    return out.str();
+  }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
       << " baseline=" << to_string(baseline) << "(";
   if (baseline == BaselineKind::kConstant)
@@ -49,6 +62,12 @@ BaselineKind parse_baseline(const std::string& text) {
   if (text == "average") return BaselineKind::kAverage;
   throw InputError("unknown baseline '" + text + "' (expected constant or average)");
 }
+Estimator parse_estimator(const std::string& text) {
+  if (text == "reinforce") return Estimator::kReinforce;
+  if (text == "critic") return Estimator::kCritic;
+  throw InputError("unknown estimator '" + text + "' (expected reinforce or critic)");
+}
+const char* to_string(Estimator estimator) { return estimator == Estimator::kReinforce ? "reinforce" : "critic"; }
 const char* to_string(LearnerMode mode) { return mode == LearnerMode::kOffPolicy ? "offpolicy" : "onpolicy"; }
 const char* to_string(StepRule rule) { return rule == StepRule::kNormalized ? "normalized" : "plain"; }
 const char* to_string(BaselineKind kind) { return kind == BaselineKind::kConstant ? "constant" : "average"; }
@@ -66,6 +85,15 @@ Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards
   eligibility_.reserve(policy.max_eligibility_nonzeros());
   support_.reserve(theta_.size());
   baseline_ = options_.baseline_value;
+  if (options_.estimator == Estimator::kCritic) {
+    if (policy.num_value_features() == 0)
+      throw InputError("--estimator critic needs critic features, and this environment's policy has none");
+    critic_.emplace(policy.num_value_features(), options_.critic);
+    if (options_.actor_lambda > 0.0) actor_trace_.assign(theta_.size(), 0.0);
+    pending_.eligibility.reserve(policy.max_eligibility_nonzeros());
+    pending_.features.reserve(policy.max_value_features());
+    features_.reserve(policy.max_value_features());
+  }
 }
 
 void Learner::set_theta(const std::vector<double>& theta) {
@@ -136,6 +164,11 @@ void Learner::reset_trace() {
   likelihood_ratio_ = 0.0;
   std::fill(trace_.begin(), trace_.end(), 0.0);
   trace_scale_ = 1.0;
+  if (critic_) {
+    critic_->reset_trace();
+    std::fill(actor_trace_.begin(), actor_trace_.end(), 0.0);
+    pending_.active = false;
+  }
   ++counters_.trace_resets;
 }
 
@@ -158,7 +191,55 @@ LearnerState Learner::state() const {
   out.epoch = epoch_;
   out.next_seq = next_seq_;
   out.counters = counters_;
+  if (critic_) {
+    out.critic = critic_->state();
+    out.actor_trace = actor_trace_;
+    out.have_pending = pending_.active;
+    const SparseGradient& e = pending_.eligibility;
+    out.pending_index.assign(e.index.begin(), e.index.begin() + static_cast<std::ptrdiff_t>(e.count));
+    out.pending_value.assign(e.value.begin(), e.value.begin() + static_cast<std::ptrdiff_t>(e.count));
+    const SparseGradient& x = pending_.features;
+    out.pending_feature_index.assign(x.index.begin(), x.index.begin() + static_cast<std::ptrdiff_t>(x.count));
+    out.pending_feature_value.assign(x.value.begin(), x.value.begin() + static_cast<std::ptrdiff_t>(x.count));
+    out.pending_rho = pending_.rho;
+    out.pending_reward = pending_.reward;
+  }
   return out;
+}
+
+namespace {
+/// Copies indices and values (equal lengths, at most the capacity) into a reserved SparseGradient.
+void restore_sparse(const std::vector<std::uint32_t>& index, const std::vector<double>& value, std::size_t limit,
+                    SparseGradient& out) {
+  if (index.size() != value.size() || index.size() > out.index.size())
+    throw InputError("learner state: a waiting step has " + std::to_string(index.size()) + " indices and " +
+                     std::to_string(value.size()) + " values (expected equal counts, at most " +
+                     std::to_string(out.index.size()) + ")");
+  out.count = 0;
+  for (std::size_t j = 0; j < index.size(); ++j) {
+    if (index[j] >= limit) throw InputError("learner state: a waiting step's index " + std::to_string(index[j]) + " is out of range");
+    out.push(index[j], value[j]);
+  }
+}
+}  // namespace
+
+void Learner::restore_critic(const LearnerState& state) {
+  if (!critic_) {
+    if (!state.critic.weights.empty())
+      throw InputError("learner state holds a critic, and this learner's estimator is reinforce");
+    return;
+  }
+  critic_->restore(state.critic);
+  if (state.actor_trace.size() != actor_trace_.size())
+    throw InputError("learner state has an actor trace of " + std::to_string(state.actor_trace.size()) +
+                     " values (expected " + std::to_string(actor_trace_.size()) + ")");
+  actor_trace_ = state.actor_trace;
+  pending_.active = state.have_pending;
+  restore_sparse(state.pending_index, state.pending_value, theta_.size(), pending_.eligibility);
+  restore_sparse(state.pending_feature_index, state.pending_feature_value, policy_.num_value_features(),
+                 pending_.features);
+  pending_.rho = state.pending_rho;
+  pending_.reward = state.pending_reward;
 }
 
 void Learner::restore(const LearnerState& state) {
@@ -181,6 +262,7 @@ void Learner::restore(const LearnerState& state) {
   epoch_ = state.epoch;
   next_seq_ = state.next_seq;
   counters_ = state.counters;
+  restore_critic(state);
 }
 
 BatchProblem Learner::check(const TransitionBatch& batch, const EnvShape& shape) {
@@ -230,6 +312,10 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
     if (behavior_policy != static_cast<std::int32_t>(task_)) {
       ++counters_.steps_skipped_other;
       own_stream_broken_ = true;
+      if (critic_ && pending_.active) {  // obs is still the successor of our last step
+        policy_.value_features(obs, features_);
+        close_pending();
+      }
       return;
     }
     if (own_stream_broken_) {
@@ -254,6 +340,16 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
                                        : policy_.prob_and_eligibility(theta_.data(), obs, action, eligibility_);
   double rho = p / behavior_prob;
   if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
+  if (critic_) {
+    if (!std::isfinite(rho)) {
+      ++counters_.nonfinite_updates;
+      reset_trace();
+      return;
+    }
+    train_critic(obs, rho, reward);
+    count_trained(rho, reward);
+    return;
+  }
   const double gamma = options_.gamma;
   const double likelihood = (1.0 + gamma * likelihood_ratio_) * rho;
   if (!std::isfinite(rho) || !std::isfinite(likelihood)) {
@@ -289,6 +385,10 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   }
 
   if (options_.baseline == BaselineKind::kAverage) baseline_ += options_.baseline_rate * (reward - baseline_);
+  count_trained(rho, reward);
+}
+
+void Learner::count_trained(double rho, double reward) {
   ++counters_.steps_trained;
   last_rho_ = rho;
   ++window_.steps;
@@ -350,6 +450,46 @@ void Learner::train_dense(double likelihood, double decay, double advantage) {
 #pragma omp simd
     for (std::size_t i = 0; i < n; ++i) theta[i] += scale * update[i];
   }
+}
+
+}  // namespace chorus
+
+namespace chorus {
+
+void Learner::train_critic(const double* obs, double rho, double reward) {
+  policy_.value_features(obs, features_);
+  close_pending();  // the waiting step's successor is this step's state
+  std::swap(pending_.eligibility, eligibility_);
+  std::swap(pending_.features, features_);
+  pending_.rho = rho;
+  pending_.reward = reward;
+  pending_.active = true;
+}
+
+void Learner::close_pending() {
+  if (!pending_.active) return;
+  pending_.active = false;
+  const double delta = critic_->td_error(pending_.features, pending_.reward, features_);
+  if (!std::isfinite(delta)) {
+    ++counters_.nonfinite_updates;
+    reset_trace();
+    return;
+  }
+  critic_->update(pending_.features, pending_.rho, delta);
+  const SparseGradient& e = pending_.eligibility;
+  const double rho = pending_.rho;
+  const double step = options_.alpha * delta;
+  double* __restrict theta = theta_.data();
+  if (actor_trace_.empty()) {  // λ_θ = 0: z_θ = ρ̄ e, at e's non-zeros only
+    for (std::size_t j = 0; j < e.count; ++j) theta[e.index[j]] += step * rho * e.value[j];
+    return;
+  }
+  double* __restrict z = actor_trace_.data();
+  const std::size_t n = actor_trace_.size();
+  const double decay = rho * options_.actor_lambda;
+  for (std::size_t i = 0; i < n; ++i) z[i] *= decay;
+  for (std::size_t j = 0; j < e.count; ++j) z[e.index[j]] += rho * e.value[j];
+  for (std::size_t i = 0; i < n; ++i) theta[i] += step * z[i];
 }
 
 }  // namespace chorus

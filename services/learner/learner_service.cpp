@@ -99,13 +99,7 @@ std::string LearnerConfig::to_json() const {
   nlohmann::json j;
   j["task"] = task;
   j["mode"] = mode;
-  j["gamma"] = gamma_given ? nlohmann::json(learner.gamma) : nlohmann::json("from EnvSpec");
-  j["alpha"] = learner.alpha < 0 ? nlohmann::json("env default") : nlohmann::json(learner.alpha);
-  j["baseline"] = learner.baseline;
-  j["baseline_value"] = learner.baseline_value;
-  j["baseline_rate"] = learner.baseline_rate;
-  j["truncate"] = learner.truncate;
-  j["step"] = learner.step;
+  j["learner"] = learner.given_json();  // resolved against the actor's EnvSpec at start (γ from it unless given)
   j["publish_every"] = publish_every;
   j["domain"] = domain;
   j["profiles"] = profiles;
@@ -504,6 +498,8 @@ int LearnerService::Run() {
     j["flow"] = spec->flow;
     j["seed"] = spec->seed;
     j["variant"] = options.describe();
+    j["preset"] = options.preset;
+    j["learner_settings"] = settings_json(options);
     j["gamma"] = options.gamma;
     j["alpha"] = options.alpha;
     j["finished_by"] = finished_by;

@@ -12,6 +12,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_optimal.cpp
   test_checkpoint.cpp
   test_learner_paths.cpp
+  test_critic.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

@@ -82,6 +82,11 @@ class GaussianPolicy final : public Policy {
   double log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                   SparseGradient& eligibility) const override;
 
+  /// Critic features: the policy's own feature map X (6 broad, 128 grid).
+  std::size_t num_value_features() const override { return features_.dim(); }
+  std::size_t max_value_features() const override { return features_.max_active(); }
+  void value_features(const double* obs, SparseGradient& features) const override;
+
   /// Writes μ (kCrawlerActionDim doubles) and σ of `obs` under `theta`.
   void mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const;
   /// The feature map.

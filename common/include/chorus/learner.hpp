@@ -1,9 +1,11 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "chorus/critic.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/transition.hpp"
 
@@ -25,6 +27,12 @@ enum class BaselineKind {
   kAverage,   ///< b = exponential running average of this task's reward, rate baseline_rate
 };
 
+/// What drives the policy step.
+enum class Estimator {
+  kReinforce,  ///< the paper's Figure 1: the reward r − b, with the traces L, ē and Δθ̄
+  kCritic,     ///< off-policy differential actor-critic: the TD error δ of a per-task critic
+};
+
 /// Options of one task learner. Defaults are the paper's maze settings.
 struct LearnerOptions {
   double gamma = 0.9;              ///< discount factor γ, in [0, 1)
@@ -35,6 +43,10 @@ struct LearnerOptions {
   double truncate = 0.0;           ///< > 0: importance weight truncated to min(ρ, truncate); 0 = off
   StepRule step = StepRule::kNormalized;
   LearnerMode mode = LearnerMode::kOffPolicy;
+  Estimator estimator = Estimator::kReinforce;
+  CriticOptions critic;            ///< kCritic: the critic's β, η and λ
+  double actor_lambda = 0.0;       ///< kCritic: decay λ_θ of the actor's trace, in [0, 1]
+  std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
   void validate() const;
@@ -45,6 +57,8 @@ struct LearnerOptions {
 LearnerMode parse_learner_mode(const std::string& text);   ///< "offpolicy" | "onpolicy"
 StepRule parse_step_rule(const std::string& text);         ///< "normalized" | "plain"
 BaselineKind parse_baseline(const std::string& text);      ///< "constant" | "average"
+Estimator parse_estimator(const std::string& text);        ///< "reinforce" | "critic"
+const char* to_string(Estimator estimator);                ///< inverse of parse_estimator
 const char* to_string(LearnerMode mode);                   ///< inverse of parse_learner_mode
 const char* to_string(StepRule rule);                      ///< inverse of parse_step_rule
 const char* to_string(BaselineKind kind);                  ///< inverse of parse_baseline
@@ -91,6 +105,25 @@ struct LearnerState {
   std::uint32_t epoch = 0;
   std::uint64_t next_seq = 0;
   LearnerCounters counters;
+  // kCritic only (empty otherwise):
+  CriticState critic;                   ///< the critic's w, z and r̄
+  std::vector<double> actor_trace;      ///< z_θ (empty while λ_θ = 0)
+  bool have_pending = false;            ///< a step waits for its successor state
+  std::vector<std::uint32_t> pending_index;  ///< its eligibility's non-zeros, then ...
+  std::vector<double> pending_value;
+  std::vector<std::uint32_t> pending_feature_index;  ///< ... its critic features
+  std::vector<double> pending_feature_value;
+  double pending_rho = 0.0;             ///< its truncated importance weight
+  double pending_reward = 0.0;          ///< its reward
+};
+
+/// A step of the critic estimator that waits for its successor state s′ (δ needs v(s′)).
+struct PendingStep {
+  bool active = false;
+  SparseGradient eligibility;  ///< ∂ ln π(a|s) / ∂θ at the θ that weighed it
+  SparseGradient features;     ///< x(s)
+  double rho = 0.0;            ///< ρ̄ = min(ρ, c)
+  double reward = 0.0;         ///< r_j of the step
 };
 
 /// The learner of the paper's Figure 1 for one task j, per step t with π'_t from the stream:
@@ -103,6 +136,10 @@ struct LearnerState {
 /// scalar and applied to an entry when a policy reads it. A step with r_j ≠ b is two dense
 /// passes. The in-process runner and the learner process both use this class, so the same
 /// stream gives bit-for-bit the same θ.
+/// With Estimator::kCritic (docs/learning.md) the step of s_t is taken when s_{t+1} arrives:
+///   δ = r − r̄ + v(s_{t+1}) − v(s_t) (DifferentialCritic, updated with ρ̄ = min(ρ, c)),
+///   z_θ ← ρ̄ (λ_θ z_θ + ∂ ln π(a_t|s_t)/∂θ),  θ ← θ + α δ z_θ.
+/// A trace reset (gap, new epoch, on-policy hand-over) also drops the waiting step.
 class Learner {
  public:
   /// A learner for reward channel `task` (of `num_rewards`) with policy `policy`, which must
@@ -169,6 +206,10 @@ class Learner {
  private:
   void train(const double* obs, const double* action, double behavior_prob, double reward);
   void train_dense(double likelihood, double decay, double advantage);
+  void train_critic(const double* obs, double rho, double reward);
+  void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
+  void restore_critic(const LearnerState& state);
+  void count_trained(double rho, double reward);
   void materialize_theta();
   void clear_averaged_update();
 
@@ -203,6 +244,11 @@ class Learner {
   std::uint64_t next_seq_ = 0;
   LearnerCounters counters_;
   WeightWindow window_;
+  // kCritic: the critic, the actor's trace z_θ, the step waiting for s′, x(s) of this step.
+  std::optional<DifferentialCritic> critic_;
+  std::vector<double> actor_trace_;
+  PendingStep pending_;
+  SparseGradient features_;
 };
 
 }  // namespace chorus

@@ -59,6 +59,13 @@ class Policy {
   virtual void param_support(const double* obs, std::vector<std::uint32_t>& indices) const;
   /// The initial parameters (θ = 0 unless a policy says otherwise).
   virtual std::vector<double> initial_params() const { return std::vector<double>(num_params(), 0.0); }
+  /// Length of the feature vector x(s) a linear critic of this policy learns on (0: none).
+  virtual std::size_t num_value_features() const { return 0; }
+  /// Upper bound on the non-zeros of one value_features() vector.
+  virtual std::size_t max_value_features() const { return 0; }
+  /// Writes the critic features x(obs) into `features` (overwritten; reserve
+  /// max_value_features() first). The default has none.
+  virtual void value_features(const double* /*obs*/, SparseGradient& features) const { features.count = 0; }
 };
 
 /// Tabular softmax policy (paper §4.1): P(a_i | s) = exp θ_i(s) / Σ_k exp θ_k(s), with
@@ -84,6 +91,13 @@ class TabularSoftmaxPolicy final : public Policy {
     return weight_chosen / total;
   }
   void param_support(const double* obs, std::vector<std::uint32_t>& indices) const override;
+  /// Critic features: the one-hot state (num_states features).
+  std::size_t num_value_features() const override { return num_states_; }
+  std::size_t max_value_features() const override { return 1; }
+  void value_features(const double* obs, SparseGradient& features) const override {
+    features.count = 0;
+    features.push(static_cast<std::uint32_t>(state_of(obs)), 1.0);
+  }
 
   /// Writes the action probabilities of `state` (num_actions doubles) into `probs`.
   void probabilities(const double* theta, std::size_t state, double* probs) const;

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "chorus/learner.hpp"
+#include "chorus/learner_settings.hpp"
 #include "chorus/registry.hpp"
 
 namespace chorus {
@@ -13,25 +14,20 @@ namespace chorus {
 /// Exit code for bad input: unknown flags, out-of-range values, malformed files.
 constexpr int kExitBadInput = 2;
 
-/// Text forms of the learner options as flags hold them before parsing into LearnerOptions.
+/// The learner flags as given: the preset and each setting given explicitly, in order.
 struct LearnerFlags {
-  double gamma = 0.9;
-  double alpha = -1.0;  ///< -1 until --alpha is given; then any given value (validated); else the env's paper default
-  const CLI::Option* alpha_option = nullptr;  ///< set by add_learner_flags
-  std::string baseline = "constant";
-  double baseline_value = 0.0;
-  double baseline_rate = 0.001;
-  double truncate = 0.0;
-  std::string step = "normalized";
+  std::string preset = "paper";                                ///< --preset
+  std::vector<std::pair<std::string, std::string>> given;      ///< (setting name, text) per flag given
 
-  /// LearnerOptions for environment `env` (resolves the α default); throws InputError.
+  /// LearnerOptions for environment `env` (preset, then the flags; see
+  /// resolve_learner_options); throws InputError.
   LearnerOptions resolve(const std::string& env) const;
+  /// The preset and the flags given, as JSON (what --dump-config prints before an env is known).
+  nlohmann::json given_json() const;
 };
 
-/// The paper's step size for an environment: 0.01 for the maze, 0.02 for the crawler.
-double default_alpha(const std::string& env);
-
-/// Adds --gamma --alpha --baseline --baseline-value --baseline-rate --truncate --step.
+/// Adds --preset and one flag per learner setting (learner_settings(): --estimator --alpha
+/// --truncate --gamma --step --baseline ... --actor-lambda).
 void add_learner_flags(CLI::App& app, LearnerFlags& flags);
 
 /// Adds --env --maze --features --crawler-config.

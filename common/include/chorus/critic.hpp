@@ -1,0 +1,60 @@
+#pragma once
+#include <cstddef>
+#include <vector>
+
+#include "chorus/policy.hpp"
+
+namespace chorus {
+
+/// Step sizes and trace decay of a DifferentialCritic.
+struct CriticOptions {
+  double step = 0.3;        ///< β: value step size, in (0, 1]
+  double rate_ratio = 0.1;  ///< η: the average-reward estimate moves at η·β, η in (0, 1]
+  double lambda = 0.0;      ///< λ: trace decay of the value trace, in [0, 1]
+};
+
+/// Everything a DifferentialCritic needs to resume exactly (see LearnerState).
+struct CriticState {
+  std::vector<double> weights;  ///< w: v(s) = w · x(s)
+  std::vector<double> trace;    ///< z (all zeros while λ = 0)
+  double reward_rate = 0.0;     ///< r̄
+};
+
+/// A linear differential (average-reward) TD(λ) critic learned off-policy with per-decision
+/// importance weights, for one task. With features x(s) (a one-hot state for the tabular
+/// maze, the policy's own features for the crawler), per step s → s′ with reward r and
+/// (truncated) importance weight ρ̄:
+///   δ = r − r̄ + v(s′) − v(s),   z ← ρ̄ (λ z + x(s)),   w ← w + β δ z,   r̄ ← r̄ + η β ρ̄ δ.
+/// With λ = 0 the trace is never stored: z = ρ̄ x(s) touches only x(s)'s non-zeros.
+class DifferentialCritic {
+ public:
+  /// A critic over `num_features` features, w = 0, r̄ = 0. Throws InputError on bad options.
+  DifferentialCritic(std::size_t num_features, CriticOptions options);
+
+  /// v(s) = w · x for the sparse feature vector `x`.
+  double value(const SparseGradient& x) const;
+  /// δ = r − r̄ + v(x_next) − v(x).
+  double td_error(const SparseGradient& x, double reward, const SparseGradient& x_next) const;
+  /// Applies one update for the step at features `x` with weight `rho` and TD error `delta`.
+  void update(const SparseGradient& x, double rho, double delta);
+  /// Sets the trace z to zero (w and r̄ are kept).
+  void reset_trace();
+
+  /// The average-reward estimate r̄.
+  double reward_rate() const { return state_.reward_rate; }
+  /// Options in force.
+  const CriticOptions& options() const { return options_; }
+  /// A copy of the complete state.
+  const CriticState& state() const { return state_; }
+  /// Resumes from `state`; throws InputError when its sizes do not fit.
+  void restore(const CriticState& state);
+
+  /// Throws InputError naming the first option out of range (flag names as in the CLI).
+  static void validate(const CriticOptions& options);
+
+ private:
+  CriticOptions options_;
+  CriticState state_;
+};
+
+}  // namespace chorus

@@ -1,0 +1,59 @@
+#pragma once
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "chorus/learner.hpp"
+
+namespace chorus {
+
+/// Which estimators a learner setting means something for.
+enum class AppliesTo { kEvery, kReinforce, kCritic };
+
+/// One learner option as a named setting: the flag --NAME of every program that learns, a
+/// preset's key, and a key of the resolved settings in result files. Listed once, here.
+struct LearnerSetting {
+  const char* name;     ///< e.g. "alpha" (the flag is --alpha)
+  const char* help;     ///< one line for --help, with the accepted range
+  AppliesTo applies;    ///< a setting given for another estimator is refused
+  void (*apply)(LearnerOptions& options, const std::string& value);  ///< parses and sets; throws InputError
+  nlohmann::json (*get)(const LearnerOptions& options);              ///< the value in force
+};
+
+/// Every learner setting, in --help order.
+const std::vector<LearnerSetting>& learner_settings();
+
+/// One value of a preset: setting `name` = `value`, for environment `env` only when not empty.
+struct PresetValue {
+  const char* name;
+  const char* value;
+  const char* env = "";
+};
+
+/// A named, complete learner configuration (flags given explicitly override its values).
+struct LearnerPreset {
+  const char* name;
+  const char* summary;              ///< one line: what it is
+  std::vector<PresetValue> values;  ///< on top of the paper's defaults
+};
+
+/// Every preset; the first is the default ("paper").
+const std::vector<LearnerPreset>& learner_presets();
+/// The preset called `name`; throws InputError naming the accepted ones.
+const LearnerPreset& find_preset(const std::string& name);
+
+/// The paper's step size for an environment: 0.01 for the maze, 0.02 for the crawler.
+double default_alpha(const std::string& env);
+
+/// Learner options for environment `env`: the paper's defaults, then preset `preset`'s values,
+/// then `explicit_settings` (name, value) in order. Throws InputError for an unknown setting, a
+/// bad value, or an explicit setting the resolved estimator does not use (it names both).
+LearnerOptions resolve_learner_options(const std::string& env, const std::string& preset,
+                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings);
+
+/// The settings in force for `options`' estimator, as a JSON object {name: value} (with
+/// "preset"), for summary.json, learner outputs and status.
+nlohmann::json settings_json(const LearnerOptions& options);
+
+}  // namespace chorus

@@ -1,0 +1,68 @@
+#include "chorus/critic.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "chorus/environment.hpp"
+
+namespace chorus {
+
+void DifferentialCritic::validate(const CriticOptions& options) {
+  auto in_range = [](double v, double lo, bool lo_open, double hi) {
+    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
+  };
+  if (!in_range(options.step, 0.0, true, 1.0))
+    throw InputError("--critic-step " + std::to_string(options.step) + " is out of range (expected 0 < beta <= 1)");
+  if (!in_range(options.rate_ratio, 0.0, true, 1.0))
+    throw InputError("--rate-ratio " + std::to_string(options.rate_ratio) +
+                     " is out of range (expected 0 < eta <= 1)");
+  if (!in_range(options.lambda, 0.0, false, 1.0))
+    throw InputError("--critic-lambda " + std::to_string(options.lambda) +
+                     " is out of range (expected 0 <= lambda <= 1)");
+}
+
+DifferentialCritic::DifferentialCritic(std::size_t num_features, CriticOptions options) : options_(options) {
+  validate(options_);
+  state_.weights.assign(num_features, 0.0);
+  state_.trace.assign(options_.lambda > 0.0 ? num_features : 0, 0.0);
+}
+
+double DifferentialCritic::value(const SparseGradient& x) const {
+  double v = 0.0;
+  for (std::size_t j = 0; j < x.count; ++j) v += state_.weights[x.index[j]] * x.value[j];
+  return v;
+}
+
+double DifferentialCritic::td_error(const SparseGradient& x, double reward, const SparseGradient& x_next) const {
+  return reward - state_.reward_rate + value(x_next) - value(x);
+}
+
+void DifferentialCritic::update(const SparseGradient& x, double rho, double delta) {
+  const double beta = options_.step;
+  state_.reward_rate += options_.rate_ratio * beta * rho * delta;
+  if (options_.lambda == 0.0) {
+    for (std::size_t j = 0; j < x.count; ++j) state_.weights[x.index[j]] += beta * delta * rho * x.value[j];
+    return;
+  }
+  double* __restrict z = state_.trace.data();
+  double* __restrict w = state_.weights.data();
+  const std::size_t n = state_.trace.size();
+  const double decay = rho * options_.lambda;
+  for (std::size_t i = 0; i < n; ++i) z[i] *= decay;
+  for (std::size_t j = 0; j < x.count; ++j) z[x.index[j]] += rho * x.value[j];
+  const double scale = beta * delta;
+  for (std::size_t i = 0; i < n; ++i) w[i] += scale * z[i];
+}
+
+void DifferentialCritic::reset_trace() { std::fill(state_.trace.begin(), state_.trace.end(), 0.0); }
+
+void DifferentialCritic::restore(const CriticState& state) {
+  if (state.weights.size() != state_.weights.size() || state.trace.size() != state_.trace.size())
+    throw InputError("critic state has " + std::to_string(state.weights.size()) + " weights and " +
+                     std::to_string(state.trace.size()) + " trace entries (expected " +
+                     std::to_string(state_.weights.size()) + " and " + std::to_string(state_.trace.size()) + ")");
+  state_ = state;
+}
+
+}  // namespace chorus

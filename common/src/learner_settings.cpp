@@ -1,0 +1,131 @@
+#include "chorus/learner_settings.hpp"
+
+#include <cerrno>
+#include <cstdlib>
+
+#include "chorus/environment.hpp"
+
+namespace chorus {
+namespace {
+
+double parse_number(const char* name, const std::string& text) {
+  errno = 0;
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE)
+    throw InputError(std::string("--") + name + " '" + text + "' is not a number");
+  return value;
+}
+
+/// A setting that is one double field of LearnerOptions.
+#define CHORUS_NUMBER_SETTING(NAME, FIELD, APPLIES, HELP)                                                   \
+  LearnerSetting {                                                                                         \
+    NAME, HELP, APPLIES, [](LearnerOptions& o, const std::string& v) { o.FIELD = parse_number(NAME, v); }, \
+        [](const LearnerOptions& o) { return nlohmann::json(o.FIELD); }                                   \
+  }
+
+}  // namespace
+
+const std::vector<LearnerSetting>& learner_settings() {
+  static const std::vector<LearnerSetting> settings = {
+      {"estimator", "reinforce (the paper's Figure 1) | critic (off-policy differential actor-critic)",
+       AppliesTo::kEvery, [](LearnerOptions& o, const std::string& v) { o.estimator = parse_estimator(v); },
+       [](const LearnerOptions& o) { return nlohmann::json(to_string(o.estimator)); }},
+      CHORUS_NUMBER_SETTING("alpha", alpha, AppliesTo::kEvery,
+                            "policy step size >= 0 (default: 0.01 maze, 0.02 crawler, as in the paper)"),
+      CHORUS_NUMBER_SETTING("truncate", truncate, AppliesTo::kEvery,
+                            "truncate importance weights at c, rho = min(rho, c) (0 = off; default 0)"),
+      CHORUS_NUMBER_SETTING("gamma", gamma, AppliesTo::kReinforce, "reinforce: discount factor, 0 <= gamma < 1 (0.9)"),
+      {"step", "reinforce: normalized (paper: alpha * dbar / |dbar|_1) | plain (alpha * dbar)",
+       AppliesTo::kReinforce, [](LearnerOptions& o, const std::string& v) { o.step = parse_step_rule(v); },
+       [](const LearnerOptions& o) { return nlohmann::json(to_string(o.step)); }},
+      {"baseline", "reinforce: reinforcement baseline constant | average", AppliesTo::kReinforce,
+       [](LearnerOptions& o, const std::string& v) { o.baseline = parse_baseline(v); },
+       [](const LearnerOptions& o) { return nlohmann::json(to_string(o.baseline)); }},
+      CHORUS_NUMBER_SETTING("baseline-value", baseline_value, AppliesTo::kReinforce,
+                            "reinforce: b for constant, initial b for average (0)"),
+      CHORUS_NUMBER_SETTING("baseline-rate", baseline_rate, AppliesTo::kReinforce,
+                            "reinforce: running-average rate of the average baseline, (0, 1] (0.001)"),
+      CHORUS_NUMBER_SETTING("critic-step", critic.step, AppliesTo::kCritic,
+                            "critic: value step size beta, (0, 1] (0.3)"),
+      CHORUS_NUMBER_SETTING("rate-ratio", critic.rate_ratio, AppliesTo::kCritic,
+                            "critic: the average-reward estimate moves at eta * beta, eta in (0, 1] (0.1)"),
+      CHORUS_NUMBER_SETTING("critic-lambda", critic.lambda, AppliesTo::kCritic,
+                            "critic: trace decay of the value trace, [0, 1] (0)"),
+      CHORUS_NUMBER_SETTING("actor-lambda", actor_lambda, AppliesTo::kCritic,
+                            "critic: trace decay of the actor's trace, [0, 1] (0)"),
+  };
+  return settings;
+}
+
+#undef CHORUS_NUMBER_SETTING
+
+const std::vector<LearnerPreset>& learner_presets() {
+  static const std::vector<LearnerPreset> presets = {
+      {"paper", "the paper's Figure 1 with its settings (normalized step, gamma 0.9, baseline 0)", {}},
+      {"recommended",
+       "off-policy differential actor-critic, importance weights truncated at 1 (the best measured)",
+       {{"estimator", "critic"},
+        {"truncate", "1"},
+        {"alpha", "0.02", "maze"},
+        {"critic-step", "0.3"},
+        {"rate-ratio", "0.1"}}},
+  };
+  return presets;
+}
+
+const LearnerPreset& find_preset(const std::string& name) {
+  std::string names;
+  for (const LearnerPreset& preset : learner_presets()) {
+    if (name == preset.name) return preset;
+    names += names.empty() ? preset.name : std::string(", ") + preset.name;
+  }
+  throw InputError("unknown preset '" + name + "' (expected one of: " + names + ")");
+}
+
+double default_alpha(const std::string& env) { return env == "crawler" ? 0.02 : 0.01; }
+
+namespace {
+
+const LearnerSetting& find_setting(const std::string& name) {
+  for (const LearnerSetting& setting : learner_settings())
+    if (name == setting.name) return setting;
+  throw InputError("unknown learner setting '" + name + "'");
+}
+
+bool applies(const LearnerSetting& setting, Estimator estimator) {
+  return setting.applies == AppliesTo::kEvery ||
+         (setting.applies == AppliesTo::kReinforce) == (estimator == Estimator::kReinforce);
+}
+
+}  // namespace
+
+LearnerOptions resolve_learner_options(const std::string& env, const std::string& preset_name,
+                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings) {
+  const LearnerPreset& preset = find_preset(preset_name);
+  LearnerOptions options;
+  options.alpha = default_alpha(env);
+  options.preset = preset.name;
+  for (const PresetValue& value : preset.values)
+    if (*value.env == '\0' || env == value.env) find_setting(value.name).apply(options, value.value);
+  for (const auto& [name, value] : explicit_settings) find_setting(name).apply(options, value);
+  for (const auto& given : explicit_settings) {
+    const LearnerSetting& setting = find_setting(given.first);
+    if (!applies(setting, options.estimator))
+      throw InputError("--" + given.first + " is a setting of --estimator " +
+                       (setting.applies == AppliesTo::kCritic ? "critic" : "reinforce") + ", and preset '" +
+                       preset.name + "' with these flags uses --estimator " + to_string(options.estimator));
+  }
+  options.validate();
+  return options;
+}
+
+nlohmann::json settings_json(const LearnerOptions& options) {
+  nlohmann::json j = nlohmann::json::object();
+  j["preset"] = options.preset;
+  for (const LearnerSetting& setting : learner_settings())
+    if (applies(setting, options.estimator)) j[setting.name] = setting.get(options);
+  return j;
+}
+
+}  // namespace chorus

@@ -1,0 +1,486 @@
+// The critic estimator (Estimator::kCritic): DifferentialCritic and the Learner's actor-critic
+// step held to plain dense references written here, on the maze's tabular policy and the
+// crawler's Gaussian policy; checkpoints; and the per-decision importance-weighted TD update
+// is unbiased where the design says it is (docs/learning.md), with a negative control.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "chorus/actor.hpp"
+#include "chorus/checkpoint.hpp"
+#include "chorus/critic.hpp"
+#ifdef CHORUS_HAVE_BULLET
+#include "chorus/gaussian_policy.hpp"
+#endif
+#include "chorus/learner.hpp"
+#include "chorus/learner_settings.hpp"
+#include "chorus/maze.hpp"
+#include "chorus/registry.hpp"
+#include "policy_test_support.hpp"
+
+using namespace chorus;
+
+namespace {
+
+double max_abs_difference(const std::vector<double>& x, const std::vector<double>& y) {
+  REQUIRE(x.size() == y.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) worst = std::max(worst, std::fabs(x[i] - y[i]));
+  return worst;
+}
+
+double dot(const std::vector<double>& w, const std::vector<double>& x) {
+  double v = 0.0;
+  for (std::size_t i = 0; i < w.size(); ++i) v += w[i] * x[i];
+  return v;
+}
+
+/// Differential TD(λ) with per-decision weights, dense, exactly as docs/learning.md writes it.
+struct DenseCritic {
+  CriticOptions options;
+  std::vector<double> w, z;
+  double rbar = 0.0;
+  DenseCritic(std::size_t n, CriticOptions o) : options(o), w(n, 0.0), z(n, 0.0) {}
+  double delta(const std::vector<double>& x, double r, const std::vector<double>& x_next) const {
+    return r - rbar + dot(w, x_next) - dot(w, x);
+  }
+  void update(const std::vector<double>& x, double rho, double d) {
+    for (std::size_t i = 0; i < w.size(); ++i) z[i] = rho * (options.lambda * z[i] + x[i]);
+    for (std::size_t i = 0; i < w.size(); ++i) w[i] += options.step * d * z[i];
+    rbar += options.rate_ratio * options.step * rho * d;
+  }
+  void reset() { std::fill(z.begin(), z.end(), 0.0); }
+};
+
+/// ∂ ln π(a|s) / ∂θ by central finite differences of Policy::log_prob (independent of the
+/// analytic eligibility the Learner uses).
+std::vector<double> numeric_eligibility(const Policy& policy, std::vector<double> theta, const double* obs,
+                                        const double* action) {
+  std::vector<double> g(theta.size());
+  const double h = 1e-6;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    const double keep = theta[i];
+    theta[i] = keep + h;
+    const double up = policy.log_prob(theta.data(), obs, action);
+    theta[i] = keep - h;
+    const double down = policy.log_prob(theta.data(), obs, action);
+    theta[i] = keep;
+    g[i] = (up - down) / (2 * h);
+  }
+  return g;
+}
+
+/// The critic estimator of the Learner, dense: the step of s_t is taken when s_{t+1} arrives.
+struct DenseActorCritic {
+  const Policy& policy;
+  LearnerOptions options;
+  std::size_t task;
+  DenseCritic critic;
+  std::vector<double> theta, z_theta;
+  bool pending = false, broken = false;
+  std::vector<double> pending_e, pending_x;
+  double pending_rho = 0.0, pending_r = 0.0;
+
+  DenseActorCritic(const Policy& p, LearnerOptions o, std::size_t k)
+      : policy(p), options(o), task(k), critic(p.num_value_features(), o.critic), theta(p.initial_params()),
+        z_theta(theta.size(), 0.0) {}
+  std::vector<double> features(const double* obs) const {
+    SparseGradient x;
+    x.reserve(policy.max_value_features());
+    policy.value_features(obs, x);
+    return test::dense(x, policy.num_value_features());
+  }
+  void close(const std::vector<double>& x_next) {
+    if (!pending) return;
+    pending = false;
+    const double d = critic.delta(pending_x, pending_r, x_next);
+    critic.update(pending_x, pending_rho, d);
+    for (std::size_t i = 0; i < theta.size(); ++i) z_theta[i] = pending_rho * (options.actor_lambda * z_theta[i] + pending_e[i]);
+    for (std::size_t i = 0; i < theta.size(); ++i) theta[i] += options.alpha * d * z_theta[i];
+  }
+  void reset() {
+    critic.reset();
+    std::fill(z_theta.begin(), z_theta.end(), 0.0);
+    pending = false;
+  }
+  void step(const double* obs, const double* action, double pb, const double* rewards, int who) {
+    const std::vector<double> x = features(obs);
+    if (options.mode == LearnerMode::kOnPolicy) {
+      if (who != static_cast<int>(task)) {
+        close(x);
+        broken = true;
+        return;
+      }
+      if (broken) reset();
+      broken = false;
+    }
+    double rho = std::exp(policy.log_prob(theta.data(), obs, action)) / pb;
+    if (options.truncate > 0) rho = std::min(rho, options.truncate);
+    const std::vector<double> e = numeric_eligibility(policy, theta, obs, action);
+    close(x);
+    pending = true;
+    pending_e = e;
+    pending_x = x;
+    pending_rho = rho;
+    pending_r = rewards[task];
+  }
+};
+
+LearnerOptions critic_options(double alpha, double truncate, double critic_lambda, double actor_lambda) {
+  LearnerOptions o;
+  o.estimator = Estimator::kCritic;
+  o.alpha = alpha;
+  o.truncate = truncate;
+  o.critic.step = 0.3;
+  o.critic.rate_ratio = 0.1;
+  o.critic.lambda = critic_lambda;
+  o.actor_lambda = actor_lambda;
+  return o;
+}
+
+/// `steps` maze transitions of behavior `schedule`, environment seed `seed`, actions `seed + 1`.
+TransitionBatch maze_stream(int steps, std::uint64_t seed, const char* schedule) {
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  BehaviorActor actor(make_environment("maze", text, seed), *policy, BehaviorSchedule::parse(schedule, 50), seed + 1);
+  std::vector<std::vector<double>> thetas;
+  for (std::size_t k = 0; k < 4; ++k) thetas.push_back(test::random_theta(policy->num_params(), seed + 10 + k, 1.0));
+  for (std::size_t k = 0; k < 4; ++k) actor.set_params(k, thetas[k].data(), 1);
+  TransitionBatch stream;
+  actor.begin_batch(stream);
+  for (int i = 0; i < steps; ++i) actor.step(stream);
+  return stream;
+}
+
+/// Feeds the same stream to a Learner and a DenseActorCritic and checks they agree.
+void check_against_dense(const Policy& policy, const LearnerOptions& options, std::size_t task,
+                         const TransitionBatch& stream, double tolerance) {
+  Learner learner(policy, task, stream.num_rewards, options);
+  DenseActorCritic dense(policy, options, task);
+  for (std::size_t i = 0; i < stream.size(); ++i) {
+    learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                 stream.behavior_policy[i]);
+    dense.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+               stream.behavior_policy[i]);
+  }
+  CHECK(max_abs_difference(learner.theta(), dense.theta) < tolerance);
+  const LearnerState state = learner.state();
+  CHECK(max_abs_difference(state.critic.weights, dense.critic.w) < tolerance);
+  CHECK(state.critic.reward_rate == Approx(dense.critic.rbar).margin(tolerance));
+  CHECK(learner.theta() != policy.initial_params());
+}
+
+}  // namespace
+
+TEST_CASE("DifferentialCritic equals a dense differential TD(lambda) with per-decision weights", "[critic]") {
+  for (const double lambda : {0.0, 0.7, 1.0}) {
+    INFO("lambda " << lambda);
+    CriticOptions options;
+    options.step = 0.2;
+    options.rate_ratio = 0.5;
+    options.lambda = lambda;
+    const std::size_t n = 7;
+    DifferentialCritic critic(n, options);
+    DenseCritic dense(n, options);
+    Rng rng(5);
+    SparseGradient x, x_next;
+    x.reserve(3);
+    x_next.reserve(3);
+    auto draw = [&](SparseGradient& g) {
+      g.count = 0;
+      for (std::uint32_t i = 0; i < n; ++i)
+        if (rng.uniform() < 0.3 && g.count < 3) g.push(i, rng.normal());
+    };
+    draw(x);
+    for (int t = 0; t < 500; ++t) {
+      draw(x_next);
+      const double r = rng.uniform() < 0.1 ? 1.0 : 0.0, rho = 1.2 * rng.uniform();
+      const std::vector<double> xd = test::dense(x, n), xn = test::dense(x_next, n);
+      const double delta = critic.td_error(x, r, x_next);
+      REQUIRE(delta == Approx(dense.delta(xd, r, xn)).margin(1e-12));
+      critic.update(x, rho, delta);
+      dense.update(xd, rho, delta);
+      std::swap(x, x_next);
+    }
+    CHECK(max_abs_difference(critic.state().weights, dense.w) < 1e-12);
+    CHECK(critic.reward_rate() == Approx(dense.rbar).margin(1e-12));
+    CHECK(dense.rbar != 0.0);
+  }
+}
+
+TEST_CASE("DifferentialCritic refuses out-of-range options, naming the flag", "[critic]") {
+  auto refused = [](CriticOptions o, const char* flag) {
+    try {
+      DifferentialCritic::validate(o);
+    } catch (const InputError& e) {
+      return std::string(e.what()).find(flag) != std::string::npos;
+    }
+    return false;
+  };
+  CriticOptions o;
+  o.step = 0.0;
+  CHECK(refused(o, "--critic-step"));
+  o.step = 1.5;
+  CHECK(refused(o, "--critic-step"));
+  o = {};
+  o.rate_ratio = -0.1;
+  CHECK(refused(o, "--rate-ratio"));
+  o = {};
+  o.lambda = 1.01;
+  CHECK(refused(o, "--critic-lambda"));
+  o.lambda = std::nan("");
+  CHECK(refused(o, "--critic-lambda"));
+  CHECK_NOTHROW(DifferentialCritic::validate(CriticOptions{}));
+}
+
+TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, off- and on-policy", "[critic]") {
+  const std::string text = load_env_config({});
+  const MazeLayout layout = MazeLayout::parse(text, "maze");
+  const TabularSoftmaxPolicy policy(layout.num_states(), 4);
+  const TransitionBatch stream = maze_stream(6000, 31, "switching");
+  struct Variant {
+    const char* name;
+    LearnerOptions options;
+  };
+  LearnerOptions no_truncation = critic_options(0.005, 0.0, 0.0, 0.0);
+  no_truncation.critic.step = 0.05;
+  const std::vector<Variant> variants = {
+      {"lambda 0, truncate 1", critic_options(0.02, 1.0, 0.0, 0.0)},
+      {"lambda 0, no truncation, small steps", no_truncation},
+      {"critic and actor traces", critic_options(0.02, 1.0, 0.6, 0.8)},
+  };
+  for (const Variant& v : variants)
+    for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
+      for (const std::size_t task : {std::size_t{0}, std::size_t{2}}) {
+        INFO(v.name << ", " << to_string(mode) << ", task " << task);
+        LearnerOptions options = v.options;
+        options.mode = mode;
+        check_against_dense(policy, options, task, stream, 1e-6);
+      }
+}
+
+#ifdef CHORUS_HAVE_BULLET
+TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussian policy", "[critic][gaussian]") {
+  for (const FeatureKind kind : {FeatureKind::kBroad, FeatureKind::kGrid}) {
+    INFO(to_string(kind));
+    const GaussianPolicy policy(kind);
+    // A made-up stream: random observations, actions from a fixed behavior θ', reward = a0 − 0.5.
+    const std::vector<double> behavior = test::random_theta(policy.num_params(), 3, 0.5);
+    Rng rng(4);
+    TransitionBatch stream;
+    stream.observation_dim = 3;
+    stream.action_dim = 2;
+    stream.num_rewards = 2;
+    stream.clear(0);
+    for (int t = 0; t < 1500; ++t) {
+      const double obs[3] = {rng.uniform(), rng.uniform(), rng.uniform() < 0.5 ? 0.0 : 1.0};
+      double action[2];
+      const double log_p = policy.sample(behavior.data(), obs, rng, action);
+      stream.observations.insert(stream.observations.end(), obs, obs + 3);
+      stream.actions.insert(stream.actions.end(), action, action + 2);
+      stream.behavior_prob.push_back(std::exp(log_p));
+      stream.behavior_policy.push_back(kInitialPolicy);
+      stream.param_version.push_back(0);
+      stream.rewards.push_back(action[0] - 0.5);
+      stream.rewards.push_back(0.5 - action[0]);
+    }
+    for (const auto& options : {critic_options(0.05, 1.0, 0.0, 0.0), critic_options(0.05, 2.0, 0.5, 0.7)})
+      check_against_dense(policy, options, 0, stream, 1e-6);
+  }
+}
+
+#endif  // CHORUS_HAVE_BULLET
+
+TEST_CASE("Learner's critic estimator: a gap or a new epoch drops the waiting step and the traces", "[critic]") {
+  const std::string text = load_env_config({});
+  const MazeLayout layout = MazeLayout::parse(text, "maze");
+  const TabularSoftmaxPolicy policy(layout.num_states(), 4);
+  const EnvShape shape{"maze", 1, layout.num_states(), 1, 4, {"goal0", "goal1", "goal2", "goal3"}};
+  const TransitionBatch stream = maze_stream(400, 41, "switching");
+  const LearnerOptions options = critic_options(0.02, 1.0, 0.5, 0.5);
+  TransitionBatch first, second;
+  first.observation_dim = second.observation_dim = 1;
+  first.action_dim = second.action_dim = 1;
+  first.num_rewards = second.num_rewards = 4;
+  first.clear(0);
+  append_steps(first, stream, 0, 200);
+  second.clear(250);  // steps 200..249 lost
+  append_steps(second, stream, 250, 400);
+
+  Learner learner(policy, 0, 4, options);
+  REQUIRE(learner.consume(first, shape) == BatchProblem::kOk);
+  REQUIRE(learner.consume(second, shape) == BatchProblem::kOk);
+  CHECK(learner.counters().gaps == 1);
+
+  DenseActorCritic dense(policy, options, 0);
+  for (std::size_t i = 0; i < 400; ++i) {
+    if (i >= 200 && i < 250) continue;
+    if (i == 250) dense.reset();
+    dense.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+               stream.behavior_policy[i]);
+  }
+  CHECK(max_abs_difference(learner.theta(), dense.theta) < 1e-6);
+  CHECK(max_abs_difference(learner.state().critic.weights, dense.critic.w) < 1e-6);
+
+  // Negative control: without the reset the reference differs (the gap did matter).
+  DenseActorCritic unreset(policy, options, 0);
+  for (std::size_t i = 0; i < 400; ++i)
+    if (i < 200 || i >= 250)
+      unreset.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                   stream.behavior_policy[i]);
+  CHECK(max_abs_difference(learner.state().critic.weights, unreset.critic.w) > 1e-6);
+}
+
+TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[critic][checkpoint]") {
+  const std::string text = load_env_config({});
+  const MazeLayout layout = MazeLayout::parse(text, "maze");
+  const TabularSoftmaxPolicy policy(layout.num_states(), 4);
+  const TransitionBatch stream = maze_stream(3000, 51, "switching");
+  const LearnerOptions options = critic_options(0.02, 1.0, 0.4, 0.6);
+  Learner whole(policy, 1, 4, options), first(policy, 1, 4, options);
+  auto feed = [&](Learner& l, std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i)
+      l.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+             stream.behavior_policy[i]);
+  };
+  feed(whole, 0, 3000);
+  feed(first, 0, 1234);
+  const std::string path = (std::filesystem::temp_directory_path() / "chorus-critic-checkpoint.test").string();
+  save_checkpoint(path, {"goal1", options.describe(), 7, first.state()});
+  const LearnerCheckpoint loaded = load_checkpoint(path);
+  std::filesystem::remove(path);
+  Learner resumed(policy, 1, 4, options);
+  resumed.restore(loaded.state);
+  CHECK(loaded.state.have_pending);
+  feed(resumed, 1234, 3000);
+  CHECK(resumed.theta() == whole.theta());
+  CHECK(resumed.state().critic.weights == whole.state().critic.weights);
+  CHECK(resumed.state().critic.reward_rate == whole.state().critic.reward_rate);
+
+  // A reinforce learner refuses a critic's state, and a critic learner of another size too.
+  Learner reinforce(policy, 1, 4, LearnerOptions{});
+  CHECK_THROWS_AS(reinforce.restore(loaded.state), InputError);
+  const TabularSoftmaxPolicy smaller(3, 4);
+  Learner other(smaller, 1, 4, options);
+  LearnerState wrong = loaded.state;
+  wrong.theta.assign(smaller.num_params(), 0.0);
+  wrong.trace.assign(smaller.num_params(), 0.0);
+  wrong.averaged_update.assign(smaller.num_params(), 0.0);
+  CHECK_THROWS_AS(other.restore(wrong), InputError);
+}
+
+TEST_CASE("the per-decision weighted TD error is unbiased for the target policy, and truncation is not",
+          "[critic][statistics]") {
+  // One state s of the maze with fixed critic values: E_mu[rho delta] must equal E_pi[delta]
+  // (delta depends on the action through the successor state and the reward). Monte Carlo
+  // over N draws of a ~ mu and s' ~ P(.|s, a), checked within 4 standard errors; truncating
+  // rho at 1 where pi/mu reaches 3 must miss by far more than that band (negative control).
+  const std::string text = load_env_config({});
+  const MazeLayout layout = MazeLayout::parse(text, "maze");
+  const TabularMdp mdp = maze_mdp(layout);
+  const std::size_t S = mdp.num_states, A = mdp.num_actions, task = 0;
+  std::vector<double> v(S);
+  Rng rng(77);
+  for (double& x : v) x = 50.0 * rng.normal();
+  const double rbar = 12.0;
+  const std::size_t s = 19;  // goal0's state: one action earns the reward
+  const double pi[4] = {0.1, 0.6, 0.2, 0.1}, mu[4] = {0.25, 0.2, 0.25, 0.3};
+  auto delta_of = [&](std::size_t a, std::size_t next) {
+    return mdp.rewards[(s * A + a) * mdp.num_rewards + task] - rbar + v[next] - v[s];
+  };
+  double exact = 0.0;
+  for (std::size_t a = 0; a < A; ++a)
+    for (const auto& o : mdp.outcomes[s * A + a]) exact += pi[a] * o.probability * delta_of(a, o.next_state);
+
+  auto estimate = [&](double cap, double& mean, double& se) {
+    const int N = 200000;
+    double sum = 0.0, sum_sq = 0.0;
+    for (int i = 0; i < N; ++i) {
+      double u = rng.uniform(), acc = 0.0;
+      std::size_t a = 0;
+      while (a + 1 < A && u >= acc + mu[a]) acc += mu[a++];
+      const auto& outcomes = mdp.outcomes[s * A + a];
+      double w = rng.uniform(), c = 0.0;
+      std::size_t k = 0;
+      while (k + 1 < outcomes.size() && w >= c + outcomes[k].probability) c += outcomes[k++].probability;
+      double rho = pi[a] / mu[a];
+      if (cap > 0) rho = std::min(rho, cap);
+      const double x = rho * delta_of(a, outcomes[k].next_state);
+      sum += x;
+      sum_sq += x * x;
+    }
+    mean = sum / N;
+    se = std::sqrt((sum_sq / N - mean * mean) / N);
+  };
+  double mean = 0.0, se = 0.0;
+  estimate(0.0, mean, se);
+  INFO("exact " << exact << ", IS mean " << mean << " +- " << se);
+  CHECK(std::fabs(mean - exact) < 4 * se);
+  double truncated = 0.0, truncated_se = 0.0;
+  estimate(1.0, truncated, truncated_se);
+  INFO("truncated mean " << truncated << " +- " << truncated_se);
+  CHECK(std::fabs(truncated - exact) > 10 * truncated_se);
+}
+
+TEST_CASE("the critic's average-reward estimate converges to the target policy's exact rate off-policy",
+          "[critic][statistics]") {
+  // θ frozen (alpha = 0) at a fixed target π; the behavior is the uniform policy. With
+  // untruncated weights r̄ tracks π's average reward of goal0; truncated at 0.3 it does not.
+  const std::string text = load_env_config({});
+  const MazeLayout layout = MazeLayout::parse(text, "maze");
+  const TabularMdp mdp = maze_mdp(layout);
+  const TabularSoftmaxPolicy policy(layout.num_states(), 4);
+  const std::vector<double> theta = test::random_theta(policy.num_params(), 9, 1.0);
+  const double exact = average_reward(mdp, softmax_table(policy, theta.data()), 0);
+  const TransitionBatch stream = maze_stream(300000, 61, "fixed");
+  auto long_run_rate = [&](double truncate) {
+    LearnerOptions options = critic_options(0.0, truncate, 0.0, 0.0);
+    options.critic.step = 0.05;
+    Learner learner(policy, 0, 4, options);
+    learner.set_theta(theta);
+    double sum = 0.0;
+    for (std::size_t i = 0; i < stream.size(); ++i) {
+      learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                   stream.behavior_policy[i]);
+      if (i >= stream.size() / 2) sum += learner.state().critic.reward_rate;
+    }
+    return sum / static_cast<double>(stream.size() - stream.size() / 2);
+  };
+  const double untruncated = long_run_rate(0.0);
+  INFO("exact " << exact << ", estimated " << untruncated);
+  CHECK(untruncated == Approx(exact).epsilon(0.1));
+  const double truncated = long_run_rate(0.3);
+  INFO("truncated at 0.3: " << truncated);
+  CHECK(std::fabs(truncated - exact) > 0.3 * exact);
+}
+
+TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones are refused", "[critic][presets]") {
+  const LearnerOptions paper = resolve_learner_options("maze", "paper", {});
+  CHECK(paper.estimator == Estimator::kReinforce);
+  CHECK(paper.alpha == 0.01);
+  CHECK(paper.describe() == LearnerOptions{}.describe());
+  const LearnerOptions recommended = resolve_learner_options("maze", "recommended", {});
+  CHECK(recommended.estimator == Estimator::kCritic);
+  CHECK(recommended.preset == "recommended");
+  CHECK(settings_json(recommended).at("estimator") == "critic");
+  CHECK_FALSE(settings_json(recommended).contains("step"));
+  const LearnerOptions overridden = resolve_learner_options("maze", "recommended", {{"alpha", "0.5"}});
+  CHECK(overridden.alpha == 0.5);
+  auto message = [](const std::string& preset, std::vector<std::pair<std::string, std::string>> flags) {
+    try {
+      resolve_learner_options("maze", preset, flags);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  CHECK(message("best", {}).find("unknown preset 'best'") != std::string::npos);
+  CHECK(message("recommended", {{"step", "plain"}}).find("--step") != std::string::npos);
+  CHECK(message("paper", {{"critic-step", "0.2"}}).find("--critic-step") != std::string::npos);
+  CHECK(message("paper", {{"estimator", "critic"}, {"critic-step", "0.2"}}) == "accepted");
+  CHECK(message("recommended", {{"critic-lambda", "2"}}).find("--critic-lambda") != std::string::npos);
+  CHECK(message("recommended", {{"alpha", "fast"}}).find("not a number") != std::string::npos);
+}

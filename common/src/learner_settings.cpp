@@ -67,9 +67,11 @@ const std::vector<LearnerPreset>& learner_presets() {
        "off-policy differential actor-critic, importance weights truncated at 1 (the best measured)",
        {{"estimator", "critic"},
         {"truncate", "1"},
-        {"alpha", "0.02", "maze"},
-        {"critic-step", "0.3"},
-        {"rate-ratio", "0.1"}}},
+        {"alpha", "0.015", "maze"},
+        {"critic-step", "0.1"},
+        {"rate-ratio", "0.1"},
+        {"critic-lambda", "0.8"},
+        {"actor-lambda", "0.5"}}},
   };
   return presets;
 }

@@ -18,3 +18,9 @@ if(CHORUS_WITH_DDS)
                    --bench $<TARGET_FILE:chorus-bench> --work ${CMAKE_CURRENT_BINARY_DIR}/bench_cli --domain-base 200)
   set_tests_properties(cli.bench_smoke PROPERTIES LABELS cli TIMEOUT 300 RESOURCE_LOCK chorus_dds_processes)
 endif()
+
+# Learner presets: recorded settings, overrides, bad input (exit 2), recommended ahead of paper.
+add_test(NAME cli.presets
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_presets_cli.py
+                 --bin $<TARGET_FILE_DIR:chorus-experiment> --work ${CMAKE_CURRENT_BINARY_DIR}/presets_cli)
+set_tests_properties(cli.presets PROPERTIES LABELS cli TIMEOUT 120)

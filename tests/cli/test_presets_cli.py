@@ -1,0 +1,108 @@
+#!/usr/bin/python3
+"""Learner presets through chorus-experiment and chorus-learner: the preset is recorded with
+its resolved settings, flags override it, bad presets and conflicting or out-of-range flags
+exit 2 naming the flag and the accepted range; and on a fixed seed the `recommended` preset
+is ahead of `paper` on the maze by more than the trial spread allows by chance."""
+import argparse
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import unittest
+
+ARGS = None
+
+
+def run(*cmd, expect=None):
+    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=120)
+    if expect is not None and proc.returncode != expect:
+        raise AssertionError(f"{cmd}: exit {proc.returncode}, expected {expect}\nstdout:{proc.stdout}\nstderr:{proc.stderr}")
+    return proc
+
+
+class Presets(unittest.TestCase):
+    def setUp(self):
+        self.exe = os.path.join(ARGS.bin, "chorus-experiment")
+        self.learner = os.path.join(ARGS.bin, "chorus-learner")
+        self.work = os.path.join(ARGS.work, self.id().split(".")[-1])
+        shutil.rmtree(self.work, ignore_errors=True)
+        os.makedirs(self.work)
+
+    def dump(self, *flags, exe=None):
+        return json.loads(run(exe or self.exe, "--dump-config", *flags, expect=0).stdout)
+
+    def test_paper_is_the_default_and_recommended_is_recorded_with_its_settings(self):
+        default = self.dump()
+        self.assertEqual(default["preset"], "paper")
+        self.assertEqual(default["learner_settings"]["estimator"], "reinforce")
+        self.assertEqual(default["learner_settings"]["step"], "normalized")
+        self.assertEqual(default, self.dump("--preset", "paper"))
+        rec = self.dump("--preset", "recommended")
+        self.assertEqual(rec["preset"], "recommended")
+        self.assertEqual(rec["learner_settings"]["estimator"], "critic")
+        self.assertNotIn("step", rec["learner_settings"])  # a reinforce-only setting
+        self.assertIn("estimator=critic", rec["variant"])
+        over = self.dump("--preset", "recommended", "--alpha", "0.5", "--critic-lambda", "0.25")
+        self.assertEqual(over["learner_settings"]["alpha"], 0.5)
+        self.assertEqual(over["learner_settings"]["critic-lambda"], 0.25)
+        self.assertEqual(over["preset"], "recommended")
+
+    def test_bad_presets_and_flags_exit_2_naming_the_flag(self):
+        cases = [
+            (["--preset", "best"], ["unknown preset 'best'", "paper", "recommended"]),
+            (["--preset", "recommended", "--step", "plain"], ["--step", "critic"]),
+            (["--preset", "recommended", "--baseline", "average"], ["--baseline"]),
+            (["--critic-step", "0.3"], ["--critic-step", "reinforce"]),
+            (["--preset", "recommended", "--critic-step", "0"], ["--critic-step", "0 < beta <= 1"]),
+            (["--preset", "recommended", "--critic-step", "1.5"], ["--critic-step", "0 < beta <= 1"]),
+            (["--preset", "recommended", "--critic-lambda", "-0.1"], ["--critic-lambda", "0 <= lambda <= 1"]),
+            (["--preset", "recommended", "--actor-lambda", "2"], ["--actor-lambda", "0 <= lambda <= 1"]),
+            (["--preset", "recommended", "--rate-ratio", "0"], ["--rate-ratio", "0 < eta <= 1"]),
+            (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
+            (["--estimator", "sarsa"], ["sarsa", "reinforce or critic"]),
+        ]
+        for flags, needles in cases:
+            for exe in (self.exe, self.learner):
+                if not os.path.exists(exe):
+                    continue
+                extra = ["--task", "goal0"] if exe == self.learner else []
+                proc = run(exe, "--dump-config", *extra, *flags)
+                with self.subTest(exe=os.path.basename(exe), flags=flags):
+                    self.assertEqual(proc.returncode, 2, proc.stderr)
+                    for needle in needles:
+                        self.assertIn(needle, proc.stderr)
+
+    def test_learner_records_the_preset_it_was_given(self):
+        if not os.path.exists(self.learner):
+            self.skipTest("chorus-learner not built (no DDS)")
+        config = self.dump("--task", "goal1", "--preset", "recommended", "--alpha", "0.03", exe=self.learner)
+        self.assertEqual(config["learner"]["preset"], "recommended")
+        self.assertEqual(config["learner"]["alpha"], "0.03")
+
+    def test_recommended_is_ahead_of_paper_on_a_fixed_seed(self):
+        # 6 trials x 20k steps each (a few seconds). At 20k steps the recommended preset must
+        # beat the paper's learner on every task by more than 4 standard errors of the
+        # difference of the two means.
+        means = {}
+        for preset in ("paper", "recommended"):
+            out = os.path.join(self.work, preset)
+            run(self.exe, "--methods", "switching", "--steps", 20000, "--trials", 6, "--eval-every", 20000,
+                "--seed", 11, "--quiet", "--preset", preset, "--out", out, expect=0)
+            with open(os.path.join(out, "summary.json")) as handle:
+                rows = json.load(handle)["results"]
+            means[preset] = {r["task"]: (r["mean"], r["std"], r["trials"]) for r in rows if r["step"] == 20000}
+        for task in ("goal0", "goal1", "goal2", "goal3"):
+            (mp, sp, n), (mr, sr, _) = means["paper"][task], means["recommended"][task]
+            margin = 4 * math.sqrt(sp * sp / n + sr * sr / n)
+            with self.subTest(task=task, paper=mp, recommended=mr, margin=margin):
+                self.assertGreater(mr - mp, margin)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--bin", required=True)
+    parser.add_argument("--work", required=True)
+    ARGS, rest = parser.parse_known_args()
+    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)

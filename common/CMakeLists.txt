@@ -1,6 +1,7 @@
 # libchorus: the core. No DDS here (DESIGN.md §3); the DDS layer is common/dds.
 set(CHORUS_CORE_SOURCES
   src/actor.cpp
+  src/cadence.cpp
   src/checkpoint.cpp
   src/experiment.cpp
   src/learner.cpp

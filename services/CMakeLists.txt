@@ -1,2 +1,3 @@
+add_subdirectory(app)
 add_subdirectory(actor)
 add_subdirectory(learner)

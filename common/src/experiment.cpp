@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "chorus/actor.hpp"
+#include "chorus/cadence.hpp"
 #ifdef CHORUS_HAVE_BULLET
 #include "chorus/crawler.hpp"
 #endif
@@ -83,20 +84,29 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
       on_row({method.name, trial, step, shape.reward_names[k], evaluator->metric(),
               evaluator->evaluate(k, learners[k].theta().data())});
   };
-  evaluate_all(0);
   TransitionBatch batch;
+  std::uint64_t learned = 0;  // steps every learner has taken
+  CadenceHooks hooks;
+  hooks.learn = [&](std::size_t, std::size_t) {
+    for (Learner& learner : learners)
+      learner.step(batch.observation(0), batch.action(0), batch.behavior_prob[0], batch.reward(0),
+                   batch.behavior_policy[0]);
+    ++learned;
+  };
+  hooks.position = [&] { return learned; };
+  hooks.evaluate = evaluate_all;
+  // The same cadence as chorus-learner's (the actor shares θ in process: nothing to publish).
+  LearnerCadence cadence(config.eval_every, LearnerCadence::kNever, hooks);
+  cadence.begin(StreamId{}, 0);
   for (std::uint64_t t = 0; t < config.steps; ++t) {
     actor.begin_batch(batch);
     // The actor reads each learner's θ storage directly; bring it up to date where it looks.
     const double* obs = actor.environment().observation();
     for (const Learner& learner : learners) learner.sync_params_at(obs);
     actor.step(batch);
-    for (Learner& learner : learners)
-      learner.step(batch.observation(0), batch.action(0), batch.behavior_prob[0], batch.reward(0),
-                   batch.behavior_policy[0]);
-    if ((t + 1) % config.eval_every == 0) evaluate_all(t + 1);
+    cadence.feed(StreamId{}, t, 1);
   }
-  if (config.steps % config.eval_every != 0) evaluate_all(config.steps);
+  cadence.finish();
 
   TrialResult result;
   for (const Learner& learner : learners) {

@@ -18,6 +18,9 @@
 #include "chorus/experiment.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
+#include "actor_follower.hpp"
+#include "chorus/cadence.hpp"
+#include "periodic.hpp"
 #include "service_support.hpp"
 
 namespace chorus {
@@ -121,406 +124,448 @@ std::string LearnerConfig::to_json() const {
   return j.dump();
 }
 
+namespace {
+
+/// Reads --checkpoint when it exists and checks its task and that its directory is writable
+/// (so a corrupt or misplaced checkpoint is a clear error at start); throws InputError.
+std::optional<LearnerCheckpoint> read_checkpoint(const LearnerConfig& config) {
+  std::optional<LearnerCheckpoint> resumed;
+  if (config.checkpoint.empty()) return resumed;
+  if (std::filesystem::exists(config.checkpoint)) resumed = load_checkpoint(config.checkpoint);
+  if (resumed && resumed->task != config.task)
+    throw InputError(config.checkpoint + ": a checkpoint of task '" + resumed->task + "', not '" + config.task + "'");
+  const std::filesystem::path dir = std::filesystem::absolute(config.checkpoint).parent_path();
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw InputError(config.checkpoint + ": the directory " + dir.string() + " is not writable");
+  return resumed;
+}
+
+/// An EnvSpec and the writer that announced it.
+struct AnnouncedSpec {
+  dds::EnvSpecMsg spec;
+  std::uint64_t publisher = 0;
+};
+
+/// The first EnvSpec (of --actor-id when given) within --wait-timeout; none when stopped or
+/// timed out.
+std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Reader<dds::EnvSpecMsg>& reader,
+                                           dds::Notifier& notifier, const std::atomic<bool>& stop) {
+  const auto wait_start = Clock::now();
+  AnnouncedSpec found;
+  dds::SampleMeta meta;
+  while (!stop.load() && seconds_since(wait_start) < config.wait_timeout) {
+    while (reader.take(found.spec, &meta))
+      if (meta.valid_data && (config.actor_id == 0 || found.spec.actor_id == config.actor_id)) {
+        found.publisher = meta.publisher;
+        return found;
+      }
+    notifier.wait_for(std::chrono::milliseconds(50));
+  }
+  return std::nullopt;
+}
+
+/// The learner's DDS endpoints, made before the EnvSpec wait so that they match meanwhile;
+/// the transition reader joins once the learner is ready (LearnerRun::start).
+struct LearnerEndpoints {
+  LearnerEndpoints(dds::Participant& on, dds::Notifier& wake, const std::string& task)
+      : participant(on),
+        notifier(wake),
+        spec_reader(on.env_spec_reader(&wake)),
+        eos_reader(on.end_of_stream_reader(&wake)),
+        actor_status_reader(on.actor_status_reader(nullptr)),
+        params_writer(on.params_writer(task)),
+        status_writer(on.learner_status_writer(task)) {}
+
+  dds::Participant& participant;
+  dds::Notifier& notifier;
+  std::unique_ptr<dds::Reader<dds::EnvSpecMsg>> spec_reader;
+  std::unique_ptr<dds::Reader<dds::EndOfStreamMsg>> eos_reader;
+  std::unique_ptr<dds::Reader<dds::ActorStatusMsg>> actor_status_reader;
+  std::unique_ptr<dds::Writer<dds::PolicyParamsMsg>> params_writer;
+  std::unique_ptr<dds::Writer<dds::LearnerStatusMsg>> status_writer;
+  std::unique_ptr<dds::Reader<TransitionBatch>> batch_reader;
+};
+
+/// Why a learner's loop ended (the summary's finished_by).
+constexpr const char* kStopped = "stopped";
+constexpr const char* kEnded = "end_of_stream";
+constexpr const char* kEndedIncomplete = "end_of_stream_incomplete";
+
+/// One learner at work on the stream of the actor it follows: its endpoints, its Learner, the
+/// shared cadence (chorus/cadence.hpp) and the replacement follower (actor_follower.hpp).
+class LearnerRun {
+ public:
+  /// Learns as `served` says from the stream of `first`, over `io`.
+  LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints& io, const AnnouncedSpec& first,
+             ServedSpec served);
+
+  /// Resumes from `resumed` (if any) and writes the first checkpoint; returns an exit code
+  /// on failure (bad or unwritable checkpoint), none when ready.
+  std::optional<int> start(const std::optional<LearnerCheckpoint>& resumed);
+  /// Learns until the stream ends or `stop`; then publishes and writes the outputs. Exit code.
+  int run(const std::atomic<bool>& stop);
+
+ private:
+  void publish();
+  void evaluate(std::uint64_t step);
+  void save_checkpoint_now();
+  void take_batches(const std::atomic<bool>& stop);
+  void take_spec_updates();
+  void take_stream_news();
+  void on_batch(const TransitionBatch& batch);
+  void report_status();
+  dds::LearnerStatusMsg publish_status(bool finished);
+  /// finished_by when the stream is over, null while it goes on.
+  const char* stream_over() const;
+  void finish(const char* finished_by);
+  nlohmann::json summary(const char* finished_by) const;
+
+  const LearnerConfig& config_;
+  const std::uint64_t learner_id_;
+  LearnerEndpoints& io_;
+  ServedSpec served_;
+  const EnvShape shape_;
+  const std::string method_;
+  Learner learner_;
+  ActorFollower follower_;
+  LearnerCadence cadence_;
+  std::unique_ptr<CurveWriter> curves_;
+  std::uint32_t version_ = 0;
+  double last_metric_ = std::numeric_limits<double>::quiet_NaN();
+  TransitionBatch batch_;
+  BatchProblem batch_problem_ = BatchProblem::kOk;
+  std::uint64_t foreign_batches_ = 0;
+  std::optional<std::uint64_t> end_total_;
+  Clock::time_point end_seen_at_ = Clock::now();
+  Clock::time_point last_data_at_ = Clock::now();
+  std::uint64_t actor_steps_ = 0;
+  const Clock::time_point run_start_ = Clock::now();
+  Clock::time_point status_window_start_ = run_start_;
+  std::uint64_t status_window_seq_ = 0;
+  service::PeriodicDeadline status_due_;
+  service::PeriodicDeadline checkpoint_due_;
+  LearnerCounters logged_;
+};
+
+CadenceHooks cadence_hooks(Learner& learner, const TransitionBatch& batch, const BatchProblem& problem,
+                           std::function<void(std::uint64_t)> evaluate, std::function<void()> publish) {
+  CadenceHooks hooks;
+  hooks.learn = [&learner, &batch, &problem](std::size_t offset, std::size_t count) {
+    if (problem == BatchProblem::kOk) learner.consume_steps(batch, offset, offset + count);
+  };
+  hooks.position = [&learner] { return learner.next_seq(); };
+  hooks.evaluate = std::move(evaluate);
+  hooks.publish = std::move(publish);
+  return hooks;
+}
+
+LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints& io,
+                       const AnnouncedSpec& first, ServedSpec served)
+    : config_(config),
+      learner_id_(learner_id),
+      io_(io),
+      served_(std::move(served)),
+      shape_(first.spec.shape),
+      method_(served_.options.mode == LearnerMode::kOnPolicy ? "onpolicy" : first.spec.behavior),
+      learner_(*served_.policy, served_.task, shape_.reward_names.size(), served_.options),
+      follower_(first.spec, first.publisher, config.actor_id, Clock::now()),
+      cadence_(config.eval_every, config.publish_every,
+               cadence_hooks(
+                   learner_, batch_, batch_problem_, [this](std::uint64_t step) { evaluate(step); },
+                   [this] { publish(); })),
+      status_due_(config.status_period, run_start_),
+      checkpoint_due_(config.checkpoint_every, run_start_ + std::chrono::duration_cast<Clock::duration>(
+                                                               std::chrono::duration<double>(config.checkpoint_every))),
+      logged_(learner_.counters()) {}
+
+std::optional<int> LearnerRun::start(const std::optional<LearnerCheckpoint>& resumed) {
+  // A checkpoint resumes θ, traces, stream position and parameter version; the Learner itself
+  // resets the trace when the stream moved on meanwhile (new epoch or a sequence gap).
+  if (resumed) {
+    try {
+      learner_.restore(resumed->state);
+    } catch (const InputError& e) {
+      spdlog::error("{}: {}", config_.checkpoint, e.what());
+      return kExitBadInput;
+    }
+    version_ = resumed->param_version;
+    spdlog::info("resumed from {}: parameter version {}, {} steps trained, next step {}", config_.checkpoint, version_,
+                 learner_.counters().steps_trained, learner_.next_seq());
+    logged_ = learner_.counters();
+  }
+  if (!config_.checkpoint.empty()) {
+    try {
+      save_checkpoint_now();  // now, so an unwritable path fails at start, not after an hour of learning
+    } catch (const std::exception& e) {
+      spdlog::error("cannot write the checkpoint: {}", e.what());
+      return kExitBadInput;
+    }
+  }
+  spdlog::info("learning task {} (channel {}), {}, method {}", config_.task, served_.task,
+               served_.options.describe(), method_);
+  if (!config_.out.empty()) {
+    std::filesystem::create_directories(config_.out);
+    curves_ = std::make_unique<CurveWriter>(config_.out + "/curves.csv");
+  }
+  io_.batch_reader = io_.participant.transition_reader(served_.flow, &io_.notifier);
+  publish();  // now, so the actor's schedule includes this task
+  return std::nullopt;
+}
+
+void LearnerRun::save_checkpoint_now() {
+  save_checkpoint(config_.checkpoint, {config_.task, served_.options.describe(), version_, learner_.state()});
+}
+
+void LearnerRun::publish() {
+  dds::PolicyParamsMsg msg;
+  msg.task = config_.task;
+  msg.version = ++version_;
+  msg.learner_id = learner_id_;
+  msg.steps_trained = learner_.counters().steps_trained;
+  msg.stream_seq = learner_.next_seq();
+  msg.publish_every = config_.publish_every;
+  msg.theta = learner_.theta();
+  if (!io_.params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
+}
+
+void LearnerRun::evaluate(std::uint64_t step) {
+  last_metric_ = served_.evaluator->evaluate(served_.task, learner_.theta().data());
+  if (curves_) {
+    curves_->write({method_, 0, step, config_.task, served_.evaluator->metric(), last_metric_});
+    curves_->flush();
+  }
+}
+
+void LearnerRun::on_batch(const TransitionBatch& batch) {
+  // Validated once; the cadence then has the steps learned in place, stopping at each boundary.
+  batch_problem_ = learner_.check(batch, shape_);
+  if (batch_problem_ != BatchProblem::kOk)
+    spdlog::debug("refused batch at step {}: {}", batch.first_seq, to_string(batch_problem_));
+  cadence_.feed(StreamId{batch.actor_id, batch.epoch}, batch.first_seq, batch.size());
+}
+
+void LearnerRun::take_spec_updates() {
+  for (std::uint64_t lost : io_.spec_reader->take_lost_publishers()) follower_.lost(lost);
+  dds::EnvSpecMsg newer;
+  dds::SampleMeta meta;
+  while (io_.spec_reader->take(newer, &meta))
+    if (meta.valid_data) follower_.offer(newer, meta.publisher);
+  if (follower_.maybe_switch(Clock::now())) end_total_.reset();
+}
+
+void LearnerRun::take_batches(const std::atomic<bool>& stop) {
+  dds::SampleMeta meta;
+  while (!stop.load() && io_.batch_reader->take(batch_, &meta)) {
+    if (!meta.valid_data) continue;
+    if (batch_.actor_id != follower_.spec().actor_id) {
+      ++foreign_batches_;
+      continue;
+    }
+    last_data_at_ = Clock::now();
+    follower_.heard(last_data_at_);
+    on_batch(batch_);
+  }
+}
+
+void LearnerRun::take_stream_news() {
+  dds::SampleMeta meta;
+  dds::EndOfStreamMsg eos;
+  const dds::EnvSpecMsg& spec = follower_.spec();
+  while (io_.eos_reader->take(eos, &meta))
+    if (meta.valid_data && eos.actor_id == spec.actor_id && eos.epoch == spec.epoch && !end_total_) {
+      end_total_ = eos.total_steps;
+      end_seen_at_ = Clock::now();
+      spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
+    }
+  dds::ActorStatusMsg actor_status;
+  while (io_.actor_status_reader->take(actor_status, &meta))
+    if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
+      actor_steps_ = actor_status.steps;
+      follower_.heard(Clock::now());
+    }
+}
+
+dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
+  WeightWindow window = learner_.take_window();
+  const LearnerCounters& c = learner_.counters();
+  const double elapsed = seconds_since(status_window_start_);
+  dds::LearnerStatusMsg status;
+  status.task = config_.task;
+  status.learner_id = learner_id_;
+  status.mode = to_string(served_.options.mode);
+  status.variant = served_.options.describe();
+  status.actor_id = follower_.spec().actor_id;
+  status.epoch = cadence_.started() ? cadence_.stream().epoch : follower_.spec().epoch;
+  status.next_seq = learner_.next_seq();
+  status.lag_steps = actor_steps_ > learner_.next_seq() ? actor_steps_ - learner_.next_seq() : 0;
+  status.steps_per_second = elapsed > 0 ? static_cast<double>(c.transitions_seen - status_window_seq_) / elapsed : 0;
+  status.transitions_seen = c.transitions_seen;
+  status.steps_trained = c.steps_trained;
+  status.trace_resets = c.trace_resets;
+  status.gaps = c.gaps;
+  status.steps_missed = c.steps_missed;
+  status.bad_batches = c.bad_batches;
+  status.mean_rho = window.mean_rho();
+  status.max_rho = window.max_rho;
+  status.effective_sample_size = window.effective_sample_size();
+  status.avg_reward = window.mean_reward();
+  status.params_version = version_;
+  status.metric = served_.evaluator->metric();
+  status.metric_value = last_metric_;
+  status.finished = finished;
+  io_.status_writer->write(status);
+  status_window_start_ = Clock::now();
+  status_window_seq_ = c.transitions_seen;
+  return status;
+}
+
+void LearnerRun::report_status() {
+  const dds::LearnerStatusMsg status = publish_status(false);
+  const LearnerCounters& c = learner_.counters();
+  spdlog::info("step {} {:.0f} steps/s {} {:.4g} rho mean {:.3g} max {:.3g} ess {:.0f} resets {} gaps {} v{}",
+               status.next_seq, status.steps_per_second, status.metric, last_metric_, status.mean_rho, status.max_rho,
+               status.effective_sample_size, c.trace_resets, c.gaps, version_);
+  if (c.gaps > logged_.gaps)
+    spdlog::warn("{} sequence gaps ({} steps missed) since the last report; trace reset", c.gaps - logged_.gaps,
+                 c.steps_missed - logged_.steps_missed);
+  if (c.bad_batches > logged_.bad_batches)
+    spdlog::warn("{} malformed batches refused since the last report", c.bad_batches - logged_.bad_batches);
+  logged_ = c;
+}
+
+const char* LearnerRun::stream_over() const {
+  if (!end_total_) return nullptr;
+  const bool complete = learner_.next_seq() >= *end_total_;
+  const auto quiet_since = std::max(end_seen_at_, last_data_at_);
+  const bool quiet = seconds_since(quiet_since) >= config_.end_grace;
+  if (complete || (quiet && served_.flow == dds::FlowMode::kRealtime) || *end_total_ == 0)
+    return complete ? kEnded : kEndedIncomplete;
+  if (quiet && served_.flow == dds::FlowMode::kLossless && seconds_since(quiet_since) > 30.0) {
+    spdlog::warn("lossless stream ended at {} but only {} steps arrived", *end_total_, learner_.next_seq());
+    return kEndedIncomplete;
+  }
+  return nullptr;
+}
+
+int LearnerRun::run(const std::atomic<bool>& stop) {
+  const char* finished_by = kStopped;
+  while (!stop.load()) {
+    io_.notifier.wait_for(std::chrono::milliseconds(50));
+    take_spec_updates();
+    take_batches(stop);
+    take_stream_news();
+    if (!config_.checkpoint.empty() && checkpoint_due_.due(Clock::now())) {
+      try {
+        save_checkpoint_now();
+      } catch (const std::exception& e) {
+        spdlog::warn("checkpoint failed (learning goes on): {}", e.what());
+      }
+    }
+    if (status_due_.due(Clock::now())) report_status();
+    if (const char* over = stream_over()) {
+      finished_by = over;
+      break;
+    }
+  }
+  finish(finished_by);
+  return 0;
+}
+
+nlohmann::json LearnerRun::summary(const char* finished_by) const {
+  const dds::EnvSpecMsg& spec = follower_.spec();
+  const StreamId stream = cadence_.started() ? cadence_.stream() : StreamId{spec.actor_id, spec.epoch};
+  nlohmann::json j;
+  j["task"] = config_.task;
+  j["task_index"] = served_.task;
+  j["learner_id"] = learner_id_;
+  j["actor_id"] = stream.actor_id;
+  j["epoch"] = stream.epoch;
+  j["env"] = shape_.name;
+  j["method"] = method_;
+  j["behavior"] = spec.behavior;
+  j["flow"] = spec.flow;
+  j["seed"] = spec.seed;
+  j["variant"] = served_.options.describe();
+  j["gamma"] = served_.options.gamma;
+  j["alpha"] = served_.options.alpha;
+  j["finished_by"] = finished_by;
+  j["steps"] = learner_.next_seq();
+  j["end_of_stream_steps"] = end_total_ ? nlohmann::json(*end_total_) : nlohmann::json(nullptr);
+  j["seconds"] = seconds_since(run_start_);
+  j["version"] = version_;
+  j["metric"] = served_.evaluator->metric();
+  j["final_metric"] = std::isfinite(last_metric_) ? nlohmann::json(last_metric_) : nlohmann::json(nullptr);
+  j["counters"] = learner_.counters();  // chorus/json_io.hpp
+  j["foreign_batches"] = foreign_batches_;
+  j["theta"] = learner_.theta();
+  return j;
+}
+
+void LearnerRun::finish(const char* finished_by) {
+  cadence_.finish();  // the final evaluation, unless the last one was at the last step
+  publish();
+  publish_status(true);
+  if (!config_.checkpoint.empty()) {
+    try {
+      save_checkpoint_now();
+    } catch (const std::exception& e) {
+      spdlog::error("final checkpoint failed: {}", e.what());
+    }
+  }
+  if (!io_.params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
+    spdlog::debug("final parameters not acknowledged by every reader");
+  const LearnerCounters& c = learner_.counters();
+  spdlog::info("{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
+               finished_by, c.transitions_seen, c.steps_trained, c.trace_resets, c.gaps, c.steps_missed, c.bad_batches,
+               served_.evaluator->metric(), last_metric_);
+  if (config_.out.empty()) return;
+  const std::string path = config_.out + "/final_params.json";
+  std::ofstream(path) << summary(finished_by).dump(2) << '\n';
+  spdlog::info("wrote {} and {}/curves.csv", path, config_.out);
+}
+
+}  // namespace
+
 LearnerService::LearnerService(LearnerConfig config) : config_(std::move(config)) { config_.validate(); }
 
 int LearnerService::Run() {
   const std::uint64_t learner_id = service::derive_process_id();
   spdlog::info("learner {:016x} config {}", learner_id, config_.to_json());
-  // The checkpoint is read (and its directory checked) before anything else, so a corrupt or
-  // misplaced one is a clear error at start.
   std::optional<LearnerCheckpoint> resumed;
-  if (!config_.checkpoint.empty()) {
-    try {
-      if (std::filesystem::exists(config_.checkpoint)) resumed = load_checkpoint(config_.checkpoint);
-      if (resumed && resumed->task != config_.task)
-        throw InputError(config_.checkpoint + ": a checkpoint of task '" + resumed->task + "', not '" + config_.task + "'");
-      const std::filesystem::path dir = std::filesystem::absolute(config_.checkpoint).parent_path();
-      if (::access(dir.c_str(), W_OK) != 0)
-        throw InputError(config_.checkpoint + ": the directory " + dir.string() + " is not writable");
-    } catch (const InputError& e) {
-      spdlog::error("{}", e.what());
-      return kExitBadInput;
-    }
+  try {
+    resumed = read_checkpoint(config_);
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
   }
-
   dds::ParticipantConfig participant_config;
   participant_config.domain = config_.domain;
   participant_config.profiles_file = config_.profiles;
   participant_config.name = "chorus-learner-" + config_.task;
   dds::Participant participant(participant_config);
   dds::Notifier notifier;
-  auto spec_reader = participant.env_spec_reader(&notifier);
-  auto eos_reader = participant.end_of_stream_reader(&notifier);
-  auto actor_status_reader = participant.actor_status_reader(nullptr);
-  auto params_writer = participant.params_writer(config_.task);
-  auto status_writer = participant.learner_status_writer(config_.task);
+  LearnerEndpoints io(participant, notifier, config_.task);
 
-  // 1. The actor's EnvSpec (latched), within the deadline.
-  std::optional<dds::EnvSpecMsg> spec;
-  std::uint64_t spec_publisher = 0;
-  const auto wait_start = Clock::now();
-  while (!stop_.load() && !spec && seconds_since(wait_start) < config_.wait_timeout) {
-    dds::EnvSpecMsg msg;
-    dds::SampleMeta meta;
-    while (!spec && spec_reader->take(msg, &meta))
-      if (meta.valid_data && (config_.actor_id == 0 || msg.actor_id == config_.actor_id)) {
-        spec = msg;
-        spec_publisher = meta.publisher;
-      }
-    if (!spec) notifier.wait_for(std::chrono::milliseconds(50));
-  }
-  if (!spec) {
+  const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io.spec_reader, notifier, stop_);
+  if (!first) {
     if (stop_.load()) return 0;
     spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",
                   config_.domain, config_.wait_timeout, config_.domain);
     return kExitNoActor;
   }
-  const EnvShape& shape = spec->shape;
-  spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec->actor_id,
-               spec->epoch, shape.name, join(shape.reward_names), spec->behavior, spec->flow, spec->seed);
-
-  // 2. Can this learner serve it?
+  const dds::EnvSpecMsg& spec = first->spec;
+  spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec.actor_id,
+               spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior, spec.flow, spec.seed);
   std::optional<ServedSpec> served;
   try {
-    served = serve(config_, *spec);
+    served = serve(config_, spec);
   } catch (const InputError& e) {
-    spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec->actor_id, e.what());
+    spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec.actor_id, e.what());
     return kExitBadInput;
   }
-  const std::size_t task = served->task;
-  const Policy& policy = *served->policy;
-  Evaluator* evaluator = served->evaluator.get();
-  const dds::FlowMode flow = served->flow;
-  const LearnerOptions& options = served->options;
-  Learner learner(policy, task, shape.reward_names.size(), options);
-  std::uint32_t version = 0;
-  // A checkpoint resumes θ, traces, stream position and parameter version; the Learner itself
-  // resets the trace when the stream moved on meanwhile (new epoch or a sequence gap).
-  if (resumed) {
-    try {
-      learner.restore(resumed->state);
-    } catch (const InputError& e) {
-      spdlog::error("{}: {}", config_.checkpoint, e.what());
-      return kExitBadInput;
-    }
-    version = resumed->param_version;
-    spdlog::info("resumed from {}: parameter version {}, {} steps trained, next step {}", config_.checkpoint, version,
-                 learner.counters().steps_trained, learner.next_seq());
-  }
-  auto save = [&] {
-    save_checkpoint(config_.checkpoint, {config_.task, options.describe(), version, learner.state()});
-  };
-  if (!config_.checkpoint.empty()) {
-    try {
-      save();  // now, so an unwritable path fails at start, not after an hour of learning
-    } catch (const std::exception& e) {
-      spdlog::error("cannot write the checkpoint: {}", e.what());
-      return kExitBadInput;
-    }
-  }
-  auto next_checkpoint = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(config_.checkpoint_every));
-  const std::string method = options.mode == LearnerMode::kOnPolicy ? "onpolicy" : spec->behavior;
-  spdlog::info("learning task {} (channel {}), {}, method {}", config_.task, task, options.describe(), method);
-
-  std::unique_ptr<CurveWriter> curves;
-  if (!config_.out.empty()) {
-    std::filesystem::create_directories(config_.out);
-    curves = std::make_unique<CurveWriter>(config_.out + "/curves.csv");
-  }
-
-  auto batch_reader = participant.transition_reader(flow, &notifier);
-
-  // 3. Parameters out: now (so the actor's schedule includes this task), then periodically.
-  auto publish = [&] {
-    dds::PolicyParamsMsg msg;
-    msg.task = config_.task;
-    msg.version = ++version;
-    msg.learner_id = learner_id;
-    msg.steps_trained = learner.counters().steps_trained;
-    msg.stream_seq = learner.next_seq();
-    msg.publish_every = config_.publish_every;
-    msg.theta = learner.theta();
-    if (!params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version);
-  };
-  publish();
-
-  // 4. The stream.
-  double last_metric = std::numeric_limits<double>::quiet_NaN();
-  std::optional<std::uint64_t> last_eval_step;
-  std::uint64_t next_eval = 0;
-  bool started = false;
-  std::uint32_t stream_epoch = spec->epoch;
-  std::uint64_t stream_actor = spec->actor_id;
-  auto evaluate = [&](std::uint64_t step) {
-    last_metric = evaluator->evaluate(task, learner.theta().data());
-    last_eval_step = step;
-    if (curves) {
-      curves->write({method, 0, step, config_.task, evaluator->metric(), last_metric});
-      curves->flush();
-    }
-  };
-  TransitionBatch batch;
-  std::uint64_t foreign_batches = 0;
-  std::optional<std::uint64_t> end_total;
-  auto end_seen_at = Clock::now();
-  auto last_data_at = Clock::now();
-  std::uint64_t actor_steps = 0;
-  const auto run_start = Clock::now();
-  auto status_window_start = run_start;
-  std::uint64_t status_window_seq = 0;
-  auto next_status = run_start;
-  LearnerCounters logged = learner.counters();
-  std::string finished_by = "stopped";
-
-  // Evaluations and publications happen at multiples of --eval-every / --publish-every of the
-  // actor's step count, splitting batches there (reading θ changes no later number, so the
-  // learner stays bit-for-bit equal to the in-process runner at any cadence).
-  auto next_multiple = [](std::uint64_t x, std::uint64_t m) { return (x / m + 1) * m; };
-  std::uint64_t next_publish = 0;
-  auto handle_batch = [&](const TransitionBatch& b) {
-    const std::size_t n = b.size();
-    if (!started || b.epoch != stream_epoch || b.actor_id != stream_actor) {
-      if (!started) evaluate(b.first_seq);
-      started = true;
-      stream_epoch = b.epoch;
-      stream_actor = b.actor_id;
-      next_eval = next_multiple(b.first_seq, config_.eval_every);
-      next_publish = next_multiple(b.first_seq, config_.publish_every);
-    }
-    // Boundaries lost in a gap: θ did not move during it, so it is θ at the first of them.
-    if (next_eval <= b.first_seq) {
-      evaluate(next_eval);
-      next_eval = next_multiple(b.first_seq, config_.eval_every);
-    }
-    if (next_publish <= b.first_seq) {
-      publish();
-      next_publish = next_multiple(b.first_seq, config_.publish_every);
-    }
-    // Validated once; the steps are then learned in place, stopping at each boundary.
-    const BatchProblem problem = learner.check(b, shape);
-    if (problem != BatchProblem::kOk) spdlog::debug("refused batch at step {}: {}", b.first_seq, to_string(problem));
-    std::size_t offset = 0;
-    while (offset < n) {
-      const std::uint64_t first = b.first_seq + offset;
-      const std::uint64_t boundary = std::min(next_eval, next_publish);
-      const std::size_t count = boundary < b.first_seq + n ? static_cast<std::size_t>(boundary - first) : n - offset;
-      if (problem == BatchProblem::kOk) learner.consume_steps(b, offset, offset + count);
-      offset += count;
-      const std::uint64_t position = b.first_seq + offset;
-      if (position == next_eval) {
-        if (learner.next_seq() == position) evaluate(position);  // else refused: the gap rule catches up
-        next_eval += config_.eval_every;
-      }
-      if (position == next_publish) {
-        publish();
-        next_publish += config_.publish_every;
-      }
-    }
-  };
-
-  auto publish_status = [&](bool finished) {
-    WeightWindow window = learner.take_window();
-    const LearnerCounters& c = learner.counters();
-    const double elapsed = seconds_since(status_window_start);
-    dds::LearnerStatusMsg status;
-    status.task = config_.task;
-    status.learner_id = learner_id;
-    status.mode = to_string(options.mode);
-    status.variant = options.describe();
-    status.actor_id = spec->actor_id;
-    status.epoch = stream_epoch;
-    status.next_seq = learner.next_seq();
-    status.lag_steps = actor_steps > learner.next_seq() ? actor_steps - learner.next_seq() : 0;
-    status.steps_per_second = elapsed > 0 ? static_cast<double>(c.transitions_seen - status_window_seq) / elapsed : 0;
-    status.transitions_seen = c.transitions_seen;
-    status.steps_trained = c.steps_trained;
-    status.trace_resets = c.trace_resets;
-    status.gaps = c.gaps;
-    status.steps_missed = c.steps_missed;
-    status.bad_batches = c.bad_batches;
-    status.mean_rho = window.mean_rho();
-    status.max_rho = window.max_rho;
-    status.effective_sample_size = window.effective_sample_size();
-    status.avg_reward = window.mean_reward();
-    status.params_version = version;
-    status.metric = evaluator->metric();
-    status.metric_value = last_metric;
-    status.finished = finished;
-    status_writer->write(status);
-    status_window_start = Clock::now();
-    status_window_seq = c.transitions_seen;
-    return status;
-  };
-
-  // A replacement actor with the same environment, tasks and flow mode is followed once the
-  // current one is gone (its EnvSpec writer lost) or silent (no batch and no status for 3 s):
-  // the Learner then sees a new stream and resets its trace. Candidates wait until then.
-  bool actor_gone = false;
-  auto last_heard_at = Clock::now();  // last batch or ActorStatus of the followed actor
-  std::optional<dds::EnvSpecMsg> candidate;
-  std::uint64_t candidate_publisher = 0;
-  auto follow_replacements = [&] {
-    for (std::uint64_t lost : spec_reader->take_lost_publishers()) {
-      if (lost == spec_publisher && !actor_gone) {
-        actor_gone = true;
-        spdlog::warn("actor {:016x} is gone without ending its stream; waiting for a replacement", spec->actor_id);
-      }
-      if (candidate && lost == candidate_publisher) candidate.reset();
-    }
-    dds::EnvSpecMsg newer;
-    dds::SampleMeta meta;
-    while (spec_reader->take(newer, &meta)) {
-      if (!meta.valid_data || (config_.actor_id != 0 && newer.actor_id != config_.actor_id)) continue;
-      if (newer.actor_id == spec->actor_id) {
-        if (newer.epoch != spec->epoch)
-          spdlog::warn("actor {:016x} restarted (epoch {} -> {}); continuing on the new stream", newer.actor_id,
-                       spec->epoch, newer.epoch);
-        spec->epoch = newer.epoch;
-        spec_publisher = meta.publisher;
-        actor_gone = false;
-        continue;
-      }
-      const bool compatible = newer.shape.name == shape.name && newer.config_text == spec->config_text &&
-                              newer.shape.reward_names == shape.reward_names && newer.flow == spec->flow;
-      if (!compatible) {
-        spdlog::warn("ignoring actor {:016x}: its environment, tasks or flow differ from actor {:016x}'s",
-                     newer.actor_id, spec->actor_id);
-        continue;
-      }
-      spdlog::info("actor {:016x} is a possible replacement of {:016x}", newer.actor_id, spec->actor_id);
-      candidate = newer;
-      candidate_publisher = meta.publisher;
-    }
-    if (candidate && (actor_gone || seconds_since(last_heard_at) > 3.0)) {
-      spdlog::info("following actor {:016x} epoch {} (replaces {:016x})", candidate->actor_id, candidate->epoch,
-                   spec->actor_id);
-      *spec = *candidate;
-      spec_publisher = candidate_publisher;
-      candidate.reset();
-      actor_gone = false;
-      end_total.reset();
-      last_heard_at = Clock::now();
-    }
-  };
-
-  for (;;) {
-    if (stop_.load()) break;
-    notifier.wait_for(std::chrono::milliseconds(50));
-    follow_replacements();
-    dds::SampleMeta meta;
-    while (!stop_.load() && batch_reader->take(batch, &meta)) {
-      if (!meta.valid_data) continue;
-      if (batch.actor_id != spec->actor_id) {
-        ++foreign_batches;
-        continue;
-      }
-      last_data_at = Clock::now();
-      last_heard_at = last_data_at;
-      handle_batch(batch);
-    }
-    dds::EndOfStreamMsg eos;
-    while (eos_reader->take(eos, &meta))
-      if (meta.valid_data && eos.actor_id == spec->actor_id && eos.epoch == spec->epoch && !end_total) {
-        end_total = eos.total_steps;
-        end_seen_at = Clock::now();
-        spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
-      }
-    dds::ActorStatusMsg actor_status;
-    while (actor_status_reader->take(actor_status, &meta))
-      if (meta.valid_data && actor_status.actor_id == spec->actor_id) {
-        actor_steps = actor_status.steps;
-        last_heard_at = Clock::now();
-      }
-
-    if (!config_.checkpoint.empty() && Clock::now() >= next_checkpoint) {
-      try {
-        save();
-      } catch (const std::exception& e) {
-        spdlog::warn("checkpoint failed (learning goes on): {}", e.what());
-      }
-      next_checkpoint = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(config_.checkpoint_every));
-    }
-    if (Clock::now() >= next_status) {
-      const dds::LearnerStatusMsg status = publish_status(false);
-      const LearnerCounters& c = learner.counters();
-      spdlog::info("step {} {:.0f} steps/s {} {:.4g} rho mean {:.3g} max {:.3g} ess {:.0f} resets {} gaps {} v{}",
-                   status.next_seq, status.steps_per_second, status.metric, last_metric, status.mean_rho,
-                   status.max_rho, status.effective_sample_size, c.trace_resets, c.gaps, version);
-      if (c.gaps > logged.gaps)
-        spdlog::warn("{} sequence gaps ({} steps missed) since the last report; trace reset", c.gaps - logged.gaps,
-                     c.steps_missed - logged.steps_missed);
-      if (c.bad_batches > logged.bad_batches)
-        spdlog::warn("{} malformed batches refused since the last report", c.bad_batches - logged.bad_batches);
-      logged = c;
-      next_status += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.status_period));
-      if (next_status < Clock::now()) next_status = Clock::now();
-    }
-    if (end_total) {
-      const bool complete = learner.next_seq() >= *end_total;
-      const auto quiet_since = std::max(end_seen_at, last_data_at);
-      const bool quiet = std::chrono::duration<double>(Clock::now() - quiet_since).count() >= config_.end_grace;
-      if (complete || (quiet && flow == dds::FlowMode::kRealtime) || *end_total == 0) {
-        finished_by = complete ? "end_of_stream" : "end_of_stream_incomplete";
-        break;
-      }
-      if (quiet && flow == dds::FlowMode::kLossless && seconds_since(quiet_since) > 30.0) {
-        spdlog::warn("lossless stream ended at {} but only {} steps arrived", *end_total, learner.next_seq());
-        finished_by = "end_of_stream_incomplete";
-        break;
-      }
-    }
-  }
-
-  // 5. Outputs and final parameters.
-  if (started && (!last_eval_step || *last_eval_step != learner.next_seq())) evaluate(learner.next_seq());
-  publish();
-  publish_status(true);
-  if (!config_.checkpoint.empty()) {
-    try {
-      save();
-    } catch (const std::exception& e) {
-      spdlog::error("final checkpoint failed: {}", e.what());
-    }
-  }
-  if (!params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
-    spdlog::debug("final parameters not acknowledged by every reader");
-  const LearnerCounters& c = learner.counters();
-  const double seconds = seconds_since(run_start);
-  spdlog::info("{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
-               finished_by, c.transitions_seen, c.steps_trained, c.trace_resets, c.gaps, c.steps_missed, c.bad_batches,
-               evaluator->metric(), last_metric);
-  if (!config_.out.empty()) {
-    nlohmann::json j;
-    j["task"] = config_.task;
-    j["task_index"] = task;
-    j["learner_id"] = learner_id;
-    j["actor_id"] = stream_actor;
-    j["epoch"] = stream_epoch;
-    j["env"] = shape.name;
-    j["method"] = method;
-    j["behavior"] = spec->behavior;
-    j["flow"] = spec->flow;
-    j["seed"] = spec->seed;
-    j["variant"] = options.describe();
-    j["gamma"] = options.gamma;
-    j["alpha"] = options.alpha;
-    j["finished_by"] = finished_by;
-    j["steps"] = learner.next_seq();
-    j["end_of_stream_steps"] = end_total ? nlohmann::json(*end_total) : nlohmann::json(nullptr);
-    j["seconds"] = seconds;
-    j["version"] = version;
-    j["metric"] = evaluator->metric();
-    j["final_metric"] = std::isfinite(last_metric) ? nlohmann::json(last_metric) : nlohmann::json(nullptr);
-    j["counters"] = c;  // chorus/json_io.hpp
-    j["foreign_batches"] = foreign_batches;
-    j["theta"] = learner.theta();
-    const std::string path = config_.out + "/final_params.json";
-    std::ofstream(path) << j.dump(2) << '\n';
-    spdlog::info("wrote {} and {}/curves.csv", path, config_.out);
-  }
-  return 0;
+  LearnerRun run(config_, learner_id, io, *first, std::move(*served));
+  if (const std::optional<int> failed = run.start(resumed)) return *failed;
+  return run.run(stop_);
 }
 
 }  // namespace chorus

@@ -1,0 +1,34 @@
+#pragma once
+// A deadline that comes back periodically (status samples, checkpoints); no DDS here.
+#include <chrono>
+
+namespace chorus::service {
+
+/// A deadline that comes back every period: due(now) is true once per period.
+class PeriodicDeadline {
+ public:
+  using Clock = std::chrono::steady_clock;
+
+  /// First due at `first`, then every `period_seconds` (> 0).
+  PeriodicDeadline(double period_seconds, Clock::time_point first)
+      : period_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_seconds))),
+        next_(first) {}
+
+  /// True when the deadline has come at `now`; the next one is then one period later, or one
+  /// period after `now` when the loop fell behind by more than a period (missed ones do not
+  /// fire in a burst).
+  bool due(Clock::time_point now) {
+    if (now < next_) return false;
+    next_ += period_;
+    if (next_ <= now) next_ = now + period_;
+    return true;
+  }
+  /// When it is due next.
+  Clock::time_point next() const { return next_; }
+
+ private:
+  Clock::duration period_;
+  Clock::time_point next_;
+};
+
+}  // namespace chorus::service

@@ -1,5 +1,6 @@
 add_subdirectory(unit)
 add_subdirectory(cli)
+add_subdirectory(layering)
 if(CHORUS_WITH_DDS)
   # Process-level suites over real DDS.
   add_subdirectory(integration)

@@ -9,10 +9,8 @@ target_link_libraries(chorus_wire_injector PRIVATE chorus_dds chorus_core chorus
 set_target_properties(chorus_wire_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # Core <-> wire conversion through the generated CDR serialization (no DDS traffic).
-add_executable(chorus_wire_roundtrip wire_roundtrip.cpp ${PROJECT_SOURCE_DIR}/common/dds/src/convert.cpp)
-target_include_directories(chorus_wire_roundtrip PRIVATE ${PROJECT_SOURCE_DIR}/common/dds/src
-                                                         ${PROJECT_SOURCE_DIR}/common/dds/include)
-target_link_libraries(chorus_wire_roundtrip PRIVATE chorus_wire chorus_core chorus_warnings)
+add_executable(chorus_wire_roundtrip wire_roundtrip.cpp)
+target_link_libraries(chorus_wire_roundtrip PRIVATE chorus_dds chorus_core chorus_warnings)
 add_test(NAME integration.wire_roundtrip COMMAND chorus_wire_roundtrip)
 set_tests_properties(integration.wire_roundtrip PROPERTIES LABELS integration TIMEOUT 30)
 

@@ -1,13 +1,11 @@
 // Every wire type survives core -> wire -> CDR bytes -> wire -> core unchanged (no DDS traffic).
-#include <fastdds/rtps/common/SerializedPayload.h>
-
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
 
-#include "chorusPubSubTypes.h"
-#include "convert.hpp"
+#include "chorus/dds/bus.hpp"
+#include "chorus/dds/wire_codec.hpp"
 
 namespace {
 
@@ -21,24 +19,15 @@ void expect(bool ok, const char* what) {
   }
 }
 
-/// Serializes `in` with the generated type support and deserializes it into a new wire object.
-template <class PubSub, class Wire>
-Wire through_cdr(const Wire& in) {
-  PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(const_cast<Wire*>(&in))());
-  expect(type.serialize(const_cast<Wire*>(&in), &payload), "serialize");
-  Wire out;
-  expect(type.deserialize(&payload, &out), "deserialize");
-  return out;
-}
-
-template <class PubSub, class Wire, class Msg>
+/// `msg` through its CDR bytes (core -> wire -> CDR -> wire -> core).
+template <class Msg>
 Msg round_trip(const Msg& msg) {
-  Wire wire;
-  dds::to_wire(msg, wire);
-  const Wire back = through_cdr<PubSub>(wire);
   Msg out;
-  dds::from_wire(back, out);
+  try {
+    dds::decode(dds::encode(msg), out);
+  } catch (const dds::DdsError& e) {
+    expect(false, e.what());
+  }
   return out;
 }
 
@@ -66,7 +55,7 @@ int main() {
     batch.rewards.push_back(i % 50 == 0 ? 100.0 : 0.0);
     batch.rewards.push_back(-0.5 * i);
   }
-  const TransitionBatch b = round_trip<wire::TransitionBatchPubSubType, wire::TransitionBatch>(batch);
+  const TransitionBatch b = round_trip(batch);
   expect(b.actor_id == batch.actor_id && b.epoch == batch.epoch && b.first_seq == batch.first_seq, "batch header");
   expect(b.observation_dim == 3 && b.action_dim == 2 && b.num_rewards == 2, "batch dims");
   expect(same_bits(b.observations, batch.observations) && same_bits(b.actions, batch.actions) &&
@@ -91,7 +80,7 @@ int main() {
   spec.seed = 99;
   spec.planned_steps = 100000;
   spec.batch_size = 64;
-  const dds::EnvSpecMsg s = round_trip<wire::EnvSpecPubSubType, wire::EnvSpec>(spec);
+  const dds::EnvSpecMsg s = round_trip(spec);
   expect(s.actor_id == 42 && s.epoch == 7 && s.shape.name == "maze" && s.shape.num_states == 24 &&
              s.shape.num_actions == 4 && s.shape.reward_names == spec.shape.reward_names &&
              s.config_text == spec.config_text && s.gamma == 0.9 && s.behavior == "task:goal2" &&
@@ -107,13 +96,13 @@ int main() {
   params.stream_seq = 5100;
   params.publish_every = 100;
   for (int i = 0; i < 96; ++i) params.theta.push_back((i - 48) * 0.013);
-  const dds::PolicyParamsMsg p = round_trip<wire::PolicyParamsPubSubType, wire::PolicyParams>(params);
+  const dds::PolicyParamsMsg p = round_trip(params);
   expect(p.task == "goal1" && p.version == 17 && p.learner_id == 0xabcdefULL && p.steps_trained == 5000 &&
              p.stream_seq == 5100 && p.publish_every == 100 && same_bits(p.theta, params.theta),
          "PolicyParams fields");
 
   dds::EndOfStreamMsg eos{42, 7, 100000};
-  const dds::EndOfStreamMsg e = round_trip<wire::EndOfStreamPubSubType, wire::EndOfStream>(eos);
+  const dds::EndOfStreamMsg e = round_trip(eos);
   expect(e.actor_id == 42 && e.epoch == 7 && e.total_steps == 100000, "EndOfStream fields");
 
   dds::LearnerStatusMsg ls;
@@ -128,7 +117,7 @@ int main() {
   ls.metric = "exact_goal_rate";
   ls.metric_value = 83.3;
   ls.finished = true;
-  const dds::LearnerStatusMsg l = round_trip<wire::LearnerStatusPubSubType, wire::LearnerStatus>(ls);
+  const dds::LearnerStatusMsg l = round_trip(ls);
   expect(l.task == "goal3" && l.mode == "onpolicy" && l.next_seq == 777 && l.gaps == 3 && l.steps_missed == 99 &&
              l.mean_rho == 1.25 && l.metric == "exact_goal_rate" && l.metric_value == 83.3 && l.finished,
          "LearnerStatus fields");
@@ -141,7 +130,7 @@ int main() {
   as.avg_reward = {0.5, 0.0, 1.5, 0.0};
   as.blocked_seconds = 2.5;
   as.finished = true;
-  const dds::ActorStatusMsg a = round_trip<wire::ActorStatusPubSubType, wire::ActorStatus>(as);
+  const dds::ActorStatusMsg a = round_trip(as);
   expect(a.actor_id == 42 && a.steps == 1000 && a.current_policy == -1 && a.known_tasks == as.known_tasks &&
              same_bits(a.avg_reward, as.avg_reward) && a.blocked_seconds == 2.5 && a.finished,
          "ActorStatus fields");

@@ -2,7 +2,7 @@
 #include <atomic>
 #include <string>
 
-#include "observer.hpp"
+#include "chorus/dds/observer.hpp"
 
 namespace chorus::monitor {
 

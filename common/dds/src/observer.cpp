@@ -1,4 +1,4 @@
-#include "observer.hpp"
+#include "chorus/dds/observer.hpp"
 
 #include <unistd.h>
 

@@ -1,0 +1,42 @@
+#pragma once
+// The CDR encoding of the core twins, as the wire carries them (no DDS traffic; tests and
+// tools use it to check the wire contract without including Fast DDS).
+#include <cstdint>
+#include <vector>
+
+#include "chorus/dds/messages.hpp"
+#include "chorus/transition.hpp"
+
+namespace chorus::dds {
+
+/// CDR bytes as a DataWriter would send them.
+using CdrBytes = std::vector<unsigned char>;
+
+/// `msg` converted to its wire type and serialized with the generated type support.
+CdrBytes encode(const EnvSpecMsg& msg);
+/// See encode(const EnvSpecMsg&).
+CdrBytes encode(const TransitionBatch& msg);
+/// See encode(const EnvSpecMsg&).
+CdrBytes encode(const EndOfStreamMsg& msg);
+/// See encode(const EnvSpecMsg&).
+CdrBytes encode(const PolicyParamsMsg& msg);
+/// See encode(const EnvSpecMsg&).
+CdrBytes encode(const LearnerStatusMsg& msg);
+/// See encode(const EnvSpecMsg&).
+CdrBytes encode(const ActorStatusMsg& msg);
+
+/// Deserializes `bytes` into the wire type and converts it to `out`; throws DdsError when
+/// they do not decode.
+void decode(const CdrBytes& bytes, EnvSpecMsg& out);
+/// See decode(const CdrBytes&, EnvSpecMsg&).
+void decode(const CdrBytes& bytes, TransitionBatch& out);
+/// See decode(const CdrBytes&, EnvSpecMsg&).
+void decode(const CdrBytes& bytes, EndOfStreamMsg& out);
+/// See decode(const CdrBytes&, EnvSpecMsg&).
+void decode(const CdrBytes& bytes, PolicyParamsMsg& out);
+/// See decode(const CdrBytes&, EnvSpecMsg&).
+void decode(const CdrBytes& bytes, LearnerStatusMsg& out);
+/// See decode(const CdrBytes&, EnvSpecMsg&).
+void decode(const CdrBytes& bytes, ActorStatusMsg& out);
+
+}  // namespace chorus::dds

@@ -1,0 +1,67 @@
+#include "chorus/dds/wire_codec.hpp"
+
+#include <fastdds/rtps/common/SerializedPayload.h>
+
+#include <cstring>
+
+#include "chorus/dds/bus.hpp"
+#include "chorusPubSubTypes.h"
+#include "convert.hpp"
+
+namespace chorus::dds {
+namespace {
+
+template <class PubSub, class Wire, class Msg>
+CdrBytes encode_as(const Msg& msg) {
+  Wire wire;
+  to_wire(msg, wire);
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&wire)());
+  if (!type.serialize(&wire, &payload)) throw DdsError(std::string("cannot serialize a ") + type.getName());
+  return CdrBytes(payload.data, payload.data + payload.length);
+}
+
+template <class PubSub, class Wire, class Msg>
+void decode_as(const CdrBytes& bytes, Msg& out) {
+  PubSub type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  if (!bytes.empty()) std::memcpy(payload.data, bytes.data(), bytes.size());
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  Wire wire;
+  if (!type.deserialize(&payload, &wire)) throw DdsError(std::string("cannot deserialize a ") + type.getName());
+  from_wire(wire, out);
+}
+
+}  // namespace
+
+CdrBytes encode(const EnvSpecMsg& msg) { return encode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(msg); }
+CdrBytes encode(const TransitionBatch& msg) {
+  return encode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(msg);
+}
+CdrBytes encode(const EndOfStreamMsg& msg) { return encode_as<wire::EndOfStreamPubSubType, wire::EndOfStream>(msg); }
+CdrBytes encode(const PolicyParamsMsg& msg) {
+  return encode_as<wire::PolicyParamsPubSubType, wire::PolicyParams>(msg);
+}
+CdrBytes encode(const LearnerStatusMsg& msg) {
+  return encode_as<wire::LearnerStatusPubSubType, wire::LearnerStatus>(msg);
+}
+CdrBytes encode(const ActorStatusMsg& msg) { return encode_as<wire::ActorStatusPubSubType, wire::ActorStatus>(msg); }
+
+void decode(const CdrBytes& bytes, EnvSpecMsg& out) { decode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(bytes, out); }
+void decode(const CdrBytes& bytes, TransitionBatch& out) {
+  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(bytes, out);
+}
+void decode(const CdrBytes& bytes, EndOfStreamMsg& out) {
+  decode_as<wire::EndOfStreamPubSubType, wire::EndOfStream>(bytes, out);
+}
+void decode(const CdrBytes& bytes, PolicyParamsMsg& out) {
+  decode_as<wire::PolicyParamsPubSubType, wire::PolicyParams>(bytes, out);
+}
+void decode(const CdrBytes& bytes, LearnerStatusMsg& out) {
+  decode_as<wire::LearnerStatusPubSubType, wire::LearnerStatus>(bytes, out);
+}
+void decode(const CdrBytes& bytes, ActorStatusMsg& out) {
+  decode_as<wire::ActorStatusPubSubType, wire::ActorStatus>(bytes, out);
+}
+
+}  // namespace chorus::dds

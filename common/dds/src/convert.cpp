@@ -72,128 +72,16 @@ void from_wire(const wire::TransitionBatch& in, TransitionBatch& out) {
   out.rewards.assign(in.rewards().begin(), in.rewards().end());
 }
 
-void to_wire(const EndOfStreamMsg& in, wire::EndOfStream& out) {
-  out.actor_id(in.actor_id);
-  out.epoch(in.epoch);
-  out.total_steps(in.total_steps);
-}
+// The flat messages: one field list each (messages.hpp), the same names on the wire.
+#define CHORUS_TO_WIRE(name) out.name(in.name);
+#define CHORUS_FROM_WIRE(name) out.name = in.name();
+#define CHORUS_CONVERSIONS(Msg, Wire, FIELDS)                 \
+  void to_wire(const Msg& in, wire::Wire& out) { FIELDS(CHORUS_TO_WIRE) } \
+  void from_wire(const wire::Wire& in, Msg& out) { FIELDS(CHORUS_FROM_WIRE) }
 
-void from_wire(const wire::EndOfStream& in, EndOfStreamMsg& out) {
-  out.actor_id = in.actor_id();
-  out.epoch = in.epoch();
-  out.total_steps = in.total_steps();
-}
-
-void to_wire(const PolicyParamsMsg& in, wire::PolicyParams& out) {
-  out.task(in.task);
-  out.version(in.version);
-  out.learner_id(in.learner_id);
-  out.steps_trained(in.steps_trained);
-  out.stream_seq(in.stream_seq);
-  out.publish_every(in.publish_every);
-  out.theta().assign(in.theta.begin(), in.theta.end());
-}
-
-void from_wire(const wire::PolicyParams& in, PolicyParamsMsg& out) {
-  out.task = in.task();
-  out.version = in.version();
-  out.learner_id = in.learner_id();
-  out.steps_trained = in.steps_trained();
-  out.stream_seq = in.stream_seq();
-  out.publish_every = in.publish_every();
-  out.theta.assign(in.theta().begin(), in.theta().end());
-}
-
-void to_wire(const LearnerStatusMsg& in, wire::LearnerStatus& out) {
-  out.task(in.task);
-  out.learner_id(in.learner_id);
-  out.mode(in.mode);
-  out.variant(in.variant);
-  out.actor_id(in.actor_id);
-  out.epoch(in.epoch);
-  out.next_seq(in.next_seq);
-  out.lag_steps(in.lag_steps);
-  out.steps_per_second(in.steps_per_second);
-  out.transitions_seen(in.transitions_seen);
-  out.steps_trained(in.steps_trained);
-  out.trace_resets(in.trace_resets);
-  out.gaps(in.gaps);
-  out.steps_missed(in.steps_missed);
-  out.bad_batches(in.bad_batches);
-  out.mean_rho(in.mean_rho);
-  out.max_rho(in.max_rho);
-  out.effective_sample_size(in.effective_sample_size);
-  out.avg_reward(in.avg_reward);
-  out.params_version(in.params_version);
-  out.metric(in.metric);
-  out.metric_value(in.metric_value);
-  out.finished(in.finished);
-}
-
-void from_wire(const wire::LearnerStatus& in, LearnerStatusMsg& out) {
-  out.task = in.task();
-  out.learner_id = in.learner_id();
-  out.mode = in.mode();
-  out.variant = in.variant();
-  out.actor_id = in.actor_id();
-  out.epoch = in.epoch();
-  out.next_seq = in.next_seq();
-  out.lag_steps = in.lag_steps();
-  out.steps_per_second = in.steps_per_second();
-  out.transitions_seen = in.transitions_seen();
-  out.steps_trained = in.steps_trained();
-  out.trace_resets = in.trace_resets();
-  out.gaps = in.gaps();
-  out.steps_missed = in.steps_missed();
-  out.bad_batches = in.bad_batches();
-  out.mean_rho = in.mean_rho();
-  out.max_rho = in.max_rho();
-  out.effective_sample_size = in.effective_sample_size();
-  out.avg_reward = in.avg_reward();
-  out.params_version = in.params_version();
-  out.metric = in.metric();
-  out.metric_value = in.metric_value();
-  out.finished = in.finished();
-}
-
-void to_wire(const ActorStatusMsg& in, wire::ActorStatus& out) {
-  out.actor_id(in.actor_id);
-  out.epoch(in.epoch);
-  out.env_name(in.env_name);
-  out.behavior(in.behavior);
-  out.flow(in.flow);
-  out.steps(in.steps);
-  out.steps_per_second(in.steps_per_second);
-  out.current_policy(in.current_policy);
-  out.known_tasks(in.known_tasks);
-  out.matched_learners(in.matched_learners);
-  out.batches_written(in.batches_written);
-  out.write_failures(in.write_failures);
-  out.blocked_seconds(in.blocked_seconds);
-  out.params_accepted(in.params_accepted);
-  out.params_rejected(in.params_rejected);
-  out.avg_reward(in.avg_reward);
-  out.finished(in.finished);
-}
-
-void from_wire(const wire::ActorStatus& in, ActorStatusMsg& out) {
-  out.actor_id = in.actor_id();
-  out.epoch = in.epoch();
-  out.env_name = in.env_name();
-  out.behavior = in.behavior();
-  out.flow = in.flow();
-  out.steps = in.steps();
-  out.steps_per_second = in.steps_per_second();
-  out.current_policy = in.current_policy();
-  out.known_tasks = in.known_tasks();
-  out.matched_learners = in.matched_learners();
-  out.batches_written = in.batches_written();
-  out.write_failures = in.write_failures();
-  out.blocked_seconds = in.blocked_seconds();
-  out.params_accepted = in.params_accepted();
-  out.params_rejected = in.params_rejected();
-  out.avg_reward = in.avg_reward();
-  out.finished = in.finished();
-}
+CHORUS_CONVERSIONS(EndOfStreamMsg, EndOfStream, CHORUS_END_OF_STREAM_FIELDS)
+CHORUS_CONVERSIONS(PolicyParamsMsg, PolicyParams, CHORUS_POLICY_PARAMS_FIELDS)
+CHORUS_CONVERSIONS(LearnerStatusMsg, LearnerStatus, CHORUS_LEARNER_STATUS_FIELDS)
+CHORUS_CONVERSIONS(ActorStatusMsg, ActorStatus, CHORUS_ACTOR_STATUS_FIELDS)
 
 }  // namespace chorus::dds

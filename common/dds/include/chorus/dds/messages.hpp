@@ -29,6 +29,13 @@ struct EndOfStreamMsg {
   std::uint32_t epoch = 0;
   std::uint64_t total_steps = 0;
 };
+/// Every field of EndOfStreamMsg, once, as FIELD(name): the wire conversion and the JSON views derive
+/// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
+#define CHORUS_END_OF_STREAM_FIELDS(FIELD) \
+  FIELD(actor_id) \
+  FIELD(epoch) \
+  FIELD(total_steps)
+
 
 /// Core twin of wire::PolicyParams: one task learner's θ.
 struct PolicyParamsMsg {
@@ -40,6 +47,17 @@ struct PolicyParamsMsg {
   std::uint64_t publish_every = 0;  ///< the learner publishes at least every this many steps
   std::vector<double> theta;
 };
+/// Every field of PolicyParamsMsg, once, as FIELD(name): the wire conversion and the JSON views derive
+/// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
+#define CHORUS_POLICY_PARAMS_FIELDS(FIELD) \
+  FIELD(task) \
+  FIELD(version) \
+  FIELD(learner_id) \
+  FIELD(steps_trained) \
+  FIELD(stream_seq) \
+  FIELD(publish_every) \
+  FIELD(theta)
+
 
 /// Core twin of wire::LearnerStatus (about 1 Hz per learner).
 struct LearnerStatusMsg {
@@ -67,6 +85,33 @@ struct LearnerStatusMsg {
   double metric_value = 0.0;
   bool finished = false;
 };
+/// Every field of LearnerStatusMsg, once, as FIELD(name): the wire conversion and the JSON views derive
+/// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
+#define CHORUS_LEARNER_STATUS_FIELDS(FIELD) \
+  FIELD(task) \
+  FIELD(learner_id) \
+  FIELD(mode) \
+  FIELD(variant) \
+  FIELD(actor_id) \
+  FIELD(epoch) \
+  FIELD(next_seq) \
+  FIELD(lag_steps) \
+  FIELD(steps_per_second) \
+  FIELD(transitions_seen) \
+  FIELD(steps_trained) \
+  FIELD(trace_resets) \
+  FIELD(gaps) \
+  FIELD(steps_missed) \
+  FIELD(bad_batches) \
+  FIELD(mean_rho) \
+  FIELD(max_rho) \
+  FIELD(effective_sample_size) \
+  FIELD(avg_reward) \
+  FIELD(params_version) \
+  FIELD(metric) \
+  FIELD(metric_value) \
+  FIELD(finished)
+
 
 /// Core twin of wire::ActorStatus (about 1 Hz per actor).
 struct ActorStatusMsg {
@@ -88,5 +133,26 @@ struct ActorStatusMsg {
   std::vector<double> avg_reward;
   bool finished = false;
 };
+/// Every field of ActorStatusMsg, once, as FIELD(name): the wire conversion and the JSON views derive
+/// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
+#define CHORUS_ACTOR_STATUS_FIELDS(FIELD) \
+  FIELD(actor_id) \
+  FIELD(epoch) \
+  FIELD(env_name) \
+  FIELD(behavior) \
+  FIELD(flow) \
+  FIELD(steps) \
+  FIELD(steps_per_second) \
+  FIELD(current_policy) \
+  FIELD(known_tasks) \
+  FIELD(matched_learners) \
+  FIELD(batches_written) \
+  FIELD(write_failures) \
+  FIELD(blocked_seconds) \
+  FIELD(params_accepted) \
+  FIELD(params_rejected) \
+  FIELD(avg_reward) \
+  FIELD(finished)
+
 
 }  // namespace chorus::dds

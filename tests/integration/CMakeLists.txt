@@ -17,6 +17,7 @@ set_tests_properties(integration.wire_roundtrip PROPERTIES LABELS integration TI
 set(CHORUS_INTEGRATION_TESTS
   learn
   equivalence
+  equivalence_recommended
   switching_statistics
   join_at_runtime
   learner_killed

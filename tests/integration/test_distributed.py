@@ -66,16 +66,26 @@ def test_learn(h):
 
 def test_equivalence(h):
     """fixed + lossless: each learner's final θ and curve equal chorus-experiment's bit for bit."""
+    check_equivalence(h, [])
+
+
+def test_equivalence_recommended(h):
+    """The same with the critic estimator (--preset recommended): its one-step-delayed update too."""
+    check_equivalence(h, ["--preset", "recommended"])
+
+
+def check_equivalence(h, learner_flags):
+    """Runs 3 learners with `learner_flags` over DDS and chorus-experiment in process; compares."""
     tasks = ["goal0", "goal1", "goal3"]
     seed, steps = 11, 30000
     # A batch size that does not divide --eval-every, so evaluations fall inside batches.
-    learners = [learner(h, t, "--eval-every", 1000) for t in tasks]
+    learners = [learner(h, t, "--eval-every", 1000, *learner_flags) for t in tasks]
     # --max-lag below the learners' --publish-every: the actor must not wait for θ it cannot get.
     a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps", steps, "--seed", seed,
               "--wait-learners", len(tasks), "--max-lag", 300)
     reference = h.start("experiment", "chorus-experiment", "--env", "maze", "--methods", "fixed", "--trials", 1,
                         "--seed", seed, "--steps", steps, "--eval-every", 1000, "--out", h.out("experiment"),
-                        "--quiet", dds=False)
+                        "--quiet", *learner_flags, dds=False)
     expect_exit(reference, 0, EXIT_TIMEOUT)
     expect_exit(a, 0, EXIT_TIMEOUT)
     for p in learners:
@@ -496,6 +506,7 @@ def test_checkpoint_restart(h):
 TESTS = {
     "learn": test_learn,
     "equivalence": test_equivalence,
+    "equivalence_recommended": test_equivalence_recommended,
     "join_at_runtime": test_join_at_runtime,
     "learner_killed": test_learner_killed,
     "realtime_pause": test_realtime_pause,

@@ -22,6 +22,22 @@ void DifferentialCritic::validate(const CriticOptions& options) {
                      " is out of range (expected 0 <= lambda <= 1)");
 }
 
+void trace_step(std::vector<double>& z, double* target, double decay, double weight, const SparseGradient& g,
+                double scale) {
+  double* __restrict trace = z.data();
+  double* __restrict out = target;
+  const std::size_t n = z.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    trace[i] *= decay;
+    out[i] += scale * trace[i];
+  }
+  for (std::size_t j = 0; j < g.count; ++j) {
+    const double added = weight * g.value[j];
+    trace[g.index[j]] += added;
+    out[g.index[j]] += scale * added;
+  }
+}
+
 DifferentialCritic::DifferentialCritic(std::size_t num_features, CriticOptions options) : options_(options) {
   validate(options_);
   state_.weights.assign(num_features, 0.0);
@@ -45,14 +61,7 @@ void DifferentialCritic::update(const SparseGradient& x, double rho, double delt
     for (std::size_t j = 0; j < x.count; ++j) state_.weights[x.index[j]] += beta * delta * rho * x.value[j];
     return;
   }
-  double* __restrict z = state_.trace.data();
-  double* __restrict w = state_.weights.data();
-  const std::size_t n = state_.trace.size();
-  const double decay = rho * options_.lambda;
-  for (std::size_t i = 0; i < n; ++i) z[i] *= decay;
-  for (std::size_t j = 0; j < x.count; ++j) z[x.index[j]] += rho * x.value[j];
-  const double scale = beta * delta;
-  for (std::size_t i = 0; i < n; ++i) w[i] += scale * z[i];
+  trace_step(state_.trace, state_.weights.data(), rho * options_.lambda, rho, x, beta * delta);
 }
 
 void DifferentialCritic::reset_trace() { std::fill(state_.trace.begin(), state_.trace.end(), 0.0); }

@@ -484,12 +484,7 @@ void Learner::close_pending() {
     for (std::size_t j = 0; j < e.count; ++j) theta[e.index[j]] += step * rho * e.value[j];
     return;
   }
-  double* __restrict z = actor_trace_.data();
-  const std::size_t n = actor_trace_.size();
-  const double decay = rho * options_.actor_lambda;
-  for (std::size_t i = 0; i < n; ++i) z[i] *= decay;
-  for (std::size_t j = 0; j < e.count; ++j) z[e.index[j]] += rho * e.value[j];
-  for (std::size_t i = 0; i < n; ++i) theta[i] += step * z[i];
+  trace_step(actor_trace_, theta, rho * options_.actor_lambda, rho, e, step);  // z_θ and θ += αδ z_θ
 }
 
 }  // namespace chorus

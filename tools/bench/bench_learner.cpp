@@ -4,7 +4,10 @@
 #include <chrono>
 #include <cmath>
 
+#include <cstdio>
+
 #include "chorus/actor.hpp"
+#include "chorus/learner_settings.hpp"
 #include "chorus/random.hpp"
 
 namespace chorus::bench {
@@ -56,7 +59,71 @@ double best_seconds(int repeats, Fn&& fn) {
   return best;
 }
 
+void print_learner(const char* label, const LearnerBenchResult& r) {
+  std::printf("learner %s, %zu params: %.2f M updates/s; reference loops %.2f M/s; ratio %.2fx; ", label, r.params,
+              r.updates_per_s / 1e6, r.reference_updates_per_s / 1e6, r.updates_per_s / r.reference_updates_per_s);
+  if (std::isfinite(r.max_theta_difference))
+    std::printf("|theta[0] - reference| = %.2g\n", r.max_theta_difference);
+  else
+    std::printf("the unguarded reference became non-finite\n");
+}
+
+/// Best updates/s of chorus::Learner with `options` over `stream`.
+double learner_updates_per_s(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
+                             int repeats) {
+  const double seconds = best_seconds(repeats, [&] {
+    Learner learner(policy, 0, stream.num_rewards, options);
+    for (std::size_t i = 0; i < stream.size(); ++i)
+      learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                   stream.behavior_policy[i]);
+  });
+  return static_cast<double>(stream.size()) / seconds;
+}
+
+/// One environment's learner figures: paper estimator vs reference, and the critic estimator.
+void learner_case(const char* key, const char* label, const Policy& policy, const TransitionBatch& stream,
+                  const std::string& env, int repeats, nlohmann::json& out) {
+  const LearnerOptions paper = resolve_learner_options(env, "paper", {});
+  const LearnerOptions critic = resolve_learner_options(env, "recommended", {});
+  const LearnerBenchResult r = bench_learner(policy, stream, paper, repeats);
+  print_learner(label, r);
+  const double critic_rate = learner_updates_per_s(policy, stream, critic, repeats);
+  const double paper_rate = learner_updates_per_s(policy, stream, paper, repeats);  // again, beside it
+  std::printf("learner %s, critic estimator (preset recommended: %s): %.2f M updates/s, %.2fx the paper's "
+              "estimator measured beside it (%.2f M/s)\n",
+              label, critic.describe().c_str(), critic_rate / 1e6, critic_rate / paper_rate, paper_rate / 1e6);
+  const std::string k = std::string("learner_") + key;
+  out[k + "_updates_per_s"] = r.updates_per_s;
+  out[k + "_reference_updates_per_s"] = r.reference_updates_per_s;
+  out[k + "_reference_ratio"] = r.updates_per_s / r.reference_updates_per_s;
+  out[k + "_critic_updates_per_s"] = critic_rate;
+  out[k + "_critic_to_paper_ratio"] = critic_rate / paper_rate;
+}
+
 }  // namespace
+
+nlohmann::json run_learner_cases(std::size_t steps, std::size_t crawler_steps, int repeats) {
+  nlohmann::json out = nlohmann::json::object();
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  const TransitionBatch stream = record_stream("maze", text, *policy, steps, 1);
+  learner_case("maze", "maze (tabular softmax)", *policy, stream, "maze", repeats, out);
+#ifdef CHORUS_HAVE_BULLET
+  EnvOptions crawler;
+  crawler.env = "crawler";
+  crawler.features = "grid";
+  const std::string crawler_text = load_env_config(crawler);
+  const auto gaussian = make_policy("crawler", crawler_text);
+  // Physics is slow: record a shorter stream and replay it 50 times.
+  const TransitionBatch recorded = record_stream("crawler", crawler_text, *gaussian, crawler_steps, 1);
+  TransitionBatch replayed = recorded;
+  for (int copy = 1; copy < 50; ++copy) append_steps(replayed, recorded, 0, recorded.size());
+  learner_case("crawler", "crawler (Gaussian, grid features)", *gaussian, replayed, "crawler", repeats, out);
+#else
+  (void)crawler_steps;
+#endif
+  return out;
+}
 
 TransitionBatch record_stream(const std::string& env, const std::string& config_text, const Policy& policy,
                               std::size_t steps, std::uint64_t seed) {

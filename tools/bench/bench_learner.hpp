@@ -1,5 +1,6 @@
 #pragma once
 #include <cstddef>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "chorus/learner.hpp"
@@ -24,5 +25,11 @@ TransitionBatch record_stream(const std::string& env, const std::string& config_
 /// Times chorus::Learner and the reference update over `stream`, alternating, `repeats` each.
 LearnerBenchResult bench_learner(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
                                  int repeats);
+
+/// chorus-bench's "learner" case: the maze (tabular) and, with Bullet, the crawler (Gaussian,
+/// grid) learner against the reference loops, each with the paper's estimator and with the
+/// critic estimator of the recommended preset, side by side in one run. Prints one line per
+/// measurement and returns the figures as JSON fields (learner_*).
+nlohmann::json run_learner_cases(std::size_t steps, std::size_t crawler_steps, int repeats);
 
 }  // namespace chorus::bench

@@ -27,15 +27,6 @@
 
 namespace {
 
-void print_learner(const char* label, const chorus::bench::LearnerBenchResult& r) {
-  std::printf("learner %s, %zu params: %.2f M updates/s; reference loops %.2f M/s; ratio %.2fx; ", label, r.params,
-              r.updates_per_s / 1e6, r.reference_updates_per_s / 1e6, r.updates_per_s / r.reference_updates_per_s);
-  if (std::isfinite(r.max_theta_difference))
-    std::printf("|theta[0] - reference| = %.2g\n", r.max_theta_difference);
-  else
-    std::printf("the unguarded reference became non-finite\n");
-}
-
 /// Every case this build has, in the order "all" runs them.
 std::vector<std::string> supported_cases() {
   std::vector<std::string> cases{"learner"};
@@ -227,34 +218,7 @@ int main(int argc, char** argv) {
 #endif
     for (const std::string& name : selected) {
       if (name == "learner") {
-        chorus::LearnerOptions options;
-        const std::string text = chorus::load_env_config({});
-        const auto policy = chorus::make_policy("maze", text);
-        const chorus::TransitionBatch stream = chorus::bench::record_stream("maze", text, *policy, steps, 1);
-        const auto r = chorus::bench::bench_learner(*policy, stream, options, repeats);
-        print_learner("maze (tabular softmax)", r);
-        out["learner_maze_updates_per_s"] = r.updates_per_s;
-        out["learner_maze_reference_updates_per_s"] = r.reference_updates_per_s;
-        out["learner_maze_reference_ratio"] = r.updates_per_s / r.reference_updates_per_s;
-#ifdef CHORUS_HAVE_BULLET
-        chorus::EnvOptions crawler;
-        crawler.env = "crawler";
-        crawler.features = "grid";
-        const std::string crawler_text = chorus::load_env_config(crawler);
-        const auto gaussian = chorus::make_policy("crawler", crawler_text);
-        // Physics is slow: record a shorter stream and replay it 50 times.
-        const chorus::TransitionBatch recorded =
-            chorus::bench::record_stream("crawler", crawler_text, *gaussian, crawler_steps, 1);
-        chorus::TransitionBatch replayed = recorded;
-        for (int copy = 1; copy < 50; ++copy) chorus::append_steps(replayed, recorded, 0, recorded.size());
-        chorus::LearnerOptions crawler_options;
-        crawler_options.alpha = 0.02;
-        const auto c = chorus::bench::bench_learner(*gaussian, replayed, crawler_options, repeats);
-        print_learner("crawler (Gaussian, grid features)", c);
-        out["learner_crawler_updates_per_s"] = c.updates_per_s;
-        out["learner_crawler_reference_updates_per_s"] = c.reference_updates_per_s;
-        out["learner_crawler_reference_ratio"] = c.updates_per_s / c.reference_updates_per_s;
-#endif
+        out.update(chorus::bench::run_learner_cases(steps, crawler_steps, repeats));
 #ifdef CHORUS_HAVE_BULLET
       } else if (name == "crawler") {
         chorus::EnvOptions crawler;

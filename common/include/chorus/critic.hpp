@@ -20,6 +20,12 @@ struct CriticState {
   double reward_rate = 0.0;     ///< r̄
 };
 
+/// One step of an importance-weighted trace and the vector it drives, in one dense pass plus
+/// g's non-zeros: z ← decay · z + weight · g, then target += scale · z (z and target of equal
+/// length). The critic's value trace and the actor's trace z_θ both step this way.
+void trace_step(std::vector<double>& z, double* target, double decay, double weight, const SparseGradient& g,
+                double scale);
+
 /// A linear differential (average-reward) TD(λ) critic learned off-policy with per-decision
 /// importance weights, for one task. With features x(s) (a one-hot state for the tabular
 /// maze, the policy's own features for the crawler), per step s → s′ with reward r and

@@ -1,7 +1,7 @@
 # The distributed maze (paper §4.1): one actor with the switching behavior, one learner per
 # goal task. Run: build/bin/chorus-launch deploy/launch/maze-4tasks.yaml [--set steps=N] [--progress 2]
 # Variables (override with --set NAME=VALUE): domain, profiles, out, steps, seed, flow, rate,
-# behavior, mode, eval_every, publish_every, log_level; built in: bin, source, name.
+# behavior, mode, preset, eval_every, publish_every, log_level; built in: bin, source, name.
 name: maze-4tasks
 vars:
   steps: "300000"
@@ -9,6 +9,7 @@ vars:
   flow: lossless
   behavior: switching
   mode: offpolicy
+  preset: recommended   # learner preset (chorus-learner --preset): paper | recommended
   rate: "0"
   max_lag: "300"   # lossless: behavior parameters at most this many steps old (0 = off)
   eval_every: "1000"
@@ -19,19 +20,19 @@ processes:
   - name: goal0
     command: chorus-learner
     args: [--task, goal0, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal0", --log-level, "${log_level}"]
+           --mode, "${mode}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/goal0", --log-level, "${log_level}"]
   - name: goal1
     command: chorus-learner
     args: [--task, goal1, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal1", --log-level, "${log_level}"]
+           --mode, "${mode}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/goal1", --log-level, "${log_level}"]
   - name: goal2
     command: chorus-learner
     args: [--task, goal2, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal2", --log-level, "${log_level}"]
+           --mode, "${mode}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/goal2", --log-level, "${log_level}"]
   - name: goal3
     command: chorus-learner
     args: [--task, goal3, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal3", --log-level, "${log_level}"]
+           --mode, "${mode}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/goal3", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",

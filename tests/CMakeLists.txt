@@ -1,6 +1,9 @@
 add_subdirectory(unit)
 add_subdirectory(cli)
 add_subdirectory(layering)
+if(CHORUS_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 if(CHORUS_WITH_DDS)
   # Process-level suites over real DDS.
   add_subdirectory(integration)

@@ -1,0 +1,258 @@
+"""chorus: one behavior stream, many task learners (Kimura & Kobayashi's importance-sampling
+policy gradient for continuing tasks, and an off-policy actor-critic), from Python.
+
+- ``chorus.make("maze")`` / ``chorus.make("crawler", features="grid")``: the built-in
+  environments with a Gymnasium-style API (``reset``, ``step``, spaces, ``task_names``).
+- ``chorus.experiment(...)``: the in-process runner of ``chorus-experiment`` with every option
+  and preset; NumPy curves plus the summary, equal to the command's numbers for the same seed.
+- ``chorus.Learner(task, ...)``: a task learner you feed batches as arrays.
+- ``chorus.presets()`` and ``chorus.settings()``: the learner presets and settings.
+"""
+import json
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+from . import _core
+
+__all__ = ["make", "experiment", "Learner", "Env", "Discrete", "Box", "presets", "settings", "InputError"]
+
+InputError = _core.InputError
+
+
+class Discrete:
+    """A finite set of actions or states {0, ..., n - 1} (the Gymnasium ``Discrete`` idea)."""
+
+    def __init__(self, n):
+        self.n = int(n)
+        self.shape = ()
+        self.dtype = np.int64
+
+    def contains(self, x):
+        """True when ``x`` is an integer in [0, n)."""
+        return isinstance(x, (int, np.integer)) and 0 <= int(x) < self.n
+
+    def __repr__(self):
+        return f"Discrete({self.n})"
+
+
+class Box:
+    """A box of real vectors, ``low <= x <= high`` element-wise (the Gymnasium ``Box`` idea)."""
+
+    def __init__(self, low, high, shape):
+        self.low = np.full(shape, low, dtype=np.float64)
+        self.high = np.full(shape, high, dtype=np.float64)
+        self.shape = tuple(shape)
+        self.dtype = np.float64
+
+    def contains(self, x):
+        """True when ``x`` has this shape and lies inside the box."""
+        x = np.asarray(x, dtype=np.float64)
+        return x.shape == self.shape and bool(np.all(x >= self.low) and np.all(x <= self.high))
+
+    def __repr__(self):
+        return f"Box({self.low.min()}, {self.high.max()}, {self.shape})"
+
+
+def _env_options(env, maze=None, features="broad", crawler_config=None):
+    options = _core.EnvOptions()
+    options.env = env
+    options.maze_file = os.fspath(maze) if maze is not None else ""
+    options.features = features
+    options.crawler_file = os.fspath(crawler_config) if crawler_config is not None else ""
+    return options
+
+
+class Env:
+    """A chorus environment with a Gymnasium-style API: continuing (never terminated), one
+    reward per task.
+
+    ``obs, info = env.reset(seed=0)``; ``obs, rewards, terminated, truncated, info =
+    env.step(action)`` where ``rewards[k]`` is task ``env.task_names[k]``'s reward. The maze's
+    observation and action are integers (state, direction N E S W); the crawler's are arrays
+    (joint angles and touch in [0, 1]; two commanded angles in [0, 1]).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, env, maze=None, features="broad", crawler_config=None, seed=0):
+        self.name = env
+        self._config_text = _core.load_env_config(_env_options(env, maze, features, crawler_config))
+        self._core = _core.Environment(env, self._config_text, int(seed))
+        shape = self._core.shape
+        self.task_names = list(shape.reward_names)
+        self._discrete = shape.num_actions > 0
+        if shape.num_states > 0:
+            self.observation_space = Discrete(shape.num_states)
+        else:
+            self.observation_space = Box(0.0, 1.0, (shape.observation_dim,))
+        if self._discrete:
+            self.action_space = Discrete(shape.num_actions)
+        else:
+            self.action_space = Box(0.0, 1.0, (shape.action_dim,))
+
+    @property
+    def config_text(self):
+        """The configuration text (the maze file), enough to build a copy."""
+        return self._config_text
+
+    def _observation(self):
+        obs = self._core.observation()
+        return int(obs[0]) if isinstance(self.observation_space, Discrete) else obs
+
+    def reset(self, seed=None, options=None):
+        """Starts again (from ``seed`` when given); returns ``(observation, info)``."""
+        if seed is not None:
+            self._core.reset(int(seed))
+        return self._observation(), {}
+
+    def step(self, action):
+        """Performs ``action``; returns ``(obs, rewards, False, False, info)``."""
+        if self._discrete and not self.action_space.contains(action):
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        rewards = self._core.step(np.atleast_1d(np.asarray(action, dtype=np.float64)))
+        return self._observation(), rewards, False, False, {}
+
+    def __repr__(self):
+        return f"<chorus.Env {self.name}: tasks {self.task_names}>"
+
+
+try:  # Subclass gymnasium.Env only where gymnasium is installed (it is not in Debian).
+    import gymnasium as _gymnasium
+
+    Env = type("Env", (Env, _gymnasium.Env), {})
+except ImportError:
+    pass
+
+
+def make(env, **kwargs):
+    """Builds a chorus environment: ``make("maze", maze=PATH, seed=0)`` or
+    ``make("crawler", features="grid", crawler_config=PATH, seed=0)``."""
+    return Env(env, **kwargs)
+
+
+def presets():
+    """Every learner preset as ``{name: one-line summary}`` (the first is the default)."""
+    return dict(_core.presets())
+
+
+def settings():
+    """Every learner setting as ``{name: help}``; pass them to experiment()/Learner() as
+    keyword arguments with ``-`` written ``_`` (``critic_step=0.1``)."""
+    return dict(_core.settings())
+
+
+def _settings_text(kwargs):
+    names = {name.replace("-", "_"): name for name in settings()}
+    out = {}
+    for key, value in kwargs.items():
+        if key not in names:
+            raise TypeError(f"unknown learner setting {key!r} (expected one of {', '.join(sorted(names))})")
+        out[names[key]] = value if isinstance(value, str) else repr(value)
+    return out
+
+
+class Learner:
+    """One task learner you feed batches of consecutive steps as arrays.
+
+    ``Learner("goal0", env="maze", preset="recommended", alpha=0.02)``; then
+    ``learner.consume(observations, actions, behavior_prob, rewards, behavior_policy)`` with one
+    row per step (``rewards`` has one column per task) and read ``learner.theta``.
+    """
+
+    def __init__(self, task, env="maze", maze=None, features="broad", preset="paper", **learner_settings):
+        text = _core.load_env_config(_env_options(env, maze, features))
+        probe = _core.Environment(env, text, 0)
+        names = list(probe.shape.reward_names)
+        if task not in names:
+            raise ValueError(f"task {task!r} is not a task of {env} (expected one of {', '.join(names)})")
+        self.task = task
+        self.options = _core.resolve_learner_options(env, preset, _settings_text(learner_settings))
+        self._core = _core.Learner(env, text, names.index(task), len(names), self.options)
+
+    def consume(self, observations, actions, behavior_prob, rewards, behavior_policy=None):
+        """Learns from the steps in order (each row one step; ``behavior_policy`` defaults to -1,
+        the initial policy)."""
+        behavior_prob = np.asarray(behavior_prob, dtype=np.float64).reshape(-1)
+        if behavior_policy is None:
+            behavior_policy = np.full(behavior_prob.shape, -1, dtype=np.int32)
+        self._core.consume(np.asarray(observations, dtype=np.float64), np.asarray(actions, dtype=np.float64),
+                           behavior_prob, np.asarray(rewards, dtype=np.float64),
+                           np.asarray(behavior_policy, dtype=np.int32))
+
+    @property
+    def theta(self):
+        """The parameters θ as a NumPy array (a copy)."""
+        return self._core.theta
+
+    @theta.setter
+    def theta(self, value):
+        self._core.theta = np.asarray(value, dtype=np.float64)
+
+    def probability(self, observation, action):
+        """π(action | observation) under the current θ."""
+        return self._core.probability(np.atleast_1d(np.asarray(observation, dtype=np.float64)),
+                                      np.atleast_1d(np.asarray(action, dtype=np.float64)))
+
+    @property
+    def counters(self):
+        """Steps seen, trained, skipped, trace resets, non-finite updates."""
+        return self._core.counters
+
+    @property
+    def variant(self):
+        """One-line description of the learner's options."""
+        return self._core.variant
+
+
+def _progress_bar(enabled):
+    if not enabled:
+        return lambda done, total: None
+    state = {"last": -1}
+
+    def show(done, total):
+        percent = int(100 * done / total) if total else 100
+        if percent != state["last"]:
+            state["last"] = percent
+            bar = "#" * (percent // 4)
+            sys.stderr.write(f"\rchorus.experiment [{bar:<25}] {percent:3d}% ({done}/{total} steps)")
+            if done >= total:
+                sys.stderr.write("\n")
+            sys.stderr.flush()
+
+    return show
+
+
+def experiment(env="maze", methods=("switching", "fixed", "onpolicy"), steps=100000, trials=10, eval_every=1000,
+               seed=1, preset="paper", maze=None, features="broad", crawler_config=None, eval_steps=2000,
+               switch_every=500, jobs=1, out=None, progress=True, **learner_settings):
+    """Runs chorus-experiment in process and returns its results.
+
+    Every chorus-experiment option is a keyword argument (``--eval-every`` is ``eval_every``),
+    and every learner setting too (``critic_step=0.1``). Returns a dict:
+    ``steps`` (evaluation steps), ``curves[method][task]`` (an array trials x evaluations),
+    ``metric``, ``summary`` (summary.json as a dict: config, means, standard deviations and
+    the optimum where known) and ``out`` (the directory holding curves.csv, summary.json and
+    final_params.json; a temporary one unless ``out`` is given). The numbers equal the
+    command's for the same seed, bit for bit.
+    """
+    if isinstance(methods, str):
+        methods = [m for m in methods.split(",") if m]
+    directory = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="chorus-experiment-")
+    rows, _config = _core.experiment(_env_options(env, maze, features, crawler_config), list(methods), int(steps),
+                                     int(trials), int(eval_every), int(eval_steps), int(seed), int(switch_every),
+                                     int(jobs), preset, _settings_text(learner_settings), directory,
+                                     _progress_bar(progress))
+    with open(os.path.join(directory, "summary.json")) as handle:
+        summary = json.load(handle)
+    eval_steps_list = sorted({r[2] for r in rows})
+    index = {s: i for i, s in enumerate(eval_steps_list)}
+    curves = {}
+    for method, trial, step, task, _metric, value in rows:
+        table = curves.setdefault(method, {}).setdefault(task, np.full((int(trials), len(eval_steps_list)), np.nan))
+        table[trial, index[step]] = value
+    metric = rows[0][4] if rows else ""
+    return {"steps": np.array(eval_steps_list), "curves": curves, "metric": metric, "summary": summary,
+            "out": directory}

@@ -13,6 +13,10 @@ class TestFailure(Exception):
     """A checked expectation did not hold."""
 
 
+class Skip(Exception):
+    """The test cannot run here (a missing tool): main() exits 77, which ctest shows as skipped."""
+
+
 def check(condition, message):
     """Raises TestFailure(message) unless condition holds."""
     if not condition:
@@ -162,6 +166,9 @@ def main(tests):
         with Harness(args.bin, args.work, args.domain) as harness:
             harness.source = args.source
             tests[args.test](harness)
+    except Skip as e:
+        print("SKIP %s: %s" % (args.test, e))
+        return 77
     except TestFailure as e:
         print("FAIL %s (%.1f s): %s" % (args.test, time.monotonic() - start, e))
         return 1

@@ -50,6 +50,8 @@ if(CHORUS_WITH_DDS)
   add_subdirectory(dds)
 endif()
 
+add_subdirectory(app)
+
 # Shared command-line flags of the executables (CLI11), kept out of the core.
 add_library(chorus_cli STATIC cli/cli_options.cpp)
 target_include_directories(chorus_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli/include)

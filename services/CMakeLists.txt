@@ -1,3 +1,2 @@
-add_subdirectory(app)
 add_subdirectory(actor)
 add_subdirectory(learner)

@@ -16,14 +16,11 @@ vars:
   log_level: info
 stop_timeout: 15
 processes:
-  - name: forward
+  - name: "${task}"          # one learner per task
+    for_each: {task: [forward, backward]}
     command: chorus-learner
-    args: [--task, forward, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --eval-steps, "${eval_steps}", --publish-every, "${publish_every}", --out, "${out}/forward", --log-level, "${log_level}"]
-  - name: backward
-    command: chorus-learner
-    args: [--task, backward, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --eval-steps, "${eval_steps}", --publish-every, "${publish_every}", --out, "${out}/backward", --log-level, "${log_level}"]
+    args: [--task, "${task}", --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+           --eval-steps, "${eval_steps}", --publish-every, "${publish_every}", --out, "${out}/${task}", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, crawler, --features, "${features}", --behavior, "${behavior}", --flow, "${flow}",

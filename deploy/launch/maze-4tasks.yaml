@@ -16,22 +16,11 @@ vars:
   log_level: info
 stop_timeout: 15
 processes:
-  - name: goal0
+  - name: "${task}"          # one learner per goal task
+    for_each: {task: [goal0, goal1, goal2, goal3]}
     command: chorus-learner
-    args: [--task, goal0, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal0", --log-level, "${log_level}"]
-  - name: goal1
-    command: chorus-learner
-    args: [--task, goal1, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal1", --log-level, "${log_level}"]
-  - name: goal2
-    command: chorus-learner
-    args: [--task, goal2, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal2", --log-level, "${log_level}"]
-  - name: goal3
-    command: chorus-learner
-    args: [--task, goal3, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/goal3", --log-level, "${log_level}"]
+    args: [--task, "${task}", --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+           --mode, "${mode}", --publish-every, "${publish_every}", --out, "${out}/${task}", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",

@@ -16,14 +16,14 @@
 #include "chorus/random.hpp"
 #include "batch_sender.hpp"
 #include "behavior_params.hpp"
-#include "periodic.hpp"
-#include "service_support.hpp"
+#include "chorus/app/timing.hpp"
+#include "chorus/app/support.hpp"
 
 namespace chorus {
 namespace {
 
-using service::Clock;
-using service::seconds_since;
+using app::Clock;
+using app::seconds_since;
 
 std::string policy_name(std::int32_t policy, const EnvShape& shape) {
   return policy == kInitialPolicy ? "initial" : shape.reward_names[static_cast<std::size_t>(policy)];
@@ -106,7 +106,7 @@ dds::ParticipantConfig participant_config(const ActorConfig& config) {
 class ActorRun {
  public:
   /// Builds the environment, joins the domain and announces the EnvSpec; `stop` ends the run.
-  ActorRun(const ActorConfig& config, const std::atomic<bool>& stop);
+  ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds::Notifier& notifier);
   /// Waits for the learners, steps until done or stopped, ends the stream; the exit code.
   int run();
 
@@ -123,6 +123,7 @@ class ActorRun {
 
   const ActorConfig& config_;
   const std::atomic<bool>& stop_;
+  dds::Notifier& notifier_;
   const std::string config_text_;
   const std::unique_ptr<Policy> policy_;
   const BehaviorSchedule schedule_;
@@ -132,7 +133,6 @@ class ActorRun {
   BehaviorActor actor_;
   const EnvShape shape_;
   dds::Participant participant_;
-  dds::Notifier notifier_;
   std::unique_ptr<dds::Writer<dds::EnvSpecMsg>> spec_writer_;
   std::unique_ptr<dds::Writer<TransitionBatch>> batch_writer_;
   std::unique_ptr<dds::Writer<dds::EndOfStreamMsg>> eos_writer_;
@@ -153,15 +153,16 @@ class ActorRun {
   Clock::time_point next_step_time_;
 };
 
-ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop)
+ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds::Notifier& notifier)
     : config_(config),
       stop_(stop),
+      notifier_(notifier),
       config_text_(load_env_config(config.env)),
       policy_(make_policy(config.env.env, config_text_)),
       schedule_(BehaviorSchedule::parse(config.behavior, config.switch_every)),
       flow_(dds::parse_flow_mode(config.flow)),
-      actor_id_(config.actor_id ? config.actor_id : service::derive_process_id()),
-      epoch_(service::derive_epoch()),  // new at every start, even within one second
+      actor_id_(config.actor_id ? config.actor_id : app::derive_process_id()),
+      epoch_(app::derive_epoch()),  // new at every start, even within one second
       actor_(make_environment(config.env.env, config_text_, stream_seed(config.seed, 0, Stream::kEnvironment)),
              *policy_, schedule_, stream_seed(config.seed, 0, Stream::kActor), actor_id_, epoch_),
       shape_(actor_.shape()),
@@ -303,7 +304,7 @@ int ActorRun::run() {
   actor_.begin_batch(batch_);
   batch_.reserve(config_.batch);
   run_start_ = window_start_ = next_step_time_ = Clock::now();
-  service::PeriodicDeadline status_due(config_.status_period, run_start_);
+  app::PeriodicDeadline status_due(config_.status_period, run_start_);
   while (!stop_.load() && !done()) {
     if (config_.max_lag > 0 && flow_ == dds::FlowMode::kLossless)
       wait_for_fresh_params();
@@ -376,7 +377,7 @@ void ActorRun::finish() {
 ActorService::ActorService(ActorConfig config) : config_(std::move(config)) { config_.validate(); }
 
 int ActorService::Run() {
-  ActorRun run(config_, stop_);
+  ActorRun run(config_, stop_, notifier_);
   return run.run();
 }
 

@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <string>
 
+#include "chorus/dds/bus.hpp"
+
 #include "chorus/registry.hpp"
 
 namespace chorus {
@@ -41,12 +43,17 @@ class ActorService {
   explicit ActorService(ActorConfig config);
   /// Runs until the configured steps are done or Stop() is called; returns the exit code.
   int Run();
-  /// Requests a clean stop (async-signal-safe: one atomic store).
-  void Stop() { stop_.store(true); }
+  /// Requests a clean stop and wakes the loop (not async-signal-safe: run_until_signalled
+  /// calls it from its signal-watcher thread).
+  void Stop() {
+    stop_.store(true);
+    notifier_.notify();
+  }
 
  private:
   ActorConfig config_;
   std::atomic<bool> stop_{false};
+  dds::Notifier notifier_;  ///< wakes the loop: data, matches, Stop()
 };
 
 }  // namespace chorus

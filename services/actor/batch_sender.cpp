@@ -4,12 +4,12 @@
 
 #include <algorithm>
 
-#include "service_support.hpp"
+#include "chorus/app/support.hpp"
 
 namespace chorus {
 
-using service::Clock;
-using service::seconds_since;
+using app::Clock;
+using app::seconds_since;
 
 bool BatchSender::send(const TransitionBatch& batch, const WhileBlocked& while_blocked) {
   if (batch.size() == 0) return true;

@@ -3,7 +3,7 @@
 #include "actor_service.hpp"
 #include "chorus/cli_options.hpp"
 #include "chorus/dds/bus.hpp"
-#include "service_support.hpp"
+#include "chorus/app/support.hpp"
 
 int main(int argc, char** argv) {
   chorus::ActorConfig config;
@@ -41,13 +41,13 @@ int main(int argc, char** argv) {
   app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");
 
   return chorus::run_cli(app, argc, argv, [&] {
-    chorus::service::configure_logging(log_level, "actor");
+    chorus::app::configure_logging(log_level, "actor");
     chorus::ActorService service(config);
     if (dump_config) {
       std::cout << config.to_json() << '\n';
       return 0;
     }
-    chorus::service::prepare_output_dir("--out", config.out);  // fails now, not at the end
-    return chorus::service::run_until_signalled(service);
+    chorus::app::prepare_output_dir("--out", config.out);  // fails now, not at the end
+    return chorus::app::run_until_signalled(service);
   });
 }

@@ -20,20 +20,16 @@
 #include "chorus/random.hpp"
 #include "actor_follower.hpp"
 #include "chorus/cadence.hpp"
-#include "periodic.hpp"
-#include "service_support.hpp"
+#include "chorus/app/timing.hpp"
+#include "chorus/app/support.hpp"
 
 namespace chorus {
 namespace {
 
-using service::Clock;
-using service::seconds_since;
+using app::Clock;
+using app::seconds_since;
 
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
-  return out;
-}
+using app::join;
 
 /// What a learner builds from an actor's EnvSpec.
 struct ServedSpec {
@@ -209,6 +205,8 @@ class LearnerRun {
   void publish();
   void evaluate(std::uint64_t step);
   void save_checkpoint_now();
+  /// How long the loop may sleep: until the next deadline (data and Stop() wake it earlier).
+  std::chrono::milliseconds wait_budget() const;
   void take_batches(const std::atomic<bool>& stop);
   void take_spec_updates();
   void take_stream_news();
@@ -242,8 +240,8 @@ class LearnerRun {
   const Clock::time_point run_start_ = Clock::now();
   Clock::time_point status_window_start_ = run_start_;
   std::uint64_t status_window_seq_ = 0;
-  service::PeriodicDeadline status_due_;
-  service::PeriodicDeadline checkpoint_due_;
+  app::PeriodicDeadline status_due_;
+  app::PeriodicDeadline checkpoint_due_;
   LearnerCounters logged_;
 };
 
@@ -447,10 +445,19 @@ const char* LearnerRun::stream_over() const {
   return nullptr;
 }
 
+std::chrono::milliseconds LearnerRun::wait_budget() const {
+  const Clock::time_point now = Clock::now();
+  Clock::time_point until = status_due_.next();
+  if (!config_.checkpoint.empty()) until = std::min(until, checkpoint_due_.next());
+  // The end-grace and silent-actor rules are judged by the clock alone: look again soon.
+  if (end_total_ || follower_.candidate()) until = std::min(until, now + std::chrono::milliseconds(100));
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::max(until - now, Clock::duration::zero()));
+}
+
 int LearnerRun::run(const std::atomic<bool>& stop) {
   const char* finished_by = kStopped;
   while (!stop.load()) {
-    io_.notifier.wait_for(std::chrono::milliseconds(50));
+    io_.notifier.wait_for(wait_budget());
     take_spec_updates();
     take_batches(stop);
     take_stream_news();
@@ -529,7 +536,7 @@ void LearnerRun::finish(const char* finished_by) {
 LearnerService::LearnerService(LearnerConfig config) : config_(std::move(config)) { config_.validate(); }
 
 int LearnerService::Run() {
-  const std::uint64_t learner_id = service::derive_process_id();
+  const std::uint64_t learner_id = app::derive_process_id();
   spdlog::info("learner {:016x} config {}", learner_id, config_.to_json());
   std::optional<LearnerCheckpoint> resumed;
   try {
@@ -543,10 +550,9 @@ int LearnerService::Run() {
   participant_config.profiles_file = config_.profiles;
   participant_config.name = "chorus-learner-" + config_.task;
   dds::Participant participant(participant_config);
-  dds::Notifier notifier;
-  LearnerEndpoints io(participant, notifier, config_.task);
+  LearnerEndpoints io(participant, notifier_, config_.task);
 
-  const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io.spec_reader, notifier, stop_);
+  const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io.spec_reader, notifier_, stop_);
   if (!first) {
     if (stop_.load()) return 0;
     spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",

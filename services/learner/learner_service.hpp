@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <string>
 
+#include "chorus/dds/bus.hpp"
+
 #include "chorus/cli_options.hpp"
 
 namespace chorus {
@@ -45,12 +47,17 @@ class LearnerService {
   explicit LearnerService(LearnerConfig config);
   /// Runs until the stream ends or Stop(); returns the exit code (0, 2 bad task/EnvSpec, 3 no actor).
   int Run();
-  /// Requests a clean stop (async-signal-safe: one atomic store).
-  void Stop() { stop_.store(true); }
+  /// Requests a clean stop and wakes the loop (not async-signal-safe: run_until_signalled
+  /// calls it from its signal-watcher thread).
+  void Stop() {
+    stop_.store(true);
+    notifier_.notify();
+  }
 
  private:
   LearnerConfig config_;
   std::atomic<bool> stop_{false};
+  dds::Notifier notifier_;  ///< wakes the loop: data, matches, Stop()
 };
 
 }  // namespace chorus

@@ -2,7 +2,7 @@
 
 #include "chorus/dds/bus.hpp"
 #include "learner_service.hpp"
-#include "service_support.hpp"
+#include "chorus/app/support.hpp"
 
 int main(int argc, char** argv) {
   chorus::LearnerConfig config;
@@ -37,14 +37,14 @@ int main(int argc, char** argv) {
   app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");
 
   return chorus::run_cli(app, argc, argv, [&] {
-    chorus::service::configure_logging(log_level, "learner " + config.task);
+    chorus::app::configure_logging(log_level, "learner " + config.task);
     config.gamma_given = app.count("--gamma") > 0;
     chorus::LearnerService service(config);
     if (dump_config) {
       std::cout << config.to_json() << '\n';
       return 0;
     }
-    chorus::service::prepare_output_dir("--out", config.out);  // fails now, not at the end
-    return chorus::service::run_until_signalled(service);
+    chorus::app::prepare_output_dir("--out", config.out);  // fails now, not at the end
+    return chorus::app::run_until_signalled(service);
   });
 }

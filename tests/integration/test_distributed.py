@@ -287,6 +287,26 @@ def test_bad_arguments(h):
         p = h.start("bad%d" % i, exe, *args, dds=False)
         expect_exit(p, 2, 20)
         check(needle in p.text(), "%s %s: message does not name %r:\n%s" % (exe, " ".join(args), needle, p.text()))
+    # Launch-file templates: a bad for_each, and one that repeats a name, exit 2 naming the problem.
+    bad_templates = [
+        ("for_each: {task: []}", "for_each must be a map of one variable to a non-empty list"),
+        ("for_each: {task: [a, a]}", "process name 'l-a' used twice"),
+    ]
+    for i, (loop, needle) in enumerate(bad_templates):
+        path = os.path.join(h.work, "template%d.yaml" % i)
+        with open(path, "w") as f:
+            f.write("processes:\n  - name: l-${task}\n    %s\n    command: /bin/true\n" % loop)
+        p = h.start("template%d" % i, "chorus-launch", path, "--dry-run", dds=False)
+        expect_exit(p, 2, 20)
+        check(needle in p.text(), "launch template %r: message does not say %r:\n%s" % (loop, needle, p.text()))
+    good = os.path.join(h.work, "template-good.yaml")
+    with open(good, "w") as f:
+        f.write("processes:\n  - name: l-${task}\n    for_each: {task: [a, b]}\n    command: /bin/echo\n"
+                "    args: [--task, '${task}']\n")
+    p = h.start("template-good", "chorus-launch", good, "--dry-run", dds=False)
+    expect_exit(p, 0, 20)
+    check("l-a: /bin/echo --task a" in p.text() and "l-b: /bin/echo --task b" in p.text(),
+          "launch template not expanded:\n" + p.text())
     # An unknown task of a live actor: exit 2, listing the actor's tasks.
     a = actor(h, "--steps", 0, "--rate", 1000)
     wrong = learner(h, "goal9", "--wait-timeout", 30)

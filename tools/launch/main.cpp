@@ -1,15 +1,8 @@
-#include <csignal>
 #include <map>
 
+#include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
 #include "launcher.hpp"
-
-namespace {
-std::atomic<chorus::Launcher*> g_launcher{nullptr};
-void on_signal(int) {
-  if (chorus::Launcher* launcher = g_launcher.load()) launcher->Stop();
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   std::string file;
@@ -41,12 +34,6 @@ int main(int argc, char** argv) {
     if (!(options.progress_period >= 0.0))
       throw chorus::InputError("--progress " + std::to_string(options.progress_period) + " must be >= 0 seconds");
     chorus::Launcher launcher(chorus::LaunchFile::load(file, overrides), options);
-    g_launcher.store(&launcher);
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    std::signal(SIGPIPE, SIG_IGN);
-    const int code = launcher.Run();
-    g_launcher.store(nullptr);
-    return code;
+    return chorus::app::run_until_signalled(launcher);
   });
 }

@@ -2,6 +2,7 @@
 #include <filesystem>
 #include <thread>
 
+#include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
@@ -37,8 +38,6 @@ std::string participant_name(const DomainObserver& observer, const std::string& 
 }  // namespace chorus::monitor
 
 namespace {
-
-void on_signal(int) { chorus::monitor::g_stop.store(true); }
 
 std::string topic_list() {
   std::string text;
@@ -116,25 +115,26 @@ int main(int argc, char** argv) {
     if (app.get_subcommands().empty())
       throw chorus::InputError("a subcommand is required: list, hz, echo or status (see --help)");
     validate(common);
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    if (*list_cmd) return run_list(common, list);
-    if (*hz_cmd) {
-      hz.topic = resolve_or_throw(hz.topic);
-      if (!(hz.window > 0.0 && hz.window <= 3600.0))
-        throw chorus::InputError("--window " + fmt(hz.window, 6) + " is out of range (0, 3600] seconds");
-      return run_hz(common, hz);
-    }
-    if (*echo_cmd) {
-      echo.topic = resolve_or_throw(echo.topic);
-      if (echo.max_items < 1) throw chorus::InputError("--max-items must be at least 1");
-      if (echo.count < 0) throw chorus::InputError("--count " + std::to_string(echo.count) + " must be >= 0");
-      return run_echo(common, echo);
-    }
-    if (!(status.lease > 0.0 && status.lease <= 3600.0))
-      throw chorus::InputError("--lease " + fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
-    if (!(status.period >= 0.1 && status.period <= 3600.0))
-      throw chorus::InputError("--period " + fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
-    return run_status(common, status);
+    auto run_command = [&]() -> int {
+      if (*list_cmd) return run_list(common, list);
+      if (*hz_cmd) {
+        hz.topic = resolve_or_throw(hz.topic);
+        if (!(hz.window > 0.0 && hz.window <= 3600.0))
+          throw chorus::InputError("--window " + chorus::monitor::fmt(hz.window, 6) + " is out of range (0, 3600] seconds");
+        return run_hz(common, hz);
+      }
+      if (*echo_cmd) {
+        echo.topic = resolve_or_throw(echo.topic);
+        if (echo.max_items < 1) throw chorus::InputError("--max-items must be at least 1");
+        if (echo.count < 0) throw chorus::InputError("--count " + std::to_string(echo.count) + " must be >= 0");
+        return run_echo(common, echo);
+      }
+      if (!(status.lease > 0.0 && status.lease <= 3600.0))
+        throw chorus::InputError("--lease " + chorus::monitor::fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
+      if (!(status.period >= 0.1 && status.period <= 3600.0))
+        throw chorus::InputError("--period " + chorus::monitor::fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
+      return run_status(common, status);
+    };
+    return chorus::app::run_until_signalled(run_command, [] { chorus::monitor::g_stop.store(true); });
   });
 }

@@ -1,29 +1,43 @@
 #pragma once
-// Small pieces shared by the service processes (header-only; no DDS here).
+// The application layer shared by the services and tools (header-only; no DDS here): ids,
+// the executable's directory, logging, output checks and stop signals.
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
+#include <pthread.h>
+#include <signal.h>
+
 #include <csignal>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <string>
 #include <system_error>
+#include <thread>
+#include <vector>
 
 #include "chorus/environment.hpp"
+#include "chorus/app/timing.hpp"
 #include "chorus/random.hpp"
 
-namespace chorus::service {
+namespace chorus::app {
 
-/// Steady clock of the services' loops and deadlines.
-using Clock = std::chrono::steady_clock;
+/// The directory of the running executable (/proc/self/exe), "." when unknown.
+inline std::string executable_dir() {
+  std::error_code ec;
+  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? std::string(".") : exe.parent_path().string();
+}
 
-/// Seconds elapsed since `start`.
-inline double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
+/// `items` joined by `separator`.
+inline std::string join(const std::vector<std::string>& items, const std::string& separator = ", ") {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : separator) + item;
+  return out;
 }
 
 /// A non-zero 64-bit id for this process, from entropy, time and pid (actor / learner ids).
@@ -71,25 +85,36 @@ inline void configure_logging(const std::string& level_name, const std::string& 
   spdlog::set_pattern("%H:%M:%S.%e %^%l%$ " + who + ": %v");
 }
 
-namespace detail {
-inline std::atomic<void (*)()> stop_hook{nullptr};
-inline void on_stop_signal(int) {
-  if (auto hook = stop_hook.load()) hook();
+/// Runs `run()` and calls `stop()` on SIGINT or SIGTERM; returns run()'s exit code. The
+/// signals are blocked in every thread and taken by one watcher thread (sigwait), so stop()
+/// runs as ordinary code: it may lock and notify (wake the loop) rather than only set a flag
+/// that the loop polls. SIGPIPE is ignored (a closed pipe is an error, not a death). Children
+/// started meanwhile must clear their signal mask (they inherit it across exec).
+inline int run_until_signalled(const std::function<int()>& run, const std::function<void()>& stop) {
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGUSR2);  // the watcher's own "run() returned"
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);  // inherited by every thread made from here on
+  std::signal(SIGPIPE, SIG_IGN);
+  std::thread watcher([&stop, stop_signals] {
+    for (int sig = 0; sigwait(&stop_signals, &sig) == 0 && sig != SIGUSR2;) stop();
+  });
+  struct EndWatcher {  // also when run() throws (bad input found late): the watcher must end first
+    std::thread& thread;
+    ~EndWatcher() {
+      pthread_kill(thread.native_handle(), SIGUSR2);
+      thread.join();
+    }
+  } end_watcher{watcher};
+  return run();
 }
-}  // namespace detail
 
-/// Runs `service.Run()` with SIGINT and SIGTERM calling `service.Stop()` (which only sets a
-/// flag); returns Run()'s exit code.
+/// run_until_signalled() of `service.Run()` and `service.Stop()`.
 template <class Service>
 int run_until_signalled(Service& service) {
-  static Service* current = nullptr;
-  current = &service;
-  detail::stop_hook.store([] { current->Stop(); });
-  std::signal(SIGINT, detail::on_stop_signal);
-  std::signal(SIGTERM, detail::on_stop_signal);
-  const int code = service.Run();
-  detail::stop_hook.store(nullptr);
-  return code;
+  return run_until_signalled([&service] { return service.Run(); }, [&service] { service.Stop(); });
 }
 
-}  // namespace chorus::service
+}  // namespace chorus::app

@@ -1,4 +1,4 @@
-# libchorus: the core. No DDS here (DESIGN.md §3); the DDS layer is common/dds.
+# libchorus: the core. No DDS here (docs/design.md §3); the DDS layer is common/dds.
 set(CHORUS_CORE_SOURCES
   src/actor.cpp
   src/cadence.cpp

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- chorus default QoS: shared memory + UDPv4 on one host (and UDP to other hosts).
      Participant profile "chorus.participant"; endpoint profiles are picked by name
-     (chorus.<topic>.<role>, see README.md, "Topics and QoS"). -->
+     (chorus.<topic>.<role>, see docs/distributed.md, "Topics and QoS"). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
     <profiles>
         <transport_descriptors>

@@ -29,7 +29,7 @@ def actor(h, *args):
 def udp_only(h):
     """--profiles of the UDP-only profile, for tests that restart a process on this host while
     others keep running: on shared memory, Fast DDS 2.9 can lose the restarted process's traffic
-    for good when it takes over the killed one's port (eProsima/Fast-DDS#4728; README "Reliability")."""
+    for good when it takes over the killed one's port (eProsima/Fast-DDS#4728; docs/reliability.md)."""
     return ["--profiles", os.path.join(h.source, "deploy", "qos", "chorus-udp.xml")]
 
 

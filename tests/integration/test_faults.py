@@ -61,7 +61,7 @@ def test_actor_restart(h):
     segment while the surviving learners keep writing into the removed one; both sides stay
     matched and no data flows. This test hit it once in a loaded CI trial (the new actor,
     matched to 5 readers, never received a parameter, and the learners never saw its EnvSpec).
-    README "Reliability" says so."""
+    docs/reliability.md says so."""
     actor_id = 4242
     udp = udp_only(h)
     # Two actors started together under one id get different epochs (with whole seconds of

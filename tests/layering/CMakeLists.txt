@@ -1,4 +1,4 @@
-# The layering rule (docs/design.md, "Layers"): Fast DDS only in common/dds, no CLI11 or DDS
+# The layering rule (docs/design.md §3): Fast DDS only in common/dds, no CLI11 or DDS
 # in the core. The second test plants breaches to show the check can fail.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layering.rule COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.py

@@ -373,7 +373,7 @@ TEST_CASE("exact_goal_rate: uniform policy and greedy policies", "[maze]") {
     total += rate[k];
   }
   CHECK(total < 1000.0);
-  // DESIGN.md: task 1's goal lies deep in the maze, the rarest under a random policy.
+  // docs/maze.md: task 1 (goal1) is the rarest goal under a random policy, deep in the maze.
   for (std::size_t k : {0u, 2u, 3u}) CHECK(rate[1] < rate[k]);
 
   for (std::size_t k = 0; k < 4; ++k) {

@@ -69,7 +69,7 @@ std::vector<long> parse_list(const std::string& flag, const std::string& text, l
   return values;
 }
 
-/// Markdown tables of the transport and latency results (what README "Performance" shows).
+/// Markdown tables of the transport and latency results (what docs/performance.md shows).
 void print_tables(const nlohmann::json& out) {
   if (out.contains("transport")) {
     std::printf("\n| learners | batch | to every learner (transitions/s) | in process (transitions/s) | ratio | actor CPU "

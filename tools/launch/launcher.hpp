@@ -34,7 +34,7 @@ struct DiscoveryServerEntry {
   LaunchProcess process() const;
 };
 
-/// A parsed launch file (YAML; see deploy/launch/*.yaml and README.md, "Launching").
+/// A parsed launch file (YAML; see deploy/launch/*.yaml and docs/distributed.md, "Launching").
 struct LaunchFile {
   std::string name;
   std::map<std::string, std::string> vars;  ///< ${name} values: file `vars:`, then --set, then built-ins

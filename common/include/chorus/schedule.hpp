@@ -5,7 +5,7 @@
 
 namespace chorus {
 
-/// Which policy the actor follows at each step (DESIGN.md §1, "Behavior schedules").
+/// Which policy the actor follows at each step (docs/design.md §1, "Behavior schedules").
 struct BehaviorSchedule {
   enum class Kind {
     kSwitching,  ///< each known task's latest policy for `switch_every` steps, in turn

@@ -19,7 +19,7 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Flow mode of the transition stream (DESIGN.md §3).
+/// Flow mode of the transition stream (docs/design.md §3).
 enum class FlowMode {
   kLossless,  ///< reliable; the actor waits for the slowest matched learner
   kRealtime,  ///< best effort; the actor never blocks, slow learners see gaps

@@ -17,14 +17,14 @@
 #include "chorus/dds/bus.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
+#include "chorus/app/timing.hpp"
 #include "chorus/registry.hpp"
 
 namespace chorus::bench {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+using app::Clock;
+using app::seconds_since;
 
 /// One reading of a counter: when it arrived, its value and (for the actor) its CPU time.
 struct Point {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "bench_learner.hpp"
+#include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
 #include "load_average.hpp"
 #ifdef CHORUS_BENCH_WITH_DDS
@@ -49,11 +50,7 @@ std::vector<std::string> supported_cases() {
   return cases;
 }
 
-std::string join(const std::vector<std::string>& items) {
-  std::string out;
-  for (const std::string& item : items) out += (out.empty() ? "" : ", ") + item;
-  return out;
-}
+using chorus::app::join;
 
 /// Parses a comma-separated list of integers in [low, high]; InputError names `flag`.
 std::vector<long> parse_list(const std::string& flag, const std::string& text, long low, long high) {
@@ -97,48 +94,48 @@ void print_tables(const nlohmann::json& out) {
   }
 }
 
-#ifdef CHORUS_BENCH_WITH_DDS
-/// Directory of this executable (chorus-actor and chorus-learner are built beside it).
-std::string own_directory() {
-  std::error_code ec;
-  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string(".") : self.parent_path().string();
-}
-
-#endif
-
-}  // namespace
-
-int main(int argc, char** argv) {
+/// Every flag of chorus-bench.
+struct BenchFlags {
   std::string cases = "all";
   std::string json_path;
   std::size_t steps = 2000000;
   int repeats = 5;
-  CLI::App app{"chorus benchmarks, each case measured side by side in one run.", "chorus-bench"};
   std::size_t crawler_steps = 4000;
-  app.add_option("--cases", cases, "comma-separated: all | " + join(supported_cases()))->capture_default_str();
-  app.add_option("--crawler-steps", crawler_steps, "crawler: environment steps per timed run (learner: 50x)")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  app.add_option("--steps", steps, "learner: updates per timed run")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--repeats", repeats, "timed runs per measurement (best kept)")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--json", json_path, "also write the results as JSON to this file");
 #ifdef CHORUS_BENCH_WITH_DDS
   chorus::bench::ProcessBenchOptions processes;
-  processes.bin_dir = own_directory();
-  processes.profiles = chorus::dds::default_profiles_file();
-  std::string udp_profiles = std::filesystem::path(processes.profiles).parent_path().string() + "/chorus-udp.xml";
-  processes.work_dir = "/tmp/chorus-bench-" + std::to_string(::getpid());
+  std::string udp_profiles;
   std::string transport_learners = "1,2,4,8";
   std::string transport_batches = "1,16,64,256";
   chorus::bench::LatencyOptions latency;
   std::string latency_probe;
-  app.add_option("--latency-probe", latency_probe, "internal: run one latency transport in this process")
+#endif
+};
+
+void add_flags(CLI::App& app, BenchFlags& f) {
+  app.add_option("--cases", f.cases, "comma-separated: all | " + join(supported_cases()))->capture_default_str();
+  app.add_option("--crawler-steps", f.crawler_steps, "crawler: environment steps per timed run (learner: 50x)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--steps", f.steps, "learner: updates per timed run")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--repeats", f.repeats, "timed runs per measurement (best kept)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--json", f.json_path, "also write the results as JSON to this file");
+}
+
+#ifdef CHORUS_BENCH_WITH_DDS
+void add_process_flags(CLI::App& app, BenchFlags& f) {
+  chorus::bench::ProcessBenchOptions& processes = f.processes;
+  processes.bin_dir = chorus::app::executable_dir();
+  processes.profiles = chorus::dds::default_profiles_file();
+  f.udp_profiles = std::filesystem::path(processes.profiles).parent_path().string() + "/chorus-udp.xml";
+  processes.work_dir = "/tmp/chorus-bench-" + std::to_string(::getpid());
+  app.add_option("--latency-probe", f.latency_probe, "internal: run one latency transport in this process")
       ->group("")
       ->check(CLI::IsMember({"shm", "udp"}));
-  app.add_option("--transport-learners", transport_learners, "transport: learner process counts")
+  app.add_option("--transport-learners", f.transport_learners, "transport: learner process counts")
       ->capture_default_str();
-  app.add_option("--transport-batches", transport_batches, "transport: steps per TransitionBatch sample")
+  app.add_option("--transport-batches", f.transport_batches, "transport: steps per TransitionBatch sample")
       ->capture_default_str();
   app.add_option("--warmup", processes.warmup_s, "transport: seconds of stepping before the measured window")
       ->capture_default_str()
@@ -146,13 +143,13 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", processes.seconds, "transport: seconds of the measured window (also in process)")
       ->capture_default_str()
       ->check(CLI::Range(0.2, 3600.0));
-  app.add_option("--latency-samples", latency.samples, "latency: parameter versions published per transport")
+  app.add_option("--latency-samples", f.latency.samples, "latency: parameter versions published per transport")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
-  app.add_option("--latency-interval-ms", latency.interval_ms, "latency: milliseconds between publications")
+  app.add_option("--latency-interval-ms", f.latency.interval_ms, "latency: milliseconds between publications")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 10000.0));
-  app.add_option("--latency-rate", latency.rate, "latency: actor steps per second (batch 1)")
+  app.add_option("--latency-rate", f.latency.rate, "latency: actor steps per second (batch 1)")
       ->capture_default_str()
       ->check(CLI::Range(10.0, 1000000.0));
   app.add_option("--domain-base", processes.domain_base, "first DDS domain id; each run takes the next one")
@@ -164,198 +161,264 @@ int main(int argc, char** argv) {
   app.add_option("--bin", processes.bin_dir, "directory of chorus-actor and chorus-learner")->capture_default_str();
   app.add_option("--profiles", processes.profiles, "Fast DDS profiles: transport and latency (shared memory)")
       ->capture_default_str();
-  app.add_option("--udp-profiles", udp_profiles, "Fast DDS profiles of the UDP loopback latency")
+  app.add_option("--udp-profiles", f.udp_profiles, "Fast DDS profiles of the UDP loopback latency")
       ->capture_default_str();
   app.add_option("--work", processes.work_dir, "directory for the child processes' logs")->capture_default_str();
+}
 #endif
 
-  return chorus::run_cli(app, argc, argv, [&] {
-#ifdef CHORUS_BENCH_WITH_DDS
-    if (!latency_probe.empty()) {  // one latency transport, started by the latency case
-      chorus::bench::install_interrupt_handler();
-      try {
-        const auto r = chorus::bench::run_latency(processes, latency, latency_probe, processes.domain_base);
-        std::ofstream(json_path) << chorus::bench::to_json(r).dump(2) << '\n';
-      } catch (const chorus::bench::Interrupted&) {
-        return 130;
-      }
-      return 0;
-    }
+/// The cases `text` names ("all": every case of this build); InputError for an unknown one.
+std::vector<std::string> select_cases(const std::string& text) {
+  const std::vector<std::string> known = supported_cases();
+  std::vector<std::string> selected = chorus::split_commas(text);
+  if (selected.size() == 1 && selected[0] == "all") selected = known;
+  for (const std::string& name : selected)
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw chorus::InputError("--cases: unknown case '" + name + "' (expected all or some of: " + join(known) + ")");
+  return selected;
+}
+
+bool wanted(const std::vector<std::string>& selected, const char* name) {
+  return std::find(selected.begin(), selected.end(), name) != selected.end();
+}
+
+void bench_learners(const BenchFlags& f, nlohmann::json& out) {
+  chorus::LearnerOptions options;
+  const std::string text = chorus::load_env_config({});
+  const auto policy = chorus::make_policy("maze", text);
+  const chorus::TransitionBatch stream = chorus::bench::record_stream("maze", text, *policy, f.steps, 1);
+  const auto r = chorus::bench::bench_learner(*policy, stream, options, f.repeats);
+  print_learner("maze (tabular softmax)", r);
+  out["learner_maze_updates_per_s"] = r.updates_per_s;
+  out["learner_maze_reference_updates_per_s"] = r.reference_updates_per_s;
+  out["learner_maze_reference_ratio"] = r.updates_per_s / r.reference_updates_per_s;
+#ifdef CHORUS_HAVE_BULLET
+  chorus::EnvOptions crawler;
+  crawler.env = "crawler";
+  crawler.features = "grid";
+  const std::string crawler_text = chorus::load_env_config(crawler);
+  const auto gaussian = chorus::make_policy("crawler", crawler_text);
+  // Physics is slow: record a shorter stream and replay it 50 times.
+  const chorus::TransitionBatch recorded =
+      chorus::bench::record_stream("crawler", crawler_text, *gaussian, f.crawler_steps, 1);
+  chorus::TransitionBatch replayed = recorded;
+  for (int copy = 1; copy < 50; ++copy) chorus::append_steps(replayed, recorded, 0, recorded.size());
+  chorus::LearnerOptions crawler_options;
+  crawler_options.alpha = 0.02;
+  const auto c = chorus::bench::bench_learner(*gaussian, replayed, crawler_options, f.repeats);
+  print_learner("crawler (Gaussian, grid features)", c);
+  out["learner_crawler_updates_per_s"] = c.updates_per_s;
+  out["learner_crawler_reference_updates_per_s"] = c.reference_updates_per_s;
+  out["learner_crawler_reference_ratio"] = c.updates_per_s / c.reference_updates_per_s;
 #endif
-    std::vector<std::string> selected = chorus::split_commas(cases);
-    if (selected.size() == 1 && selected[0] == "all") selected = supported_cases();
-    const std::vector<std::string> known = supported_cases();
-    for (const std::string& name : selected)
-      if (std::find(known.begin(), known.end(), name) == known.end())
-        throw chorus::InputError("--cases: unknown case '" + name + "' (expected all or some of: " + join(known) + ")");
-#ifdef CHORUS_BENCH_WITH_DDS
-    chorus::bench::install_interrupt_handler();
-    int next_domain = processes.domain_base;
-    auto take_domain = [&] {
-      if (next_domain > chorus::dds::kMaxDomainId)
-        throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) +
-                                 ": the runs need domain ids past " + std::to_string(chorus::dds::kMaxDomainId));
-      return next_domain++;
-    };
-    auto wanted = [&](const char* name) { return std::find(selected.begin(), selected.end(), name) != selected.end(); };
-    std::vector<long> learner_counts, batch_sizes;
-    if (wanted("transport")) {
-      learner_counts = parse_list("--transport-learners", transport_learners, 1, 64);
-      batch_sizes = parse_list("--transport-batches", transport_batches, 1, 100000);
-    }
-    if (wanted("transport") || wanted("latency")) {
-      const long runs = static_cast<long>(learner_counts.size() * batch_sizes.size()) + (wanted("latency") ? 2 : 0);
-      if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
-        throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
-                                 " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
-                                 " (expected at most " + std::to_string(chorus::dds::kMaxDomainId) + ")");
-      if (!std::filesystem::is_regular_file(processes.profiles))
-        throw chorus::InputError("--profiles '" + processes.profiles + "' is not a readable file");
-      if (wanted("latency") && !std::filesystem::is_regular_file(udp_profiles))
-        throw chorus::InputError("--udp-profiles '" + udp_profiles + "' is not a readable file");
-      for (const char* exe : {"chorus-actor", "chorus-learner"})
-        if (::access((processes.bin_dir + "/" + exe).c_str(), X_OK) != 0)
-          throw chorus::InputError("--bin '" + processes.bin_dir + "' has no executable " + exe);
-    }
+}
+
+#ifdef CHORUS_HAVE_BULLET
+void bench_crawler(const BenchFlags& f, nlohmann::json& out) {
+  chorus::EnvOptions crawler;
+  crawler.env = "crawler";
+  const std::string text = chorus::load_env_config(crawler);
+  const chorus::CrawlerConfig config = chorus::CrawlerConfig::parse(text, "crawler");
+  chorus::CrawlerEnvironment env(config, 1);
+  chorus::Rng rng(2);
+  double action[2], rewards[2];
+  const std::uint64_t physics_before = env.physics_steps();
+  const auto start = chorus::app::Clock::now();
+  for (std::size_t i = 0; i < f.crawler_steps; ++i) {
+    action[0] = rng.uniform();
+    action[1] = rng.uniform();
+    env.step(action, rewards);
+  }
+  const double seconds = chorus::app::seconds_since(start);
+  const double steps = static_cast<double>(f.crawler_steps);
+  const double substeps = static_cast<double>(env.physics_steps() - physics_before) / steps;
+  std::printf("crawler: %.0f environment steps/s, %.1f physics substeps per step (%.0f substeps/s), uniform random commands\n",
+              steps / seconds, substeps, substeps * steps / seconds);
+  out["crawler_env_steps_per_s"] = steps / seconds;
+  out["crawler_substeps_per_step"] = substeps;
+}
 #endif
-    nlohmann::json out;
+
+#ifdef CHORUS_BENCH_WITH_DDS
+/// Hands out the DDS domain ids of the process runs, from --domain-base on.
+class DomainIds {
+ public:
+  explicit DomainIds(int base) : base_(base), next_(base) {}
+  int take() {
+    if (next_ > chorus::dds::kMaxDomainId)
+      throw chorus::InputError("--domain-base " + std::to_string(base_) + ": the runs need domain ids past " +
+                               std::to_string(chorus::dds::kMaxDomainId));
+    return next_++;
+  }
+
+ private:
+  int base_;
+  int next_;
+};
+
+/// The transport and latency cases' lists and prerequisites, checked before anything runs.
+struct ProcessPlan {
+  std::vector<long> learner_counts, batch_sizes;
+};
+
+ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& selected) {
+  ProcessPlan plan;
+  if (wanted(selected, "transport")) {
+    plan.learner_counts = parse_list("--transport-learners", f.transport_learners, 1, 64);
+    plan.batch_sizes = parse_list("--transport-batches", f.transport_batches, 1, 100000);
+  }
+  if (!wanted(selected, "transport") && !wanted(selected, "latency")) return plan;
+  const chorus::bench::ProcessBenchOptions& processes = f.processes;
+  const long runs =
+      static_cast<long>(plan.learner_counts.size() * plan.batch_sizes.size()) + (wanted(selected, "latency") ? 2 : 0);
+  if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
+    throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
+                             " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
+                             " (expected at most " + std::to_string(chorus::dds::kMaxDomainId) + ")");
+  if (!std::filesystem::is_regular_file(processes.profiles))
+    throw chorus::InputError("--profiles '" + processes.profiles + "' is not a readable file");
+  if (wanted(selected, "latency") && !std::filesystem::is_regular_file(f.udp_profiles))
+    throw chorus::InputError("--udp-profiles '" + f.udp_profiles + "' is not a readable file");
+  for (const char* exe : {"chorus-actor", "chorus-learner"})
+    if (::access((processes.bin_dir + "/" + exe).c_str(), X_OK) != 0)
+      throw chorus::InputError("--bin '" + processes.bin_dir + "' has no executable " + exe);
+  return plan;
+}
+
+nlohmann::json transport_json(const chorus::bench::TransportResult& r) {
+  return {{"learners", r.learners},
+          {"batch", r.batch},
+          {"transitions_per_s_per_learner", r.transitions_per_s_per_learner},
+          {"fastest_learner_transitions_per_s", r.fastest_learner_transitions_per_s},
+          {"actor_steps_per_s", r.actor_steps_per_s},
+          {"inproc_transitions_per_s", r.inproc_transitions_per_s},
+          {"ratio", r.ratio},
+          {"actor_cpu_ns_per_transition", r.actor_cpu_ns_per_transition},
+          {"actor_cpu_fraction", r.actor_cpu_fraction},
+          {"actor_blocked_fraction", r.actor_blocked_fraction},
+          {"window_s", r.window_s},
+          {"domain", r.domain},
+          {"load_average", r.load_average}};
+}
+
+void bench_transport(const BenchFlags& f, const ProcessPlan& plan, DomainIds& domains, nlohmann::json& out) {
+  const chorus::bench::ProcessBenchOptions& processes = f.processes;
+  std::filesystem::create_directories(processes.work_dir);
+  std::printf("transport: maze, --behavior fixed --flow lossless, learner evaluation and publication off "
+              "(once at start and end), %.1f s warm-up + %.1f s window; logs in %s\n",
+              processes.warmup_s, processes.seconds, processes.work_dir.c_str());
+  nlohmann::json rows = nlohmann::json::array();
+  for (long n : plan.learner_counts)
+    for (long b : plan.batch_sizes) {
+      const int domain = domains.take();
+      const auto batch = static_cast<std::uint32_t>(b);
+      std::printf("transport N=%ld batch=%ld: running (domain %d, load %.2f)...\n", n, b, domain,
+                  chorus::bench::load_average_1min());
+      std::fflush(stdout);
+      chorus::bench::TransportResult r = chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain);
+      r.inproc_transitions_per_s =
+          chorus::bench::inprocess_transitions_per_s(static_cast<int>(n), batch, processes.warmup_s, processes.seconds);
+      r.ratio = r.transitions_per_s_per_learner / r.inproc_transitions_per_s;
+      std::printf("transport N=%d batch=%u: %.0f transitions/s to every learner (fastest %.0f); in process "
+                  "%.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core, %.0f%% of the time in write())\n",
+                  r.learners, r.batch, r.transitions_per_s_per_learner, r.fastest_learner_transitions_per_s,
+                  r.inproc_transitions_per_s, r.ratio, r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction,
+                  100 * r.actor_blocked_fraction);
+      std::fflush(stdout);
+      rows.push_back(transport_json(r));
+    }
+  out["transport"] = rows;
+}
+
+void bench_latency(const BenchFlags& f, DomainIds& domains, nlohmann::json& out) {
+  std::filesystem::create_directories(f.processes.work_dir);
+  for (const char* transport : {"shm", "udp"}) {
+    chorus::bench::ProcessBenchOptions o = f.processes;
+    if (std::string(transport) == "udp") o.profiles = f.udp_profiles;
+    const int domain = domains.take();
+    std::printf("latency %s: %zu versions every %.1f ms, actor paced at %.0f steps/s, batch 1 (domain %d, "
+                "load %.2f)...\n",
+                transport, f.latency.samples, f.latency.interval_ms, f.latency.rate, domain,
+                chorus::bench::load_average_1min());
+    std::fflush(stdout);
+    const chorus::bench::LatencyResult r = chorus::bench::run_latency_in_child(
+        chorus::app::executable_dir() + "/chorus-bench", o, f.latency, transport, domain);
+    std::printf("latency %s: parameters published -> first step using them written: median %.3f ms, p99 %.3f "
+                "ms, max %.3f ms (%zu versions, %zu replaced unused); that step received back: median %.3f "
+                "ms, p99 %.3f ms; one transition delivery: median %.3f ms, p99 %.3f ms\n",
+                transport, r.median_ms, r.p99_ms, r.max_ms, r.count, r.missed, r.received_median_ms,
+                r.received_p99_ms, r.delivery_median_ms, r.delivery_p99_ms);
+    std::fflush(stdout);
+    out[std::string("latency_") + transport + "_ms"] = chorus::bench::to_json(r);
+  }
+}
+
+/// --latency-probe: one latency transport in this process (started by the latency case).
+int run_latency_probe(const BenchFlags& f) {
+  chorus::bench::install_interrupt_handler();
+  try {
+    const auto r = chorus::bench::run_latency(f.processes, f.latency, f.latency_probe, f.processes.domain_base);
+    std::ofstream(f.json_path) << chorus::bench::to_json(r).dump(2) << '\n';
+  } catch (const chorus::bench::Interrupted&) {
+    return 130;
+  }
+  return 0;
+}
+#endif
+
+/// Runs the selected cases into `out`; 130 when interrupted, else 0.
+int run_cases(const BenchFlags& f, const std::vector<std::string>& selected, nlohmann::json& out) {
+#ifdef CHORUS_BENCH_WITH_DDS
+  const ProcessPlan plan = plan_processes(f, selected);
+  chorus::bench::install_interrupt_handler();
+  DomainIds domains(f.processes.domain_base);
+  try {
+#endif
     out["load_average_start"] = chorus::bench::load_average_1min();
     std::printf("chorus-bench: cases %s; load average %.2f at start\n", join(selected).c_str(),
                 out["load_average_start"].get<double>());
-#ifdef CHORUS_BENCH_WITH_DDS
-    try {
-#endif
     for (const std::string& name : selected) {
-      if (name == "learner") {
-        chorus::LearnerOptions options;
-        const std::string text = chorus::load_env_config({});
-        const auto policy = chorus::make_policy("maze", text);
-        const chorus::TransitionBatch stream = chorus::bench::record_stream("maze", text, *policy, steps, 1);
-        const auto r = chorus::bench::bench_learner(*policy, stream, options, repeats);
-        print_learner("maze (tabular softmax)", r);
-        out["learner_maze_updates_per_s"] = r.updates_per_s;
-        out["learner_maze_reference_updates_per_s"] = r.reference_updates_per_s;
-        out["learner_maze_reference_ratio"] = r.updates_per_s / r.reference_updates_per_s;
+      if (name == "learner") bench_learners(f, out);
 #ifdef CHORUS_HAVE_BULLET
-        chorus::EnvOptions crawler;
-        crawler.env = "crawler";
-        crawler.features = "grid";
-        const std::string crawler_text = chorus::load_env_config(crawler);
-        const auto gaussian = chorus::make_policy("crawler", crawler_text);
-        // Physics is slow: record a shorter stream and replay it 50 times.
-        const chorus::TransitionBatch recorded =
-            chorus::bench::record_stream("crawler", crawler_text, *gaussian, crawler_steps, 1);
-        chorus::TransitionBatch replayed = recorded;
-        for (int copy = 1; copy < 50; ++copy) chorus::append_steps(replayed, recorded, 0, recorded.size());
-        chorus::LearnerOptions crawler_options;
-        crawler_options.alpha = 0.02;
-        const auto c = chorus::bench::bench_learner(*gaussian, replayed, crawler_options, repeats);
-        print_learner("crawler (Gaussian, grid features)", c);
-        out["learner_crawler_updates_per_s"] = c.updates_per_s;
-        out["learner_crawler_reference_updates_per_s"] = c.reference_updates_per_s;
-        out["learner_crawler_reference_ratio"] = c.updates_per_s / c.reference_updates_per_s;
-#endif
-#ifdef CHORUS_HAVE_BULLET
-      } else if (name == "crawler") {
-        chorus::EnvOptions crawler;
-        crawler.env = "crawler";
-        const std::string text = chorus::load_env_config(crawler);
-        const chorus::CrawlerConfig config = chorus::CrawlerConfig::parse(text, "crawler");
-        chorus::CrawlerEnvironment env(config, 1);
-        chorus::Rng rng(2);
-        double action[2], rewards[2];
-        const std::uint64_t physics_before = env.physics_steps();
-        const auto start = std::chrono::steady_clock::now();
-        for (std::size_t i = 0; i < crawler_steps; ++i) {
-          action[0] = rng.uniform();
-          action[1] = rng.uniform();
-          env.step(action, rewards);
-        }
-        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const double substeps =
-            static_cast<double>(env.physics_steps() - physics_before) / static_cast<double>(crawler_steps);
-        std::printf("crawler: %.0f environment steps/s, %.1f physics substeps per step (%.0f substeps/s), uniform random commands\n",
-                    static_cast<double>(crawler_steps) / seconds, substeps,
-                    substeps * static_cast<double>(crawler_steps) / seconds);
-        out["crawler_env_steps_per_s"] = static_cast<double>(crawler_steps) / seconds;
-        out["crawler_substeps_per_step"] = substeps;
+      if (name == "crawler") bench_crawler(f, out);
 #endif
 #ifdef CHORUS_BENCH_WITH_DDS
-      } else if (name == "transport") {
-        std::filesystem::create_directories(processes.work_dir);
-        std::printf("transport: maze, --behavior fixed --flow lossless, learner evaluation and publication off "
-                    "(once at start and end), %.1f s warm-up + %.1f s window; logs in %s\n",
-                    processes.warmup_s, processes.seconds, processes.work_dir.c_str());
-        nlohmann::json rows = nlohmann::json::array();
-        for (long n : learner_counts)
-          for (long b : batch_sizes) {
-            const int domain = take_domain();
-            const auto batch = static_cast<std::uint32_t>(b);
-            std::printf("transport N=%ld batch=%ld: running (domain %d, load %.2f)...\n", n, b, domain,
-                        chorus::bench::load_average_1min());
-            std::fflush(stdout);
-            chorus::bench::TransportResult r = chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain);
-            r.inproc_transitions_per_s =
-                chorus::bench::inprocess_transitions_per_s(static_cast<int>(n), batch, processes.warmup_s, processes.seconds);
-            r.ratio = r.transitions_per_s_per_learner / r.inproc_transitions_per_s;
-            std::printf("transport N=%d batch=%u: %.0f transitions/s to every learner (fastest %.0f); in process "
-                        "%.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core, %.0f%% of the time in write())\n",
-                        r.learners, r.batch, r.transitions_per_s_per_learner, r.fastest_learner_transitions_per_s,
-                        r.inproc_transitions_per_s, r.ratio, r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction,
-                        100 * r.actor_blocked_fraction);
-            std::fflush(stdout);
-            rows.push_back({{"learners", r.learners},
-                            {"batch", r.batch},
-                            {"transitions_per_s_per_learner", r.transitions_per_s_per_learner},
-                            {"fastest_learner_transitions_per_s", r.fastest_learner_transitions_per_s},
-                            {"actor_steps_per_s", r.actor_steps_per_s},
-                            {"inproc_transitions_per_s", r.inproc_transitions_per_s},
-                            {"ratio", r.ratio},
-                            {"actor_cpu_ns_per_transition", r.actor_cpu_ns_per_transition},
-                            {"actor_cpu_fraction", r.actor_cpu_fraction},
-                            {"actor_blocked_fraction", r.actor_blocked_fraction},
-                            {"window_s", r.window_s},
-                            {"domain", r.domain},
-                            {"load_average", r.load_average}});
-          }
-        out["transport"] = rows;
-      } else if (name == "latency") {
-        std::filesystem::create_directories(processes.work_dir);
-        for (const char* transport : {"shm", "udp"}) {
-          chorus::bench::ProcessBenchOptions o = processes;
-          if (std::string(transport) == "udp") o.profiles = udp_profiles;
-          const int domain = take_domain();
-          std::printf("latency %s: %zu versions every %.1f ms, actor paced at %.0f steps/s, batch 1 (domain %d, "
-                      "load %.2f)...\n",
-                      transport, latency.samples, latency.interval_ms, latency.rate, domain,
-                      chorus::bench::load_average_1min());
-          std::fflush(stdout);
-          const chorus::bench::LatencyResult r =
-              chorus::bench::run_latency_in_child(own_directory() + "/chorus-bench", o, latency, transport, domain);
-          std::printf("latency %s: parameters published -> first step using them written: median %.3f ms, p99 %.3f "
-                      "ms, max %.3f ms (%zu versions, %zu replaced unused); that step received back: median %.3f "
-                      "ms, p99 %.3f ms; one transition delivery: median %.3f ms, p99 %.3f ms\n",
-                      transport, r.median_ms, r.p99_ms, r.max_ms, r.count, r.missed, r.received_median_ms,
-                      r.received_p99_ms, r.delivery_median_ms, r.delivery_p99_ms);
-          std::fflush(stdout);
-          out[std::string("latency_") + transport + "_ms"] = chorus::bench::to_json(r);
-        }
+      if (name == "transport") bench_transport(f, plan, domains, out);
+      if (name == "latency") bench_latency(f, domains, out);
 #endif
-      }
     }
 #ifdef CHORUS_BENCH_WITH_DDS
-    } catch (const chorus::bench::Interrupted&) {
-      std::fprintf(stderr, "chorus-bench: interrupted; its processes were stopped\n");
-      return 130;
-    }
+  } catch (const chorus::bench::Interrupted&) {
+    std::fprintf(stderr, "chorus-bench: interrupted; its processes were stopped\n");
+    return 130;
+  }
 #endif
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  BenchFlags flags;
+  CLI::App app{"chorus benchmarks, each case measured side by side in one run.", "chorus-bench"};
+  add_flags(app, flags);
+#ifdef CHORUS_BENCH_WITH_DDS
+  add_process_flags(app, flags);
+#endif
+  return chorus::run_cli(app, argc, argv, [&] {
+#ifdef CHORUS_BENCH_WITH_DDS
+    if (!flags.latency_probe.empty()) return run_latency_probe(flags);
+#endif
+    const std::vector<std::string> selected = select_cases(flags.cases);
+    nlohmann::json out;
+    if (const int code = run_cases(flags, selected, out)) return code;
     out["load_average_end"] = chorus::bench::load_average_1min();
     print_tables(out);
     std::printf("load average %.2f at the end\n", out["load_average_end"].get<double>());
-    if (!json_path.empty()) {
-      std::ofstream file(json_path);
+    if (!flags.json_path.empty()) {
+      std::ofstream file(flags.json_path);
       file << out.dump(2) << '\n';
-      if (!file) throw chorus::InputError(json_path + ": cannot write");
+      if (!file) throw chorus::InputError(flags.json_path + ": cannot write");
     }
     return 0;
   });

@@ -35,6 +35,79 @@ double quantile(std::vector<double>& values, double q) {
 
 }  // namespace
 
+namespace {
+
+/// Publishes versions of one task's θ (all zeros) and remembers when each went out.
+struct VersionPublisher {
+  std::unique_ptr<dds::Writer<dds::PolicyParamsMsg>> writer;
+  dds::PolicyParamsMsg params;
+  std::map<std::uint32_t, std::int64_t> published_at;  ///< version -> wall clock ns
+
+  VersionPublisher(dds::Participant& participant, const std::string& task, std::size_t num_params)
+      : writer(participant.params_writer(task)) {
+    params.task = task;
+    params.learner_id = 0xbe7c4;
+    params.publish_every = 1;
+    params.theta.assign(num_params, 0.0);
+  }
+  void publish(std::uint32_t version) {
+    params.version = version;
+    published_at[version] = wall_ns();
+    if (!writer->write(params)) throw std::runtime_error("latency: cannot publish parameters");
+  }
+};
+
+/// What the transitions tell: when the actor first used each version, and how long one
+/// transition took to arrive.
+struct LatencySamples {
+  std::vector<double> latencies_ms, delivery_ms, upper_bound_ms;
+  std::uint32_t newest_seen = 0;
+  bool stepping = false;
+
+  /// Takes every waiting batch of `batches`.
+  void drain(dds::Reader<TransitionBatch>& batches, const VersionPublisher& versions) {
+    TransitionBatch batch;
+    dds::SampleMeta meta;
+    while (batches.take(batch, &meta)) {
+      if (!meta.valid_data) continue;
+      const std::int64_t received = wall_ns();
+      stepping = true;
+      delivery_ms.push_back(static_cast<double>(received - meta.source_time_ns) * 1e-6);
+      for (std::size_t i = 0; i < batch.size(); ++i) {
+        const std::uint32_t v = batch.param_version[i];
+        if (batch.behavior_policy[i] != 0 || v <= newest_seen) continue;
+        newest_seen = v;
+        const auto it = versions.published_at.find(v);
+        if (it == versions.published_at.end() || v == 1) continue;
+        latencies_ms.push_back(static_cast<double>(meta.source_time_ns - it->second) * 1e-6);
+        upper_bound_ms.push_back(static_cast<double>(received - it->second) * 1e-6);
+      }
+    }
+  }
+};
+
+void require_actor_running(ChildProcess& actor) {
+  if (const auto code = actor.poll())
+    throw std::runtime_error("latency: the actor exited with code " + std::to_string(*code) + "; log tail:\n" +
+                             actor.log_tail());
+}
+
+/// The quantiles of `samples` (sorted in place) into `result` (`published` versions after the first).
+void summarize(LatencySamples& samples, std::size_t published, LatencyResult& result) {
+  result.count = samples.latencies_ms.size();
+  result.missed = published - result.count;
+  if (samples.latencies_ms.empty()) throw std::runtime_error("latency: the actor never used a published version");
+  result.max_ms = *std::max_element(samples.latencies_ms.begin(), samples.latencies_ms.end());
+  result.median_ms = quantile(samples.latencies_ms, 0.5);
+  result.p99_ms = quantile(samples.latencies_ms, 0.99);
+  result.received_median_ms = quantile(samples.upper_bound_ms, 0.5);
+  result.received_p99_ms = quantile(samples.upper_bound_ms, 0.99);
+  result.delivery_median_ms = quantile(samples.delivery_ms, 0.5);
+  result.delivery_p99_ms = quantile(samples.delivery_ms, 0.99);
+}
+
+}  // namespace
+
 LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptions& latency,
                           const std::string& transport, int domain) {
   LatencyResult result;
@@ -45,66 +118,26 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
   const std::string dir = options.work_dir + "/latency-" + transport;
   std::filesystem::create_directories(dir);
   const std::string task = "goal0";
-  const std::size_t num_params = make_policy("maze", load_env_config({}))->num_params();
-
   const auto participant = bench_participant(options.profiles, domain);
   dds::Notifier notifier;
-  auto params_writer = participant->params_writer(task);
+  VersionPublisher versions(*participant, task, make_policy("maze", load_env_config({}))->num_params());
   auto batches = participant->transition_reader(dds::FlowMode::kRealtime, &notifier);
-
-  dds::PolicyParamsMsg params;
-  params.task = task;
-  params.learner_id = 0xbe7c4;
-  params.publish_every = 1;
-  params.theta.assign(num_params, 0.0);
-  std::map<std::uint32_t, std::int64_t> published_at;  // version -> wall clock ns
-  auto publish = [&](std::uint32_t version) {
-    params.version = version;
-    published_at[version] = wall_ns();
-    if (!params_writer->write(params)) throw std::runtime_error("latency: cannot publish parameters");
-  };
-  publish(1);  // the actor starts once this task has parameters and a reader is matched
-
+  versions.publish(1);  // the actor starts once this task has parameters and a reader is matched
   ChildProcess actor("actor",
                      {options.bin_dir + "/chorus-actor", "--behavior", "task:" + task, "--flow", "realtime", "--batch",
                       "1", "--rate", std::to_string(latency.rate), "--steps", "0", "--wait-learners", "1", "--domain",
                       std::to_string(domain), "--profiles", options.profiles, "--log-level", "warn"},
                      dir + "/actor.log");
-
-  std::vector<double> latencies_ms, delivery_ms, upper_bound_ms;
-  std::uint32_t newest_seen = 0;
-  bool stepping = false;
-  TransitionBatch batch;
-  auto drain = [&] {
-    dds::SampleMeta meta;
-    while (batches->take(batch, &meta)) {
-      if (!meta.valid_data) continue;
-      const std::int64_t received = wall_ns();
-      stepping = true;
-      delivery_ms.push_back(static_cast<double>(received - meta.source_time_ns) * 1e-6);
-      for (std::size_t i = 0; i < batch.size(); ++i) {
-        const std::uint32_t v = batch.param_version[i];
-        if (batch.behavior_policy[i] != 0 || v <= newest_seen) continue;
-        newest_seen = v;
-        const auto it = published_at.find(v);
-        if (it == published_at.end() || v == 1) continue;
-        latencies_ms.push_back(static_cast<double>(meta.source_time_ns - it->second) * 1e-6);
-        upper_bound_ms.push_back(static_cast<double>(received - it->second) * 1e-6);
-      }
-    }
-  };
-
+  LatencySamples samples;
   const auto start = Clock::now();
-  while (!stepping) {
+  while (!samples.stepping) {
     check_interrupted();
-    if (const auto code = actor.poll())
-      throw std::runtime_error("latency: the actor exited with code " + std::to_string(*code) + "; log tail:\n" +
-                               actor.log_tail());
+    require_actor_running(actor);
     if (std::chrono::duration<double>(Clock::now() - start).count() > options.discovery_timeout_s)
       throw std::runtime_error("latency: no transition within " + std::to_string(options.discovery_timeout_s) +
                                " s; actor log tail:\n" + actor.log_tail());
     notifier.wait_for(std::chrono::milliseconds(20));
-    drain();
+    samples.drain(*batches, versions);
   }
   // Let the actor settle on version 1 before the measured versions.
   const auto interval = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(latency.interval_ms));
@@ -113,31 +146,19 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
     while (Clock::now() < next) {
       check_interrupted();
       notifier.wait_for(std::chrono::milliseconds(1));
-      drain();
+      samples.drain(*batches, versions);
     }
-    if (const auto code = actor.poll())
-      throw std::runtime_error("latency: the actor exited with code " + std::to_string(*code) + "; log tail:\n" +
-                               actor.log_tail());
-    publish(v);
+    require_actor_running(actor);
+    versions.publish(v);
     next += interval;
   }
   const auto tail_end = Clock::now() + std::chrono::milliseconds(200);
   while (Clock::now() < tail_end) {
     notifier.wait_for(std::chrono::milliseconds(1));
-    drain();
+    samples.drain(*batches, versions);
   }
   actor.stop(5.0);
-
-  result.count = latencies_ms.size();
-  result.missed = latency.samples - result.count;
-  if (latencies_ms.empty()) throw std::runtime_error("latency: the actor never used a published version");
-  result.max_ms = *std::max_element(latencies_ms.begin(), latencies_ms.end());
-  result.median_ms = quantile(latencies_ms, 0.5);
-  result.p99_ms = quantile(latencies_ms, 0.99);
-  result.received_median_ms = quantile(upper_bound_ms, 0.5);
-  result.received_p99_ms = quantile(upper_bound_ms, 0.99);
-  result.delivery_median_ms = quantile(delivery_ms, 0.5);
-  result.delivery_p99_ms = quantile(delivery_ms, 0.99);
+  summarize(samples, latency.samples, result);
   return result;
 }
 

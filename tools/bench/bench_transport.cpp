@@ -105,31 +105,38 @@ double inprocess_transitions_per_s(int learners, std::uint32_t batch, double war
   }
 }
 
-TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain) {
-  TransportResult result;
-  result.learners = learners;
-  result.batch = batch;
-  result.domain = domain;
-  result.load_average = load_average_1min();
-  const std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch);
-  std::filesystem::create_directories(dir);
+namespace {
+
+/// The processes of one transport run: the learners and the actor, all asked to stop (SIGINT)
+/// on any exit path, then reaped or killed after a grace period by their destructors.
+struct TransportTeam {
+  std::vector<std::unique_ptr<ChildProcess>> learners;
+  std::unique_ptr<ChildProcess> actor;
+
+  ~TransportTeam() {
+    if (actor) actor->signal(SIGINT);
+    for (auto& child : learners) child->signal(SIGINT);
+  }
+  /// Throws (with its log tail) when one of them exited.
+  void require_running(const char* during) const {
+    bench::require_running(*actor, during);
+    for (const auto& child : learners) bench::require_running(*child, during);
+  }
+};
+
+/// Starts `learners` learner processes and a lossless, fixed-behavior actor writing batches of
+/// `batch` steps on `domain`; logs go to `dir`.
+void start_team(TransportTeam& team, const ProcessBenchOptions& options, int learners, std::uint32_t batch,
+                int domain, const std::string& dir) {
   const std::string domain_text = std::to_string(domain);
-
-  // The benchmark's own participant only reads the ~5 Hz status topics.
-  const auto participant = bench_participant(options.profiles, domain);
-  dds::Notifier notifier;
-  auto actor_status = participant->actor_status_reader(&notifier);
-  auto learner_status = participant->learner_status_reader(&notifier);
-
   // Evaluation and publication would happen at multiples of these step counts: never within a
   // run (the learner evaluates once on its first batch and once at the end, before and after
   // the measured window).
   const std::string never = "1000000000000000";
-  std::vector<std::unique_ptr<ChildProcess>> team;
   static const char* const kTasks[] = {"goal0", "goal1", "goal2", "goal3"};
   for (int i = 0; i < learners; ++i) {
     const std::string name = "learner" + std::to_string(i);
-    team.push_back(std::make_unique<ChildProcess>(
+    team.learners.push_back(std::make_unique<ChildProcess>(
         name,
         std::vector<std::string>{options.bin_dir + "/chorus-learner", "--task", kTasks[i % 4], "--domain", domain_text,
                                  "--profiles", options.profiles, "--eval-every", never, "--publish-every", never,
@@ -137,76 +144,72 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
                                  std::to_string(options.discovery_timeout_s), "--log-level", "warn"},
         dir + "/" + name + ".log"));
   }
-  ChildProcess actor("actor",
-                     {options.bin_dir + "/chorus-actor", "--behavior", "fixed", "--flow", "lossless", "--batch",
-                      std::to_string(batch), "--steps", "0", "--wait-learners", std::to_string(learners), "--domain",
-                      domain_text, "--profiles", options.profiles, "--status-period", "0.2", "--log-level", "warn"},
-                     dir + "/actor.log");
-  // On any exit path every process is asked to stop at once (then each is reaped, or killed
-  // after a grace period, by its destructor).
-  struct StopAll {
-    std::vector<ChildProcess*> children;
-    ~StopAll() {
-      for (ChildProcess* child : children) child->signal(SIGINT);
-    }
-  } stop_all;
-  stop_all.children.push_back(&actor);
-  for (auto& child : team) stop_all.children.push_back(child.get());
+  team.actor = std::make_unique<ChildProcess>(
+      "actor",
+      std::vector<std::string>{options.bin_dir + "/chorus-actor", "--behavior", "fixed", "--flow", "lossless",
+                               "--batch", std::to_string(batch), "--steps", "0", "--wait-learners",
+                               std::to_string(learners), "--domain", domain_text, "--profiles", options.profiles,
+                               "--status-period", "0.2", "--log-level", "warn"},
+      dir + "/actor.log");
+}
 
-  std::vector<Point> actor_points;
-  std::map<std::uint64_t, std::vector<Point>> learner_points;
-  const auto start = Clock::now();
-  double first_step_at = -1;
-  auto collect = [&] {
+/// The status samples of one run: the actor's steps, CPU time and write time, each learner's
+/// transitions, against the seconds since the run started.
+class StatusSamples {
+ public:
+  StatusSamples(dds::Participant& participant, const ChildProcess& actor)
+      : actor_(actor),
+        actor_status_(participant.actor_status_reader(&notifier_)),
+        learner_status_(participant.learner_status_reader(&notifier_)) {}
+
+  /// Waits up to 20 ms for status samples and records them.
+  void collect() {
+    notifier_.wait_for(std::chrono::milliseconds(20));
     dds::ActorStatusMsg a;
     dds::SampleMeta meta;
-    while (actor_status->take(a, &meta)) {
+    while (actor_status_->take(a, &meta)) {
       if (!meta.valid_data || a.steps == 0) continue;
-      const auto cpu = actor.cpu_ns();
+      const auto cpu = actor_.cpu_ns();
       if (!cpu) continue;
-      const double t = seconds_since(start);
+      const double t = seconds_since(start_);
       if (first_step_at < 0) first_step_at = t;
       actor_points.push_back({t, a.steps, *cpu, a.blocked_seconds});
     }
     dds::LearnerStatusMsg l;
-    while (learner_status->take(l, &meta))
-      if (meta.valid_data) learner_points[l.learner_id].push_back({seconds_since(start), l.transitions_seen, 0, 0});
-  };
-
-  // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
-  while (first_step_at < 0) {
-    check_interrupted();
-    require_running(actor, "start-up");
-    for (auto& child : team) require_running(*child, "start-up");
-    if (seconds_since(start) > options.discovery_timeout_s)
-      throw std::runtime_error("transport: the actor did not start stepping within " +
-                               std::to_string(options.discovery_timeout_s) + " s; actor log tail:\n" +
-                               actor.log_tail());
-    notifier.wait_for(std::chrono::milliseconds(20));
-    collect();
+    while (learner_status_->take(l, &meta))
+      if (meta.valid_data) learner_points[l.learner_id].push_back({seconds_since(start_), l.transitions_seen, 0, 0});
   }
-  const double from = first_step_at + options.warmup_s;
-  const double to = from + options.seconds;
-  while (seconds_since(start) < to + 0.5) {  // a little past the window, for its last readings
-    check_interrupted();
-    require_running(actor, "the measurement");
-    for (auto& child : team) require_running(*child, "the measurement");
-    notifier.wait_for(std::chrono::milliseconds(20));
-    collect();
-  }
+  /// Seconds since the run started.
+  double elapsed() const { return seconds_since(start_); }
 
-  // Stop: the actor ends its stream (SIGINT) and the learners finish it; whatever still runs
-  // after a few seconds is stopped (the measurement is complete already).
-  actor.signal(SIGINT);
-  for (auto& child : team)
+  double first_step_at = -1;  ///< when the actor was first seen stepping (-1: not yet)
+  std::vector<Point> actor_points;
+  std::map<std::uint64_t, std::vector<Point>> learner_points;
+
+ private:
+  const ChildProcess& actor_;
+  const Clock::time_point start_ = Clock::now();
+  dds::Notifier notifier_;
+  std::unique_ptr<dds::Reader<dds::ActorStatusMsg>> actor_status_;
+  std::unique_ptr<dds::Reader<dds::LearnerStatusMsg>> learner_status_;
+};
+
+/// The actor ends its stream (SIGINT) and the learners finish it; whatever still runs after a
+/// few seconds is stopped (the measurement is complete already).
+void finish_team(TransportTeam& team) {
+  team.actor->signal(SIGINT);
+  for (auto& child : team.learners)
     if (!child->wait(5.0)) {
       std::printf("transport: %s had not finished the stream 5 s after the actor stopped; stopping it\n",
                   child->name().c_str());
       child->stop(5.0);
     }
-  if (!actor.wait(10.0)) actor.stop(5.0);
+  if (!team.actor->wait(10.0)) team.actor->stop(5.0);
+}
 
-  const auto aw = window(actor_points, from, to);
+/// The figures of the window [from, to] of `samples` into `result`.
+void measure_window(const StatusSamples& samples, double from, double to, TransportResult& result) {
+  const auto aw = window(samples.actor_points, from, to);
   if (!aw.first) throw std::runtime_error("transport: fewer than two actor status samples in the window");
   result.window_s = aw.second->t - aw.first->t;
   result.actor_steps_per_s = rate(aw);
@@ -215,16 +218,52 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
   result.actor_cpu_ns_per_transition = steps > 0 ? cpu / steps : std::numeric_limits<double>::quiet_NaN();
   result.actor_cpu_fraction = cpu * 1e-9 / result.window_s;
   result.actor_blocked_fraction = (aw.second->blocked_s - aw.first->blocked_s) / result.window_s;
-  if (static_cast<int>(learner_points.size()) < learners)
-    throw std::runtime_error("transport: status of only " + std::to_string(learner_points.size()) + " of " +
-                             std::to_string(learners) + " learners received");
+  if (static_cast<int>(samples.learner_points.size()) < result.learners)
+    throw std::runtime_error("transport: status of only " + std::to_string(samples.learner_points.size()) + " of " +
+                             std::to_string(result.learners) + " learners received");
   result.transitions_per_s_per_learner = std::numeric_limits<double>::infinity();
-  for (const auto& [id, points] : learner_points) {
+  for (const auto& [id, points] : samples.learner_points) {
     const auto lw = window(points, from, to);
     if (!lw.first) throw std::runtime_error("transport: fewer than two status samples of a learner in the window");
     result.transitions_per_s_per_learner = std::min(result.transitions_per_s_per_learner, rate(lw));
     result.fastest_learner_transitions_per_s = std::max(result.fastest_learner_transitions_per_s, rate(lw));
   }
+}
+
+}  // namespace
+
+TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain) {
+  TransportResult result;
+  result.learners = learners;
+  result.batch = batch;
+  result.domain = domain;
+  result.load_average = load_average_1min();
+  const std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch);
+  std::filesystem::create_directories(dir);
+  // The benchmark's own participant only reads the ~5 Hz status topics.
+  const auto participant = bench_participant(options.profiles, domain);
+  TransportTeam team;
+  start_team(team, options, learners, batch, domain, dir);
+  StatusSamples samples(*participant, *team.actor);
+  // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
+  while (samples.first_step_at < 0) {
+    check_interrupted();
+    team.require_running("start-up");
+    if (samples.elapsed() > options.discovery_timeout_s)
+      throw std::runtime_error("transport: the actor did not start stepping within " +
+                               std::to_string(options.discovery_timeout_s) + " s; actor log tail:\n" +
+                               team.actor->log_tail());
+    samples.collect();
+  }
+  const double from = samples.first_step_at + options.warmup_s;
+  const double to = from + options.seconds;
+  while (samples.elapsed() < to + 0.5) {  // a little past the window, for its last readings
+    check_interrupted();
+    team.require_running("the measurement");
+    samples.collect();
+  }
+  finish_team(team);
+  measure_window(samples, from, to, result);
   return result;
 }
 

@@ -56,41 +56,48 @@ std::size_t MazeLayout::move(std::size_t state, std::size_t action) const {
 
 int MazeLayout::goal_task(std::size_t state, std::size_t action) const { return goal_of[state * 4 + action]; }
 
-MazeLayout MazeLayout::parse(const std::string& text, const std::string& source) {
-  const Located at{source};
+namespace {
+
+/// `text`'s lines, trailing blanks removed.
+std::vector<std::string> split_lines(const std::string& text) {
   std::vector<std::string> lines;
-  {
-    std::istringstream in(text);
-    std::string line;
-    while (std::getline(in, line)) lines.push_back(rstrip(line));
-  }
-  // The drawing: the leading run of lines that start with '+' or '|'.
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(rstrip(line));
+  return lines;
+}
+
+/// Where the drawing is: lines [first, end), each `width` characters.
+struct Drawing {
   std::size_t first = 0;
-  while (first < lines.size() && lines[first].empty()) ++first;
-  std::size_t end = first;
-  while (end < lines.size() && !lines[end].empty() && (lines[end][0] == '+' || lines[end][0] == '|')) ++end;
-  if (end == first) at.fail(first + 1, "expected the maze drawing (a line starting with '+')");
-  const std::size_t width = lines[first].size();
-  if (width < kCellWidth + 1 || (width - 1) % kCellWidth != 0)
-    at.fail(first + 1, "drawing line has " + std::to_string(width) + " characters (expected 4 per cell plus 1)");
-  for (std::size_t i = first; i < end; ++i)
-    if (lines[i].size() != width)
+  std::size_t end = 0;
+  std::size_t width = 0;
+};
+
+/// The drawing: the leading run of lines that start with '+' or '|', checked for shape.
+Drawing find_drawing(const std::vector<std::string>& lines, const Located& at) {
+  Drawing d;
+  while (d.first < lines.size() && lines[d.first].empty()) ++d.first;
+  d.end = d.first;
+  while (d.end < lines.size() && !lines[d.end].empty() && (lines[d.end][0] == '+' || lines[d.end][0] == '|')) ++d.end;
+  if (d.end == d.first) at.fail(d.first + 1, "expected the maze drawing (a line starting with '+')");
+  d.width = lines[d.first].size();
+  if (d.width < kCellWidth + 1 || (d.width - 1) % kCellWidth != 0)
+    at.fail(d.first + 1, "drawing line has " + std::to_string(d.width) + " characters (expected 4 per cell plus 1)");
+  for (std::size_t i = d.first; i < d.end; ++i)
+    if (lines[i].size() != d.width)
       at.fail(i + 1, "ragged drawing: line has " + std::to_string(lines[i].size()) + " characters, the first has " +
-                         std::to_string(width));
-  const std::size_t drawing_lines = end - first;
+                         std::to_string(d.width));
+  const std::size_t drawing_lines = d.end - d.first;
   if (drawing_lines < 3 || drawing_lines % 2 == 0)
-    at.fail(end, "drawing must alternate border and cell lines, starting and ending with a border");
+    at.fail(d.end, "drawing must alternate border and cell lines, starting and ending with a border");
+  return d;
+}
 
-  MazeLayout maze;
-  maze.text = text;
-  maze.cols = (width - 1) / kCellWidth;
-  maze.rows = drawing_lines / 2;
-  const std::size_t num_states = maze.rows * maze.cols;
-  // Per grid position: state number, walls.
-  std::vector<std::size_t> state_at(num_states, 0);
-  std::vector<std::size_t> defined_line(num_states, 0);  // by state number
-  std::vector<std::array<bool, 4>> wall_at(num_states, {false, false, false, false});
-
+/// The border lines: north and south walls of every cell.
+void parse_borders(const std::vector<std::string>& lines, const Drawing& d, const MazeLayout& maze,
+                   std::vector<std::array<bool, 4>>& wall_at, const Located& at) {
+  const std::size_t first = d.first, width = d.width;
   for (std::size_t r = 0; r <= maze.rows; ++r) {
     const std::size_t line_no = first + 2 * r;
     const std::string& border = lines[line_no];
@@ -110,6 +117,14 @@ MazeLayout MazeLayout::parse(const std::string& text, const std::string& source)
     }
     if (border[width - 1] != '+') at.fail(line_no + 1, "expected '+' at the end of the border line");
   }
+}
+
+/// The cell lines: east and west walls, and the state number of every cell (row-major).
+void parse_cell_rows(const std::vector<std::string>& lines, const Drawing& d, const MazeLayout& maze,
+                     std::vector<std::array<bool, 4>>& wall_at, const Located& at) {
+  const std::size_t first = d.first, num_states = maze.rows * maze.cols;
+  std::vector<std::size_t> state_at(num_states, 0);
+  std::vector<std::size_t> defined_line(num_states, 0);  // by state number
   for (std::size_t r = 0; r < maze.rows; ++r) {
     const std::size_t line_no = first + 2 * r + 1;
     const std::string& row = lines[line_no];
@@ -141,9 +156,11 @@ MazeLayout MazeLayout::parse(const std::string& text, const std::string& source)
     if (state_at[pos] != pos)
       at.fail(first + 2 * (pos / maze.cols) + 2,
               "cell " + std::to_string(state_at[pos]) + " is out of row-major order (expected " + std::to_string(pos) + ")");
-  maze.wall = wall_at;
+}
 
-  // Goal lines.
+/// The goal lines after the drawing (from line index `end`): goal_of, goals, num_tasks.
+void parse_goals(const std::vector<std::string>& lines, std::size_t end, MazeLayout& maze, const Located& at) {
+  const std::size_t num_states = maze.rows * maze.cols;
   maze.goal_of.assign(num_states * 4, -1);
   std::map<std::size_t, std::size_t> task_line;
   for (std::size_t i = end; i < lines.size(); ++i) {
@@ -174,6 +191,23 @@ MazeLayout MazeLayout::parse(const std::string& text, const std::string& source)
       at.fail(task_line.rbegin()->second,
               "tasks must be numbered 0.." + std::to_string(maze.num_tasks - 1) + " without gaps: task " +
                   std::to_string(t) + " has no goal");
+}
+
+}  // namespace
+
+MazeLayout MazeLayout::parse(const std::string& text, const std::string& source) {
+  const Located at{source};
+  const std::vector<std::string> lines = split_lines(text);
+  const Drawing drawing = find_drawing(lines, at);
+  MazeLayout maze;
+  maze.text = text;
+  maze.cols = (drawing.width - 1) / kCellWidth;
+  maze.rows = (drawing.end - drawing.first) / 2;
+  std::vector<std::array<bool, 4>> wall_at(maze.rows * maze.cols, {false, false, false, false});
+  parse_borders(lines, drawing, maze, wall_at, at);
+  parse_cell_rows(lines, drawing, maze, wall_at, at);
+  maze.wall = wall_at;
+  parse_goals(lines, drawing.end, maze, at);
   return maze;
 }
 

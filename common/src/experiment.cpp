@@ -189,28 +189,31 @@ nlohmann::json summarize(const std::vector<CurveRow>& rows) {
 
 }  // namespace
 
-std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
-                                     const std::function<void(std::uint64_t, std::uint64_t)>& on_progress) {
-  config.validate();
-  load_env_config(config.env);  // fail before creating anything
-  const std::filesystem::path dir(config.out_dir);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw InputError(config.out_dir + ": cannot create the output directory (" + ec.message() + ")");
-  CurveWriter writer((dir / "curves.csv").string());
+namespace {
 
-  struct Job {
-    Method method;
-    std::uint64_t trial;
-  };
+/// One trial of one method.
+struct Job {
+  Method method;
+  std::uint64_t trial;
+};
+
+/// Every trial of every method, in the order of curves.csv.
+std::vector<Job> make_jobs(const ExperimentConfig& config) {
   std::vector<Job> jobs;
   for (const auto& name : config.methods)
     for (std::uint64_t trial = 0; trial < config.trials; ++trial)
       jobs.push_back({Method::parse(name, config.switch_every), trial});
-  const std::uint64_t total_steps = config.steps * jobs.size();
+  return jobs;
+}
 
+/// Runs `jobs` on config.jobs threads, rows to `writer` per finished trial; the rows, and each
+/// job's result in `results`. Rethrows the first failure.
+std::vector<CurveRow> run_jobs(const ExperimentConfig& config, const std::vector<Job>& jobs, CurveWriter& writer,
+                               std::vector<TrialResult>& results,
+                               const std::function<void(std::uint64_t, std::uint64_t)>& on_progress) {
+  const std::uint64_t total_steps = config.steps * jobs.size();
+  results.assign(jobs.size(), TrialResult{});
   std::vector<CurveRow> all_rows;
-  std::vector<TrialResult> results(jobs.size());
   std::mutex mutex;
   std::atomic<std::size_t> next_job{0};
   std::atomic<std::uint64_t> done_steps{0};
@@ -246,22 +249,25 @@ std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
   worker();
   for (auto& t : threads) t.join();
   if (failure) std::rethrow_exception(failure);
+  return all_rows;
+}
 
-  nlohmann::json summary;
-  summary["config"] = nlohmann::json::parse(config_json(config));
-  summary["results"] = summarize(all_rows);
-  {
-    const std::string text = load_env_config(config.env);
-    const std::unique_ptr<Policy> policy = make_policy(config.env.env, text);
-    const std::unique_ptr<Environment> env = make_environment(config.env.env, text, 0);
-    const std::unique_ptr<Evaluator> evaluator = make_evaluator(config.env.env, text, *policy, config.eval);
-    nlohmann::json best = nlohmann::json::object();
-    for (std::size_t k = 0; k < env->shape().reward_names.size(); ++k) {
-      const double value = evaluator->best_possible(k);
-      best[env->shape().reward_names[k]] = std::isnan(value) ? nlohmann::json() : nlohmann::json(value);
-    }
-    summary["best_possible"] = best;
+/// The best value each task's metric can reach (null where unknown): summary.json "best_possible".
+nlohmann::json best_possible_json(const ExperimentConfig& config) {
+  const std::string text = load_env_config(config.env);
+  const std::unique_ptr<Policy> policy = make_policy(config.env.env, text);
+  const std::unique_ptr<Environment> env = make_environment(config.env.env, text, 0);
+  const std::unique_ptr<Evaluator> evaluator = make_evaluator(config.env.env, text, *policy, config.eval);
+  nlohmann::json best = nlohmann::json::object();
+  for (std::size_t k = 0; k < env->shape().reward_names.size(); ++k) {
+    const double value = evaluator->best_possible(k);
+    best[env->shape().reward_names[k]] = std::isnan(value) ? nlohmann::json() : nlohmann::json(value);
   }
+  return best;
+}
+
+/// Each trial's final θ per task: final_params.json.
+nlohmann::json final_params_json(const std::vector<Job>& jobs, const std::vector<TrialResult>& results) {
   nlohmann::json final_params = nlohmann::json::object();
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     nlohmann::json tasks = nlohmann::json::array();
@@ -272,34 +278,62 @@ std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
                        {"trace_resets", results[i].counters[k].trace_resets}});
     final_params[jobs[i].method.name][std::to_string(jobs[i].trial)] = tasks;
   }
+  return final_params;
+}
+
 #ifdef CHORUS_HAVE_BULLET
-  if (config.record_steps > 0) {
-    const std::string text = load_env_config(config.env);
-    const std::unique_ptr<Policy> policy = make_policy(config.env.env, text);
-    const std::unique_ptr<Environment> env = make_environment(config.env.env, text, 0);
-    nlohmann::json rollouts = nlohmann::json::array();
-    for (std::size_t i = 0; i < jobs.size(); ++i) {
-      for (std::size_t k = 0; k < results[i].final_theta.size(); ++k) {
-        const std::string& task = env->shape().reward_names[k];
-        const std::uint64_t seed = stream_seed(config.seed, jobs[i].trial, Stream::kEvaluation);
-        const std::string csv =
-            jobs[i].trial == 0 ? (dir / ("poses_" + jobs[i].method.name + "_trial0_" + task + ".csv")).string() : "";
-        const RolloutResult r =
-            record_crawler_rollout(text, *policy, results[i].final_theta[k].data(), config.record_steps, seed, csv);
-        rollouts.push_back({{"method", jobs[i].method.name},
-                            {"trial", jobs[i].trial},
-                            {"task", task},
-                            {"steps", config.record_steps},
-                            {"distance_m", r.distance},
-                            {"sim_time_s", r.sim_time},
-                            {"speed_m_per_s", r.sim_time > 0 ? r.distance / r.sim_time : 0.0}});
-      }
+/// Crawler: a rollout of every final policy (trial 0's poses to DIR/poses_*.csv).
+nlohmann::json final_rollouts_json(const ExperimentConfig& config, const std::filesystem::path& dir,
+                                   const std::vector<Job>& jobs, const std::vector<TrialResult>& results) {
+  const std::string text = load_env_config(config.env);
+  const std::unique_ptr<Policy> policy = make_policy(config.env.env, text);
+  const std::unique_ptr<Environment> env = make_environment(config.env.env, text, 0);
+  nlohmann::json rollouts = nlohmann::json::array();
+  for (std::size_t i = 0; i < jobs.size(); ++i) {
+    for (std::size_t k = 0; k < results[i].final_theta.size(); ++k) {
+      const std::string& task = env->shape().reward_names[k];
+      const std::uint64_t seed = stream_seed(config.seed, jobs[i].trial, Stream::kEvaluation);
+      const std::string csv =
+          jobs[i].trial == 0 ? (dir / ("poses_" + jobs[i].method.name + "_trial0_" + task + ".csv")).string() : "";
+      const RolloutResult r =
+          record_crawler_rollout(text, *policy, results[i].final_theta[k].data(), config.record_steps, seed, csv);
+      rollouts.push_back({{"method", jobs[i].method.name},
+                          {"trial", jobs[i].trial},
+                          {"task", task},
+                          {"steps", config.record_steps},
+                          {"distance_m", r.distance},
+                          {"sim_time_s", r.sim_time},
+                          {"speed_m_per_s", r.sim_time > 0 ? r.distance / r.sim_time : 0.0}});
     }
-    summary["final_rollouts"] = rollouts;
   }
+  return rollouts;
+}
+#endif
+
+}  // namespace
+
+std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
+                                     const std::function<void(std::uint64_t, std::uint64_t)>& on_progress) {
+  config.validate();
+  load_env_config(config.env);  // fail before creating anything
+  const std::filesystem::path dir(config.out_dir);
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(config.out_dir + ": cannot create the output directory (" + ec.message() + ")");
+  CurveWriter writer((dir / "curves.csv").string());
+  const std::vector<Job> jobs = make_jobs(config);
+  std::vector<TrialResult> results;
+  const std::vector<CurveRow> all_rows = run_jobs(config, jobs, writer, results, on_progress);
+
+  nlohmann::json summary;
+  summary["config"] = nlohmann::json::parse(config_json(config));
+  summary["results"] = summarize(all_rows);
+  summary["best_possible"] = best_possible_json(config);
+#ifdef CHORUS_HAVE_BULLET
+  if (config.record_steps > 0) summary["final_rollouts"] = final_rollouts_json(config, dir, jobs, results);
 #endif
   write_text(dir / "summary.json", summary.dump(2));
-  write_text(dir / "final_params.json", final_params.dump());
+  write_text(dir / "final_params.json", final_params_json(jobs, results).dump());
   return all_rows;
 }
 

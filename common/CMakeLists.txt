@@ -1,4 +1,4 @@
-# libchorus: the core. No DDS here (DESIGN.md §3); the DDS layer is common/dds.
+# libchorus: the core. No DDS here (docs/design.md §3); the DDS layer is common/dds.
 set(CHORUS_CORE_SOURCES
   src/actor.cpp
   src/cadence.cpp
@@ -51,6 +51,8 @@ endif()
 if(CHORUS_WITH_DDS)
   add_subdirectory(dds)
 endif()
+
+add_subdirectory(app)
 
 # Shared command-line flags of the executables (CLI11), kept out of the core.
 add_library(chorus_cli STATIC cli/cli_options.cpp)

@@ -1,12 +1,16 @@
-"""Process-level tests of chorus-dashboard against a live chorus-actor and two chorus-learners.
+"""Process-level tests of `chorus-monitor serve` against a live chorus-actor and two learners.
 
 Run as: test_dashboard.py TEST --bin DIR --work DIR --domain N [--source DIR]
-  live        the page, Chart.js and /api/state are served; the curves it shows are the
-              learners' own evaluations (every value is in their curves.csv); bad flags exit 2
-  screenshot  headless Chromium renders the live page to a PNG (exit 77 without Chromium)
+  live        the page, Chart.js, /api/state and /api/events (server-sent events) are served;
+              the curves it shows are the learners' own evaluations (every value is in their
+              curves.csv); the series and events are there; `serve --out` of the finished run
+              shows the curves.csv values; bad flags exit 2
+  browser     headless Chromium loads the live page: from its DOM, every learner's curve has
+              points and grows; a screenshot is saved (exit 77 without Chromium)
 Waits with deadlines, kills and reaps every process. Exit 0 pass, 1 fail, 77 skipped."""
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -32,8 +36,9 @@ def start_system(h):
                         "--eval-every", 1000, "--preset", "recommended") for t in TASKS]
     actor = h.start("actor", "chorus-actor", "--env", "maze", "--behavior", "switching", "--steps", 40000,
                     "--rate", 8000, "--wait-learners", len(TASKS), "--status-period", "0.25", "--out", h.out("actor"))
-    dash = h.start("dashboard", "chorus-dashboard", "--port", 0)
+    dash = h.start("dashboard", "chorus-monitor", "serve", "--port", 0)
     url = wait_for_log(dash, r"serving (http://\S+/)", 30, "the dashboard's address").group(1)
+    check("loopback only" in dash.text(), "serve does not say it binds to loopback: " + dash.text())
     return actor, learners, dash, url
 
 
@@ -50,6 +55,30 @@ def wait_for_curves(url, points, timeout):
                                                                                    json.dumps(state)[:2000]))
 
 
+def first_event(url):
+    """The first server-sent event of `url`, parsed."""
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+    with opener.open(url, timeout=10) as response:
+        check(response.headers.get("Content-Type", "").startswith("text/event-stream"), "not an event stream")
+        line = response.readline().decode()
+    check(line.startswith("data: "), "event line %r" % line[:100])
+    return json.loads(line[len("data: "):])
+
+
+def check_finished_run(h):
+    """`serve --out` of the learners' outputs shows exactly their curves.csv values."""
+    dash = h.start("finished", "chorus-monitor", "serve", "--port", 0, "--out", os.path.join(h.work, "out"), dds=False)
+    url = wait_for_log(dash, r"serving (http://\S+/)", 30, "the finished-run dashboard's address").group(1)
+    state = json.loads(fetch(url + "api/state")[2])
+    for task in TASKS:
+        rows = [(int(r[2]), float(r[5])) for r in read_curves(os.path.join(h.out(task), "curves.csv"))]
+        shown = [(int(p[0]), p[1]) for p in state["curves"][task]]
+        check(shown == rows, "%s: --out shows %d points, curves.csv has %d" % (task, len(shown), len(rows)))
+    dash.signal(signal.SIGTERM)
+    expect_exit(dash, 0, 10)
+    print("serve --out: every curves.csv row shown")
+
+
 def test_live(h):
     actor, learners, dash, url = start_system(h)
     status, kind, body = fetch(url)
@@ -59,6 +88,13 @@ def test_live(h):
     state = wait_for_curves(url, 5, 60)
     check({l["task"] for l in state["learners"]} == set(TASKS), "learners: %s" % state["learners"])
     check(state["metric"] == "exact_goal_rate", "metric %r" % state["metric"])
+    for task in TASKS:
+        for name in ("mean_rho", "max_rho", "effective_sample_size", "lag_steps", "gaps", "trace_resets"):
+            check(len(state["series"][task][name]) >= 2, "%s: no %s series" % (task, name))
+    check(any("joined" in e["what"] for e in state["events"]), "no join events: %s" % state["events"])
+    check(state["actor_rate"], "no actor rate series")
+    event = first_event(url + "api/events")
+    check(set(event) >= {"curves", "learners", "actors", "events"}, "server-sent event: %s" % str(event)[:300])
     expect_exit(actor, 0, 60)
     for p in learners:
         expect_exit(p, 0, 60)
@@ -74,22 +110,43 @@ def test_live(h):
         check(steps == sorted(steps), task + ": curve steps not increasing")
         print("%s: %d points shown, every value one of the learner's %d evaluations" % (task, len(shown),
                                                                                        len(evaluated)))
+    check(any("finished" in e["what"] for e in final["events"]), "no finish events: %s" % final["events"])
     dash.signal(signal.SIGINT)
     expect_exit(dash, 0, 10)
-    bad = h.start("bad", "chorus-dashboard", "--port", 70000, dds=False)
+    check_finished_run(h)
+    bad = h.start("bad", "chorus-monitor", "serve", "--port", 70000, dds=False)
     expect_exit(bad, 2, 10)
     check("--port 70000" in bad.text(), "bad port message: " + bad.text())
+    missing = h.start("missing", "chorus-monitor", "serve", "--out", os.path.join(h.work, "nowhere"), dds=False)
+    expect_exit(missing, 2, 10)
+    check("nowhere" in missing.text(), "bad --out message: " + missing.text())
 
 
-def test_screenshot(h):
+def dom_points(chromium, url):
+    """The page's per-task curve point counts, read from its DOM after its scripts ran."""
+    run = subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=3000",
+                          "--dump-dom", url + "?poll"], capture_output=True, text=True, timeout=90)
+    check(run.returncode == 0, "chromium --dump-dom failed (%d): %s" % (run.returncode, run.stderr[-2000:]))
+    match = re.search(r'<pre id="points" hidden="">(.*?)</pre>', run.stdout)
+    check(match, "no points element in the DOM: " + run.stdout[:500])
+    return json.loads(match.group(1))
+
+
+def test_browser(h):
     chromium = shutil.which("chromium-headless-shell") or shutil.which("chromium")
     if not chromium:
         raise Skip("no chromium-headless-shell or chromium (Debian: chromium-headless-shell)")
     actor, learners, dash, url = start_system(h)
-    wait_for_curves(url, 5, 60)
+    wait_for_curves(url, 2, 60)
+    first = dom_points(chromium, url)
+    check(set(first) == set(TASKS) and all(first[t] > 0 for t in TASKS), "DOM curves: %s" % first)
+    wait_for_curves(url, max(first.values()) + 3, 60)
+    later = dom_points(chromium, url)
+    check(all(later[t] > first[t] for t in TASKS), "curves did not grow in the browser: %s then %s" % (first, later))
+    print("in the browser: curve points %s, then %s" % (first, later))
     png = os.path.join(h.work, "dashboard.png")
     run = subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
-                          "--window-size=1200,1000", "--virtual-time-budget=4000", "--screenshot=" + png, url],
+                          "--window-size=1200,1000", "--virtual-time-budget=4000", "--screenshot=" + png, url + "?poll"],
                          capture_output=True, text=True, timeout=90)
     check(run.returncode == 0 and os.path.isfile(png), "chromium failed (%d): %s" % (run.returncode, run.stderr[-2000:]))
     with open(png, "rb") as handle:
@@ -104,4 +161,4 @@ def test_screenshot(h):
 
 
 if __name__ == "__main__":
-    sys.exit(main({"live": test_live, "screenshot": test_screenshot}))
+    sys.exit(main({"live": test_live, "browser": test_browser}))

@@ -11,6 +11,12 @@ add_executable(chorus-monitor
   hz_command.cpp
   echo_command.cpp
   status_command.cpp
+  serve_command.cpp
 )
 target_link_libraries(chorus-monitor PRIVATE chorus_monitor_text chorus_app chorus_dds_observer chorus_dds chorus_cli chorus_core chorus_warnings
                                              nlohmann_json::nlohmann_json Threads::Threads)
+# `serve`: cpp-httplib (Debian libcpp-httplib-dev) and Debian's Chart.js, served from its installed path.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+target_link_libraries(chorus-monitor PRIVATE chorus_dashboard_model PkgConfig::CPP_HTTPLIB)
+target_compile_definitions(chorus-monitor PRIVATE CHORUS_CHARTJS_DEFAULT="/usr/share/javascript/chart.js/chart.min.js")

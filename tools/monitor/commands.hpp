@@ -43,6 +43,15 @@ struct StatusOptions {
   bool transport = false;   ///< also the Fast DDS statistics per writer / reader
 };
 
+/// Options of `serve`.
+struct ServeOptions {
+  std::string bind = "127.0.0.1";  ///< address to listen on (loopback unless asked otherwise)
+  int port = 8000;                 ///< TCP port; 0 = any free one (printed at start)
+  std::string out_dir;             ///< serve a finished run's output directory instead of the domain
+  std::string chartjs;             ///< Chart.js file to serve (Debian's libjs-chart.js)
+  double lease = 5.0;              ///< seconds without status after which a process shows as gone
+};
+
 /// Set by SIGINT / SIGTERM: live commands end their loop and exit 0.
 extern std::atomic<bool> g_stop;
 
@@ -67,6 +76,8 @@ int run_hz(const CommonOptions& common, const HzOptions& options);
 int run_echo(const CommonOptions& common, const EchoOptions& options);
 /// `chorus-monitor status`; returns the exit code.
 int run_status(const CommonOptions& common, const StatusOptions& options);
+/// `chorus-monitor serve`: the live web dashboard (or a finished run's); returns the exit code.
+int run_serve(const CommonOptions& common, const ServeOptions& options);
 
 /// Participant name for a GUID prefix, "?" when unknown.
 std::string participant_name(const DomainObserver& observer, const std::string& prefix);

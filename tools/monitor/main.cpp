@@ -72,6 +72,8 @@ int main(int argc, char** argv) {
   HzOptions hz;
   EchoOptions echo;
   StatusOptions status;
+  ServeOptions serve;
+  serve.chartjs = CHORUS_CHARTJS_DEFAULT;
 
   CLI::App app{"chorus-monitor: watch a running chorus system over DDS (read-only: it never writes a sample).",
                "chorus-monitor"};
@@ -111,12 +113,28 @@ int main(int argc, char** argv) {
   status_cmd->add_flag("--transport", status.transport,
                        "also Fast DDS statistics per writer/reader (services started with chorus-statistics.xml)");
 
+  auto* serve_cmd = app.add_subcommand("serve", "live web dashboard of the domain (or of a finished run: --out)");
+  add_common(serve_cmd, "unused");
+  serve_cmd->add_option("--port", serve.port, "TCP port, 0..65535 (0 = any free one, printed)")->capture_default_str();
+  serve_cmd->add_option("--bind", serve.bind, "address to listen on")->capture_default_str();
+  serve_cmd->add_option("--out", serve.out_dir, "serve this finished run's output directory (its curves.csv files)");
+  serve_cmd->add_option("--chartjs", serve.chartjs, "Chart.js file to serve")->capture_default_str();
+  serve_cmd->add_option("--lease", serve.lease, "seconds without status after which a process shows as gone")
+      ->capture_default_str();
+
   return chorus::run_cli(app, argc, argv, [&]() -> int {
     if (app.get_subcommands().empty())
-      throw chorus::InputError("a subcommand is required: list, hz, echo or status (see --help)");
+      throw chorus::InputError("a subcommand is required: list, hz, echo, status or serve (see --help)");
     validate(common);
     auto run_command = [&]() -> int {
       if (*list_cmd) return run_list(common, list);
+      if (*serve_cmd) {
+        if (serve.port < 0 || serve.port > 65535)
+          throw chorus::InputError("--port " + std::to_string(serve.port) + " is out of range (expected 0..65535)");
+        if (!(serve.lease > 0.0 && serve.lease <= 3600.0))
+          throw chorus::InputError("--lease " + chorus::monitor::fmt(serve.lease, 6) + " is out of range (0, 3600] seconds");
+        return run_serve(common, serve);
+      }
       if (*hz_cmd) {
         hz.topic = resolve_or_throw(hz.topic);
         if (!(hz.window > 0.0 && hz.window <= 3600.0))

@@ -106,3 +106,45 @@ int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& bo
 }
 
 }  // namespace chorus
+
+// Shared range checks and DDS flags (issue 14; appended here to keep merges with issue 12 clean).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+namespace chorus {
+namespace {
+
+std::string number_text(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.15g", value);
+  return text;
+}
+
+}  // namespace
+
+void check_range(const std::string& flag, double value, double lo, double hi, RangeEnds ends,
+                 const std::string& unit) {
+  const bool above_lo = ends == RangeEnds::kOpenLow ? value > lo : value >= lo;
+  const bool below_hi = ends == RangeEnds::kOpenHigh ? value < hi : value <= hi;
+  if (above_lo && below_hi) return;  // false for NaN
+  const std::string interval = std::string(ends == RangeEnds::kOpenLow ? "(" : "[") + number_text(lo) + ", " +
+                               number_text(hi) + (ends == RangeEnds::kOpenHigh ? ")" : "]");
+  throw InputError(flag + " " + number_text(value) + " is out of range " + interval + (unit.empty() ? "" : " " + unit));
+}
+
+void DdsFlags::validate(int max_domain) const {
+  check_range("--domain", domain, 0, max_domain);
+  check_range("--status-period", status_period, 0.0, 3600.0, RangeEnds::kOpenLow, "seconds");
+  if (!std::filesystem::is_regular_file(profiles))
+    throw InputError("--profiles '" + profiles + "' is not a readable file");
+}
+
+void add_dds_flags(CLI::App& app, DdsFlags& flags) {
+  app.add_option("--domain", flags.domain, "DDS domain id, 0..232")->capture_default_str();
+  app.add_option("--profiles", flags.profiles, "Fast DDS XML profiles file")->capture_default_str();
+  app.add_option("--status-period", flags.status_period, "seconds between status samples and log lines")
+      ->capture_default_str();
+}
+
+}  // namespace chorus

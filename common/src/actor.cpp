@@ -1,7 +1,8 @@
 #include "chorus/actor.hpp"
 
-#include <cassert>
 #include <cmath>
+
+#include "chorus/demand.hpp"
 
 namespace chorus {
 
@@ -23,14 +24,14 @@ BehaviorActor::BehaviorActor(std::unique_ptr<Environment> env, const Policy& pol
 }
 
 void BehaviorActor::set_params(std::size_t task, const double* theta, std::uint32_t version) {
-  assert(task < theta_.size());
+  CHORUS_DEMAND(task < theta_.size(), "set_params of task " + std::to_string(task));
   theta_[task] = theta;
   version_[task] = version;
   known_[task] = true;
 }
 
 void BehaviorActor::forget_params(std::size_t task) {
-  assert(task < theta_.size());
+  CHORUS_DEMAND(task < theta_.size(), "forget_params of task " + std::to_string(task));
   theta_[task] = nullptr;
   known_[task] = false;
 }
@@ -46,7 +47,7 @@ void BehaviorActor::begin_batch(TransitionBatch& batch) const {
 }
 
 void BehaviorActor::step(TransitionBatch& batch) {
-  assert(batch.first_seq + batch.size() == next_seq_);
+  CHORUS_DEMAND(batch.first_seq + batch.size() == next_seq_, "step() into a batch not begun at this actor's step");
   const std::int32_t policy_id = cursor_.policy_at(next_seq_, known_);
   current_policy_ = policy_id;
   const double* theta = policy_id == kInitialPolicy ? initial_theta_.data() : theta_[static_cast<std::size_t>(policy_id)];

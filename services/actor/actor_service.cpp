@@ -35,18 +35,11 @@ void ActorConfig::validate() const {
   if (switch_every == 0) throw InputError("--switch-every 0 is out of range (expected >= 1)");
   (void)BehaviorSchedule::parse(behavior, switch_every);
   (void)dds::parse_flow_mode(flow);
-  if (batch < 1 || batch > 100000)
-    throw InputError("--batch " + std::to_string(batch) + " is out of range (expected 1..100000)");
-  if (domain < 0 || domain > dds::kMaxDomainId)
-    throw InputError("--domain " + std::to_string(domain) + " is out of range (expected 0.." +
-                     std::to_string(dds::kMaxDomainId) + ")");
+  check_range("--batch", batch, 1, 100000);
   if (!std::isfinite(rate) || rate < 0.0)
     throw InputError("--rate " + std::to_string(rate) + " is out of range (expected >= 0; 0 = full speed)");
-  if (!(gamma >= 0.0 && gamma < 1.0)) throw InputError("--gamma " + std::to_string(gamma) + " is out of range [0, 1)");
-  if (!(status_period > 0.0 && status_period <= 3600.0))
-    throw InputError("--status-period " + std::to_string(status_period) + " is out of range (0, 3600]");
-  if (!std::filesystem::is_regular_file(profiles))
-    throw InputError("--profiles '" + profiles + "' is not a readable file");
+  check_range("--gamma", gamma, 0.0, 1.0, RangeEnds::kOpenHigh);
+  dds.validate(dds::kMaxDomainId);
 }
 
 std::string ActorConfig::to_json() const {
@@ -60,15 +53,15 @@ std::string ActorConfig::to_json() const {
   j["flow"] = flow;
   j["batch"] = batch;
   j["steps"] = steps;
-  j["domain"] = domain;
-  j["profiles"] = profiles;
+  j["domain"] = dds.domain;
+  j["profiles"] = dds.profiles;
   j["seed"] = seed;
   j["wait_learners"] = wait_learners;
   j["rate"] = rate;
   j["max_lag"] = max_lag;
   j["gamma"] = gamma;
   j["actor_id"] = actor_id;
-  j["status_period"] = status_period;
+  j["status_period"] = dds.status_period;
   j["out"] = out;
   return j.dump();
 }
@@ -96,8 +89,8 @@ dds::EnvSpecMsg make_spec(const ActorConfig& config, const BehaviorActor& actor,
 
 dds::ParticipantConfig participant_config(const ActorConfig& config) {
   dds::ParticipantConfig out;
-  out.domain = config.domain;
-  out.profiles_file = config.profiles;
+  out.domain = config.dds.domain;
+  out.profiles_file = config.dds.profiles;
   out.name = "chorus-actor";
   return out;
 }
@@ -304,7 +297,7 @@ int ActorRun::run() {
   actor_.begin_batch(batch_);
   batch_.reserve(config_.batch);
   run_start_ = window_start_ = next_step_time_ = Clock::now();
-  app::PeriodicDeadline status_due(config_.status_period, run_start_);
+  app::PeriodicDeadline status_due(config_.dds.status_period, run_start_);
   while (!stop_.load() && !done()) {
     if (config_.max_lag > 0 && flow_ == dds::FlowMode::kLossless)
       wait_for_fresh_params();

@@ -5,6 +5,7 @@
 
 #include "chorus/dds/bus.hpp"
 
+#include "chorus/cli_options.hpp"
 #include "chorus/registry.hpp"
 
 namespace chorus {
@@ -17,15 +18,13 @@ struct ActorConfig {
   std::string flow = "lossless";       ///< "lossless" | "realtime"
   std::uint32_t batch = 100;           ///< steps per TransitionBatch sample, [1, 100000]
   std::uint64_t steps = 0;             ///< steps to take; 0 = until stopped
-  int domain = 0;                      ///< DDS domain id
-  std::string profiles;                ///< Fast DDS XML profiles file
   std::uint64_t seed = 1;              ///< run seed (trial 0 of chorus-experiment --seed)
   std::uint32_t wait_learners = 0;     ///< start stepping once this many learners are matched
   double rate = 0.0;                   ///< steps per second; 0 = full speed
   std::uint64_t max_lag = 0;           ///< lossless: wait while a task's θ is older than this many steps (0 = off)
   double gamma = 0.9;                  ///< discount announced in the EnvSpec (learners' default)
   std::uint64_t actor_id = 0;          ///< 0 = derived from host, process and time
-  double status_period = 1.0;          ///< seconds between ActorStatus samples, > 0
+  DdsFlags dds;                        ///< --domain, --profiles, --status-period
   std::string out;                     ///< if set: DIR/actor.json at exit
 
   /// Throws InputError naming the first bad value and its accepted range.

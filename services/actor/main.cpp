@@ -7,7 +7,7 @@
 
 int main(int argc, char** argv) {
   chorus::ActorConfig config;
-  config.profiles = chorus::dds::default_profiles_file();
+  config.dds.profiles = chorus::dds::default_profiles_file();
   bool dump_config = false;
   std::string log_level = "info";
 
@@ -21,8 +21,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--batch", config.batch, "steps per published batch, 1..100000")->capture_default_str();
   app.add_option("--steps", config.steps, "steps to take (0 = until stopped)")->capture_default_str();
-  app.add_option("--domain", config.domain, "DDS domain id, 0..232")->capture_default_str();
-  app.add_option("--profiles", config.profiles, "Fast DDS XML profiles file")->capture_default_str();
+  chorus::add_dds_flags(app, config.dds);
   app.add_option("--seed", config.seed, "run seed (reproduces trial 0 of chorus-experiment --seed)")
       ->capture_default_str();
   app.add_option("--wait-learners", config.wait_learners, "start once N learners are matched and have published")
@@ -34,8 +33,6 @@ int main(int argc, char** argv) {
   app.add_option("--gamma", config.gamma, "discount announced to learners (their default), [0, 1)")
       ->capture_default_str();
   app.add_option("--actor-id", config.actor_id, "actor id (0 = derived from host, process and time)");
-  app.add_option("--status-period", config.status_period, "seconds between status samples and log lines")
-      ->capture_default_str();
   app.add_option("--out", config.out, "directory for actor.json (run summary) at exit");
   app.add_option("--log-level", log_level, "trace | debug | info | warn | error")->capture_default_str();
   app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");

@@ -77,21 +77,12 @@ void LearnerConfig::validate() const {
   (void)parse_learner_mode(mode);
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
   if (publish_every == 0) throw InputError("--publish-every 0 is out of range (expected >= 1)");
-  if (!(checkpoint_every > 0.0 && std::isfinite(checkpoint_every)))
-    throw InputError("--checkpoint-every " + std::to_string(checkpoint_every) + " is out of range (expected > 0 seconds)");
+  check_range("--checkpoint-every", checkpoint_every, 0.0, 1e9, RangeEnds::kOpenLow, "seconds");
   if (eval_every == 0) throw InputError("--eval-every 0 is out of range (expected >= 1)");
   if (eval_steps == 0) throw InputError("--eval-steps 0 is out of range (expected >= 1)");
-  if (domain < 0 || domain > dds::kMaxDomainId)
-    throw InputError("--domain " + std::to_string(domain) + " is out of range (expected 0.." +
-                     std::to_string(dds::kMaxDomainId) + ")");
-  if (!(wait_timeout > 0.0 && wait_timeout <= 86400.0))
-    throw InputError("--wait-timeout " + std::to_string(wait_timeout) + " is out of range (0, 86400] seconds");
-  if (!(end_grace >= 0.0 && end_grace <= 3600.0))
-    throw InputError("--end-grace " + std::to_string(end_grace) + " is out of range [0, 3600] seconds");
-  if (!(status_period > 0.0 && status_period <= 3600.0))
-    throw InputError("--status-period " + std::to_string(status_period) + " is out of range (0, 3600]");
-  if (!std::filesystem::is_regular_file(profiles))
-    throw InputError("--profiles '" + profiles + "' is not a readable file");
+  check_range("--wait-timeout", wait_timeout, 0.0, 86400.0, RangeEnds::kOpenLow, "seconds");
+  check_range("--end-grace", end_grace, 0.0, 3600.0, RangeEnds::kClosed, "seconds");
+  dds.validate(dds::kMaxDomainId);
 }
 
 std::string LearnerConfig::to_json() const {
@@ -106,15 +97,15 @@ std::string LearnerConfig::to_json() const {
   j["truncate"] = learner.truncate;
   j["step"] = learner.step;
   j["publish_every"] = publish_every;
-  j["domain"] = domain;
-  j["profiles"] = profiles;
+  j["domain"] = dds.domain;
+  j["profiles"] = dds.profiles;
   j["eval_every"] = eval_every;
   j["eval_steps"] = eval_steps;
   j["out"] = out;
   j["wait_timeout"] = wait_timeout;
   j["end_grace"] = end_grace;
   j["actor_id"] = actor_id;
-  j["status_period"] = status_period;
+  j["status_period"] = dds.status_period;
   j["checkpoint"] = checkpoint;
   j["checkpoint_every"] = checkpoint_every;
   return j.dump();
@@ -271,7 +262,7 @@ LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, Le
                cadence_hooks(
                    learner_, batch_, batch_problem_, [this](std::uint64_t step) { evaluate(step); },
                    [this] { publish(); })),
-      status_due_(config.status_period, run_start_),
+      status_due_(config.dds.status_period, run_start_),
       checkpoint_due_(config.checkpoint_every, run_start_ + std::chrono::duration_cast<Clock::duration>(
                                                                std::chrono::duration<double>(config.checkpoint_every))),
       logged_(learner_.counters()) {}
@@ -546,8 +537,8 @@ int LearnerService::Run() {
     return kExitBadInput;
   }
   dds::ParticipantConfig participant_config;
-  participant_config.domain = config_.domain;
-  participant_config.profiles_file = config_.profiles;
+  participant_config.domain = config_.dds.domain;
+  participant_config.profiles_file = config_.dds.profiles;
   participant_config.name = "chorus-learner-" + config_.task;
   dds::Participant participant(participant_config);
   LearnerEndpoints io(participant, notifier_, config_.task);
@@ -556,7 +547,7 @@ int LearnerService::Run() {
   if (!first) {
     if (stop_.load()) return 0;
     spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",
-                  config_.domain, config_.wait_timeout, config_.domain);
+                  config_.dds.domain, config_.wait_timeout, config_.dds.domain);
     return kExitNoActor;
   }
   const dds::EnvSpecMsg& spec = first->spec;

@@ -19,15 +19,13 @@ struct LearnerConfig {
   LearnerFlags learner;                ///< the core learner options as flags
   bool gamma_given = false;            ///< false: γ comes from the actor's EnvSpec
   std::uint64_t publish_every = 1000;  ///< publish θ every this many consumed steps, >= 1
-  int domain = 0;
-  std::string profiles;
   std::uint64_t eval_every = 1000;  ///< evaluate every this many actor steps, >= 1
   std::uint64_t eval_steps = 2000;  ///< crawler: steps per evaluation rollout
+  DdsFlags dds;                        ///< --domain, --profiles, --status-period
   std::string out;                  ///< if set: DIR/curves.csv and DIR/final_params.json
   double wait_timeout = 30.0;       ///< seconds to wait for an actor's EnvSpec, > 0
   double end_grace = 2.0;           ///< realtime: seconds without data after EndOfStream before finishing
   std::uint64_t actor_id = 0;       ///< follow only this actor (0 = the first one seen)
-  double status_period = 1.0;       ///< seconds between LearnerStatus samples
   std::string checkpoint;           ///< if set: resume from this file when it exists, and save to it
   double checkpoint_every = 60.0;   ///< seconds between checkpoints (and one at clean shutdown), > 0
 

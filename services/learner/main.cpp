@@ -6,7 +6,7 @@
 
 int main(int argc, char** argv) {
   chorus::LearnerConfig config;
-  config.profiles = chorus::dds::default_profiles_file();
+  config.dds.profiles = chorus::dds::default_profiles_file();
   bool dump_config = false;
   std::string log_level = "info";
 
@@ -17,8 +17,7 @@ int main(int argc, char** argv) {
   chorus::add_learner_flags(app, config.learner);
   app.add_option("--publish-every", config.publish_every, "publish parameters every N consumed steps")
       ->capture_default_str();
-  app.add_option("--domain", config.domain, "DDS domain id, 0..232")->capture_default_str();
-  app.add_option("--profiles", config.profiles, "Fast DDS XML profiles file")->capture_default_str();
+  chorus::add_dds_flags(app, config.dds);
   app.add_option("--eval-every", config.eval_every, "evaluate the policy every M actor steps")->capture_default_str();
   app.add_option("--eval-steps", config.eval_steps, "crawler: steps of each evaluation rollout")->capture_default_str();
   app.add_option("--out", config.out, "directory for curves.csv and final_params.json");
@@ -27,8 +26,6 @@ int main(int argc, char** argv) {
   app.add_option("--end-grace", config.end_grace, "realtime: seconds without data after the end of stream")
       ->capture_default_str();
   app.add_option("--actor-id", config.actor_id, "follow only this actor (0 = the first one seen)");
-  app.add_option("--status-period", config.status_period, "seconds between status samples and log lines")
-      ->capture_default_str();
   app.add_option("--checkpoint", config.checkpoint,
                  "learner checkpoint: resumed from when it exists, written every --checkpoint-every s and at exit");
   app.add_option("--checkpoint-every", config.checkpoint_every, "seconds between checkpoints, > 0")

@@ -36,7 +36,9 @@ set_tests_properties(unit.test_names_are_ctest_safe PROPERTIES LABELS unit)
 
 # Unit tests of the services' parts (fed plain structs; no DDS traffic, no processes).
 if(CHORUS_WITH_DDS)
-  add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp)
+  add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp
+                                           test_check_range.cpp)
+  target_compile_definitions(chorus_service_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_warnings
                                                   Catch2::Catch2)
   catch_discover_tests(chorus_service_unit_tests PROPERTIES LABELS unit)

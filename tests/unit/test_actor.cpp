@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "chorus/actor.hpp"
+#include "chorus/demand.hpp"
 #include "chorus/maze.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/random.hpp"
@@ -182,4 +183,16 @@ TEST_CASE_METHOD(MazeActors, "BehaviorActor: task:NAME follows that task once kn
   actor->set_params(1, theta[1].data(), 2);
   batch = run_batch(*actor, 30);
   for (std::int32_t id : batch.behavior_policy) CHECK(id == 1);
+}
+
+TEST_CASE_METHOD(MazeActors, "BehaviorActor: a broken invariant throws in every build type", "[actor]") {
+  auto actor = make("switching", 1, 2, false);
+  CHECK_THROWS_AS(actor->set_params(theta.size(), theta[0].data(), 1), InvariantError);
+  CHECK_THROWS_AS(actor->forget_params(theta.size()), InvariantError);
+  TransitionBatch stale;
+  actor->begin_batch(stale);
+  actor->step(stale);
+  TransitionBatch other;
+  other.first_seq = 7;  // not begun at the actor's step
+  CHECK_THROWS_AS(actor->step(other), InvariantError);
 }

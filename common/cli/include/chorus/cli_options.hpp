@@ -50,3 +50,34 @@ std::optional<long> parse_whole_integer(const std::string& text);
 int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
 }  // namespace chorus
+
+// Shared range checks and DDS flags (issue 14; appended here to keep merges with issue 12 clean).
+namespace chorus {
+
+/// Which ends of a check_range interval belong to it.
+enum class RangeEnds {
+  kClosed,    ///< [lo, hi]
+  kOpenLow,   ///< (lo, hi]
+  kOpenHigh,  ///< [lo, hi)
+};
+
+/// Throws InputError "FLAG VALUE is out of range [LO, HI]" (with `unit` after it when given)
+/// unless `value` lies in the interval; NaN lies in none.
+void check_range(const std::string& flag, double value, double lo, double hi, RangeEnds ends = RangeEnds::kClosed,
+                 const std::string& unit = "");
+
+/// The DDS flags every service takes.
+struct DdsFlags {
+  int domain = 0;               ///< --domain: DDS domain id
+  std::string profiles;         ///< --profiles: Fast DDS XML profiles file
+  double status_period = 1.0;   ///< --status-period: seconds between status samples, (0, 3600]
+
+  /// Throws InputError for a domain outside 0..max_domain, an unreadable profiles file or a
+  /// status period outside (0, 3600].
+  void validate(int max_domain) const;
+};
+
+/// Adds --domain, --profiles and --status-period.
+void add_dds_flags(CLI::App& app, DdsFlags& flags);
+
+}  // namespace chorus

@@ -14,10 +14,15 @@ set(CHORUS_CORE_SOURCES
 )
 set(CHORUS_CRAWLER_SOURCES
   src/crawler.cpp
+  src/env_crawler.cpp
   src/gaussian_policy.cpp
 )
 
-add_library(chorus_core STATIC ${CHORUS_CORE_SOURCES})
+# The environment families (one file each, common/src/env_NAME.cpp; a Bullet one is listed
+# with the crawler sources instead).
+file(GLOB CHORUS_ENV_FAMILIES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/env_*.cpp)
+list(REMOVE_ITEM CHORUS_ENV_FAMILIES ${CMAKE_CURRENT_SOURCE_DIR}/src/env_crawler.cpp)
+add_library(chorus_core STATIC ${CHORUS_CORE_SOURCES} ${CHORUS_ENV_FAMILIES})
 target_include_directories(chorus_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(chorus_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE chorus_warnings yaml-cpp)
 target_compile_definitions(chorus_core PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

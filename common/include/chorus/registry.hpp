@@ -3,6 +3,7 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "chorus/environment.hpp"
 #include "chorus/policy.hpp"
@@ -57,5 +58,24 @@ struct EvalOptions {
 /// The evaluator of environment `env`; `policy` must outlive it.
 std::unique_ptr<Evaluator> make_evaluator(const std::string& env, const std::string& config_text,
                                           const Policy& policy, const EvalOptions& options);
+
+/// One environment family: everything chorus needs to run it (one row of env_families()).
+struct EnvFamily {
+  std::string name;  ///< the --env value
+  /// Reads the configuration text (throws InputError for an unreadable or malformed one).
+  std::string (*load_config)(const EnvOptions& options);
+  /// Builds the environment from its configuration text.
+  std::unique_ptr<Environment> (*make_environment)(const std::string& config_text, std::uint64_t seed);
+  /// Builds the policy family of its tasks.
+  std::unique_ptr<Policy> (*make_policy)(const std::string& config_text);
+  /// Builds the evaluator of its learning curves; `policy` must outlive it.
+  std::unique_ptr<Evaluator> (*make_evaluator)(const std::string& config_text, const Policy& policy,
+                                               const EvalOptions& options);
+};
+
+/// The environments of this build, one row each (common/src/registry.cpp).
+const std::vector<EnvFamily>& env_families();
+/// The family named `env`; throws InputError naming it and the supported ones otherwise.
+const EnvFamily& env_family(const std::string& env);
 
 }  // namespace chorus

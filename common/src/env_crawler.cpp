@@ -1,0 +1,11 @@
+// The crawler's row of the environment table (Bullet builds only): the two-link crawling arm.
+#include "chorus/crawler_hooks.hpp"
+
+namespace chorus {
+
+/// The crawler's row of env_families().
+EnvFamily crawler_family() {
+  return {"crawler", load_crawler_config, make_crawler_environment, make_crawler_policy, make_crawler_evaluator};
+}
+
+}  // namespace chorus

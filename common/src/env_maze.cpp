@@ -1,0 +1,56 @@
+// The maze's row of the environment table: the paper's grid maze with goal events.
+#include "chorus/maze.hpp"
+#include "chorus/registry.hpp"
+#include "chorus/tabular.hpp"
+
+namespace chorus {
+namespace {
+
+/// Exact maze evaluation: goal events per 1000 steps from the stationary distribution.
+class MazeEvaluator final : public Evaluator {
+ public:
+  MazeEvaluator(MazeLayout layout, const Policy& policy)
+      : layout_(std::move(layout)),
+        mdp_(maze_mdp(layout_)),
+        policy_(dynamic_cast<const TabularSoftmaxPolicy&>(policy)) {}
+  const std::string& metric() const override { return metric_; }
+  double evaluate(std::size_t task, const double* theta) override {
+    return exact_goal_rate(layout_, mdp_, softmax_table(policy_, theta), task);
+  }
+  double best_possible(std::size_t task) const override { return optimal_goal_rate(layout_, task); }
+
+ private:
+  MazeLayout layout_;
+  TabularMdp mdp_;
+  const TabularSoftmaxPolicy& policy_;
+  std::string metric_ = "exact_goal_rate";
+};
+
+std::string load_maze_config(const EnvOptions& options) {
+  return MazeLayout::load(options.maze_file.empty() ? default_maze_path() : options.maze_file).text;
+}
+
+std::unique_ptr<Environment> make_maze_environment(const std::string& config_text, std::uint64_t seed) {
+  return std::make_unique<MazeEnvironment>(MazeLayout::parse(config_text, "maze"), seed);
+}
+
+std::unique_ptr<Policy> make_maze_policy(const std::string& config_text) {
+  const MazeLayout layout = MazeLayout::parse(config_text, "maze");
+  return std::make_unique<TabularSoftmaxPolicy>(layout.num_states(), 4);
+}
+
+std::unique_ptr<Evaluator> make_maze_evaluator(const std::string& config_text, const Policy& policy,
+                                               const EvalOptions&) {
+  return std::make_unique<MazeEvaluator>(MazeLayout::parse(config_text, "maze"), policy);
+}
+
+}  // namespace
+
+std::string default_maze_path() { return std::string(CHORUS_SOURCE_DIR) + "/deploy/envs/kimura24.maze"; }
+
+/// The maze's row of env_families().
+EnvFamily maze_family() {
+  return {"maze", load_maze_config, make_maze_environment, make_maze_policy, make_maze_evaluator};
+}
+
+}  // namespace chorus

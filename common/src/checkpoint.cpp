@@ -49,6 +49,7 @@ void read_critic_state(const nlohmann::json& c, LearnerState& s) {
   s.critic.trace = c.at("trace").get<std::vector<double>>();
   s.critic.reward_rate = c.at("reward_rate");
   s.actor_trace = c.at("actor_trace").get<std::vector<double>>();
+  if (c.contains("actor_rms")) s.actor_rms = c.at("actor_rms").get<std::vector<double>>();
   s.have_pending = c.at("have_pending");
   s.pending_index = c.at("pending_index").get<std::vector<std::uint32_t>>();
   s.pending_value = c.at("pending_value").get<std::vector<double>>();
@@ -114,6 +115,7 @@ void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoin
                       {"trace", s.critic.trace},
                       {"reward_rate", s.critic.reward_rate},
                       {"actor_trace", s.actor_trace},
+                      {"actor_rms", s.actor_rms},
                       {"have_pending", s.have_pending},
                       {"pending_index", s.pending_index},
                       {"pending_value", s.pending_value},

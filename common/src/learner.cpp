@@ -18,6 +18,10 @@ void LearnerOptions::validate() const {
     fail("truncate " + std::to_string(truncate) + " is out of range (expected 0 = off, or a finite c > 0)");
   if (!(actor_lambda >= 0.0 && actor_lambda <= 1.0))
     fail("--actor-lambda " + std::to_string(actor_lambda) + " is out of range (expected 0 <= lambda <= 1)");
+  if (!(actor_rms >= 0.0 && actor_rms < 1.0))
+    fail("--actor-rms " + std::to_string(actor_rms) + " is out of range (expected 0 = off, or 0 < decay < 1)");
+  if (!(actor_rms_eps > 0.0 && std::isfinite(actor_rms_eps)))
+    fail("--actor-rms-eps " + std::to_string(actor_rms_eps) + " is out of range (expected a finite eps > 0)");
   if (estimator == Estimator::kCritic) DifferentialCritic::validate(critic);
 }
 
@@ -31,6 +35,7 @@ std::string LearnerOptions::describe() const {
       out << truncate;
     else
       out << "off";
+    if (actor_rms > 0) out << " actor_rms=" << actor_rms << " actor_rms_eps=" << actor_rms_eps;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -90,6 +95,7 @@ Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards
       throw InputError("--estimator critic needs critic features, and this environment's policy has none");
     critic_.emplace(policy.num_value_features(), options_.critic);
     if (options_.actor_lambda > 0.0) actor_trace_.assign(theta_.size(), 0.0);
+    if (options_.actor_rms > 0.0) actor_rms_.assign(theta_.size(), 0.0);
     pending_.eligibility.reserve(policy.max_eligibility_nonzeros());
     pending_.features.reserve(policy.max_value_features());
     features_.reserve(policy.max_value_features());
@@ -194,6 +200,7 @@ LearnerState Learner::state() const {
   if (critic_) {
     out.critic = critic_->state();
     out.actor_trace = actor_trace_;
+    out.actor_rms = actor_rms_;
     out.have_pending = pending_.active;
     const SparseGradient& e = pending_.eligibility;
     out.pending_index.assign(e.index.begin(), e.index.begin() + static_cast<std::ptrdiff_t>(e.count));
@@ -234,6 +241,10 @@ void Learner::restore_critic(const LearnerState& state) {
     throw InputError("learner state has an actor trace of " + std::to_string(state.actor_trace.size()) +
                      " values (expected " + std::to_string(actor_trace_.size()) + ")");
   actor_trace_ = state.actor_trace;
+  if (state.actor_rms.size() != actor_rms_.size())
+    throw InputError("learner state has " + std::to_string(state.actor_rms.size()) +
+                     " RMSProp mean squares (expected " + std::to_string(actor_rms_.size()) + ")");
+  actor_rms_ = state.actor_rms;
   pending_.active = state.have_pending;
   restore_sparse(state.pending_index, state.pending_value, theta_.size(), pending_.eligibility);
   restore_sparse(state.pending_feature_index, state.pending_feature_value, policy_.num_value_features(),
@@ -480,11 +491,40 @@ void Learner::close_pending() {
   const double rho = pending_.rho;
   const double step = options_.alpha * delta;
   double* __restrict theta = theta_.data();
+  if (!actor_rms_.empty()) {
+    rms_step(delta);
+    return;
+  }
   if (actor_trace_.empty()) {  // λ_θ = 0: z_θ = ρ̄ e, at e's non-zeros only
     for (std::size_t j = 0; j < e.count; ++j) theta[e.index[j]] += step * rho * e.value[j];
     return;
   }
   trace_step(actor_trace_, theta, rho * options_.actor_lambda, rho, e, step);  // z_θ and θ += αδ z_θ
+}
+
+void Learner::rms_step(double delta) {
+  const SparseGradient& e = pending_.eligibility;
+  const double rho = pending_.rho;
+  const double decay = options_.actor_rms;
+  const double eps = options_.actor_rms_eps;
+  const double alpha = options_.alpha;
+  double* __restrict theta = theta_.data();
+  double* __restrict v = actor_rms_.data();
+  const auto apply = [&](std::size_t i, double g) {
+    if (g == 0.0) return;
+    v[i] = decay * v[i] + (1.0 - decay) * g * g;
+    theta[i] += alpha * g / (std::sqrt(v[i]) + eps);
+  };
+  if (actor_trace_.empty()) {  // λ_θ = 0: z_θ = ρ̄ e
+    for (std::size_t j = 0; j < e.count; ++j) apply(e.index[j], delta * rho * e.value[j]);
+    return;
+  }
+  double* __restrict z = actor_trace_.data();
+  const std::size_t n = actor_trace_.size();
+  const double trace_decay = rho * options_.actor_lambda;
+  for (std::size_t i = 0; i < n; ++i) z[i] *= trace_decay;
+  for (std::size_t j = 0; j < e.count; ++j) z[e.index[j]] += rho * e.value[j];
+  for (std::size_t i = 0; i < n; ++i) apply(i, delta * z[i]);
 }
 
 }  // namespace chorus

@@ -54,6 +54,10 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "critic: trace decay of the value trace, [0, 1] (0)"),
       CHORUS_NUMBER_SETTING("actor-lambda", actor_lambda, AppliesTo::kCritic,
                             "critic: trace decay of the actor's trace, [0, 1] (0)"),
+      CHORUS_NUMBER_SETTING("actor-rms", actor_rms, AppliesTo::kCritic,
+                            "critic: RMSProp decay d of the per-parameter actor step, [0, 1) (0 = off)"),
+      CHORUS_NUMBER_SETTING("actor-rms-eps", actor_rms_eps, AppliesTo::kCritic,
+                            "critic: epsilon of the RMSProp actor step, > 0 (1e-8)"),
   };
   return settings;
 }

@@ -46,6 +46,10 @@ struct LearnerOptions {
   Estimator estimator = Estimator::kReinforce;
   CriticOptions critic;            ///< kCritic: the critic's β, η and λ
   double actor_lambda = 0.0;       ///< kCritic: decay λ_θ of the actor's trace, in [0, 1]
+  /// kCritic: > 0 scales the actor step per parameter, RMSProp-style, with this decay d of the
+  /// mean square: g = δ z_θ,i,  v_i ← d v_i + (1 − d) g²,  θ_i += α g / (√v_i + ε). 0 = off.
+  double actor_rms = 0.0;
+  double actor_rms_eps = 1e-8;     ///< kCritic with actor_rms > 0: ε of the RMSProp step, > 0
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -108,6 +112,7 @@ struct LearnerState {
   // kCritic only (empty otherwise):
   CriticState critic;                   ///< the critic's w, z and r̄
   std::vector<double> actor_trace;      ///< z_θ (empty while λ_θ = 0)
+  std::vector<double> actor_rms;        ///< RMSProp mean squares v (empty while actor_rms = 0)
   bool have_pending = false;            ///< a step waits for its successor state
   std::vector<std::uint32_t> pending_index;  ///< its eligibility's non-zeros, then ...
   std::vector<double> pending_value;
@@ -138,7 +143,9 @@ struct PendingStep {
 /// stream gives bit-for-bit the same θ.
 /// With Estimator::kCritic (docs/learning.md) the step of s_t is taken when s_{t+1} arrives:
 ///   δ = r − r̄ + v(s_{t+1}) − v(s_t) (DifferentialCritic, updated with ρ̄ = min(ρ, c)),
-///   z_θ ← ρ̄ (λ_θ z_θ + ∂ ln π(a_t|s_t)/∂θ),  θ ← θ + α δ z_θ.
+///   z_θ ← ρ̄ (λ_θ z_θ + ∂ ln π(a_t|s_t)/∂θ),  θ ← θ + α δ z_θ
+/// (or, with actor_rms = d > 0, per entry with g = δ z_θ,i ≠ 0: v_i ← d v_i + (1 − d) g²,
+/// θ_i += α g / (√v_i + ε); entries with g = 0 keep θ_i and v_i).
 /// A trace reset (gap, new epoch, on-policy hand-over) also drops the waiting step.
 class Learner {
  public:
@@ -208,6 +215,7 @@ class Learner {
   void train_dense(double likelihood, double decay, double advantage);
   void train_critic(const double* obs, double rho, double reward);
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
+  void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
   void restore_critic(const LearnerState& state);
   void count_trained(double rho, double reward);
   void materialize_theta();
@@ -247,6 +255,7 @@ class Learner {
   // kCritic: the critic, the actor's trace z_θ, the step waiting for s′, x(s) of this step.
   std::optional<DifferentialCritic> critic_;
   std::vector<double> actor_trace_;
+  std::vector<double> actor_rms_;  // RMSProp mean squares v_i (kCritic with actor_rms > 0)
   PendingStep pending_;
   SparseGradient features_;
 };

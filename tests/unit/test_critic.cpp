@@ -79,14 +79,14 @@ struct DenseActorCritic {
   LearnerOptions options;
   std::size_t task;
   DenseCritic critic;
-  std::vector<double> theta, z_theta;
+  std::vector<double> theta, z_theta, rms;
   bool pending = false, broken = false;
   std::vector<double> pending_e, pending_x;
   double pending_rho = 0.0, pending_r = 0.0;
 
   DenseActorCritic(const Policy& p, LearnerOptions o, std::size_t k)
       : policy(p), options(o), task(k), critic(p.num_value_features(), o.critic), theta(p.initial_params()),
-        z_theta(theta.size(), 0.0) {}
+        z_theta(theta.size(), 0.0), rms(theta.size(), 0.0) {}
   std::vector<double> features(const double* obs) const {
     SparseGradient x;
     x.reserve(policy.max_value_features());
@@ -99,7 +99,15 @@ struct DenseActorCritic {
     const double d = critic.delta(pending_x, pending_r, x_next);
     critic.update(pending_x, pending_rho, d);
     for (std::size_t i = 0; i < theta.size(); ++i) z_theta[i] = pending_rho * (options.actor_lambda * z_theta[i] + pending_e[i]);
-    for (std::size_t i = 0; i < theta.size(); ++i) theta[i] += options.alpha * d * z_theta[i];
+    for (std::size_t i = 0; i < theta.size(); ++i) {
+      const double g = d * z_theta[i];
+      if (options.actor_rms == 0.0) {
+        theta[i] += options.alpha * g;
+      } else if (g != 0.0) {  // RMSProp: v ← D v + (1 − D) g², θ += α g / (√v + ε)
+        rms[i] = options.actor_rms * rms[i] + (1.0 - options.actor_rms) * g * g;
+        theta[i] += options.alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
+      }
+    }
   }
   void reset() {
     critic.reset();
@@ -138,6 +146,14 @@ LearnerOptions critic_options(double alpha, double truncate, double critic_lambd
   o.critic.rate_ratio = 0.1;
   o.critic.lambda = critic_lambda;
   o.actor_lambda = actor_lambda;
+  return o;
+}
+
+/// `o` with the RMSProp actor step of decay `decay`; ε 0.01 keeps the dense reference's
+/// finite-difference eligibility errors (~1e-10) from being amplified by 1 / ε.
+LearnerOptions with_rms(LearnerOptions o, double decay) {
+  o.actor_rms = decay;
+  o.actor_rms_eps = 0.01;
   return o;
 }
 
@@ -260,6 +276,21 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
         options.mode = mode;
         check_against_dense(policy, options, task, stream, 1e-6);
       }
+  // The RMSProp step (--actor-rms) is close to a sign step: it amplifies the dense reference's
+  // finite-difference errors more, so it is held to the reference over a shorter stream.
+  const TransitionBatch short_stream = maze_stream(1500, 31, "switching");
+  const std::vector<Variant> rms_variants = {
+      {"RMSProp actor step", with_rms(critic_options(0.02, 1.0, 0.0, 0.0), 0.9)},
+      {"RMSProp actor step with traces", with_rms(critic_options(0.002, 1.0, 0.6, 0.8), 0.99)},
+  };
+  for (const Variant& v : rms_variants)
+    for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
+      for (const std::size_t task : {std::size_t{0}, std::size_t{2}}) {
+        INFO(v.name << ", " << to_string(mode) << ", task " << task);
+        LearnerOptions options = v.options;
+        options.mode = mode;
+        check_against_dense(policy, options, task, short_stream, 1e-6);
+      }
 }
 
 #ifdef CHORUS_HAVE_BULLET
@@ -287,7 +318,9 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
       stream.rewards.push_back(action[0] - 0.5);
       stream.rewards.push_back(0.5 - action[0]);
     }
-    for (const auto& options : {critic_options(0.05, 1.0, 0.0, 0.0), critic_options(0.05, 2.0, 0.5, 0.7)})
+    for (const auto& options : {critic_options(0.05, 1.0, 0.0, 0.0), critic_options(0.05, 2.0, 0.5, 0.7),
+                                with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99),
+                                with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99)})
       check_against_dense(policy, options, 0, stream, 1e-6);
   }
 }
@@ -339,7 +372,8 @@ TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[
   const MazeLayout layout = MazeLayout::parse(text, "maze");
   const TabularSoftmaxPolicy policy(layout.num_states(), 4);
   const TransitionBatch stream = maze_stream(3000, 51, "switching");
-  const LearnerOptions options = critic_options(0.02, 1.0, 0.4, 0.6);
+  for (const LearnerOptions& options : {critic_options(0.02, 1.0, 0.4, 0.6), with_rms(critic_options(0.01, 1.0, 0.4, 0.6), 0.99)}) {
+  INFO(options.describe());
   Learner whole(policy, 1, 4, options), first(policy, 1, 4, options);
   auto feed = [&](Learner& l, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i)
@@ -359,6 +393,8 @@ TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[
   CHECK(resumed.theta() == whole.theta());
   CHECK(resumed.state().critic.weights == whole.state().critic.weights);
   CHECK(resumed.state().critic.reward_rate == whole.state().critic.reward_rate);
+  CHECK(resumed.state().actor_rms == whole.state().actor_rms);
+  if (options.actor_rms > 0) CHECK(!resumed.state().actor_rms.empty());
 
   // A reinforce learner refuses a critic's state, and a critic learner of another size too.
   Learner reinforce(policy, 1, 4, LearnerOptions{});
@@ -370,6 +406,7 @@ TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[
   wrong.trace.assign(smaller.num_params(), 0.0);
   wrong.averaged_update.assign(smaller.num_params(), 0.0);
   CHECK_THROWS_AS(other.restore(wrong), InputError);
+  }
 }
 
 TEST_CASE("the per-decision weighted TD error is unbiased for the target policy, and truncation is not",

@@ -72,6 +72,8 @@ const std::vector<LearnerPreset>& learner_presets() {
        {{"estimator", "critic"},
         {"truncate", "1"},
         {"alpha", "0.015", "maze"},
+        {"alpha", "0.006", "crawler"},
+        {"actor-rms", "0.99", "crawler"},
         {"critic-step", "0.1"},
         {"rate-ratio", "0.1"},
         {"critic-lambda", "0.8"},

@@ -5,7 +5,8 @@ name: crawler-2tasks
 vars:
   steps: "200000"
   seed: "1"
-  features: broad
+  features: grid     # grid: the features with which both tasks learn (docs/learning.md)
+  preset: recommended   # learner preset (chorus-learner --preset): paper | recommended
   flow: lossless
   behavior: switching
   rate: "0"
@@ -20,7 +21,7 @@ processes:
     for_each: {task: [forward, backward]}
     command: chorus-learner
     args: [--task, "${task}", --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
-           --eval-steps, "${eval_steps}", --publish-every, "${publish_every}", --out, "${out}/${task}", --log-level, "${log_level}"]
+           --eval-steps, "${eval_steps}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/${task}", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, crawler, --features, "${features}", --behavior, "${behavior}", --flow, "${flow}",

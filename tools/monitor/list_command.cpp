@@ -2,6 +2,7 @@
 #include <map>
 #include <set>
 
+#include "chorus/app/support.hpp"
 #include "commands.hpp"
 #include "text.hpp"
 
@@ -10,11 +11,7 @@ namespace {
 
 bool is_chorus_topic(const std::string& topic) { return topic.rfind("chorus/", 0) == 0; }
 
-std::string join(const std::vector<std::string>& items, const char* separator) {
-  std::string out;
-  for (const auto& item : items) out += (out.empty() ? "" : separator) + item;
-  return out;
-}
+using app::join;
 
 nlohmann::json participant_json(const ParticipantInfo& p) {
   return {{"guid", p.guid},

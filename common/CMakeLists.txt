@@ -48,6 +48,14 @@ if(CHORUS_WITH_BULLET)
   target_link_libraries(chorus_core PRIVATE ${CHORUS_BULLET_LIBRARIES})
 endif()
 
+# chorus_mcap: MCAP files (writer, reader; libzstd, liblz4). DDS-free, beside the core.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CHORUS_ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(CHORUS_LZ4 REQUIRED IMPORTED_TARGET liblz4)
+add_library(chorus_mcap STATIC src/mcap_records.cpp src/mcap_writer.cpp src/mcap_reader.cpp)
+target_include_directories(chorus_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(chorus_mcap PRIVATE chorus_warnings PkgConfig::CHORUS_ZSTD PkgConfig::CHORUS_LZ4)
+
 if(CHORUS_WITH_DDS)
   add_subdirectory(dds)
 endif()

@@ -14,6 +14,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_checkpoint.cpp
   test_learner_paths.cpp
   test_critic.cpp
+  test_mcap.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES
@@ -23,7 +24,7 @@ if(CHORUS_WITH_BULLET)
 endif()
 
 add_executable(chorus_unit_tests ${CHORUS_UNIT_TEST_SOURCES})
-target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_warnings Catch2::Catch2)
+target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_mcap chorus_warnings Catch2::Catch2)
 target_compile_definitions(chorus_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(Catch)
 catch_discover_tests(chorus_unit_tests PROPERTIES LABELS unit)

@@ -8,6 +8,7 @@ set(CHORUS_DDS_SOURCES
   src/convert.cpp
   src/wire_codec.cpp
   src/message_json.cpp
+  src/raw_capture.cpp
 )
 add_library(chorus_dds STATIC ${CHORUS_DDS_SOURCES})
 target_include_directories(chorus_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

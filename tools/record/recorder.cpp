@@ -1,0 +1,174 @@
+#include "recorder.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdio>
+#include <optional>
+
+#include "chorus/dds/raw_capture.hpp"
+#include "chorus/dds/wire_codec.hpp"
+#include "chorus/environment.hpp"
+#include "recording.hpp"
+
+namespace chorus::record {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+std::uint64_t now_ns() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+void require(bool ok, const std::string& flag, double value, const std::string& range) {
+  if (!ok) throw InputError(flag + " " + std::to_string(value) + " is out of range (expected " + range + ")");
+}
+
+std::vector<TopicSpec> topic_specs() {
+  std::vector<TopicSpec> specs;
+  for (const auto& t : dds::captured_topics()) specs.push_back({t.name, t.type_name, t.name == dds::topics::kEnvSpec});
+  return specs;
+}
+
+/// The loop's state: capture, files, stream progress and the figures of the status line.
+struct Session {
+  Session(const RecorderConfig& config, SinkOptions sink_options)
+      : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record"}),
+        sink(std::move(sink_options), topic_specs()) {}
+  dds::RawCapture capture;
+  RecordingSink sink;
+  dds::Notifier notifier;
+  StreamTracker tracker;
+  dds::RawSample sample;
+  std::optional<dds::FlowMode> flow;
+  bool transitions_matched = false;
+  Clock::time_point start = Clock::now();
+  Clock::time_point last_transition = Clock::now();
+};
+
+const std::size_t kEnvSpec = 0, kTransitions = 1, kEndOfStream = 2;
+
+/// Writes every waiting sample of every subscribed topic; returns the number written.
+std::size_t drain(Session& s) {
+  std::size_t written = 0;
+  for (std::size_t topic = 0; topic < dds::captured_topics().size(); ++topic) {
+    while (s.capture.take(topic, s.sample)) {
+      s.sink.write(topic, now_ns(), static_cast<std::uint64_t>(s.sample.source_time_ns), s.sample.payload);
+      ++written;
+      const auto& p = s.sample.payload;
+      if (topic == kTransitions) {
+        if (auto header = peek_batch(p.data(), p.size())) s.tracker.on_batch(*header);
+        s.last_transition = Clock::now();
+      } else if (topic == kEndOfStream) {
+        if (auto end = peek_end_of_stream(p.data(), p.size())) s.tracker.on_end(*end);
+      } else if (topic == kEnvSpec && !s.flow) {
+        dds::EnvSpecMsg spec;
+        dds::decode(p, spec);
+        s.flow = dds::parse_flow_mode(spec.flow);
+        s.capture.subscribe(kTransitions, *s.flow, &s.notifier);
+        spdlog::info("recording chorus/transitions of actor {:x} ({} flow, env {}) into {}", spec.actor_id,
+                     spec.flow, spec.shape.name, s.sink.files().back());
+      }
+    }
+  }
+  return written;
+}
+
+void print_status(const Session& s, const char* what) {
+  const double elapsed = std::max(seconds_since(s.start), 1e-9);
+  const double steps = static_cast<double>(s.tracker.steps());
+  const double ratio = s.sink.compressed_bytes() ? static_cast<double>(s.sink.uncompressed_bytes()) /
+                                                       static_cast<double>(s.sink.compressed_bytes())
+                                                 : 0.0;
+  std::fprintf(stderr,
+               "chorus-record: %s %llu steps (next seq %llu%s), %.3f M steps/s, %llu messages, %zu file(s), "
+               "%.2f MB, %.2f B/step, compression %.2fx, %llu gaps (%llu steps missed)\n",
+               what, static_cast<unsigned long long>(s.tracker.steps()),
+               static_cast<unsigned long long>(s.tracker.next_seq()),
+               s.tracker.ended() ? (" of " + std::to_string(s.tracker.total_steps())).c_str() : "",
+               steps / elapsed / 1e6, static_cast<unsigned long long>(s.sink.messages()), s.sink.files().size(),
+               static_cast<double>(s.sink.bytes()) / 1e6, steps > 0 ? static_cast<double>(s.sink.bytes()) / steps : 0.0,
+               ratio, static_cast<unsigned long long>(s.tracker.gaps()),
+               static_cast<unsigned long long>(s.tracker.steps_missed()));
+}
+
+}  // namespace
+
+void RecorderConfig::validate() const {
+  require(domain >= 0 && domain <= dds::kMaxDomainId, "--domain", domain, "0..232");
+  mcap::parse_compression(compression);
+  require(split_size_mb == 0 || (split_size_mb >= 1 && split_size_mb <= 1e6), "--split-size", split_size_mb,
+          "0 (no split) or 1..1000000 MB");
+  require(split_seconds == 0 || (split_seconds >= 1 && split_seconds <= 1e7), "--split-seconds", split_seconds,
+          "0 (no split) or 1..10000000 s");
+  require(chunk_kb >= 1 && chunk_kb <= 1 << 20, "--chunk-size", chunk_kb, "1..1048576 KB");
+  require(wait_timeout >= 0, "--wait-timeout", wait_timeout, ">= 0 s, 0 = forever");
+  require(status_period > 0 && status_period <= 3600, "--status-period", status_period, "(0, 3600] s");
+  require(flush_seconds > 0 && flush_seconds <= 3600, "--flush-every", flush_seconds, "(0, 3600] s");
+  require(end_grace > 0 && end_grace <= 3600, "--end-grace", end_grace, "(0, 3600] s");
+  if (out.empty()) throw InputError("--out DIR is required");
+}
+
+Recorder::Recorder(RecorderConfig config) : config_(std::move(config)) { config_.validate(); }
+
+int Recorder::Run() {
+  SinkOptions options;
+  options.dir = config_.out;
+  options.writer.compression = mcap::parse_compression(config_.compression);
+  options.writer.chunk_size = static_cast<std::size_t>(config_.chunk_kb) * 1024;
+  options.writer.library = "chorus-record";
+  options.split_bytes = static_cast<std::uint64_t>(config_.split_size_mb * 1e6);
+  options.split_seconds = config_.split_seconds;
+  Session s(config_, options);
+  for (std::size_t topic : {std::size_t{0}, std::size_t{2}, std::size_t{3}, std::size_t{4}, std::size_t{5}})
+    s.capture.subscribe(topic, dds::FlowMode::kRealtime, &s.notifier);
+  spdlog::info("waiting for an actor on domain {} (writing {})", config_.domain, s.sink.files().back());
+  Clock::time_point last_status = Clock::now(), last_flush = Clock::now();
+  int code = 0;
+  try {
+    while (!stop_.load()) {
+      s.notifier.wait_for(std::chrono::milliseconds(50));
+      drain(s);
+      if (!s.transitions_matched && s.capture.matched(kTransitions) > 0) {
+        s.transitions_matched = true;
+        spdlog::info("matched the actor's transition writer");
+      }
+      if (!s.flow && config_.wait_timeout > 0 && seconds_since(s.start) > config_.wait_timeout) {
+        spdlog::error("no actor (EnvSpec) on domain {} within --wait-timeout {} s", config_.domain, config_.wait_timeout);
+        code = 3;
+        break;
+      }
+      if (seconds_since(last_flush) >= config_.flush_seconds) {
+        s.sink.flush();
+        last_flush = Clock::now();
+      }
+      if (seconds_since(last_status) >= config_.status_period) {
+        print_status(s, "recorded");
+        last_status = Clock::now();
+      }
+      if (!config_.until_end) continue;
+      if (s.tracker.complete()) break;
+      if (s.tracker.ended() && s.flow == dds::FlowMode::kRealtime && seconds_since(s.last_transition) > config_.end_grace) {
+        spdlog::warn("end of stream: {} steps before it never arrived (realtime flow)",
+                     s.tracker.total_steps() - std::min(s.tracker.total_steps(), s.tracker.steps()));
+        break;
+      }
+    }
+    drain(s);
+    s.sink.close();
+  } catch (const mcap::McapError& e) {
+    spdlog::error("recording failed: {}", e.what());
+    return 1;
+  }
+  print_status(s, s.tracker.complete() ? "done: end of stream," : "stopped:");
+  for (std::size_t t = 0; t < 6; ++t) spdlog::debug("topic {} matched {}", t, s.capture.matched(t));
+  for (const std::string& file : s.sink.files()) std::fprintf(stderr, "chorus-record: wrote %s\n", file.c_str());
+  return code;
+}
+
+}  // namespace chorus::record

@@ -1,9 +1,9 @@
 # chorus-record over real DDS, checked with chorus's reader and npm's @mcap/core (exit 77 =
-# skipped when node/@mcap/core are missing). Domains 204 + k (204..207: free between the bench cases, 200..203, and security, 212..).
+# skipped when node/@mcap/core are missing). Domains 204 + k (204..208: free between the bench cases, 200..203, and security, 212..).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(CHORUS_RECORD_DOMAIN_BASE 204 CACHE STRING "First DDS domain id of the recording tests")
 set(domain ${CHORUS_RECORD_DOMAIN_BASE})
-foreach(test IN ITEMS record_lossless record_realtime record_signals record_bad_flags)
+foreach(test IN ITEMS record_lossless record_realtime record_signals record_bad_flags record_disk_full)
   add_test(NAME integration.${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_record.py ${test}
             --bin $<TARGET_FILE_DIR:chorus-record> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}

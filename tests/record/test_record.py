@@ -29,6 +29,8 @@ def require_independent_reader(h):
 
 
 def recorder(h, name, out, *args):
+    """Starts chorus-record into `out`, emptied first (the recorder never overwrites a file)."""
+    shutil.rmtree(out, ignore_errors=True)
     return h.start(name, "chorus-record", "--out", out, "--status-period", "0.5", *args)
 
 
@@ -175,11 +177,36 @@ def test_record_bad_flags(h):
         check(expected in p.text(), "%s: message lacks %r: %s" % (args, expected, p.text()))
 
 
+def test_record_disk_full(h):
+    """A full disk (a 300 KB tmpfs made here; root needed, else 77): exit 1 naming the file,
+    offset and reason; the realtime actor is unaffected."""
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        print("SKIP: needs root to mount a small tmpfs")
+        sys.exit(SKIP)
+    mount = os.path.join(h.work, "small-disk")
+    os.makedirs(mount, exist_ok=True)
+    subprocess.run(["umount", mount], capture_output=True)
+    check(subprocess.run(["mount", "-t", "tmpfs", "-o", "size=300k", "tmpfs", mount]).returncode == 0, "mount failed")
+    try:
+        rec = recorder(h, "record", os.path.join(mount, "rec"), "--compression", "none", "--until-end")
+        a = actor(h, "--behavior", "fixed", "--flow", "realtime", "--batch", 256, "--steps", 100000, "--rate", 50000)
+        expect_exit(rec, 1, EXIT_TIMEOUT)
+        expect_exit(a, 0, EXIT_TIMEOUT)
+        line = wait_for_log(rec, r"recording failed: (\S+\.mcap): write failed at offset \d+ \(No space left on device\)",
+                            1, "the disk-full error").group(0)
+        with open(os.path.join(h.out("actor"), "actor.json")) as f:
+            check(json.load(f)["steps"] == 100000, "the actor did not finish its 100000 steps")
+        print(line)
+    finally:
+        subprocess.run(["umount", mount], capture_output=True)
+
+
 TESTS = {
     "record_lossless": test_record_lossless,
     "record_realtime": test_record_realtime,
     "record_signals": test_record_signals,
     "record_bad_flags": test_record_bad_flags,
+    "record_disk_full": test_record_disk_full,
 }
 
 if __name__ == "__main__":

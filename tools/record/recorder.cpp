@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
+#include <sstream>
 
 #include "chorus/dds/raw_capture.hpp"
 #include "chorus/dds/wire_codec.hpp"
@@ -26,7 +27,10 @@ std::uint64_t now_ns() {
 }
 
 void require(bool ok, const std::string& flag, double value, const std::string& range) {
-  if (!ok) throw InputError(flag + " " + std::to_string(value) + " is out of range (expected " + range + ")");
+  if (ok) return;
+  std::ostringstream text;
+  text << flag << ' ' << value << " is out of range (expected " << range << ')';
+  throw InputError(text.str());
 }
 
 std::vector<TopicSpec> topic_specs() {

@@ -38,8 +38,8 @@ set_tests_properties(unit.test_names_are_ctest_safe PROPERTIES LABELS unit)
 
 # Unit tests of the services' parts (fed plain structs; no DDS traffic, no processes).
 if(CHORUS_WITH_DDS)
-  add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp)
-  target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_warnings
+  add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp test_recording.cpp)
+  target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_recording chorus_warnings
                                                   Catch2::Catch2)
   catch_discover_tests(chorus_service_unit_tests PROPERTIES LABELS unit)
   add_test(NAME unit.service_test_names_are_ctest_safe

@@ -14,6 +14,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_checkpoint.cpp
   test_learner_paths.cpp
   test_critic.cpp
+  test_mcap.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES
@@ -23,7 +24,7 @@ if(CHORUS_WITH_BULLET)
 endif()
 
 add_executable(chorus_unit_tests ${CHORUS_UNIT_TEST_SOURCES})
-target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_warnings Catch2::Catch2)
+target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_mcap chorus_warnings Catch2::Catch2)
 target_compile_definitions(chorus_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(Catch)
 catch_discover_tests(chorus_unit_tests PROPERTIES LABELS unit)
@@ -38,9 +39,9 @@ set_tests_properties(unit.test_names_are_ctest_safe PROPERTIES LABELS unit)
 # Unit tests of the services' parts (fed plain structs; no DDS traffic, no processes).
 if(CHORUS_WITH_DDS)
   add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp
-                                           test_check_range.cpp)
+                                           test_check_range.cpp test_recording.cpp)
   target_compile_definitions(chorus_service_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_warnings
+  target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_recording chorus_warnings
                                                   Catch2::Catch2)
   catch_discover_tests(chorus_service_unit_tests PROPERTIES LABELS unit)
   add_test(NAME unit.service_test_names_are_ctest_safe

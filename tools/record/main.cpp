@@ -4,7 +4,7 @@
 #include "chorus/cli_options.hpp"
 #include "chorus/dds/bus.hpp"
 #include "recorder.hpp"
-#include "service_support.hpp"
+#include "chorus/app/support.hpp"
 
 int main(int argc, char** argv) {
   chorus::record::RecorderConfig config;
@@ -34,9 +34,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--log-level", log_level, "trace | debug | info | warn | error")->capture_default_str();
   return chorus::run_cli(app, argc, argv, [&] {
-    chorus::service::configure_logging(log_level, "record");
+    chorus::app::configure_logging(log_level, "record");
     chorus::record::Recorder recorder(config);
-    chorus::service::prepare_output_dir("--out", config.out);
-    return chorus::service::run_until_signalled(recorder);
+    chorus::app::prepare_output_dir("--out", config.out);
+    return chorus::app::run_until_signalled(recorder);
   });
 }

@@ -56,6 +56,38 @@ void validate(const chorus::monitor::CommonOptions& common) {
     throw chorus::InputError("--duration " + chorus::monitor::fmt(common.duration, 6) + " is out of range (0, 86400] seconds");
 }
 
+/// The flags of `serve`.
+void add_serve_flags(CLI::App& sub, chorus::monitor::ServeOptions& serve) {
+  sub.add_option("--port", serve.port, "TCP port, 0..65535 (0 = any free one, printed)")->capture_default_str();
+  sub.add_option("--bind", serve.bind, "address to listen on")->capture_default_str();
+  sub.add_option("--out", serve.out_dir, "serve this finished run's output directory (its curves.csv files)");
+  sub.add_option("--chartjs", serve.chartjs, "Chart.js file to serve")->capture_default_str();
+  sub.add_option("--lease", serve.lease, "seconds without status after which a process shows as gone")
+      ->capture_default_str();
+}
+
+/// Checks the flags of `status`; throws chorus::InputError.
+void validate_status(const chorus::monitor::StatusOptions& status) {
+  if (!(status.lease > 0.0 && status.lease <= 3600.0))
+    throw chorus::InputError("--lease " + chorus::monitor::fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
+  if (!(status.period >= 0.1 && status.period <= 3600.0))
+    throw chorus::InputError("--period " + chorus::monitor::fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
+}
+
+/// Checks the flags of `echo`; throws chorus::InputError.
+void validate_echo(const chorus::monitor::EchoOptions& echo) {
+  if (echo.max_items < 1) throw chorus::InputError("--max-items must be at least 1");
+  if (echo.count < 0) throw chorus::InputError("--count " + std::to_string(echo.count) + " must be >= 0");
+}
+
+/// Checks the flags of `serve`; throws chorus::InputError.
+void validate_serve(const chorus::monitor::ServeOptions& serve) {
+  if (serve.port < 0 || serve.port > 65535)
+    throw chorus::InputError("--port " + std::to_string(serve.port) + " is out of range (expected 0..65535)");
+  if (!(serve.lease > 0.0 && serve.lease <= 3600.0))
+    throw chorus::InputError("--lease " + chorus::monitor::fmt(serve.lease, 6) + " is out of range (0, 3600] seconds");
+}
+
 std::string resolve_or_throw(const std::string& name) {
   const std::string topic = chorus::monitor::resolve_topic(name);
   if (topic.empty()) throw chorus::InputError("unknown topic '" + name + "' (expected one of " + topic_list() + ")");
@@ -115,12 +147,7 @@ int main(int argc, char** argv) {
 
   auto* serve_cmd = app.add_subcommand("serve", "live web dashboard of the domain (or of a finished run: --out)");
   add_common(serve_cmd, "unused");
-  serve_cmd->add_option("--port", serve.port, "TCP port, 0..65535 (0 = any free one, printed)")->capture_default_str();
-  serve_cmd->add_option("--bind", serve.bind, "address to listen on")->capture_default_str();
-  serve_cmd->add_option("--out", serve.out_dir, "serve this finished run's output directory (its curves.csv files)");
-  serve_cmd->add_option("--chartjs", serve.chartjs, "Chart.js file to serve")->capture_default_str();
-  serve_cmd->add_option("--lease", serve.lease, "seconds without status after which a process shows as gone")
-      ->capture_default_str();
+  add_serve_flags(*serve_cmd, serve);
 
   return chorus::run_cli(app, argc, argv, [&]() -> int {
     if (app.get_subcommands().empty())
@@ -129,10 +156,7 @@ int main(int argc, char** argv) {
     auto run_command = [&]() -> int {
       if (*list_cmd) return run_list(common, list);
       if (*serve_cmd) {
-        if (serve.port < 0 || serve.port > 65535)
-          throw chorus::InputError("--port " + std::to_string(serve.port) + " is out of range (expected 0..65535)");
-        if (!(serve.lease > 0.0 && serve.lease <= 3600.0))
-          throw chorus::InputError("--lease " + chorus::monitor::fmt(serve.lease, 6) + " is out of range (0, 3600] seconds");
+        validate_serve(serve);
         return run_serve(common, serve);
       }
       if (*hz_cmd) {
@@ -143,14 +167,10 @@ int main(int argc, char** argv) {
       }
       if (*echo_cmd) {
         echo.topic = resolve_or_throw(echo.topic);
-        if (echo.max_items < 1) throw chorus::InputError("--max-items must be at least 1");
-        if (echo.count < 0) throw chorus::InputError("--count " + std::to_string(echo.count) + " must be >= 0");
+        validate_echo(echo);
         return run_echo(common, echo);
       }
-      if (!(status.lease > 0.0 && status.lease <= 3600.0))
-        throw chorus::InputError("--lease " + chorus::monitor::fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
-      if (!(status.period >= 0.1 && status.period <= 3600.0))
-        throw chorus::InputError("--period " + chorus::monitor::fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
+      validate_status(status);
       return run_status(common, status);
     };
     return chorus::app::run_until_signalled(run_command, [] { chorus::monitor::g_stop.store(true); });

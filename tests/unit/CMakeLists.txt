@@ -27,7 +27,8 @@ add_executable(chorus_unit_tests ${CHORUS_UNIT_TEST_SOURCES})
 target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_mcap chorus_warnings Catch2::Catch2)
 target_compile_definitions(chorus_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(Catch)
-catch_discover_tests(chorus_unit_tests PROPERTIES LABELS unit)
+# -w NoTests: a discovered name that no longer selects its case fails instead of running nothing.
+catch_discover_tests(chorus_unit_tests EXTRA_ARGS -w NoTests PROPERTIES LABELS unit)
 
 # catch_discover_tests mangles names containing '[' or ';' (it once merged ~60 cases into one
 # entry that ran nothing): refuse such names.
@@ -43,7 +44,7 @@ if(CHORUS_WITH_DDS)
   target_compile_definitions(chorus_service_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_recording chorus_warnings
                                                   Catch2::Catch2)
-  catch_discover_tests(chorus_service_unit_tests PROPERTIES LABELS unit)
+  catch_discover_tests(chorus_service_unit_tests EXTRA_ARGS -w NoTests PROPERTIES LABELS unit)
   add_test(NAME unit.service_test_names_are_ctest_safe
            COMMAND sh -c "names=$(\"$0\" --list-test-names-only; true) && [ -n \"$names\" ] && ! printf '%s\\n' \"$names\" | grep -n '[[;]'"
                    $<TARGET_FILE:chorus_service_unit_tests>)

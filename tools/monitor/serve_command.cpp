@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "chorus/app/timing.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
 #include "commands.hpp"
@@ -17,6 +18,8 @@
 
 namespace chorus::monitor {
 namespace {
+
+using app::seconds_since;
 
 using dashboard::DashboardModel;
 
@@ -59,10 +62,6 @@ void load_finished_run(const std::string& dir, DashboardModel& model) {
     const std::string name = methods.size() > 1 ? method + "/" + task : task;
     model.on_curve_row(name, metric_of[task], step, value.first / value.second);
   }
-}
-
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 /// GET /, /chart.js, /api/state (JSON) and /api/events (the state every second, as

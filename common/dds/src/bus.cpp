@@ -1,5 +1,7 @@
 #include "chorus/dds/bus.hpp"
 
+#include "participant_factory.hpp"
+
 #include <atomic>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -329,7 +331,8 @@ std::vector<std::uint64_t> Reader<Msg>::take_lost_publishers() {
   return lost;
 }
 
-Participant::Participant(const ParticipantConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
+eprosima::fastdds::dds::DomainParticipant* create_domain_participant(const ParticipantConfig& config,
+                                                                      std::string& security_dir) {
   if (config.domain < 0 || config.domain > kMaxDomainId)
     throw InputError("domain id " + std::to_string(config.domain) + " out of range [0, " +
                      std::to_string(kMaxDomainId) + "]");
@@ -345,13 +348,13 @@ Participant::Participant(const ParticipantConfig& config) : config_(config), imp
       std::string path = property.value();
       if (path.rfind("file://", 0) == 0) path = path.substr(7);
       const auto slash = path.rfind('/');
-      impl_->security_dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
+      security_dir = slash == std::string::npos ? std::string(".") : path.substr(0, slash);
     }
-  impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), qos);
-  if (!impl_->participant) {
+  fdds::DomainParticipant* participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), qos);
+  if (!participant) {
     std::string message = "cannot create a participant on domain " + std::to_string(config.domain);
-    if (!impl_->security_dir.empty())
-      message += " with the DDS-Security identity in " + impl_->security_dir +
+    if (!security_dir.empty())
+      message += " with the DDS-Security identity in " + security_dir +
                  " (profiles " + config.profiles_file +
                  "): Fast DDS refused it; likely an expired or foreign certificate, a permissions or governance "
                  "document that is tampered, expired or signed by another CA, or permissions that do not cover "
@@ -359,6 +362,11 @@ Participant::Participant(const ParticipantConfig& config) : config_(config), imp
                  config.profiles_file + " for the reason";
     throw DdsError(message);
   }
+  return participant;
+}
+
+Participant::Participant(const ParticipantConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
+  impl_->participant = create_domain_participant(config, impl_->security_dir);
   impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!impl_->publisher || !impl_->subscriber) throw DdsError("cannot create a publisher/subscriber");

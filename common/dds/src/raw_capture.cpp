@@ -14,6 +14,7 @@
 
 #include "chorus/environment.hpp"
 #include "chorusPubSubTypes.h"
+#include "participant_factory.hpp"
 
 namespace chorus::dds {
 namespace fdds = eprosima::fastdds::dds;
@@ -133,18 +134,8 @@ struct RawCapture::Impl {
 };
 
 RawCapture::RawCapture(const ParticipantConfig& config) : impl_(std::make_unique<Impl>()) {
-  if (config.domain < 0 || config.domain > kMaxDomainId)
-    throw InputError("--domain " + std::to_string(config.domain) + " out of range [0, " +
-                     std::to_string(kMaxDomainId) + "]");
-  auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (factory->load_XML_profiles_file(config.profiles_file) != ReturnCode_t::RETCODE_OK)
-    throw DdsError("cannot load Fast DDS profiles file '" + config.profiles_file + "'");
-  fdds::DomainParticipantQos qos;
-  if (factory->get_participant_qos_from_profile(config.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
-    throw DdsError("no participant profile '" + config.participant_profile + "' in '" + config.profiles_file + "'");
-  qos.name(config.name);
-  impl_->participant = factory->create_participant(static_cast<fdds::DomainId_t>(config.domain), qos);
-  if (!impl_->participant) throw DdsError("cannot create a participant on domain " + std::to_string(config.domain));
+  std::string security_dir;
+  impl_->participant = create_domain_participant(config, security_dir);
 }
 
 RawCapture::~RawCapture() {

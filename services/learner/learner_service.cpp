@@ -19,6 +19,8 @@
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
 #include "actor_follower.hpp"
+#include "history.hpp"
+#include "chorus/mcap.hpp"
 #include "chorus/cadence.hpp"
 #include "chorus/app/timing.hpp"
 #include "chorus/app/support.hpp"
@@ -83,6 +85,9 @@ void LearnerConfig::validate() const {
   check_range("--wait-timeout", wait_timeout, 0.0, 86400.0, RangeEnds::kOpenLow, "seconds");
   check_range("--end-grace", end_grace, 0.0, 3600.0, RangeEnds::kClosed, "seconds");
   dds.validate(dds::kMaxDomainId);
+  if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
+  if (!history.empty()) (void)expand_history_paths(history);
+  check_range("--history-wait", history_wait, 0.0, 3600.0, RangeEnds::kClosed, "seconds");
 }
 
 std::string LearnerConfig::to_json() const {
@@ -102,6 +107,9 @@ std::string LearnerConfig::to_json() const {
   j["status_period"] = dds.status_period;
   j["checkpoint"] = checkpoint;
   j["checkpoint_every"] = checkpoint_every;
+  j["history"] = history;
+  j["offline"] = offline;
+  j["history_wait"] = history_wait;
   return j.dump();
 }
 
@@ -171,13 +179,14 @@ struct LearnerEndpoints {
 constexpr const char* kStopped = "stopped";
 constexpr const char* kEnded = "end_of_stream";
 constexpr const char* kEndedIncomplete = "end_of_stream_incomplete";
+constexpr const char* kEndOfHistory = "end_of_history";  ///< offline: the recording ends before its EndOfStream
 
 /// One learner at work on the stream of the actor it follows: its endpoints, its Learner, the
 /// shared cadence (chorus/cadence.hpp) and the replacement follower (actor_follower.hpp).
 class LearnerRun {
  public:
-  /// Learns as `served` says from the stream of `first`, over `io`.
-  LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints& io, const AnnouncedSpec& first,
+  /// Learns as `served` says from the stream of `first`, over `io` (null: offline, no DDS).
+  LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints* io, const AnnouncedSpec& first,
              ServedSpec served);
 
   /// Resumes from `resumed` (if any) and writes the first checkpoint; returns an exit code
@@ -185,6 +194,12 @@ class LearnerRun {
   std::optional<int> start(const std::optional<LearnerCheckpoint>& resumed);
   /// Learns until the stream ends or `stop`; then publishes and writes the outputs. Exit code.
   int run(const std::atomic<bool>& stop);
+  /// Learns `history` from where the learner stands (the recorded steps before the live ones).
+  void learn_history(RecordedStream& history);
+  /// Offline: learns `history` and writes the outputs. Exit code (1: a corrupt recording).
+  int run_offline(RecordedStream& history);
+  /// Live: the first live batch waits until `history` (already learned) reaches it.
+  void join_after(RecordedStream& history) { history_ = &history; }
 
  private:
   void publish();
@@ -196,6 +211,10 @@ class LearnerRun {
   void take_spec_updates();
   void take_stream_news();
   void on_batch(const TransitionBatch& batch);
+  /// Live with --history: replays the recording until it reaches `live_seq` (the first live
+  /// step), re-reading files that are still being written, for at most --history-wait s
+  /// without progress; what is still missing then is a counted gap.
+  void reach_live(std::uint64_t live_seq, const std::atomic<bool>& stop);
   void report_status();
   dds::LearnerStatusMsg publish_status(bool finished);
   /// finished_by when the stream is over, null while it goes on.
@@ -205,7 +224,7 @@ class LearnerRun {
 
   const LearnerConfig& config_;
   const std::uint64_t learner_id_;
-  LearnerEndpoints& io_;
+  LearnerEndpoints* io_;
   ServedSpec served_;
   const EnvShape shape_;
   const std::string method_;
@@ -228,6 +247,8 @@ class LearnerRun {
   app::PeriodicDeadline status_due_;
   app::PeriodicDeadline checkpoint_due_;
   LearnerCounters logged_;
+  RecordedStream* history_ = nullptr;  ///< live with --history: until the live stream is reached
+  nlohmann::json history_report_;      ///< the summary's "history"
 };
 
 CadenceHooks cadence_hooks(Learner& learner, const TransitionBatch& batch, const BatchProblem& problem,
@@ -242,7 +263,7 @@ CadenceHooks cadence_hooks(Learner& learner, const TransitionBatch& batch, const
   return hooks;
 }
 
-LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints& io,
+LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints* io,
                        const AnnouncedSpec& first, ServedSpec served)
     : config_(config),
       learner_id_(learner_id),
@@ -290,7 +311,7 @@ std::optional<int> LearnerRun::start(const std::optional<LearnerCheckpoint>& res
     std::filesystem::create_directories(config_.out);
     curves_ = std::make_unique<CurveWriter>(config_.out + "/curves.csv");
   }
-  io_.batch_reader = io_.participant.transition_reader(served_.flow, &io_.notifier);
+  if (io_) io_->batch_reader = io_->participant.transition_reader(served_.flow, &io_->notifier);
   publish();  // now, so the actor's schedule includes this task
   return std::nullopt;
 }
@@ -308,7 +329,7 @@ void LearnerRun::publish() {
   msg.stream_seq = learner_.next_seq();
   msg.publish_every = config_.publish_every;
   msg.theta = learner_.theta();
-  if (!io_.params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
+  if (io_ && !io_->params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
 }
 
 void LearnerRun::evaluate(std::uint64_t step) {
@@ -328,17 +349,17 @@ void LearnerRun::on_batch(const TransitionBatch& batch) {
 }
 
 void LearnerRun::take_spec_updates() {
-  for (std::uint64_t lost : io_.spec_reader->take_lost_publishers()) follower_.lost(lost);
+  for (std::uint64_t lost : io_->spec_reader->take_lost_publishers()) follower_.lost(lost);
   dds::EnvSpecMsg newer;
   dds::SampleMeta meta;
-  while (io_.spec_reader->take(newer, &meta))
+  while (io_->spec_reader->take(newer, &meta))
     if (meta.valid_data) follower_.offer(newer, meta.publisher);
   if (follower_.maybe_switch(Clock::now())) end_total_.reset();
 }
 
 void LearnerRun::take_batches(const std::atomic<bool>& stop) {
   dds::SampleMeta meta;
-  while (!stop.load() && io_.batch_reader->take(batch_, &meta)) {
+  while (!stop.load() && io_->batch_reader->take(batch_, &meta)) {
     if (!meta.valid_data) continue;
     if (batch_.actor_id != follower_.spec().actor_id) {
       ++foreign_batches_;
@@ -346,6 +367,12 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
     }
     last_data_at_ = Clock::now();
     follower_.heard(last_data_at_);
+    if (history_) {
+      TransitionBatch live;
+      std::swap(live, batch_);  // the replay decodes into batch_
+      reach_live(live.first_seq, stop);
+      std::swap(live, batch_);
+    }
     on_batch(batch_);
   }
 }
@@ -354,14 +381,14 @@ void LearnerRun::take_stream_news() {
   dds::SampleMeta meta;
   dds::EndOfStreamMsg eos;
   const dds::EnvSpecMsg& spec = follower_.spec();
-  while (io_.eos_reader->take(eos, &meta))
+  while (io_->eos_reader->take(eos, &meta))
     if (meta.valid_data && eos.actor_id == spec.actor_id && eos.epoch == spec.epoch && !end_total_) {
       end_total_ = eos.total_steps;
       end_seen_at_ = Clock::now();
       spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
     }
   dds::ActorStatusMsg actor_status;
-  while (io_.actor_status_reader->take(actor_status, &meta))
+  while (io_->actor_status_reader->take(actor_status, &meta))
     if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
       actor_steps_ = actor_status.steps;
       follower_.heard(Clock::now());
@@ -396,7 +423,7 @@ dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
   status.metric = served_.evaluator->metric();
   status.metric_value = last_metric_;
   status.finished = finished;
-  io_.status_writer->write(status);
+  if (io_) io_->status_writer->write(status);
   status_window_start_ = Clock::now();
   status_window_seq_ = c.transitions_seen;
   return status;
@@ -414,6 +441,55 @@ void LearnerRun::report_status() {
   if (c.bad_batches > logged_.bad_batches)
     spdlog::warn("{} malformed batches refused since the last report", c.bad_batches - logged_.bad_batches);
   logged_ = c;
+}
+
+void LearnerRun::learn_history(RecordedStream& history) {
+  const HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch& batch) {
+    on_batch(batch);
+    if (status_due_.due(Clock::now())) report_status();
+  });
+  if (history_report_.is_null()) history_report_ = {{"files", report.files}, {"replays", 0}, {"batches", 0}};
+  history_report_["replays"] = history_report_["replays"].get<std::uint64_t>() + 1;
+  history_report_["batches"] = history_report_["batches"].get<std::uint64_t>() + report.batches;
+  history_report_["other_batches"] = report.other_batches;
+  history_report_["next_seq"] = learner_.next_seq();
+  history_report_["truncations"] = report.truncations;
+  spdlog::info("history: {} batches from {} file(s), next step {}{}", report.batches, report.files,
+               learner_.next_seq(), report.truncations.empty() ? "" : " (a file ends early: " + report.truncations.front() + ")");
+}
+
+void LearnerRun::reach_live(std::uint64_t live_seq, const std::atomic<bool>& stop) {
+  auto progress_at = Clock::now();
+  while (!stop.load() && learner_.next_seq() < live_seq && seconds_since(progress_at) < config_.history_wait) {
+    const std::uint64_t before = learner_.next_seq();
+    learn_history(*history_);  // the recorder closes a chunk at least every --flush-every s
+    if (learner_.next_seq() > before)
+      progress_at = Clock::now();
+    else
+      io_->notifier.wait_for(std::chrono::milliseconds(200));
+  }
+  if (learner_.next_seq() < live_seq)
+    spdlog::warn("the recording ends at step {}, the live stream starts at {}: a gap", learner_.next_seq(), live_seq);
+  else
+    spdlog::info("history reached the live stream (first live step {}, next step {})", live_seq, learner_.next_seq());
+  history_report_["live_from"] = live_seq;
+  history_ = nullptr;
+}
+
+int LearnerRun::run_offline(RecordedStream& history) {
+  int code = 0;
+  try {
+    learn_history(history);
+  } catch (const mcap::McapError& e) {
+    spdlog::error("{} (learned up to step {})", e.what(), learner_.next_seq());
+    code = 1;
+  } catch (const InputError& e) {
+    spdlog::error("{} (learned up to step {})", e.what(), learner_.next_seq());
+    code = kExitBadInput;
+  }
+  end_total_ = history.end_total();
+  finish(end_total_ && learner_.next_seq() >= *end_total_ ? kEnded : kEndOfHistory);
+  return code;
 }
 
 const char* LearnerRun::stream_over() const {
@@ -442,7 +518,7 @@ std::chrono::milliseconds LearnerRun::wait_budget() const {
 int LearnerRun::run(const std::atomic<bool>& stop) {
   const char* finished_by = kStopped;
   while (!stop.load()) {
-    io_.notifier.wait_for(wait_budget());
+    io_->notifier.wait_for(wait_budget());
     take_spec_updates();
     take_batches(stop);
     take_stream_news();
@@ -491,6 +567,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["final_metric"] = std::isfinite(last_metric_) ? nlohmann::json(last_metric_) : nlohmann::json(nullptr);
   j["counters"] = learner_.counters();  // chorus/json_io.hpp
   j["foreign_batches"] = foreign_batches_;
+  j["history"] = history_report_;
   j["theta"] = learner_.theta();
   return j;
 }
@@ -506,7 +583,7 @@ void LearnerRun::finish(const char* finished_by) {
       spdlog::error("final checkpoint failed: {}", e.what());
     }
   }
-  if (!io_.params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
+  if (io_ && !io_->params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
     spdlog::debug("final parameters not acknowledged by every reader");
   const LearnerCounters& c = learner_.counters();
   spdlog::info("{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
@@ -516,6 +593,44 @@ void LearnerRun::finish(const char* finished_by) {
   const std::string path = config_.out + "/final_params.json";
   std::ofstream(path) << summary(finished_by).dump(2) << '\n';
   spdlog::info("wrote {} and {}/curves.csv", path, config_.out);
+}
+
+/// Offline: learns the recording named by --history without joining a domain. Exit code.
+int learn_offline(const LearnerConfig& config, std::uint64_t learner_id,
+                  const std::optional<LearnerCheckpoint>& resumed) {
+  std::optional<RecordedStream> history;
+  std::optional<ServedSpec> served;
+  try {
+    history.emplace(expand_history_paths(config.history));
+    served = serve(config, history->spec());
+  } catch (const mcap::McapError& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  }
+  const dds::EnvSpecMsg& spec = history->spec();
+  spdlog::info("offline: learning the recording of actor {:016x} epoch {}: {} with tasks [{}], behavior {}",
+               spec.actor_id, spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior);
+  LearnerRun run(config, learner_id, nullptr, AnnouncedSpec{spec, 0}, std::move(*served));
+  if (const std::optional<int> failed = run.start(resumed)) return *failed;
+  return run.run_offline(*history);
+}
+
+/// The recording named by --history, checked to be the stream of the live actor `live`;
+/// throws InputError (another environment or stream) or mcap::McapError.
+RecordedStream open_history(const LearnerConfig& config, const dds::EnvSpecMsg& live) {
+  RecordedStream history(expand_history_paths(config.history));
+  const dds::EnvSpecMsg& recorded = history.spec();
+  if (recorded.shape.name != live.shape.name || recorded.config_text != live.config_text)
+    throw InputError("--history: a recording of another environment (" + recorded.shape.name +
+                     ") than the live actor's (" + live.shape.name + ")");
+  if (recorded.actor_id != live.actor_id || recorded.epoch != live.epoch)
+    throw InputError("--history: a recording of actor " + std::to_string(recorded.actor_id) + " epoch " +
+                     std::to_string(recorded.epoch) + ", not of the live actor " + std::to_string(live.actor_id) +
+                     " epoch " + std::to_string(live.epoch));
+  return history;
 }
 
 }  // namespace
@@ -532,6 +647,7 @@ int LearnerService::Run() {
     spdlog::error("{}", e.what());
     return kExitBadInput;
   }
+  if (config_.offline) return learn_offline(config_, learner_id, resumed);
   dds::ParticipantConfig participant_config;
   participant_config.domain = config_.dds.domain;
   participant_config.profiles_file = config_.dds.profiles;
@@ -550,14 +666,20 @@ int LearnerService::Run() {
   spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec.actor_id,
                spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior, spec.flow, spec.seed);
   std::optional<ServedSpec> served;
+  std::optional<RecordedStream> history;
   try {
     served = serve(config_, spec);
-  } catch (const InputError& e) {
+    if (!config_.history.empty()) history.emplace(open_history(config_, spec));
+  } catch (const std::exception& e) {  // InputError, mcap::McapError
     spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec.actor_id, e.what());
     return kExitBadInput;
   }
-  LearnerRun run(config_, learner_id, io, *first, std::move(*served));
+  LearnerRun run(config_, learner_id, &io, *first, std::move(*served));
   if (const std::optional<int> failed = run.start(resumed)) return *failed;
+  if (history) {
+    run.learn_history(*history);
+    run.join_after(*history);
+  }
   return run.run(stop_);
 }
 

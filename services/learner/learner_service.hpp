@@ -2,6 +2,7 @@
 #include <atomic>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "chorus/dds/bus.hpp"
 
@@ -28,6 +29,9 @@ struct LearnerConfig {
   std::uint64_t actor_id = 0;       ///< follow only this actor (0 = the first one seen)
   std::string checkpoint;           ///< if set: resume from this file when it exists, and save to it
   double checkpoint_every = 60.0;   ///< seconds between checkpoints (and one at clean shutdown), > 0
+  std::vector<std::string> history;  ///< recorded MCAP files or directories to learn first (chorus-record)
+  bool offline = false;              ///< learn `history` and exit, without joining a domain
+  double history_wait = 5.0;         ///< live: seconds to wait for the recording to reach the live stream, >= 0
 
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;

@@ -30,6 +30,13 @@ int main(int argc, char** argv) {
                  "learner checkpoint: resumed from when it exists, written every --checkpoint-every s and at exit");
   app.add_option("--checkpoint-every", config.checkpoint_every, "seconds between checkpoints, > 0")
       ->capture_default_str();
+  app.add_option("--history", config.history,
+                 "chorus-record MCAP files or directories: learn the recorded stream first, then join live")
+      ->expected(1, -1);
+  app.add_flag("--offline", config.offline, "learn the --history files and exit, without joining a domain");
+  app.add_option("--history-wait", config.history_wait,
+                 "live: seconds to wait for the recording to reach the live stream (then: a counted gap)")
+      ->capture_default_str();
   app.add_option("--log-level", log_level, "trace | debug | info | warn | error")->capture_default_str();
   app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");
 

@@ -64,13 +64,17 @@ std::vector<std::string> expand_history_paths(const std::vector<std::string>& pa
 RecordedStream::RecordedStream(std::vector<std::string> files) : files_(std::move(files)) {
   bool found = false;
   bool batch_first = false;
-  mcap::read_file(files_.front(), [&](const mcap::Channel& channel, const mcap::MessageView& message) {
-    if (found || batch_first) return;
-    if (channel.topic == dds::topics::kTransitions) batch_first = true;
-    if (channel.topic != dds::topics::kEnvSpec) return;
-    spec_ = decode_message<dds::EnvSpecMsg>(files_.front(), message, "chorus EnvSpec");
-    found = true;
-  });
+  try {
+    mcap::read_file(files_.front(), [&](const mcap::Channel& channel, const mcap::MessageView& message) {
+      if (found || batch_first) return;
+      if (channel.topic == dds::topics::kTransitions) batch_first = true;
+      if (channel.topic != dds::topics::kEnvSpec) return;
+      spec_ = decode_message<dds::EnvSpecMsg>(files_.front(), message, "chorus EnvSpec");
+      found = true;
+    });
+  } catch (const mcap::McapError&) {
+    if (!found) throw;  // else replay() learns up to the corrupt chunk and reports it
+  }
   if (!found)
     throw InputError(files_.front() + ": no EnvSpec before the first transition (not a chorus-record file?)");
 }

@@ -454,8 +454,10 @@ void LearnerRun::learn_history(RecordedStream& history) {
   history_report_["other_batches"] = report.other_batches;
   history_report_["next_seq"] = learner_.next_seq();
   history_report_["truncations"] = report.truncations;
-  spdlog::info("history: {} batches from {} file(s), next step {}{}", report.batches, report.files,
-               learner_.next_seq(), report.truncations.empty() ? "" : " (a file ends early: " + report.truncations.front() + ")");
+  const bool first = history_report_["replays"].get<std::uint64_t>() == 1;
+  spdlog::log(first ? spdlog::level::info : spdlog::level::debug, "history: {} batches from {} file(s), next step {}{}",
+              report.batches, report.files, learner_.next_seq(),
+              report.truncations.empty() ? "" : " (a file ends early: " + report.truncations.back() + ")");
 }
 
 void LearnerRun::reach_live(std::uint64_t live_seq, const std::atomic<bool>& stop) {
@@ -463,15 +465,16 @@ void LearnerRun::reach_live(std::uint64_t live_seq, const std::atomic<bool>& sto
   while (!stop.load() && learner_.next_seq() < live_seq && seconds_since(progress_at) < config_.history_wait) {
     const std::uint64_t before = learner_.next_seq();
     learn_history(*history_);  // the recorder closes a chunk at least every --flush-every s
-    if (learner_.next_seq() > before)
-      progress_at = Clock::now();
-    else
-      io_->notifier.wait_for(std::chrono::milliseconds(200));
+    if (learner_.next_seq() > before) progress_at = Clock::now();
+    const Clock::time_point retry_at = Clock::now() + std::chrono::milliseconds(100);
+    while (learner_.next_seq() < live_seq && !stop.load() && Clock::now() < retry_at)
+      io_->notifier.wait_for(std::chrono::duration_cast<std::chrono::milliseconds>(retry_at - Clock::now()));
   }
   if (learner_.next_seq() < live_seq)
     spdlog::warn("the recording ends at step {}, the live stream starts at {}: a gap", learner_.next_seq(), live_seq);
   else
-    spdlog::info("history reached the live stream (first live step {}, next step {})", live_seq, learner_.next_seq());
+    spdlog::info("history reached the live stream (first live step {}, next step {}, {} reads of the recording)",
+                 live_seq, learner_.next_seq(), history_report_["replays"].get<std::uint64_t>());
   history_report_["live_from"] = live_seq;
   history_ = nullptr;
 }

@@ -1,14 +1,24 @@
 # chorus-record over real DDS, checked with chorus's reader and npm's @mcap/core (exit 77 =
-# skipped when node/@mcap/core are missing). Domains 204 + k (204..208: free between the bench cases, 200..203, and security, 212..).
+# skipped when node/@mcap/core are missing). Domains 204 + k (204..208: free between the bench cases, 200..203, and security, 212..; 209..211 the history tests below).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 set(CHORUS_RECORD_DOMAIN_BASE 204 CACHE STRING "First DDS domain id of the recording tests")
-set(domain ${CHORUS_RECORD_DOMAIN_BASE})
-foreach(test IN ITEMS record_lossless record_realtime record_signals record_bad_flags record_disk_full)
-  add_test(NAME integration.${test}
-    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_record.py ${test}
-            --bin $<TARGET_FILE_DIR:chorus-record> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}
-            --domain ${domain} --source ${PROJECT_SOURCE_DIR})
-  set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
-                       RESOURCE_LOCK chorus_dds_processes)
-  math(EXPR domain "${domain} + 1")
-endforeach()
+set(CHORUS_HISTORY_DOMAIN_BASE 209 CACHE STRING "First DDS domain id of the history tests")
+
+# integration.TEST for each TEST of SCRIPT, on domains FIRST_DOMAIN + k.
+function(chorus_recording_tests script first_domain)
+  set(domain ${first_domain})
+  foreach(test IN LISTS ARGN)
+    add_test(NAME integration.${test}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${test}
+              --bin $<TARGET_FILE_DIR:chorus-record> --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test}
+              --domain ${domain} --source ${PROJECT_SOURCE_DIR})
+    set_tests_properties(integration.${test} PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77
+                         RESOURCE_LOCK chorus_dds_processes)
+    math(EXPR domain "${domain} + 1")
+  endforeach()
+endfunction()
+
+chorus_recording_tests(test_record.py ${CHORUS_RECORD_DOMAIN_BASE}
+                       record_lossless record_realtime record_signals record_bad_flags record_disk_full)
+# chorus-learner --history / --offline on real recordings. Domains 209..211.
+chorus_recording_tests(test_history.py ${CHORUS_HISTORY_DOMAIN_BASE} history_offline history_join history_faults)

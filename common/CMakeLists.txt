@@ -3,6 +3,7 @@ set(CHORUS_CORE_SOURCES
   src/actor.cpp
   src/cadence.cpp
   src/checkpoint.cpp
+  src/config_fields.cpp
   src/experiment.cpp
   src/critic.cpp
   src/learner.cpp

@@ -31,11 +31,10 @@ void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
 }
 
 void add_env_flags(CLI::App& app, EnvOptions& options) {
-  app.add_option("--env", options.env, "environment: " + supported_envs())->capture_default_str();
-  app.add_option("--maze", options.maze_file, "maze file (default: " + default_maze_path() + ")");
-  app.add_option("--features", options.features, "crawler feature map: broad | grid")->capture_default_str();
-  app.add_option("--crawler-config", options.crawler_file, "crawler YAML of physical constants (default: built in)");
+  each_env_field(options, [&app](const Field& field, auto& value) { add_field_flag(app, field, value); });
 }
+
+void add_field_flag(CLI::App& app, const Field&, LearnerFlags& flags) { add_learner_flags(app, flags); }
 
 std::vector<std::string> split_commas(const std::string& text) {
   std::vector<std::string> out;
@@ -103,44 +102,18 @@ int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& bo
 
 }  // namespace chorus
 
-// Shared range checks and DDS flags (issue 14; appended here to keep merges with issue 12 clean).
-#include <cmath>
-#include <cstdio>
+// Shared DDS flags (issue 14).
 #include <filesystem>
 
 namespace chorus {
-namespace {
-
-std::string number_text(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.15g", value);
-  return text;
-}
-
-}  // namespace
-
-void check_range(const std::string& flag, double value, double lo, double hi, RangeEnds ends,
-                 const std::string& unit) {
-  const bool above_lo = ends == RangeEnds::kOpenLow ? value > lo : value >= lo;
-  const bool below_hi = ends == RangeEnds::kOpenHigh ? value < hi : value <= hi;
-  if (above_lo && below_hi) return;  // false for NaN
-  const std::string interval = std::string(ends == RangeEnds::kOpenLow ? "(" : "[") + number_text(lo) + ", " +
-                               number_text(hi) + (ends == RangeEnds::kOpenHigh ? ")" : "]");
-  throw InputError(flag + " " + number_text(value) + " is out of range " + interval + (unit.empty() ? "" : " " + unit));
-}
 
 void DdsFlags::validate(int max_domain) const {
   check_range("--domain", domain, 0, max_domain);
-  check_range("--status-period", status_period, 0.0, 3600.0, RangeEnds::kOpenLow, "seconds");
+  check_fields(*this);
   if (!std::filesystem::is_regular_file(profiles))
     throw InputError("--profiles '" + profiles + "' is not a readable file");
 }
 
-void add_dds_flags(CLI::App& app, DdsFlags& flags) {
-  app.add_option("--domain", flags.domain, "DDS domain id, 0..232")->capture_default_str();
-  app.add_option("--profiles", flags.profiles, "Fast DDS XML profiles file")->capture_default_str();
-  app.add_option("--status-period", flags.status_period, "seconds between status samples and log lines")
-      ->capture_default_str();
-}
+void add_dds_flags(CLI::App& app, DdsFlags& flags) { add_config_flags(app, flags); }
 
 }  // namespace chorus

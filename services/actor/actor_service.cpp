@@ -32,39 +32,13 @@ std::string policy_name(std::int32_t policy, const EnvShape& shape) {
 }  // namespace
 
 void ActorConfig::validate() const {
-  if (switch_every == 0) throw InputError("--switch-every 0 is out of range (expected >= 1)");
+  check_fields(*this);  // ranges, in list order (--switch-every first)
   (void)BehaviorSchedule::parse(behavior, switch_every);
   (void)dds::parse_flow_mode(flow);
-  check_range("--batch", batch, 1, 100000);
-  if (!std::isfinite(rate) || rate < 0.0)
-    throw InputError("--rate " + std::to_string(rate) + " is out of range (expected >= 0; 0 = full speed)");
-  check_range("--gamma", gamma, 0.0, 1.0, RangeEnds::kOpenHigh);
   dds.validate(dds::kMaxDomainId);
 }
 
-std::string ActorConfig::to_json() const {
-  nlohmann::json j;
-  j["env"] = env.env;
-  j["maze"] = env.maze_file;
-  j["features"] = env.features;
-  j["crawler_config"] = env.crawler_file;
-  j["behavior"] = behavior;
-  j["switch_every"] = switch_every;
-  j["flow"] = flow;
-  j["batch"] = batch;
-  j["steps"] = steps;
-  j["domain"] = dds.domain;
-  j["profiles"] = dds.profiles;
-  j["seed"] = seed;
-  j["wait_learners"] = wait_learners;
-  j["rate"] = rate;
-  j["max_lag"] = max_lag;
-  j["gamma"] = gamma;
-  j["actor_id"] = actor_id;
-  j["status_period"] = dds.status_period;
-  j["out"] = out;
-  return j.dump();
-}
+std::string ActorConfig::to_json() const { return fields_json(*this).dump(); }
 
 namespace {
 

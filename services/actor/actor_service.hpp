@@ -31,6 +31,28 @@ struct ActorConfig {
   void validate() const;
   /// The configuration as JSON text (--dump-config, start-up log).
   std::string to_json() const;
+
+  /// The fields, once (flags, ranges and JSON derive from it): visit(Field, value&) each.
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    each_env_field(c.env, visit);
+    visit(Field("--behavior", "behavior schedule: switching | fixed | task:NAME"), c.behavior);
+    visit(Field("--switch-every", "steps per task of the switching schedule").at_least(1), c.switch_every);
+    visit(Field("--flow", "lossless (wait for the slowest learner) | realtime (never block)"), c.flow);
+    visit(Field("--batch", "steps per published batch, 1..100000").in(1, 100000), c.batch);
+    visit(Field("--steps", "steps to take (0 = until stopped)"), c.steps);
+    DdsFlags::each_field(c.dds, visit);
+    visit(Field("--seed", "run seed (reproduces trial 0 of chorus-experiment --seed)"), c.seed);
+    visit(Field("--wait-learners", "start once N learners are matched and have published"), c.wait_learners);
+    visit(Field("--rate", "steps per second, paced like a robot (0 = full speed)").at_least(0), c.rate);
+    visit(Field("--max-lag", "lossless: wait while a task's parameters are older than N steps (0 = off)"),
+          c.max_lag);
+    visit(Field("--gamma", "discount announced to learners (their default), [0, 1)")
+              .in(0.0, 1.0, RangeEnds::kOpenHigh),
+          c.gamma);
+    visit(Field("--actor-id", "actor id (0 = derived from host, process and time)").no_default(), c.actor_id);
+    visit(Field("--out", "directory for actor.json (run summary) at exit").no_default(), c.out);
+  }
 };
 
 /// The actor process: steps the environment under the behavior schedule with a

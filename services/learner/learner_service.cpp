@@ -76,34 +76,11 @@ void LearnerConfig::validate() const {
   (void)dds::task_partition(task);  // the task's parameters go to its own DDS partition
   (void)parse_learner_mode(mode);
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
-  if (publish_every == 0) throw InputError("--publish-every 0 is out of range (expected >= 1)");
-  check_range("--checkpoint-every", checkpoint_every, 0.0, 1e9, RangeEnds::kOpenLow, "seconds");
-  if (eval_every == 0) throw InputError("--eval-every 0 is out of range (expected >= 1)");
-  if (eval_steps == 0) throw InputError("--eval-steps 0 is out of range (expected >= 1)");
-  check_range("--wait-timeout", wait_timeout, 0.0, 86400.0, RangeEnds::kOpenLow, "seconds");
-  check_range("--end-grace", end_grace, 0.0, 3600.0, RangeEnds::kClosed, "seconds");
+  check_fields(*this);
   dds.validate(dds::kMaxDomainId);
 }
 
-std::string LearnerConfig::to_json() const {
-  nlohmann::json j;
-  j["task"] = task;
-  j["mode"] = mode;
-  j["learner"] = learner.given_json();  // resolved against the actor's EnvSpec at start (γ from it unless given)
-  j["publish_every"] = publish_every;
-  j["domain"] = dds.domain;
-  j["profiles"] = dds.profiles;
-  j["eval_every"] = eval_every;
-  j["eval_steps"] = eval_steps;
-  j["out"] = out;
-  j["wait_timeout"] = wait_timeout;
-  j["end_grace"] = end_grace;
-  j["actor_id"] = actor_id;
-  j["status_period"] = dds.status_period;
-  j["checkpoint"] = checkpoint;
-  j["checkpoint_every"] = checkpoint_every;
-  return j.dump();
-}
+std::string LearnerConfig::to_json() const { return fields_json(*this).dump(); }
 
 namespace {
 

@@ -31,8 +31,37 @@ struct LearnerConfig {
 
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;
-  /// The configuration as JSON text.
+  /// The configuration as JSON text (gamma_given is not in it: the learner settings show it).
   std::string to_json() const;
+
+  /// The fields, once (flags, ranges and JSON derive from it): visit(Field, value&) each.
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    visit(Field("--task", "task to learn: a reward channel name of the actor's EnvSpec").no_default().needed(),
+          c.task);
+    visit(Field("--mode", "offpolicy (every transition, importance-weighted) | onpolicy"), c.mode);
+    visit(Field("--preset", "").as("learner"), c.learner);  // --preset and one flag per learner setting
+    visit(Field("--publish-every", "publish parameters every N consumed steps").at_least(1), c.publish_every);
+    DdsFlags::each_field(c.dds, visit);
+    visit(Field("--eval-every", "evaluate the policy every M actor steps").at_least(1), c.eval_every);
+    visit(Field("--eval-steps", "crawler: steps of each evaluation rollout").at_least(1), c.eval_steps);
+    visit(Field("--out", "directory for curves.csv and final_params.json").no_default(), c.out);
+    visit(Field("--wait-timeout", "seconds to wait for an actor (exit 3 after)")
+              .in(0.0, 86400.0, RangeEnds::kOpenLow, "seconds"),
+          c.wait_timeout);
+    visit(Field("--end-grace", "realtime: seconds without data after the end of stream").in(0.0, 3600.0,
+                                                                                             RangeEnds::kClosed,
+                                                                                             "seconds"),
+          c.end_grace);
+    visit(Field("--actor-id", "follow only this actor (0 = the first one seen)").no_default(), c.actor_id);
+    visit(Field("--checkpoint",
+                "learner checkpoint: resumed from when it exists, written every --checkpoint-every s and at exit")
+              .no_default(),
+          c.checkpoint);
+    visit(Field("--checkpoint-every", "seconds between checkpoints, > 0").in(0.0, 1e9, RangeEnds::kOpenLow,
+                                                                              "seconds"),
+          c.checkpoint_every);
+  }
 };
 
 /// The learner process: reads the EnvSpec, builds its own policy and evaluator copy, learns

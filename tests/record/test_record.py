@@ -167,8 +167,8 @@ def test_record_bad_flags(h):
     cases = [
         (["--split-size", "-1"], "--split-size"),
         (["--compression", "gzip"], "'gzip'"),
-        (["--domain", "300"], "0..232"),
-        (["--chunk-size", "0"], "1..1048576"),
+        (["--domain", "300"], "--domain 300 is out of range [0, 232]"),
+        (["--chunk-size", "0"], "--chunk-size 0 is out of range [1, 1048576] KB"),
         (["--status-period", "0"], "--status-period"),
     ]
     for args, expected in cases:

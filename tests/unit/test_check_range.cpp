@@ -1,8 +1,13 @@
-// check_range and DdsFlags (chorus_cli): the shared range errors of the flags.
+// check_range, the config field lists (flags, ranges, JSON from one list) and DdsFlags.
 #include <catch2/catch.hpp>
 
+#include <CLI/CLI.hpp>
+#include <cstdint>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "chorus/cli_options.hpp"
 
@@ -48,4 +53,80 @@ TEST_CASE("DdsFlags: domain, status period and profiles are checked", "[check_ra
   flags.status_period = 1;
   flags.profiles = "/nonexistent.xml";
   CHECK_THROWS_WITH(flags.validate(232), "--profiles '/nonexistent.xml' is not a readable file");
+}
+
+TEST_CASE("check_range: no upper bound prints an open end", "[check_range]") {
+  CHECK(error_of(0, 1, kNoMax, RangeEnds::kClosed) == "--x 0 is out of range [1, inf)");
+  CHECK(error_of(1e300, 1, kNoMax, RangeEnds::kClosed).empty());
+}
+
+namespace {
+
+/// A config struct with its fields listed once, as the services' configs do.
+struct ToyConfig {
+  std::uint64_t every = 5;
+  double period = 1.0;
+  std::string name;
+  bool quiet = false;
+  LearnerFlags learner;
+
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    visit(Field("--every", "steps").at_least(1), c.every);
+    visit(Field("--period", "seconds").in(0.0, 10.0, RangeEnds::kOpenLow, "seconds"), c.period);
+    visit(Field("--name", "a name").no_default().needed(), c.name);
+    visit(Field("--quiet", "no output"), c.quiet);
+    visit(Field("--preset", "").as("learner"), c.learner);
+  }
+};
+
+int parse(CLI::App& app, std::vector<std::string> args) {
+  args.insert(args.begin(), "toy");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  try {
+    app.parse(static_cast<int>(argv.size()), argv.data());
+  } catch (const CLI::ParseError& e) {
+    return e.get_exit_code();
+  }
+  return 0;
+}
+
+}  // namespace
+
+TEST_CASE("config fields: flags, ranges and JSON derive from one list", "[check_range]") {
+  ToyConfig config;
+  CLI::App app{"toy"};
+  add_config_flags(app, config);
+  REQUIRE(parse(app, {"--every", "7", "--period", "2.5", "--name", "x", "--quiet", "--alpha", "0.5"}) == 0);
+  CHECK(config.every == 7);
+  CHECK(config.period == 2.5);
+  CHECK(config.name == "x");
+  CHECK(config.quiet);
+  REQUIRE(config.learner.given.size() == 1);
+  CHECK(config.learner.given[0] == std::pair<std::string, std::string>("alpha", "0.5"));
+  CHECK_NOTHROW(check_fields(config));
+
+  const nlohmann::json j = fields_json(config);
+  CHECK(j.size() == 5);
+  CHECK(j.at("every") == 7);
+  CHECK(j.at("period") == 2.5);
+  CHECK(j.at("name") == "x");
+  CHECK(j.at("quiet") == true);
+  CHECK(j.at("learner").at("alpha") == "0.5");
+  CHECK(j.at("learner").at("preset") == "paper");
+
+  config.period = 0;
+  CHECK_THROWS_WITH(check_fields(config), "--period 0 is out of range (0, 10] seconds");
+  config.every = 0;  // the first field of the list is checked first
+  CHECK_THROWS_WITH(check_fields(config), "--every 0 is out of range [1, inf)");
+}
+
+TEST_CASE("config fields: a needed flag is required, the JSON key follows the flag", "[check_range]") {
+  ToyConfig config;
+  CLI::App app{"toy"};
+  add_config_flags(app, config);
+  CHECK(parse(app, {"--every", "3"}) != 0);  // --name missing
+  CHECK(Field("--crawler-config", "").key() == "crawler_config");
+  CHECK(Field("--maze", "").as("maze_file").key() == "maze_file");
 }

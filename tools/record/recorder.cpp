@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
-#include <sstream>
 
 #include "chorus/dds/raw_capture.hpp"
 #include "chorus/dds/wire_codec.hpp"
@@ -24,13 +23,6 @@ std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                         std::chrono::system_clock::now().time_since_epoch())
                                         .count());
-}
-
-void require(bool ok, const std::string& flag, double value, const std::string& range) {
-  if (ok) return;
-  std::ostringstream text;
-  text << flag << ' ' << value << " is out of range (expected " << range << ')';
-  throw InputError(text.str());
 }
 
 std::vector<TopicSpec> topic_specs() {
@@ -104,17 +96,12 @@ void print_status(const Session& s, const char* what) {
 }  // namespace
 
 void RecorderConfig::validate() const {
-  require(domain >= 0 && domain <= dds::kMaxDomainId, "--domain", domain, "0..232");
+  check_range("--domain", domain, 0, dds::kMaxDomainId);
   mcap::parse_compression(compression);
-  require(split_size_mb == 0 || (split_size_mb >= 1 && split_size_mb <= 1e6), "--split-size", split_size_mb,
-          "0 (no split) or 1..1000000 MB");
-  require(split_seconds == 0 || (split_seconds >= 1 && split_seconds <= 1e7), "--split-seconds", split_seconds,
-          "0 (no split) or 1..10000000 s");
-  require(chunk_kb >= 1 && chunk_kb <= 1 << 20, "--chunk-size", chunk_kb, "1..1048576 KB");
-  require(wait_timeout >= 0, "--wait-timeout", wait_timeout, ">= 0 s, 0 = forever");
-  require(status_period > 0 && status_period <= 3600, "--status-period", status_period, "(0, 3600] s");
-  require(flush_seconds > 0 && flush_seconds <= 3600, "--flush-every", flush_seconds, "(0, 3600] s");
-  require(end_grace > 0 && end_grace <= 3600, "--end-grace", end_grace, "(0, 3600] s");
+  if (split_size_mb != 0) check_range("--split-size", split_size_mb, 1, 1e6, RangeEnds::kClosed, "MB (or 0: no split)");
+  if (split_seconds != 0)
+    check_range("--split-seconds", split_seconds, 1, 1e7, RangeEnds::kClosed, "seconds (or 0: no split)");
+  check_fields(*this);
   if (out.empty()) throw InputError("--out DIR is required");
 }
 

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include "chorus/config_fields.hpp"
+
 namespace chorus::record {
 
 /// What chorus-record was asked to do (its flags).
@@ -24,6 +26,34 @@ struct RecorderConfig {
 
   /// Throws InputError naming the first flag out of range (value and accepted range).
   void validate() const;
+
+  /// The fields, once (flags and ranges derive from it): visit(Field, value&) each. The
+  /// split sizes also take 0 (no split), checked in validate().
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    visit(Field("--domain", "DDS domain id, 0..232"), c.domain);
+    visit(Field("--out", "directory of the MCAP files (created)").no_default().needed(), c.out);
+    visit(Field("--compression", "chunk compression: zstd | lz4 | none"), c.compression);
+    visit(Field("--split-size", "start a new file past this many MB (0: never)"), c.split_size_mb);
+    visit(Field("--split-seconds", "start a new file after this many seconds (0: never)"), c.split_seconds);
+    visit(Field("--chunk-size", "uncompressed chunk size in KB").in(1, 1 << 20, RangeEnds::kClosed, "KB"),
+          c.chunk_kb);
+    visit(Field("--until-end", "exit 0 once the actor's EndOfStream and every transition before it are on disk")
+              .no_default(),
+          c.until_end);
+    visit(Field("--profiles", "Fast DDS XML profiles file"), c.profiles);
+    visit(Field("--wait-timeout", "seconds to wait for an actor, exit 3 after (0: forever)").at_least(0),
+          c.wait_timeout);
+    visit(Field("--status-period", "seconds between status lines on stderr")
+              .in(0, 3600, RangeEnds::kOpenLow, "seconds"),
+          c.status_period);
+    visit(Field("--flush-every", "close the open chunk at least every S seconds")
+              .in(0, 3600, RangeEnds::kOpenLow, "seconds"),
+          c.flush_seconds);
+    visit(Field("--end-grace", "realtime + --until-end: seconds without data after the end")
+              .in(0, 3600, RangeEnds::kOpenLow, "seconds"),
+          c.end_grace);
+  }
 };
 
 /// Records until stopped (or the end of stream with until_end). Exit codes: 0 done, 1 a

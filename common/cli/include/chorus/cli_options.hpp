@@ -3,8 +3,10 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
+#include "chorus/config_fields.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/learner_settings.hpp"
 #include "chorus/registry.hpp"
@@ -47,20 +49,32 @@ int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& bo
 
 }  // namespace chorus
 
-// Shared range checks and DDS flags (issue 14; appended here to keep merges with issue 12 clean).
+// Flags derived from the config structs' field lists (chorus/config_fields.hpp) and the DDS flags.
 namespace chorus {
 
-/// Which ends of a check_range interval belong to it.
-enum class RangeEnds {
-  kClosed,    ///< [lo, hi]
-  kOpenLow,   ///< (lo, hi]
-  kOpenHigh,  ///< [lo, hi)
-};
+/// Registers `field` as a flag of `app` bound to `value` (a bool: a flag without value).
+template <class T>
+void add_field_flag(CLI::App& app, const Field& field, T& value) {
+  CLI::Option* option = nullptr;
+  if constexpr (std::is_same_v<T, bool>)
+    option = app.add_flag(field.flag, value, field.help);
+  else
+    option = app.add_option(field.flag, value, field.help);
+  if (field.show_default) option->capture_default_str();
+  if (field.required) option->required();
+}
 
-/// Throws InputError "FLAG VALUE is out of range [LO, HI]" (with `unit` after it when given)
-/// unless `value` lies in the interval; NaN lies in none.
-void check_range(const std::string& flag, double value, double lo, double hi, RangeEnds ends = RangeEnds::kClosed,
-                 const std::string& unit = "");
+/// The learner settings' field: add_learner_flags (--preset and one flag per setting).
+void add_field_flag(CLI::App& app, const Field& field, LearnerFlags& flags);
+
+/// One flag per field of `config` (Config::each_field), in list order.
+template <class Config>
+void add_config_flags(CLI::App& app, Config& config) {
+  Config::each_field(config, [&app](const Field& field, auto& value) { add_field_flag(app, field, value); });
+}
+
+/// JSON of the learner settings' field: the preset and the flags given.
+inline void to_json(nlohmann::json& j, const LearnerFlags& flags) { j = flags.given_json(); }
 
 /// The DDS flags every service takes.
 struct DdsFlags {
@@ -68,9 +82,19 @@ struct DdsFlags {
   std::string profiles;         ///< --profiles: Fast DDS XML profiles file
   double status_period = 1.0;   ///< --status-period: seconds between status samples, (0, 3600]
 
-  /// Throws InputError for a domain outside 0..max_domain, an unreadable profiles file or a
-  /// status period outside (0, 3600].
+  /// Throws InputError for a domain outside 0..max_domain, a status period outside (0, 3600]
+  /// or an unreadable profiles file.
   void validate(int max_domain) const;
+
+  /// The fields, once: visit(Field, value&) each.
+  template <class Self, class Visit>
+  static void each_field(Self& self, Visit&& visit) {
+    visit(Field("--domain", "DDS domain id, 0..232"), self.domain);
+    visit(Field("--profiles", "Fast DDS XML profiles file"), self.profiles);
+    visit(Field("--status-period", "seconds between status samples and log lines")
+              .in(0.0, 3600.0, RangeEnds::kOpenLow, "seconds"),
+          self.status_period);
+  }
 };
 
 /// Adds --domain, --profiles and --status-period.

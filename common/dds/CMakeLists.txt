@@ -9,10 +9,11 @@ set(CHORUS_DDS_SOURCES
   src/wire_codec.cpp
   src/message_json.cpp
   src/raw_capture.cpp
+  src/recorded_stream.cpp
 )
 add_library(chorus_dds STATIC ${CHORUS_DDS_SOURCES})
 target_include_directories(chorus_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(chorus_dds PUBLIC chorus_core PRIVATE chorus_wire chorus_warnings)
+target_link_libraries(chorus_dds PUBLIC chorus_core PRIVATE chorus_mcap chorus_wire chorus_warnings)
 target_compile_definitions(chorus_dds PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # chorus_dds_observer: chorus-monitor's read-only view of a domain (discovery, the chorus

@@ -195,7 +195,7 @@ void mark_truncated(ReadResult& result, const std::string& path, std::uint64_t o
 
 }  // namespace
 
-ReadResult read_file(const std::string& path, const MessageCallback& on_message) {
+ReadResult read_file(const std::string& path, const MessageCallback& on_message, const std::function<bool()>& done) {
   File f = open_file(path);
   const std::uint64_t size = file_size(f.get());
   ReadResult result;
@@ -247,6 +247,7 @@ ReadResult read_file(const std::string& path, const MessageCallback& on_message)
     data_crc = crc32(bytes.data(), bytes.size(), data_crc);
     offset += 9 + length;
     result.valid_bytes = offset;
+    if (opcode == kChunk && done && done()) return result;
   }
   if (!result.truncated) {
     check_summary(path, result, chunk_offsets);

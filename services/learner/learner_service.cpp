@@ -19,7 +19,7 @@
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
 #include "actor_follower.hpp"
-#include "history.hpp"
+#include "chorus/dds/recorded_stream.hpp"
 #include "chorus/mcap.hpp"
 #include "chorus/cadence.hpp"
 #include "chorus/app/timing.hpp"
@@ -81,7 +81,7 @@ void LearnerConfig::validate() const {
   check_fields(*this);
   dds.validate(dds::kMaxDomainId);
   if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
-  if (!history.empty()) (void)expand_history_paths(history);
+  if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
 }
 
 std::string LearnerConfig::to_json() const { return fields_json(*this).dump(); }
@@ -168,11 +168,11 @@ class LearnerRun {
   /// Learns until the stream ends or `stop`; then publishes and writes the outputs. Exit code.
   int run(const std::atomic<bool>& stop);
   /// Learns `history` from where the learner stands (the recorded steps before the live ones).
-  void learn_history(RecordedStream& history);
+  void learn_history(dds::RecordedStream& history);
   /// Offline: learns `history` and writes the outputs. Exit code (1: a corrupt recording).
-  int run_offline(RecordedStream& history);
+  int run_offline(dds::RecordedStream& history);
   /// Live: the first live batch waits until `history` (already learned) reaches it.
-  void join_after(RecordedStream& history) { history_ = &history; }
+  void join_after(dds::RecordedStream& history) { history_ = &history; }
 
  private:
   void publish();
@@ -220,7 +220,7 @@ class LearnerRun {
   app::PeriodicDeadline status_due_;
   app::PeriodicDeadline checkpoint_due_;
   LearnerCounters logged_;
-  RecordedStream* history_ = nullptr;  ///< live with --history: until the live stream is reached
+  dds::RecordedStream* history_ = nullptr;  ///< live with --history: until the live stream is reached
   nlohmann::json history_report_;      ///< the summary's "history"
 };
 
@@ -416,8 +416,8 @@ void LearnerRun::report_status() {
   logged_ = c;
 }
 
-void LearnerRun::learn_history(RecordedStream& history) {
-  const HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch& batch) {
+void LearnerRun::learn_history(dds::RecordedStream& history) {
+  const dds::HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch& batch) {
     on_batch(batch);
     if (status_due_.due(Clock::now())) report_status();
   });
@@ -452,7 +452,7 @@ void LearnerRun::reach_live(std::uint64_t live_seq, const std::atomic<bool>& sto
   history_ = nullptr;
 }
 
-int LearnerRun::run_offline(RecordedStream& history) {
+int LearnerRun::run_offline(dds::RecordedStream& history) {
   int code = 0;
   try {
     learn_history(history);
@@ -574,10 +574,10 @@ void LearnerRun::finish(const char* finished_by) {
 /// Offline: learns the recording named by --history without joining a domain. Exit code.
 int learn_offline(const LearnerConfig& config, std::uint64_t learner_id,
                   const std::optional<LearnerCheckpoint>& resumed) {
-  std::optional<RecordedStream> history;
+  std::optional<dds::RecordedStream> history;
   std::optional<ServedSpec> served;
   try {
-    history.emplace(expand_history_paths(config.history));
+    history.emplace(dds::expand_recording_paths(config.history, "--history"));
     served = serve(config, history->spec());
   } catch (const mcap::McapError& e) {
     spdlog::error("{}", e.what());
@@ -596,8 +596,8 @@ int learn_offline(const LearnerConfig& config, std::uint64_t learner_id,
 
 /// The recording named by --history, checked to be the stream of the live actor `live`;
 /// throws InputError (another environment or stream) or mcap::McapError.
-RecordedStream open_history(const LearnerConfig& config, const dds::EnvSpecMsg& live) {
-  RecordedStream history(expand_history_paths(config.history));
+dds::RecordedStream open_history(const LearnerConfig& config, const dds::EnvSpecMsg& live) {
+  dds::RecordedStream history(dds::expand_recording_paths(config.history, "--history"));
   const dds::EnvSpecMsg& recorded = history.spec();
   if (recorded.shape.name != live.shape.name || recorded.config_text != live.config_text)
     throw InputError("--history: a recording of another environment (" + recorded.shape.name +
@@ -642,7 +642,7 @@ int LearnerService::Run() {
   spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec.actor_id,
                spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior, spec.flow, spec.seed);
   std::optional<ServedSpec> served;
-  std::optional<RecordedStream> history;
+  std::optional<dds::RecordedStream> history;
   try {
     served = serve(config_, spec);
     if (!config_.history.empty()) history.emplace(open_history(config_, spec));

@@ -1,4 +1,4 @@
-"""Smoke test of chorus-bench's distributed cases (transport, latency) with tiny sizes: the run
+"""Smoke test of chorus-bench's distributed cases (transport, latency, replay) with tiny sizes: the run
 exits 0 and its JSON holds the documented keys with positive, finite values. No timing checks."""
 import argparse
 import json
@@ -31,7 +31,8 @@ def main():
         if run.returncode != 2 or named not in run.stderr:
             problems.append("%s: exit %d (expected 2), stderr %r" % (flags, run.returncode, run.stderr[-300:]))
 
-    argv = [args.bench, "--cases", "transport,latency", "--transport-learners", "1,2", "--transport-batches", "16",
+    argv = [args.bench, "--cases", "transport,latency,replay", "--steps", "100000", "--transport-learners", "1,2",
+            "--transport-batches", "16",
             "--warmup", "0.5", "--seconds", "1", "--latency-samples", "40", "--latency-interval-ms", "5",
             "--domain-base", str(args.domain_base), "--work", os.path.join(args.work, "logs"), "--json", out]
     run = subprocess.run(argv, capture_output=True, text=True, timeout=240)
@@ -55,6 +56,11 @@ def main():
                 if not positive(row.get(key)):
                     problems.append("transport N=%d: %s = %r is not a positive finite number" %
                                     (learners, key, row.get(key)))
+    for key in ("replay_file_steps_per_s", "replay_memory_steps_per_s", "replay_bytes_per_step"):
+        if not positive(result.get(key)):
+            problems.append("replay: %s = %r is not a positive finite number" % (key, result.get(key)))
+    if result.get("replay_same_theta") is not True:
+        problems.append("replay: learning from the file and from memory ended with different theta")
     for key in ("latency_shm_ms", "latency_udp_ms"):
         entry = result.get(key)
         if not isinstance(entry, dict):

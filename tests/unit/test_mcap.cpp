@@ -172,6 +172,23 @@ TEST_CASE("mcap reader returns every message in order and checks the summary", "
   }
 }
 
+TEST_CASE("mcap reader stops after the chunk at whose end done() holds", "[mcap]") {
+  const std::string path = temp_path("early-stop.mcap");
+  write_sample(path, Compression::kZstd, 100);
+  const std::size_t chunks = read_summary(path).chunk_indexes.size();
+  REQUIRE(chunks >= 3);
+  std::uint64_t delivered = 0;
+  const ReadResult r = read_file(
+      path, [&](const Channel&, const MessageView&) { ++delivered; }, [&] { return delivered > 0; });
+  CHECK(r.chunks == 1);
+  CHECK(delivered == r.messages);
+  CHECK(delivered < 100);
+  CHECK_FALSE(r.complete);
+  CHECK_FALSE(r.truncated);
+  // control: without done() the whole file is read
+  CHECK(read_file(path, [](const Channel&, const MessageView&) {}).chunks == chunks);
+}
+
 TEST_CASE("mcap read_chunk reads one chunk found by time through the chunk index", "[mcap]") {
   const std::string path = temp_path("seek.mcap");
   write_sample(path, Compression::kLz4, 100);

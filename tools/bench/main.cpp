@@ -16,6 +16,7 @@
 #include <filesystem>
 
 #include "bench_latency.hpp"
+#include "bench_replay.hpp"
 #include "bench_transport.hpp"
 #include "child_process.hpp"
 #include "chorus/dds/bus.hpp"
@@ -34,6 +35,7 @@ std::vector<std::string> supported_cases() {
 #ifdef CHORUS_BENCH_WITH_DDS
   cases.push_back("transport");
   cases.push_back("latency");
+  cases.push_back("replay");
 #endif
 #ifdef CHORUS_HAVE_BULLET
   cases.push_back("crawler");
@@ -349,6 +351,7 @@ int run_cases(const BenchFlags& f, const std::vector<std::string>& selected, nlo
 #ifdef CHORUS_BENCH_WITH_DDS
       if (name == "transport") bench_transport(f, plan, domains, out);
       if (name == "latency") bench_latency(f, domains, out);
+      if (name == "replay") out.update(chorus::bench::run_replay_case(f.steps, f.repeats, f.processes.work_dir));
 #endif
     }
 #ifdef CHORUS_BENCH_WITH_DDS

@@ -21,15 +21,24 @@ CdrBytes encode_as(const Msg& msg) {
   return CdrBytes(payload.data, payload.data + payload.length);
 }
 
+/// Deserializes through buffers kept per thread (a replay decodes millions of samples: their
+/// capacity is reused rather than allocated again for each).
 template <class PubSub, class Wire, class Msg>
-void decode_as(const CdrBytes& bytes, Msg& out) {
-  PubSub type;
-  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
-  if (!bytes.empty()) std::memcpy(payload.data, bytes.data(), bytes.size());
-  payload.length = static_cast<std::uint32_t>(bytes.size());
-  Wire wire;
+void decode_as(const unsigned char* data, std::size_t size, Msg& out) {
+  thread_local PubSub type;
+  thread_local eprosima::fastrtps::rtps::SerializedPayload_t payload;
+  thread_local Wire wire;
+  if (payload.max_size < size) payload.reserve(static_cast<std::uint32_t>(size));
+  if (size > 0) std::memcpy(payload.data, data, size);
+  payload.length = static_cast<std::uint32_t>(size);
+  payload.pos = 0;
   if (!type.deserialize(&payload, &wire)) throw DdsError(std::string("cannot deserialize a ") + type.getName());
   from_wire(wire, out);
+}
+
+template <class PubSub, class Wire, class Msg>
+void decode_as(const CdrBytes& bytes, Msg& out) {
+  decode_as<PubSub, Wire>(bytes.data(), bytes.size(), out);
 }
 
 }  // namespace
@@ -48,6 +57,9 @@ CdrBytes encode(const LearnerStatusMsg& msg) {
 CdrBytes encode(const ActorStatusMsg& msg) { return encode_as<wire::ActorStatusPubSubType, wire::ActorStatus>(msg); }
 
 void decode(const CdrBytes& bytes, EnvSpecMsg& out) { decode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(bytes, out); }
+void decode(const unsigned char* data, std::size_t size, TransitionBatch& out) {
+  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(data, size, out);
+}
 void decode(const CdrBytes& bytes, TransitionBatch& out) {
   decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(bytes, out);
 }

@@ -216,7 +216,10 @@ using MessageCallback = std::function<void(const Channel& channel, const Message
 /// with -9) is read up to its last complete chunk and reported in ReadResult::truncated. A
 /// corrupt record (CRC mismatch, bad length, a chunk that does not decompress) throws
 /// McapError naming the file and the record's offset; no message of that chunk is delivered.
-ReadResult read_file(const std::string& path, const MessageCallback& on_message);
+/// With `done`: stops after the first chunk at whose end done() is true (neither complete nor
+/// truncated then; the rest of the file is neither read nor checked).
+ReadResult read_file(const std::string& path, const MessageCallback& on_message,
+                     const std::function<bool()>& done = {});
 
 /// Reads the summary section of a finished file through its footer and verifies the summary
 /// CRC; throws McapError for a file without a (valid) summary.

@@ -1,6 +1,7 @@
 #pragma once
 // The CDR encoding of the core twins, as the wire carries them (no DDS traffic; tests and
 // tools use it to check the wire contract without including Fast DDS).
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -32,6 +33,8 @@ void decode(const CdrBytes& bytes, EnvSpecMsg& out);
 void decode(const CdrBytes& bytes, TransitionBatch& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).
 void decode(const CdrBytes& bytes, EndOfStreamMsg& out);
+/// decode(const CdrBytes&, TransitionBatch&) of `size` bytes at `data` (no copy into a CdrBytes).
+void decode(const unsigned char* data, std::size_t size, TransitionBatch& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).
 void decode(const CdrBytes& bytes, PolicyParamsMsg& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).

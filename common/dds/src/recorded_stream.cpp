@@ -1,4 +1,4 @@
-#include "history.hpp"
+#include "chorus/dds/recorded_stream.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -8,12 +8,12 @@
 #include "chorus/environment.hpp"
 #include "chorus/mcap.hpp"
 
-namespace chorus {
+namespace chorus::dds {
 namespace {
 
 /// The message's bytes, as the wire codec takes them.
-dds::CdrBytes payload(const mcap::MessageView& message) {
-  return dds::CdrBytes(message.data, message.data + message.size);
+CdrBytes payload(const mcap::MessageView& message) {
+  return CdrBytes(message.data, message.data + message.size);
 }
 
 /// "file: offset N" for the error messages of a message that does not decode.
@@ -21,11 +21,18 @@ std::string where(const std::string& file, const mcap::MessageView& message) {
   return file + ": the message in the chunk at offset " + std::to_string(message.chunk_offset);
 }
 
+/// The wire codec on a message's bytes (a batch without copying them first).
+template <typename Message>
+void decode_view(const mcap::MessageView& message, Message& out) {
+  decode(payload(message), out);
+}
+void decode_view(const mcap::MessageView& message, TransitionBatch& out) { decode(message.data, message.size, out); }
+
 /// Decodes `message` into `out`; throws InputError naming the file and chunk when it does not decode.
 template <typename Message>
 void decode_into(const std::string& file, const mcap::MessageView& message, const char* what, Message& out) {
   try {
-    dds::decode(payload(message), out);
+    decode_view(message, out);
   } catch (const std::exception& e) {
     throw InputError(where(file, message) + " is not a " + what + " (" + e.what() + ")");
   }
@@ -41,11 +48,11 @@ Message decode_message(const std::string& file, const mcap::MessageView& message
 
 }  // namespace
 
-std::vector<std::string> expand_history_paths(const std::vector<std::string>& paths) {
+std::vector<std::string> expand_recording_paths(const std::vector<std::string>& paths, const std::string& flag) {
   namespace fs = std::filesystem;
   std::vector<std::string> files;
   for (const std::string& path : paths) {
-    if (!fs::exists(path)) throw InputError("--history " + path + ": no such file or directory");
+    if (!fs::exists(path)) throw InputError(flag + " " + path + ": no such file or directory");
     if (!fs::is_directory(path)) {
       files.push_back(path);
       continue;
@@ -53,11 +60,11 @@ std::vector<std::string> expand_history_paths(const std::vector<std::string>& pa
     std::vector<std::string> found;
     for (const auto& entry : fs::directory_iterator(path))
       if (entry.path().extension() == ".mcap") found.push_back(entry.path().string());
-    if (found.empty()) throw InputError("--history " + path + ": a directory without *.mcap files");
+    if (found.empty()) throw InputError(flag + " " + path + ": a directory without *.mcap files");
     std::sort(found.begin(), found.end());
     files.insert(files.end(), found.begin(), found.end());
   }
-  if (files.empty()) throw InputError("--history names no file");
+  if (files.empty()) throw InputError(flag + " names no file");
   return files;
 }
 
@@ -65,13 +72,16 @@ RecordedStream::RecordedStream(std::vector<std::string> files) : files_(std::mov
   bool found = false;
   bool batch_first = false;
   try {
-    mcap::read_file(files_.front(), [&](const mcap::Channel& channel, const mcap::MessageView& message) {
-      if (found || batch_first) return;
-      if (channel.topic == dds::topics::kTransitions) batch_first = true;
-      if (channel.topic != dds::topics::kEnvSpec) return;
-      spec_ = decode_message<dds::EnvSpecMsg>(files_.front(), message, "chorus EnvSpec");
-      found = true;
-    });
+    mcap::read_file(
+        files_.front(),
+        [&](const mcap::Channel& channel, const mcap::MessageView& message) {
+          if (found || batch_first) return;
+          if (channel.topic == topics::kTransitions) batch_first = true;
+          if (channel.topic != topics::kEnvSpec) return;
+          spec_ = decode_message<EnvSpecMsg>(files_.front(), message, "chorus EnvSpec");
+          found = true;
+        },
+        [&] { return found || batch_first; });
   } catch (const mcap::McapError&) {
     if (!found) throw;  // else replay() learns up to the corrupt chunk and reports it
   }
@@ -79,7 +89,7 @@ RecordedStream::RecordedStream(std::vector<std::string> files) : files_(std::mov
     throw InputError(files_.front() + ": no EnvSpec before the first transition (not a chorus-record file?)");
 }
 
-void RecordedStream::check_spec(const std::string& file, const dds::EnvSpecMsg& spec) const {
+void RecordedStream::check_spec(const std::string& file, const EnvSpecMsg& spec) const {
   if (spec.shape.name != spec_.shape.name || spec.config_text != spec_.config_text)
     throw InputError(file + ": a recording of another environment (" + spec.shape.name + ") than " +
                      files_.front() + " (" + spec_.shape.name + ")");
@@ -96,12 +106,12 @@ HistoryReport RecordedStream::replay(std::uint64_t from_seq, TransitionBatch& ba
     ++report.files;
     const mcap::ReadResult read = mcap::read_file(file, [&](const mcap::Channel& channel,
                                                           const mcap::MessageView& message) {
-      if (channel.topic == dds::topics::kEnvSpec) {
-        check_spec(file, decode_message<dds::EnvSpecMsg>(file, message, "chorus EnvSpec"));
-      } else if (channel.topic == dds::topics::kEndOfStream) {
-        const auto end = decode_message<dds::EndOfStreamMsg>(file, message, "chorus EndOfStream");
+      if (channel.topic == topics::kEnvSpec) {
+        check_spec(file, decode_message<EnvSpecMsg>(file, message, "chorus EnvSpec"));
+      } else if (channel.topic == topics::kEndOfStream) {
+        const auto end = decode_message<EndOfStreamMsg>(file, message, "chorus EndOfStream");
         if (end.actor_id == spec_.actor_id && end.epoch == spec_.epoch) end_total_ = end.total_steps;
-      } else if (channel.topic == dds::topics::kTransitions) {
+      } else if (channel.topic == topics::kTransitions) {
         decode_into(file, message, "chorus TransitionBatch", batch);
         if (batch.actor_id != spec_.actor_id || batch.epoch != spec_.epoch) {
           ++report.other_batches;
@@ -117,4 +127,4 @@ HistoryReport RecordedStream::replay(std::uint64_t from_seq, TransitionBatch& ba
   return report;
 }
 
-}  // namespace chorus
+}  // namespace chorus::dds

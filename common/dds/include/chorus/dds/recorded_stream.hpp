@@ -1,6 +1,8 @@
 #pragma once
-// A learner's history: the stream of one actor and epoch as chorus-record wrote it to MCAP
-// files, replayed in file order (docs/recording.md, "Learning from a recording").
+// A recording read back: the stream of one actor and epoch as chorus-record wrote it to MCAP
+// files, decoded and replayed in file order (chorus-learner --history, chorus-bench replay;
+// docs/recording.md, "Learning from a recording"). No Fast DDS header: the CDR decoding is
+// wire_codec's.
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -10,12 +12,12 @@
 #include "chorus/dds/messages.hpp"
 #include "chorus/transition.hpp"
 
-namespace chorus {
+namespace chorus::dds {
 
-/// The MCAP files named by --history: each PATH is a file, or a directory whose *.mcap files
-/// are taken in name order (the recorder's names sort by start time). Throws InputError for
-/// a path that does not exist or a directory without recordings.
-std::vector<std::string> expand_history_paths(const std::vector<std::string>& paths);
+/// The MCAP files named by `flag` (e.g. --history): each PATH is a file, or a directory whose
+/// *.mcap files are taken in name order (the recorder's names sort by start time). Throws
+/// InputError for a path that does not exist or a directory without recordings.
+std::vector<std::string> expand_recording_paths(const std::vector<std::string>& paths, const std::string& flag);
 
 /// What a replay found, for the log and the learner's summary.
 struct HistoryReport {
@@ -38,7 +40,7 @@ class RecordedStream {
   explicit RecordedStream(std::vector<std::string> files);
 
   /// The EnvSpec of the recorded stream.
-  const dds::EnvSpecMsg& spec() const { return spec_; }
+  const EnvSpecMsg& spec() const { return spec_; }
   /// The EndOfStream's total, when a file holds the stream's end.
   std::optional<std::uint64_t> end_total() const { return end_total_; }
 
@@ -50,11 +52,11 @@ class RecordedStream {
   HistoryReport replay(std::uint64_t from_seq, TransitionBatch& buffer, const BatchSink& sink);
 
  private:
-  void check_spec(const std::string& file, const dds::EnvSpecMsg& spec) const;
+  void check_spec(const std::string& file, const EnvSpecMsg& spec) const;
 
   std::vector<std::string> files_;
-  dds::EnvSpecMsg spec_;
+  EnvSpecMsg spec_;
   std::optional<std::uint64_t> end_total_;
 };
 
-}  // namespace chorus
+}  // namespace chorus::dds

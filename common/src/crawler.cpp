@@ -1,5 +1,7 @@
 #include "chorus/crawler.hpp"
 
+#include "chorus/config_fields.hpp"
+
 #include <btBulletDynamicsCommon.h>
 #include <yaml-cpp/yaml.h>
 
@@ -140,10 +142,7 @@ std::string CrawlerConfig::to_yaml() const {
 void CrawlerConfig::validate() const {
   parse_feature_kind(features);
   for (const auto& p : crawler_parameters()) {
-    const double value = this->*(p.field);
-    if (!(value >= p.min && value <= p.max))
-      throw InputError(std::string("crawler ") + p.name + " = " + number_text(value) + " is out of range [" +
-                       number_text(p.min) + ", " + number_text(p.max) + "]");
+    check_range(std::string("crawler ") + p.name, this->*(p.field), p.min, p.max);
   }
   if (solver_iterations != std::floor(solver_iterations))
     throw InputError("crawler solver_iterations = " + number_text(solver_iterations) + " must be an integer");

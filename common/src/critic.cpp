@@ -4,22 +4,15 @@
 #include <cmath>
 #include <string>
 
+#include "chorus/config_fields.hpp"
 #include "chorus/environment.hpp"
 
 namespace chorus {
 
 void DifferentialCritic::validate(const CriticOptions& options) {
-  auto in_range = [](double v, double lo, bool lo_open, double hi) {
-    return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
-  };
-  if (!in_range(options.step, 0.0, true, 1.0))
-    throw InputError("--critic-step " + std::to_string(options.step) + " is out of range (expected 0 < beta <= 1)");
-  if (!in_range(options.rate_ratio, 0.0, true, 1.0))
-    throw InputError("--rate-ratio " + std::to_string(options.rate_ratio) +
-                     " is out of range (expected 0 < eta <= 1)");
-  if (!in_range(options.lambda, 0.0, false, 1.0))
-    throw InputError("--critic-lambda " + std::to_string(options.lambda) +
-                     " is out of range (expected 0 <= lambda <= 1)");
+  check_range("--critic-step", options.step, 0.0, 1.0, RangeEnds::kOpenLow);
+  check_range("--rate-ratio", options.rate_ratio, 0.0, 1.0, RangeEnds::kOpenLow);
+  check_range("--critic-lambda", options.lambda, 0.0, 1.0);
 }
 
 void trace_step(std::vector<double>& z, double* target, double decay, double weight, const SparseGradient& g,

@@ -50,7 +50,7 @@ std::string default_maze_path() { return std::string(CHORUS_SOURCE_DIR) + "/depl
 
 /// The maze's row of env_families().
 EnvFamily maze_family() {
-  return {"maze", load_maze_config, make_maze_environment, make_maze_policy, make_maze_evaluator};
+  return {"maze", load_maze_config, make_maze_environment, make_maze_policy, make_maze_evaluator, 0.01};  // the paper's α
 }
 
 }  // namespace chorus

@@ -1,5 +1,7 @@
 #include "chorus/experiment.hpp"
 
+#include "chorus/config_fields.hpp"
+
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -28,14 +30,12 @@ Method Method::parse(const std::string& name, std::uint64_t switch_every) {
 void ExperimentConfig::validate() const {
   if (methods.empty()) throw InputError("no methods given (expected a list of switching, fixed, onpolicy)");
   for (const auto& m : methods) Method::parse(m, switch_every);
-  if (steps == 0) throw InputError("steps 0 is out of range (expected >= 1)");
-  if (trials == 0) throw InputError("trials 0 is out of range (expected >= 1)");
-  if (eval_every == 0) throw InputError("eval-every 0 is out of range (expected >= 1)");
-  if (switch_every == 0) throw InputError("switch-every 0 is out of range (expected >= 1)");
-  if (jobs == 0) throw InputError("jobs 0 is out of range (expected >= 1)");
+  for (const auto& [flag, value] : {std::pair<const char*, std::uint64_t>{"--steps", steps}, {"--trials", trials},
+                                     {"--eval-every", eval_every}, {"--switch-every", switch_every}, {"--jobs", jobs},
+                                     {"--eval-steps", eval.rollout_steps}})
+    check_range(flag, static_cast<double>(value), 1, kNoMax);
   if (record_steps > 0 && env.env != "crawler")
     throw InputError("--record-steps is for the crawler (env is '" + env.env + "')");
-  if (eval.rollout_steps == 0) throw InputError("eval-steps 0 is out of range (expected >= 1)");
   learner.validate();
 }
 

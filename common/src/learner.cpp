@@ -3,25 +3,20 @@
 #include <cmath>
 #include <sstream>
 
+#include "chorus/config_fields.hpp"
 #include "chorus/environment.hpp"
 
 namespace chorus {
 
 void LearnerOptions::validate() const {
-  auto fail = [](const std::string& what) { throw InputError(what); };
-  if (!(gamma >= 0.0 && gamma < 1.0)) fail("gamma " + std::to_string(gamma) + " is out of range (expected 0 <= gamma < 1)");
-  if (!(alpha >= 0.0 && std::isfinite(alpha))) fail("alpha " + std::to_string(alpha) + " is out of range (expected a finite alpha >= 0)");
-  if (!std::isfinite(baseline_value)) fail("baseline value must be finite");
-  if (!(baseline_rate > 0.0 && baseline_rate <= 1.0))
-    fail("baseline rate " + std::to_string(baseline_rate) + " is out of range (expected 0 < rate <= 1)");
-  if (!(truncate >= 0.0 && std::isfinite(truncate)))
-    fail("truncate " + std::to_string(truncate) + " is out of range (expected 0 = off, or a finite c > 0)");
-  if (!(actor_lambda >= 0.0 && actor_lambda <= 1.0))
-    fail("--actor-lambda " + std::to_string(actor_lambda) + " is out of range (expected 0 <= lambda <= 1)");
-  if (!(actor_rms >= 0.0 && actor_rms < 1.0))
-    fail("--actor-rms " + std::to_string(actor_rms) + " is out of range (expected 0 = off, or 0 < decay < 1)");
-  if (!(actor_rms_eps > 0.0 && std::isfinite(actor_rms_eps)))
-    fail("--actor-rms-eps " + std::to_string(actor_rms_eps) + " is out of range (expected a finite eps > 0)");
+  check_range("--gamma", gamma, 0.0, 1.0, RangeEnds::kOpenHigh);
+  check_range("--alpha", alpha, 0.0, kNoMax);
+  if (!std::isfinite(baseline_value)) throw InputError("--baseline-value must be finite");
+  check_range("--baseline-rate", baseline_rate, 0.0, 1.0, RangeEnds::kOpenLow);
+  check_range("--truncate", truncate, 0.0, kNoMax, RangeEnds::kClosed, "(0 = off)");
+  check_range("--actor-lambda", actor_lambda, 0.0, 1.0);
+  check_range("--actor-rms", actor_rms, 0.0, 1.0, RangeEnds::kOpenHigh, "(0 = off)");
+  check_range("--actor-rms-eps", actor_rms_eps, 0.0, kNoMax, RangeEnds::kOpenLow);
   if (estimator == Estimator::kCritic) DifferentialCritic::validate(critic);
 }
 

@@ -4,6 +4,7 @@
 #include <cstdlib>
 
 #include "chorus/environment.hpp"
+#include "chorus/registry.hpp"
 
 namespace chorus {
 namespace {
@@ -91,7 +92,11 @@ const LearnerPreset& find_preset(const std::string& name) {
   throw InputError("unknown preset '" + name + "' (expected one of: " + names + ")");
 }
 
-double default_alpha(const std::string& env) { return env == "crawler" ? 0.02 : 0.01; }
+double default_alpha(const std::string& env) {
+  for (const EnvFamily& family : env_families())
+    if (family.name == env) return family.default_alpha;
+  return EnvFamily{}.default_alpha;  // an environment this build lacks: refused where it is built
+}
 
 namespace {
 

@@ -1,6 +1,5 @@
 #include "chorus/policy.hpp"
 
-#include <cassert>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -58,7 +57,7 @@ double TabularSoftmaxPolicy::sample(const double* theta, const double* obs, Rng&
 
 double TabularSoftmaxPolicy::log_prob(const double* theta, const double* obs, const double* action) const {
   const auto chosen = static_cast<std::size_t>(action[0]);
-  assert(chosen < num_actions_);
+  CHORUS_DEMAND(chosen < num_actions_, "action index outside the policy's actions");
   const double* row = theta + row_begin(obs);
   double shifted[kMaxActions];
   double max_theta = 0.0;
@@ -69,7 +68,7 @@ double TabularSoftmaxPolicy::log_prob(const double* theta, const double* obs, co
 double TabularSoftmaxPolicy::log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                                       SparseGradient& eligibility) const {
   const auto chosen = static_cast<std::size_t>(action[0]);
-  assert(chosen < num_actions_);
+  CHORUS_DEMAND(chosen < num_actions_, "action index outside the policy's actions");
   double shifted_chosen = 0.0, weight_chosen = 0.0;
   const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen, weight_chosen);
   return shifted_chosen - std::log(total);

@@ -1,12 +1,13 @@
 #include "chorus/schedule.hpp"
 
+#include "chorus/config_fields.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/transition.hpp"
 
 namespace chorus {
 
 BehaviorSchedule BehaviorSchedule::parse(const std::string& text, std::uint64_t switch_every) {
-  if (switch_every == 0) throw InputError("switch-every 0 is out of range (expected >= 1 steps)");
+  check_range("--switch-every", static_cast<double>(switch_every), 1, kNoMax, RangeEnds::kClosed, "steps");
   BehaviorSchedule schedule;
   schedule.switch_every = switch_every;
   if (text == "switching") {

@@ -1,5 +1,7 @@
 #include "chorus/tabular.hpp"
 
+#include "chorus/demand.hpp"
+
 #include <Eigen/Dense>
 #include <cmath>
 #include <limits>
@@ -32,21 +34,21 @@ Eigen::VectorXd policy_rewards(const TabularMdp& mdp, const std::vector<double>&
 }
 
 void check_pi(const TabularMdp& mdp, const std::vector<double>& pi) {
-  if (pi.size() != mdp.num_states * mdp.num_actions) throw std::logic_error("action probability table has wrong size");
+  CHORUS_DEMAND(pi.size() == mdp.num_states * mdp.num_actions, "action probability table has wrong size");
 }
 
 }  // namespace
 
 void TabularMdp::check() const {
-  if (outcomes.size() != num_states * num_actions || rewards.size() != num_states * num_actions * num_rewards)
-    throw std::logic_error("TabularMdp sizes disagree");
+  CHORUS_DEMAND(outcomes.size() == num_states * num_actions && rewards.size() == num_states * num_actions * num_rewards,
+                "TabularMdp sizes disagree");
   for (const auto& list : outcomes) {
     double total = 0.0;
     for (const auto& o : list) {
-      if (o.next_state >= num_states) throw std::logic_error("TabularMdp outcome state out of range");
+      CHORUS_DEMAND(o.next_state < num_states, "TabularMdp outcome state out of range");
       total += o.probability;
     }
-    if (std::fabs(total - 1.0) > 1e-9) throw std::logic_error("TabularMdp outcome probabilities do not sum to 1");
+    CHORUS_DEMAND(std::fabs(total - 1.0) <= 1e-9, "TabularMdp outcome probabilities do not sum to 1");
   }
 }
 

@@ -5,12 +5,14 @@
 #include <vector>
 
 #include "policy_test_support.hpp"
+#include "chorus/demand.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/random.hpp"
 
 using chorus::Rng;
 using chorus::SparseGradient;
 using chorus::TabularSoftmaxPolicy;
+using chorus::InvariantError;
 
 using chorus::test::dense;
 using chorus::test::random_theta;
@@ -153,6 +155,17 @@ TEST_CASE_METHOD(Fixture, "TabularSoftmaxPolicy: prob_and_eligibility is the pro
       CHECK(dense(grad, policy.num_params()) == dense(from_log, policy.num_params()));  // bit for bit
     }
   }
+}
+
+TEST_CASE_METHOD(Fixture, "TabularSoftmaxPolicy: an index outside the table is an invariant error in every build",
+                 "[policy]") {
+  const auto theta = random_theta(policy.num_params(), 3, 1.0);
+  const double good_obs = 1.0, good_act = 2.0, bad_obs = static_cast<double>(S), bad_act = static_cast<double>(A);
+  CHECK_NOTHROW(policy.prob_and_eligibility(theta.data(), &good_obs, &good_act, grad));
+  CHECK_THROWS_AS(policy.prob_and_eligibility(theta.data(), &good_obs, &bad_act, grad), InvariantError);
+  CHECK_THROWS_AS(policy.prob_and_eligibility(theta.data(), &bad_obs, &good_act, grad), InvariantError);
+  CHECK_THROWS_AS(policy.log_prob(theta.data(), &good_obs, &bad_act), InvariantError);
+  CHECK_THROWS_AS(policy.log_prob_and_eligibility(theta.data(), &good_obs, &bad_act, grad), InvariantError);
 }
 
 TEST_CASE("TabularSoftmaxPolicy: more actions than its stack buffers hold are refused at construction",

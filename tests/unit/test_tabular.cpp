@@ -92,16 +92,16 @@ TEST_CASE("TabularMdp::check rejects inconsistent models", "[tabular]") {
   CHECK_NOTHROW(m.check());
   TabularMdp short_rewards = m;
   short_rewards.rewards.pop_back();
-  CHECK_THROWS_AS(short_rewards.check(), std::logic_error);
+  CHECK_THROWS_AS(short_rewards.check(), InvariantError);
   TabularMdp short_outcomes = m;
   short_outcomes.outcomes.pop_back();
-  CHECK_THROWS_AS(short_outcomes.check(), std::logic_error);
+  CHECK_THROWS_AS(short_outcomes.check(), InvariantError);
   TabularMdp not_one = m;
   not_one.outcomes[3][0].probability += 0.01;
-  CHECK_THROWS_AS(not_one.check(), std::logic_error);
+  CHECK_THROWS_AS(not_one.check(), InvariantError);
   TabularMdp bad_state = m;
   bad_state.outcomes[0][0].next_state = 3;
-  CHECK_THROWS_AS(bad_state.check(), std::logic_error);
+  CHECK_THROWS_AS(bad_state.check(), InvariantError);
 }
 
 TEST_CASE("softmax_table holds the policy's probabilities", "[tabular]") {

@@ -76,8 +76,7 @@ const std::vector<std::string> kProcessKeys = {"name",    "command",      "args"
 int parse_int_field(const std::string& text, const std::string& where, int lo, int hi) {
   const std::optional<long> value = parse_whole_integer(text);
   if (!value) throw InputError(where + ": '" + text + "' is not an integer");
-  if (*value < lo || *value > hi)
-    throw InputError(where + ": " + text + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  check_range(where + ":", static_cast<double>(*value), lo, hi);
   return static_cast<int>(*value);
 }
 

@@ -47,13 +47,11 @@ std::string topic_list() {
 
 /// Checks the options every subcommand shares; throws chorus::InputError.
 void validate(const chorus::monitor::CommonOptions& common) {
-  if (common.domain < 0 || common.domain > chorus::dds::kMaxDomainId)
-    throw chorus::InputError("--domain " + std::to_string(common.domain) + " is out of range [0, " +
-                             std::to_string(chorus::dds::kMaxDomainId) + "]");
+  chorus::check_range("--domain", common.domain, 0, chorus::dds::kMaxDomainId);
   if (!std::filesystem::is_regular_file(common.profiles))
     throw chorus::InputError("--profiles '" + common.profiles + "' is not a readable file");
-  if (common.duration != -1.0 && !(common.duration > 0.0 && common.duration <= 86400.0))
-    throw chorus::InputError("--duration " + chorus::monitor::fmt(common.duration, 6) + " is out of range (0, 86400] seconds");
+  if (common.duration != -1.0)  // -1: until stopped
+    chorus::check_range("--duration", common.duration, 0.0, 86400.0, chorus::RangeEnds::kOpenLow, "seconds");
 }
 
 /// The flags of `serve`.
@@ -68,24 +66,20 @@ void add_serve_flags(CLI::App& sub, chorus::monitor::ServeOptions& serve) {
 
 /// Checks the flags of `status`; throws chorus::InputError.
 void validate_status(const chorus::monitor::StatusOptions& status) {
-  if (!(status.lease > 0.0 && status.lease <= 3600.0))
-    throw chorus::InputError("--lease " + chorus::monitor::fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
-  if (!(status.period >= 0.1 && status.period <= 3600.0))
-    throw chorus::InputError("--period " + chorus::monitor::fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
+  chorus::check_range("--lease", status.lease, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
+  chorus::check_range("--period", status.period, 0.1, 3600.0, chorus::RangeEnds::kClosed, "seconds");
 }
 
 /// Checks the flags of `echo`; throws chorus::InputError.
 void validate_echo(const chorus::monitor::EchoOptions& echo) {
-  if (echo.max_items < 1) throw chorus::InputError("--max-items must be at least 1");
-  if (echo.count < 0) throw chorus::InputError("--count " + std::to_string(echo.count) + " must be >= 0");
+  chorus::check_range("--max-items", static_cast<double>(echo.max_items), 1, chorus::kNoMax);
+  chorus::check_range("--count", static_cast<double>(echo.count), 0, chorus::kNoMax);
 }
 
 /// Checks the flags of `serve`; throws chorus::InputError.
 void validate_serve(const chorus::monitor::ServeOptions& serve) {
-  if (serve.port < 0 || serve.port > 65535)
-    throw chorus::InputError("--port " + std::to_string(serve.port) + " is out of range (expected 0..65535)");
-  if (!(serve.lease > 0.0 && serve.lease <= 3600.0))
-    throw chorus::InputError("--lease " + chorus::monitor::fmt(serve.lease, 6) + " is out of range (0, 3600] seconds");
+  chorus::check_range("--port", serve.port, 0, 65535);
+  chorus::check_range("--lease", serve.lease, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
 }
 
 std::string resolve_or_throw(const std::string& name) {
@@ -161,8 +155,7 @@ int main(int argc, char** argv) {
       }
       if (*hz_cmd) {
         hz.topic = resolve_or_throw(hz.topic);
-        if (!(hz.window > 0.0 && hz.window <= 3600.0))
-          throw chorus::InputError("--window " + chorus::monitor::fmt(hz.window, 6) + " is out of range (0, 3600] seconds");
+        chorus::check_range("--window", hz.window, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
         return run_hz(common, hz);
       }
       if (*echo_cmd) {

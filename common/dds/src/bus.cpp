@@ -2,6 +2,7 @@
 
 #include "participant_factory.hpp"
 
+#include <filesystem>
 #include <atomic>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -15,6 +16,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <cctype>
+#include <filesystem>
 #include <map>
 
 #include "chorus/environment.hpp"
@@ -47,6 +49,26 @@ std::string task_partition(const std::string& task) {
 }
 
 std::string default_profiles_file() { return std::string(CHORUS_SOURCE_DIR) + "/deploy/qos/chorus-shm-udp.xml"; }
+
+std::string endpoint_profiles_file(const std::string& profiles_file) {
+  namespace fs = std::filesystem;
+  const char* kName = "chorus-endpoints.xml";
+  std::error_code ec;
+  const fs::path beside = fs::path(profiles_file).parent_path() / kName;
+  const fs::path chosen = fs::is_regular_file(beside, ec) ? beside : fs::path(default_profiles_file()).parent_path() / kName;
+  const fs::path canonical = fs::weakly_canonical(chosen, ec);  // one path per file: Fast DDS loads it once
+  return (ec ? chosen : canonical).string();
+}
+
+void load_profiles(const std::string& profiles_file) {
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  const std::string endpoints = endpoint_profiles_file(profiles_file);
+  if (factory->load_XML_profiles_file(endpoints) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("cannot load the Fast DDS endpoint profiles file '" + endpoints + "'");
+  if (factory->load_XML_profiles_file(profiles_file) != ReturnCode_t::RETCODE_OK)
+    throw DdsError("cannot load Fast DDS profiles file '" + profiles_file + "' (after the endpoint profiles of " +
+                   endpoints + "; it holds the transport and participant profiles only)");
+}
 
 namespace {
 
@@ -106,8 +128,10 @@ class WriterListener final : public fdds::DataWriterListener {
  public:
   void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& info) override {
     matched.store(info.current_count);
+    if (notifier) notifier->notify();
   }
   std::atomic<int> matched{0};
+  Notifier* notifier = nullptr;  ///< woken on every match change when set
 };
 
 class ReaderListener final : public fdds::DataReaderListener {
@@ -164,7 +188,8 @@ struct Participant::Impl {
 
   /// A writer of `profile`; in partition `partition` (own publisher) unless empty.
   template <class Msg>
-  std::unique_ptr<typename Writer<Msg>::Impl> writer(const std::string& profile, const std::string& partition = {});
+  std::unique_ptr<typename Writer<Msg>::Impl> writer(const std::string& profile, const std::string& partition = {},
+                                                     Notifier* notifier = nullptr);
   /// A reader of `profile`: one DDS reader per task partition of `tasks` (own subscribers),
   /// the wildcard of every task partition when `task_partitioned` and `tasks` is empty, else
   /// one reader in the default partition.
@@ -212,8 +237,10 @@ struct Reader<Msg>::Impl {
 
 template <class Msg>
 std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std::string& profile,
-                                                                      const std::string& partition) {
+                                                                      const std::string& partition,
+                                                                      Notifier* notifier) {
   auto impl = std::make_unique<typename Writer<Msg>::Impl>();
+  impl->listener.notifier = notifier;
   impl->participant = participant;
   impl->publisher = publisher;
   if (!partition.empty()) {
@@ -337,8 +364,7 @@ eprosima::fastdds::dds::DomainParticipant* create_domain_participant(const Parti
     throw InputError("domain id " + std::to_string(config.domain) + " out of range [0, " +
                      std::to_string(kMaxDomainId) + "]");
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (factory->load_XML_profiles_file(config.profiles_file) != ReturnCode_t::RETCODE_OK)
-    throw DdsError("cannot load Fast DDS profiles file '" + config.profiles_file + "'");
+  load_profiles(config.profiles_file);
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(config.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config.participant_profile + "' in '" + config.profiles_file + "'");
@@ -401,9 +427,9 @@ std::unique_ptr<Reader<EnvSpecMsg>> Participant::env_spec_reader(Notifier* notif
   return std::unique_ptr<Reader<EnvSpecMsg>>(
       new Reader<EnvSpecMsg>(impl_->reader<EnvSpecMsg>("chorus.latched.reader", notifier)));
 }
-std::unique_ptr<Writer<TransitionBatch>> Participant::transition_writer(FlowMode flow) {
+std::unique_ptr<Writer<TransitionBatch>> Participant::transition_writer(FlowMode flow, Notifier* notifier) {
   return std::unique_ptr<Writer<TransitionBatch>>(
-      new Writer<TransitionBatch>(impl_->writer<TransitionBatch>(transitions_profile(flow, true))));
+      new Writer<TransitionBatch>(impl_->writer<TransitionBatch>(transitions_profile(flow, true), {}, notifier)));
 }
 std::unique_ptr<Reader<TransitionBatch>> Participant::transition_reader(FlowMode flow, Notifier* notifier) {
   return std::unique_ptr<Reader<TransitionBatch>>(

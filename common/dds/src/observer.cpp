@@ -451,8 +451,7 @@ DomainObserver::DomainObserver(const Options& options) : impl_(std::make_unique<
                              std::to_string(chorus::dds::kMaxDomainId) + "]");
   ::unsetenv("FASTDDS_STATISTICS");  // the monitor only reads; it publishes no statistics
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK)
-    throw std::runtime_error("cannot load Fast DDS profiles file '" + options.profiles_file + "'");
+  chorus::dds::load_profiles(options.profiles_file);
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile(options.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw std::runtime_error("no participant profile '" + options.participant_profile + "' in '" +

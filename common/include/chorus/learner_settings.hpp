@@ -43,7 +43,7 @@ const std::vector<LearnerPreset>& learner_presets();
 /// The preset called `name`; throws InputError naming the accepted ones.
 const LearnerPreset& find_preset(const std::string& name);
 
-/// The paper's step size for an environment: 0.01 for the maze, 0.02 for the crawler.
+/// The paper's step size for an environment: its EnvFamily::default_alpha (0.01 maze, 0.02 crawler).
 double default_alpha(const std::string& env);
 
 /// Learner options for environment `env`: the paper's defaults, then preset `preset`'s values,

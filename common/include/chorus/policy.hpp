@@ -1,10 +1,10 @@
 #pragma once
-#include <cassert>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
+#include "chorus/demand.hpp"
 #include "chorus/random.hpp"
 
 namespace chorus {
@@ -85,7 +85,7 @@ class TabularSoftmaxPolicy final : public Policy {
   double prob_and_eligibility(const double* theta, const double* obs, const double* action,
                               SparseGradient& eligibility) const override {
     const auto chosen = static_cast<std::size_t>(action[0]);
-    assert(chosen < num_actions_);
+    CHORUS_DEMAND(chosen < num_actions_, "action index outside the policy's actions");
     double shifted_chosen = 0.0, weight_chosen = 0.0;
     const double total = softmax_eligibility(theta, obs, chosen, eligibility, shifted_chosen, weight_chosen);
     return weight_chosen / total;
@@ -112,7 +112,7 @@ class TabularSoftmaxPolicy final : public Policy {
   static constexpr std::size_t kMaxActions = 64;  // bound of the stack buffers of the hot paths
   std::size_t state_of(const double* obs) const {
     const auto state = static_cast<std::size_t>(obs[0]);
-    assert(state < num_states_);
+    CHORUS_DEMAND(state < num_states_, "state index outside the policy's states");
     return state;
   }
   /// Writes exp(θ_k − m) of obs's row into `shifted` (num_actions values), sets m = max_k θ_k,

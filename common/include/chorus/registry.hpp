@@ -71,6 +71,7 @@ struct EnvFamily {
   /// Builds the evaluator of its learning curves; `policy` must outlive it.
   std::unique_ptr<Evaluator> (*make_evaluator)(const std::string& config_text, const Policy& policy,
                                                const EvalOptions& options);
+  double default_alpha = 0.01;  ///< the learners' policy step size unless --alpha or a preset sets one
 };
 
 /// The environments of this build, one row each (common/src/registry.cpp).

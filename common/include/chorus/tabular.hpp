@@ -19,7 +19,7 @@ struct TabularMdp {
   std::vector<std::vector<Outcome>> outcomes;  ///< [s * num_actions + a]
   std::vector<double> rewards;                 ///< [(s * num_actions + a) * num_rewards + k], expected r
 
-  /// Throws std::logic_error when sizes disagree or an outcome list does not sum to 1.
+  /// Throws InvariantError (CHORUS_DEMAND) when sizes disagree or an outcome list does not sum to 1.
   void check() const;
 };
 

@@ -69,6 +69,14 @@ struct ParticipantConfig {
 /// Path of the default profiles file (deploy/qos/chorus-shm-udp.xml of the source tree).
 std::string default_profiles_file();
 
+/// The shared endpoint profiles a transport profiles file goes with: chorus-endpoints.xml
+/// beside `profiles_file` when it is there, else the one beside default_profiles_file().
+std::string endpoint_profiles_file(const std::string& profiles_file);
+
+/// Loads endpoint_profiles_file(profiles_file), then `profiles_file` (its transport and
+/// participant profiles) into Fast DDS; throws DdsError naming the file that failed.
+void load_profiles(const std::string& profiles_file);
+
 /// Wakes a waiting thread when data arrives or a match changes on any reader attached to it.
 class Notifier {
  public:
@@ -169,8 +177,9 @@ class Participant {
   std::unique_ptr<Writer<EnvSpecMsg>> env_spec_writer();
   /// EnvSpec reader; `notifier` (may be null) is woken on data and matches.
   std::unique_ptr<Reader<EnvSpecMsg>> env_spec_reader(Notifier* notifier);
-  /// Transition stream in flow mode `flow`.
-  std::unique_ptr<Writer<TransitionBatch>> transition_writer(FlowMode flow);
+  /// Transition stream in flow mode `flow`; `notifier` (may be null) is woken when a reader
+  /// matches or unmatches.
+  std::unique_ptr<Writer<TransitionBatch>> transition_writer(FlowMode flow, Notifier* notifier = nullptr);
   /// Transition stream reader; must use the actor's flow mode.
   std::unique_ptr<Reader<TransitionBatch>> transition_reader(FlowMode flow, Notifier* notifier);
   /// End of a finite stream, latched.

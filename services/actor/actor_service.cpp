@@ -135,7 +135,7 @@ ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds
       shape_(actor_.shape()),
       participant_(participant_config(config)),
       spec_writer_(participant_.env_spec_writer()),
-      batch_writer_(participant_.transition_writer(flow_)),
+      batch_writer_(participant_.transition_writer(flow_, &notifier_)),
       eos_writer_(participant_.end_of_stream_writer()),
       status_writer_(participant_.actor_status_writer()),
       params_reader_(participant_.params_reader(&notifier_, shape_.reward_names)),
@@ -152,18 +152,16 @@ ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds
 // Start once the requested learners are matched and have published their parameters.
 void ActorRun::wait_for_learners() {
   const auto wait_start = Clock::now();
-  auto last_wait_log = wait_start;
+  app::PeriodicDeadline wait_log(5.0, wait_start + app::seconds(5.0));
   const std::size_t wanted_known = std::min<std::size_t>(config_.wait_learners, shape_.reward_names.size());
-  while (!stop_.load()) {
+  while (!stop_.load()) {  // woken by a match (transition writer), parameters (reader) and Stop()
     params_.poll(*params_reader_);
     const bool matched = static_cast<std::uint32_t>(batch_writer_->matched()) >= config_.wait_learners;
     if (matched && params_.known_count() >= wanted_known) break;
-    if (Clock::now() - last_wait_log > std::chrono::seconds(5)) {
-      last_wait_log = Clock::now();
+    if (wait_log.due(Clock::now()))
       spdlog::info("waiting for learners: {} of {} matched, {} tasks with parameters", batch_writer_->matched(),
                    config_.wait_learners, params_.known_count());
-    }
-    notifier_.wait_for(std::chrono::milliseconds(20));
+    notifier_.wait_for(app::time_until(wait_log.next()));
   }
   // Learners already listening (e.g. for a replaced actor) must know this stream before it starts.
   if (!spec_writer_->wait_for_acknowledgments(std::chrono::seconds(5)))
@@ -216,16 +214,17 @@ void ActorRun::send_batch() {
 // Lossless with --max-lag: the behavior never follows parameters older than max_lag steps.
 void ActorRun::wait_for_fresh_params() {
   const auto wait_start = Clock::now();
+  const auto warn_at = wait_start + app::seconds(2.0);
   bool warned = false;
-  for (;;) {
+  for (;;) {  // woken by parameters (reader) and Stop()
     params_.poll(*params_reader_);
     if (!params_.stale(actor_.next_seq(), config_.max_lag, config_.batch) || stop_.load()) break;
-    if (!warned && seconds_since(wait_start) > 2.0) {
+    if (!warned && Clock::now() >= warn_at) {
       warned = true;
       spdlog::warn("step {}: waiting {:.1f} s for parameters newer than --max-lag {} steps", actor_.next_seq(),
                    seconds_since(wait_start), config_.max_lag);
     }
-    notifier_.wait_for(std::chrono::milliseconds(5));
+    notifier_.wait_for(warned ? std::chrono::milliseconds(1000) : app::time_until(warn_at));
   }
   lag_wait_seconds_ += seconds_since(wait_start);
 }

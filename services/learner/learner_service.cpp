@@ -108,16 +108,16 @@ struct AnnouncedSpec {
 /// timed out.
 std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Reader<dds::EnvSpecMsg>& reader,
                                            dds::Notifier& notifier, const std::atomic<bool>& stop) {
-  const auto wait_start = Clock::now();
+  const auto deadline = Clock::now() + app::seconds(config.wait_timeout);
   AnnouncedSpec found;
   dds::SampleMeta meta;
-  while (!stop.load() && seconds_since(wait_start) < config.wait_timeout) {
+  while (!stop.load() && Clock::now() < deadline) {  // woken by an EnvSpec (reader) and Stop()
     while (reader.take(found.spec, &meta))
       if (meta.valid_data && (config.actor_id == 0 || found.spec.actor_id == config.actor_id)) {
         found.publisher = meta.publisher;
         return found;
       }
-    notifier.wait_for(std::chrono::milliseconds(50));
+    notifier.wait_for(app::time_until(deadline));
   }
   return std::nullopt;
 }

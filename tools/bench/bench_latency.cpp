@@ -212,12 +212,11 @@ LatencyResult run_latency_in_child(const std::string& bench_exe, const ProcessBe
   const double budget = options.discovery_timeout_s + 30.0 + static_cast<double>(latency.samples) * latency.interval_ms * 1e-3;
   const auto start = Clock::now();
   std::optional<int> code;
-  while (!(code = probe.poll())) {
+  while (!(code = probe.wait(0.2))) {  // woken by its exit
     check_interrupted();  // ~ChildProcess stops the probe, which stops its actor
     if (std::chrono::duration<double>(Clock::now() - start).count() > budget)
       throw std::runtime_error("latency " + transport + ": the probe did not finish within " + std::to_string(budget) +
                                " s; log tail:\n" + probe.log_tail());
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (*code != 0)
     throw std::runtime_error("latency " + transport + ": the probe exited with code " + std::to_string(*code) +

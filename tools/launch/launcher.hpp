@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "chorus/app/wake_fd.hpp"
+
 namespace chorus {
 
 /// One process of a launch file.
@@ -65,13 +67,18 @@ class Launcher {
   Launcher(LaunchFile file, LaunchOptions options);
   /// Runs until every process has exited; returns 0 when all exited 0, 1 otherwise.
   int Run();
-  /// Requests a stop: the signal is forwarded to every child (async-signal-safe).
-  void Stop() { stop_.store(true); }
+  /// Requests a stop and wakes the supervisor: the signal is forwarded to every child
+  /// (async-signal-safe).
+  void Stop() {
+    stop_.store(true);
+    wake_.notify();
+  }
 
  private:
   LaunchFile file_;
   LaunchOptions options_;
   std::atomic<bool> stop_{false};
+  app::WakeFd wake_;  ///< wakes the supervisor's poll(): Stop()
 };
 
 }  // namespace chorus

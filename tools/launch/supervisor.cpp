@@ -1,10 +1,8 @@
 // The process supervisor of chorus-launch: starts the launch file's processes (a discovery
 // server first), relays their output, forwards stop requests, respawns crashed processes and
 // reports every exit.
-#include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,10 +13,13 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
 
+#include "chorus/app/child_process.hpp"
 #include "chorus/app/support.hpp"
 #include "chorus/app/timing.hpp"
 #include "console.hpp"
@@ -65,12 +66,11 @@ bool udp_port_bound_by(pid_t pid, int port) {
   return false;
 }
 
-/// One supervised process: its entry, pid, output pipes and respawn state.
+/// One supervised process: its entry, process (output pipes), and respawn state.
 struct Child {
   const LaunchProcess* spec = nullptr;
   bool server = false;  ///< the discovery server: started first, stopped last
-  pid_t pid = -1;
-  int fds[2] = {-1, -1};  // stdout, stderr read ends
+  std::unique_ptr<app::ChildProcess> process;  ///< the latest start
   std::string partial[2];
   int respawns = 0;
   bool running = false;
@@ -78,56 +78,38 @@ struct Child {
   Clock::time_point respawn_at;
   int exit_code = -1;
   int term_signal = 0;
+
+  /// Read end of its stdout (0) or stderr (1) pipe; -1 once closed or before the first start.
+  int fd(int k) const { return process ? process->output_fd(k) : -1; }
+  /// Signals it while it runs.
+  void signal(int sig) const {
+    if (running) process->signal(sig);
+  }
 };
 
 void spawn(Child& child, Console& console) {
-  int out_pipe[2], err_pipe[2];
-  if (::pipe2(out_pipe, O_CLOEXEC) != 0 || ::pipe2(err_pipe, O_CLOEXEC) != 0)
-    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
-  const std::string path = resolve_command(child.spec->command);
-  std::vector<std::string> argv_strings{path};
-  argv_strings.insert(argv_strings.end(), child.spec->args.begin(), child.spec->args.end());
-  std::vector<char*> argv;
-  for (std::string& s : argv_strings) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-  if (pid == 0) {
-    ::setpgid(0, 0);  // signals reach children only through the launcher
-    ::dup2(out_pipe[1], STDOUT_FILENO);
-    ::dup2(err_pipe[1], STDERR_FILENO);
-    ::signal(SIGINT, SIG_DFL);
-    ::signal(SIGTERM, SIG_DFL);
-    sigset_t none;  // a child starts with no signal blocked, whatever the launcher blocks
-    sigemptyset(&none);
-    ::sigprocmask(SIG_SETMASK, &none, nullptr);
-    ::execvp(argv[0], argv.data());
-    std::fprintf(stderr, "cannot start %s: %s\n", argv[0], std::strerror(errno));
-    ::_exit(127);
-  }
-  ::close(out_pipe[1]);
-  ::close(err_pipe[1]);
-  child.pid = pid;
-  child.fds[0] = out_pipe[0];
-  child.fds[1] = err_pipe[0];
+  std::vector<std::string> argv{resolve_command(child.spec->command)};
+  argv.insert(argv.end(), child.spec->args.begin(), child.spec->args.end());
+  app::ChildOptions options;
+  options.search_path = true;  // a bare name not beside chorus-launch: PATH
+  child.process = std::make_unique<app::ChildProcess>(argv, options);  // own process group: signals come from us
   child.running = true;
   child.exit_code = -1;
   child.term_signal = 0;
   std::string command_line;
-  for (const std::string& s : argv_strings) command_line += (command_line.empty() ? "" : " ") + s;
-  console.line(child.spec->name, "started pid " + std::to_string(pid) + ": " + command_line);
+  for (const std::string& s : argv) command_line += (command_line.empty() ? "" : " ") + s;
+  console.line(child.spec->name, "started pid " + std::to_string(child.process->pid()) + ": " + command_line);
 }
 
-/// Reads what is available on child.fds[k]; prints complete lines; closes at EOF.
+/// Reads what is available on child.fd(k); prints complete lines; closes at EOF.
 void drain(Child& child, int k, Console& console) {
   char buffer[8192];
-  const ssize_t n = ::read(child.fds[k], buffer, sizeof buffer);
+  const ssize_t n = ::read(child.fd(k), buffer, sizeof buffer);
   if (n <= 0) {
     if (n < 0 && (errno == EINTR || errno == EAGAIN)) return;
     if (!child.partial[k].empty()) console.line(child.spec->name, child.partial[k]);
     child.partial[k].clear();
-    ::close(child.fds[k]);
-    child.fds[k] = -1;
+    child.process->close_output(k);
     return;
   }
   std::string& pending = child.partial[k];
@@ -148,7 +130,8 @@ std::string format_double(double v, const char* fmt) {
 /// The processes of one launch and the state of their supervision.
 class Supervisor {
  public:
-  Supervisor(const LaunchFile& file, const LaunchOptions& options, const std::atomic<bool>& stop);
+  Supervisor(const LaunchFile& file, const LaunchOptions& options, const std::atomic<bool>& stop,
+             const app::WakeFd& wake);
   /// Runs every process to its end; 0 when all exited cleanly, 1 otherwise.
   int run();
 
@@ -158,6 +141,7 @@ class Supervisor {
   void stop_when_asked();
   void kill_overdue();
   void relay_output();
+  int wait_ms() const;
   void reap();
   void respawn_due();
   bool others_active() const;
@@ -167,6 +151,7 @@ class Supervisor {
   const LaunchFile& file_;
   const LaunchOptions& options_;
   const std::atomic<bool>& stop_;
+  const app::WakeFd& wake_;  ///< readable after Stop()
   const LaunchProcess server_spec_;
   Console console_;
   std::vector<Child> children_;  ///< the discovery server (if any) first
@@ -178,6 +163,7 @@ class Supervisor {
   bool server_stopping_ = false;  ///< the discovery server was sent SIGINT (it stops last)
   bool server_killed_ = false;
   Clock::time_point server_kill_at_;
+  bool started_ = false;  ///< every process was started (the discovery server's wait is over)
 };
 
 std::size_t prefix_width(const LaunchFile& file) {
@@ -186,10 +172,12 @@ std::size_t prefix_width(const LaunchFile& file) {
   return std::max<std::size_t>(width, 6);
 }
 
-Supervisor::Supervisor(const LaunchFile& file, const LaunchOptions& options, const std::atomic<bool>& stop)
+Supervisor::Supervisor(const LaunchFile& file, const LaunchOptions& options, const std::atomic<bool>& stop,
+                       const app::WakeFd& wake)
     : file_(file),
       options_(options),
       stop_(stop),
+      wake_(wake),
       server_spec_(file.has_discovery_server ? file.discovery_server.process() : LaunchProcess{}),
       console_(prefix_width(file)) {
   if (file_.has_discovery_server) {
@@ -215,15 +203,14 @@ bool Supervisor::start_discovery_server() {
   spawn(server, console_);
   const auto deadline = Clock::now() + app::seconds(ds.ready_timeout);
   bool listening = false;
-  int status = 0;
   while (!listening && server.running && !stop_.load() && Clock::now() < deadline) {
     relay_output();
-    if (::waitpid(server.pid, &status, WNOHANG) == server.pid) {
+    if (const auto exit = server.process->poll()) {
       server.running = false;
-      server.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-      server.term_signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+      server.exit_code = exit->code;
+      server.term_signal = exit->signal;
     }
-    listening = server.running && udp_port_bound_by(server.pid, ds.port);
+    listening = server.running && udp_port_bound_by(server.process->pid(), ds.port);
   }
   if (listening) {
     console_.line("launch", "discovery server " + ds.name + " listening on UDP port " + std::to_string(ds.port));
@@ -235,12 +222,9 @@ bool Supervisor::start_discovery_server() {
                                           : "not listening on UDP port " + std::to_string(ds.port) + " after " +
                                                format_double(ds.ready_timeout, "%.0f") + " s";
   console_.line("launch", "discovery server " + ds.name + ": " + why + "; starting nothing else");
-  if (server.running) {
-    ::kill(server.pid, SIGKILL);
-    ::waitpid(server.pid, &status, 0);
-  }
+  if (server.running) server.process->stop(0.0);  // SIGKILL at once
   for (int k = 0; k < 2; ++k)
-    while (server.fds[k] >= 0) drain(server, k, console_);
+    while (server.fd(k) >= 0) drain(server, k, console_);
   return false;
 }
 
@@ -262,7 +246,7 @@ void Supervisor::stop_when_asked() {
   console_.line("launch", "stopping: SIGINT to every process");
   for (Child& child : children_) {
     child.respawn_pending = false;
-    if (child.running && !child.server) ::kill(child.pid, SIGINT);
+    if (!child.server) child.signal(SIGINT);
   }
 }
 
@@ -273,57 +257,77 @@ void Supervisor::kill_overdue() {
     if (child.running && !child.server) {
       console_.line("launch", child.spec->name + " did not stop within " + format_double(file_.stop_timeout, "%.0f") +
                                   " s: SIGKILL");
-      ::kill(child.pid, SIGKILL);
+      child.signal(SIGKILL);
     }
 }
 
-/// Relays what the children wrote (waits up to 100 ms for it).
+/// Relays what the children wrote. Waits for output, an exit, Stop() or the next deadline
+/// (a SIGKILL or respawn due), 100 ms at most while the discovery server is being started.
 void Supervisor::relay_output() {
   std::vector<pollfd> fds;
-  std::vector<std::pair<std::size_t, int>> owners;
-  for (std::size_t i = 0; i < children_.size(); ++i)
-    for (int k = 0; k < 2; ++k)
-      if (children_[i].fds[k] >= 0) {
-        fds.push_back({children_[i].fds[k], POLLIN, 0});
-        owners.emplace_back(i, k);
-      }
-  if (fds.empty()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    return;
+  std::vector<std::pair<std::size_t, int>> owners;  // (child, 0 stdout / 1 stderr / 2 exit / 3 Stop())
+  auto watch = [&](int fd, std::size_t child, int what) {
+    if (fd < 0) return;
+    fds.push_back({fd, POLLIN, 0});
+    owners.emplace_back(child, what);
+  };
+  for (std::size_t i = 0; i < children_.size(); ++i) {
+    for (int k = 0; k < 2; ++k) watch(children_[i].fd(k), i, k);
+    if (children_[i].running) watch(children_[i].process->exit_fd(), i, 2);
   }
-  if (::poll(fds.data(), fds.size(), 100) <= 0) return;
-  for (std::size_t j = 0; j < fds.size(); ++j)
-    if (fds[j].revents & (POLLIN | POLLHUP | POLLERR)) drain(children_[owners[j].first], owners[j].second, console_);
+  watch(wake_.fd(), 0, 3);
+  if (::poll(fds.data(), fds.size(), wait_ms()) <= 0) return;
+  for (std::size_t j = 0; j < fds.size(); ++j) {
+    if (!(fds[j].revents & (POLLIN | POLLHUP | POLLERR))) continue;
+    if (owners[j].second < 2) drain(children_[owners[j].first], owners[j].second, console_);
+    if (owners[j].second == 3) wake_.clear();  // stop_ is read by the loop
+  }
+}
+
+/// Milliseconds until the next deadline of the loop (-1: none, wait for an event).
+int Supervisor::wait_ms() const {
+  std::optional<Clock::time_point> next;
+  auto consider = [&next](bool pending, Clock::time_point at) {
+    if (pending && (!next || at < *next)) next = at;
+  };
+  const bool polling = file_.has_discovery_server && !started_;  // the server's port is polled
+  consider(polling, Clock::now() + std::chrono::milliseconds(100));
+  consider(stopping_ && !killed_, kill_at_);
+  consider(server_stopping_ && !server_killed_, server_kill_at_);
+  for (const Child& child : children_) {
+    consider(child.respawn_pending, child.respawn_at);
+    consider(child.running && child.process->exit_fd() < 0, Clock::now() + std::chrono::milliseconds(100));
+  }
+  if (!next) return -1;
+  return static_cast<int>(app::time_until(*next).count());
 }
 
 /// Collects the exits, and schedules the respawn of crashed processes that ask for it.
 void Supervisor::reap() {
-  int status = 0;
-  for (pid_t pid; (pid = ::waitpid(-1, &status, WNOHANG)) > 0;) {
-    for (Child& child : children_) {
-      if (child.pid != pid || !child.running) continue;
-      child.running = false;
-      if (WIFEXITED(status)) {
-        child.exit_code = WEXITSTATUS(status);
-        console_.line("launch", child.spec->name + " exited with code " + std::to_string(child.exit_code));
-      } else if (WIFSIGNALED(status)) {
-        child.term_signal = WTERMSIG(status);
-        console_.line("launch", child.spec->name + " killed by signal " + std::to_string(child.term_signal) + " (" +
-                                    strsignal(child.term_signal) + ")");
-      }
-      const bool crashed = child.term_signal != 0 || child.exit_code != 0;
-      if (crashed && !stopping_ && child.spec->respawn && child.respawns < child.spec->max_respawns) {
-        child.respawn_pending = true;
-        child.respawn_at = Clock::now() + app::seconds(child.spec->respawn_delay);
-      }
+  for (Child& child : children_) {
+    if (!child.running) continue;
+    const auto exit = child.process->poll();
+    if (!exit) continue;
+    child.running = false;
+    child.exit_code = exit->code;
+    child.term_signal = exit->signal;
+    if (exit->signal == 0)
+      console_.line("launch", child.spec->name + " exited with code " + std::to_string(child.exit_code));
+    else
+      console_.line("launch", child.spec->name + " killed by signal " + std::to_string(child.term_signal) + " (" +
+                                  strsignal(child.term_signal) + ")");
+    const bool crashed = child.term_signal != 0 || child.exit_code != 0;
+    if (crashed && !stopping_ && child.spec->respawn && child.respawns < child.spec->max_respawns) {
+      child.respawn_pending = true;
+      child.respawn_at = Clock::now() + app::seconds(child.spec->respawn_delay);
     }
   }
 }
 
 void Supervisor::respawn_due() {
   for (Child& child : children_)
-    if (child.respawn_pending && !stopping_ && Clock::now() >= child.respawn_at && child.fds[0] < 0 &&
-        child.fds[1] < 0) {
+    if (child.respawn_pending && !stopping_ && Clock::now() >= child.respawn_at && child.fd(0) < 0 &&
+        child.fd(1) < 0) {
       child.respawn_pending = false;
       ++child.respawns;
       console_.line("launch", "respawning " + child.spec->name + " (" + std::to_string(child.respawns) + " of " +
@@ -334,7 +338,7 @@ void Supervisor::respawn_due() {
 
 bool Supervisor::others_active() const {
   for (const Child& child : children_)
-    if (!child.server && (child.running || child.respawn_pending || child.fds[0] >= 0 || child.fds[1] >= 0))
+    if (!child.server && (child.running || child.respawn_pending || child.fd(0) >= 0 || child.fd(1) >= 0))
       return true;
   return false;
 }
@@ -348,14 +352,14 @@ bool Supervisor::stop_server_last() {
     server_stopping_ = true;
     server_kill_at_ = Clock::now() + app::seconds(file_.stop_timeout);
     console_.line("launch", "every process is done: SIGINT to the discovery server " + server.spec->name);
-    ::kill(server.pid, SIGINT);
+    server.signal(SIGINT);
   } else if (server.running && !server_killed_ && Clock::now() >= server_kill_at_) {
     server_killed_ = true;
     console_.line("launch", server.spec->name + " did not stop within " + format_double(file_.stop_timeout, "%.0f") +
                                 " s: SIGKILL");
-    ::kill(server.pid, SIGKILL);
+    server.signal(SIGKILL);
   }
-  return server.running || server.fds[0] >= 0 || server.fds[1] >= 0;
+  return server.running || server.fd(0) >= 0 || server.fd(1) >= 0;
 }
 
 int Supervisor::exit_report() {
@@ -389,6 +393,7 @@ int Supervisor::run() {
                               " processes (domain " + file_.vars.at("domain") + ", out " + file_.vars.at("out") + ")");
   for (Child& child : children_)
     if (!child.server) spawn(child, console_);
+  started_ = true;
   for (;;) {
     stop_when_asked();
     kill_overdue();
@@ -427,7 +432,7 @@ int Launcher::Run() {
     print_dry_run(file_);
     return 0;
   }
-  Supervisor supervisor(file_, options_, stop_);
+  Supervisor supervisor(file_, options_, stop_, wake_);
   return supervisor.run();
 }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <optional>
 
+#include "chorus/app/timing.hpp"
 #include "chorus/dds/raw_capture.hpp"
 #include "chorus/dds/wire_codec.hpp"
 #include "chorus/environment.hpp"
@@ -15,9 +16,8 @@ namespace chorus::record {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using app::Clock;
+using app::seconds_since;
 
 std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -33,12 +33,13 @@ std::vector<TopicSpec> topic_specs() {
 
 /// The loop's state: capture, files, stream progress and the figures of the status line.
 struct Session {
-  Session(const RecorderConfig& config, SinkOptions sink_options)
+  Session(const RecorderConfig& config, SinkOptions sink_options, dds::Notifier& wake)
       : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record"}),
-        sink(std::move(sink_options), topic_specs()) {}
+        sink(std::move(sink_options), topic_specs()),
+        notifier(wake) {}
   dds::RawCapture capture;
   RecordingSink sink;
-  dds::Notifier notifier;
+  dds::Notifier& notifier;  ///< the Recorder's: samples, matches and Stop()
   StreamTracker tracker;
   dds::RawSample sample;
   std::optional<dds::FlowMode> flow;
@@ -115,7 +116,7 @@ int Recorder::Run() {
   options.writer.library = "chorus-record";
   options.split_bytes = static_cast<std::uint64_t>(config_.split_size_mb * 1e6);
   options.split_seconds = config_.split_seconds;
-  Session s(config_, options);
+  Session s(config_, options, notifier_);
   for (std::size_t topic : {std::size_t{0}, std::size_t{2}, std::size_t{3}, std::size_t{4}, std::size_t{5}})
     s.capture.subscribe(topic, dds::FlowMode::kRealtime, &s.notifier);
   spdlog::info("waiting for an actor on domain {} (writing {})", config_.domain, s.sink.files().back());
@@ -123,7 +124,7 @@ int Recorder::Run() {
   int code = 0;
   try {
     while (!stop_.load()) {
-      s.notifier.wait_for(std::chrono::milliseconds(50));
+      s.notifier.wait_for(std::chrono::milliseconds(50));  // 50 ms gathers samples; Stop() wakes it at once
       drain(s);
       if (!s.transitions_matched && s.capture.matched(kTransitions) > 0) {
         s.transitions_matched = true;

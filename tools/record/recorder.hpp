@@ -6,6 +6,7 @@
 #include <string>
 
 #include "chorus/config_fields.hpp"
+#include "chorus/dds/bus.hpp"
 
 namespace chorus::record {
 
@@ -63,12 +64,17 @@ class Recorder {
   explicit Recorder(RecorderConfig config);
   /// Runs the recording loop; returns the exit code.
   int Run();
-  /// Asks Run() to finish the files and return (signal-safe: sets a flag).
-  void Stop() { stop_.store(true); }
+  /// Asks Run() to finish the files and return, and wakes its loop (not async-signal-safe:
+  /// run_until_signalled calls it from its signal-watcher thread).
+  void Stop() {
+    stop_.store(true);
+    notifier_.notify();
+  }
 
  private:
   RecorderConfig config_;
   std::atomic<bool> stop_{false};
+  dds::Notifier notifier_;  ///< wakes the loop: samples, matches, Stop()
 };
 
 }  // namespace chorus::record

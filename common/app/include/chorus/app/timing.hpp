@@ -17,6 +17,14 @@ inline Clock::duration seconds(double seconds) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
 }
 
+/// Time from now until `deadline`, in whole milliseconds rounded up (0 once it has passed):
+/// the timeout of a wait that must wake by the deadline.
+inline std::chrono::milliseconds time_until(Clock::time_point deadline) {
+  const auto left = deadline - Clock::now();
+  if (left <= Clock::duration::zero()) return std::chrono::milliseconds(0);
+  return std::chrono::ceil<std::chrono::milliseconds>(left);
+}
+
 /// A deadline that comes back every period (status samples, checkpoints, progress tables):
 /// due(now) is true once per period.
 class PeriodicDeadline {

@@ -20,5 +20,7 @@ endfunction()
 
 chorus_recording_tests(test_record.py ${CHORUS_RECORD_DOMAIN_BASE}
                        record_lossless record_realtime record_signals record_bad_flags record_disk_full)
-# chorus-learner --history / --offline on real recordings. Domains 209..211.
+# chorus-learner --history / --offline on real recordings. Domains 209..211, and 194 (free below
+# the dashboard's 190..191 and the monitor's 195..) for the launch file with the recorder.
 chorus_recording_tests(test_history.py ${CHORUS_HISTORY_DOMAIN_BASE} history_offline history_join history_faults)
+chorus_recording_tests(test_history.py 194 history_launch)

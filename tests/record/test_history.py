@@ -31,10 +31,11 @@ def record_run(h, name, steps, *actor_args, task="goal0", recorder_args=("--chun
     return out, h.out(name + "-" + task)
 
 
-def offline(h, name, task, *history, code=0):
+def offline(h, name, task, *history, code=0, preset="paper"):
     """chorus-learner --offline on `history` (no --domain: it joins none); returns (process, out)."""
     out = h.out(name)
-    p = h.start(name, "chorus-learner", "--task", task, "--offline", "--history", *history, "--out", out, dds=False)
+    p = h.start(name, "chorus-learner", "--task", task, "--preset", preset, "--offline", "--history", *history,
+                "--out", out, dds=False)
     expect_exit(p, code, EXIT_TIMEOUT)
     return p, out
 
@@ -104,6 +105,28 @@ def test_history_join(h):
           % (hist["live_from"], c["steps_trained"], control["counters"]["steps_trained"], control_first))
 
 
+def test_history_launch(h):
+    """deploy/launch/maze-4tasks-recorded.yaml: actor (switching behavior, lossless), 4 learners
+    and the recorder from step 0; each task learned offline from the recording equals, bit for
+    bit, its learner in the launched system (the switching stream depends on the learners, and
+    the recording holds exactly the stream they were fed)."""
+    steps = 60000
+    out = h.out("maze")
+    shutil.rmtree(out, ignore_errors=True)  # the recorder never overwrites: no file of an earlier run
+    launch = h.start("launch", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-4tasks-recorded.yaml"),
+                     "--domain", h.domain, "--out", out, "--set", "steps=%d" % steps, dds=False)
+    expect_exit(launch, 0, EXIT_TIMEOUT)
+    check("[recorder" in launch.text(), "no log lines of the recorder")
+    recording = os.path.join(out, "recording")
+    for task in ("goal0", "goal1", "goal2", "goal3"):
+        _, learned = offline(h, "offline-" + task, task, recording, preset="recommended")  # the launch file's
+        check(load_json(os.path.join(learned, "final_params.json"))["steps"] == steps, task + ": not every step learned")
+        check(same_learning(os.path.join(out, task), learned), task + ": offline θ differs from the launched learner's")
+    _, other = offline(h, "offline-goal1-paper", "goal1", recording)
+    check(not same_learning(os.path.join(out, "goal1"), other), "negative control: the paper preset learned the same θ")
+    print("4 tasks: offline from the launched system's recording = its learners, bit for bit (%d steps)" % steps)
+
+
 def corrupt_copy(src, dst):
     """`src` with 32 bytes in the middle of the file inverted."""
     shutil.copyfile(src, dst)
@@ -164,6 +187,7 @@ TESTS = {
     "history_offline": test_history_offline,
     "history_join": test_history_join,
     "history_faults": test_history_faults,
+    "history_launch": test_history_launch,
 }
 
 if __name__ == "__main__":

@@ -22,6 +22,12 @@ void LearnerOptions::validate() const {
     fail("--actor-rms " + std::to_string(actor_rms) + " is out of range (expected 0 = off, or 0 < decay < 1)");
   if (!(actor_rms_eps > 0.0 && std::isfinite(actor_rms_eps)))
     fail("--actor-rms-eps " + std::to_string(actor_rms_eps) + " is out of range (expected a finite eps > 0)");
+  if (actor_rms_moment == RmsMoment::kWeighted) {
+    if (actor_rms == 0.0) fail("--actor-rms-moment weighted needs the RMSProp actor step (--actor-rms > 0)");
+    if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
+      fail("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 (truncate " +
+           std::to_string(truncate) + ", actor-rms " + std::to_string(actor_rms) + ")");
+  }
   if (estimator == Estimator::kCritic) DifferentialCritic::validate(critic);
 }
 
@@ -36,6 +42,7 @@ std::string LearnerOptions::describe() const {
     else
       out << "off";
     if (actor_rms > 0) out << " actor_rms=" << actor_rms << " actor_rms_eps=" << actor_rms_eps;
+    if (actor_rms_moment != RmsMoment::kPlain) out << " actor_rms_moment=" << to_string(actor_rms_moment);
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -72,6 +79,12 @@ Estimator parse_estimator(const std::string& text) {
   if (text == "critic") return Estimator::kCritic;
   throw InputError("unknown estimator '" + text + "' (expected reinforce or critic)");
 }
+RmsMoment parse_rms_moment(const std::string& text) {
+  if (text == "plain") return RmsMoment::kPlain;
+  if (text == "weighted") return RmsMoment::kWeighted;
+  throw InputError("unknown --actor-rms-moment '" + text + "' (expected plain or weighted)");
+}
+const char* to_string(RmsMoment moment) { return moment == RmsMoment::kPlain ? "plain" : "weighted"; }
 const char* to_string(Estimator estimator) { return estimator == Estimator::kReinforce ? "reinforce" : "critic"; }
 const char* to_string(LearnerMode mode) { return mode == LearnerMode::kOffPolicy ? "offpolicy" : "onpolicy"; }
 const char* to_string(StepRule rule) { return rule == StepRule::kNormalized ? "normalized" : "plain"; }
@@ -508,11 +521,16 @@ void Learner::rms_step(double delta) {
   const double decay = options_.actor_rms;
   const double eps = options_.actor_rms_eps;
   const double alpha = options_.alpha;
+  // v_i ← keep · v_i + add · g²: plain keep = d, add = 1 − d; weighted keep = 1 − (1 − d) ρ̄, written
+  // d + (1 − d)(1 − ρ̄) so that ρ̄ = 1 (the on-policy learner's own steps) is plain bit for bit.
+  const bool weighted = options_.actor_rms_moment == RmsMoment::kWeighted;
+  const double keep = weighted ? decay + (1.0 - decay) * (1.0 - rho) : decay;
+  const double add = weighted ? (1.0 - decay) / rho : 1.0 - decay;  // g ≠ 0 implies ρ̄ > 0
   double* __restrict theta = theta_.data();
   double* __restrict v = actor_rms_.data();
   const auto apply = [&](std::size_t i, double g) {
     if (g == 0.0) return;
-    v[i] = decay * v[i] + (1.0 - decay) * g * g;
+    v[i] = keep * v[i] + add * g * g;
     theta[i] += alpha * g / (std::sqrt(v[i]) + eps);
   };
   if (actor_trace_.empty()) {  // λ_θ = 0: z_θ = ρ̄ e

@@ -58,6 +58,11 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "critic: RMSProp decay d of the per-parameter actor step, [0, 1) (0 = off)"),
       CHORUS_NUMBER_SETTING("actor-rms-eps", actor_rms_eps, AppliesTo::kCritic,
                             "critic: epsilon of the RMSProp actor step, > 0 (1e-8)"),
+      {"actor-rms-moment",
+       "critic: mean square of the RMSProp actor step: plain (every step counts) | weighted (each step counts by "
+       "its importance weight; needs (1 - actor-rms) * truncate <= 1) (plain)",
+       AppliesTo::kCritic, [](LearnerOptions& o, const std::string& v) { o.actor_rms_moment = parse_rms_moment(v); },
+       [](const LearnerOptions& o) { return nlohmann::json(to_string(o.actor_rms_moment)); }},
   };
   return settings;
 }

@@ -80,6 +80,7 @@ struct DenseActorCritic {
   std::size_t task;
   DenseCritic critic;
   std::vector<double> theta, z_theta, rms;
+  bool exact_eligibility = false;  // true: the policy's own ∂ ln π instead of finite differences
   bool pending = false, broken = false;
   std::vector<double> pending_e, pending_x;
   double pending_rho = 0.0, pending_r = 0.0;
@@ -98,13 +99,26 @@ struct DenseActorCritic {
     pending = false;
     const double d = critic.delta(pending_x, pending_r, x_next);
     critic.update(pending_x, pending_rho, d);
-    for (std::size_t i = 0; i < theta.size(); ++i) z_theta[i] = pending_rho * (options.actor_lambda * z_theta[i] + pending_e[i]);
+    // z_θ ← ρ̄ (λ_θ z_θ + e), multiplied out in the Learner's order, (ρ̄ λ_θ) z_θ + ρ̄ e: an entry
+    // outside e decays toward 0 and underflows after some thousand steps, and whether it is
+    // exactly 0 decides whether RMSProp touches its v (g = 0 is skipped). Written as ρ̄ (λ_θ z_θ),
+    // the rounding in the subnormal range makes it 0 a step earlier or later than the Learner's,
+    // v differs by a factor d, and θ by ~1e-3 from then on (seen at α 0.01 over 6000 steps).
+    for (std::size_t i = 0; i < theta.size(); ++i)
+      z_theta[i] = (pending_rho * options.actor_lambda) * z_theta[i] + pending_rho * pending_e[i];
     for (std::size_t i = 0; i < theta.size(); ++i) {
       const double g = d * z_theta[i];
       if (options.actor_rms == 0.0) {
         theta[i] += options.alpha * g;
-      } else if (g != 0.0) {  // RMSProp: v ← D v + (1 − D) g², θ += α g / (√v + ε)
+      } else if (g != 0.0 && options.actor_rms_moment == RmsMoment::kPlain) {
+        // RMSProp: v ← D v + (1 − D) g², θ += α g / (√v + ε)
         rms[i] = options.actor_rms * rms[i] + (1.0 - options.actor_rms) * g * g;
+        theta[i] += options.alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
+      } else if (g != 0.0) {
+        // Importance-weighted mean square of the target's gradient u = g / ρ̄, weight ρ̄:
+        // v ← (1 − (1 − D) ρ̄) v + (1 − D) ρ̄ u², θ += α g / (√v + ε)
+        const double w = (1.0 - options.actor_rms) * pending_rho, u = g / pending_rho;
+        rms[i] = (1.0 - w) * rms[i] + w * u * u;
         theta[i] += options.alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
       }
     }
@@ -127,7 +141,15 @@ struct DenseActorCritic {
     }
     double rho = std::exp(policy.log_prob(theta.data(), obs, action)) / pb;
     if (options.truncate > 0) rho = std::min(rho, options.truncate);
-    const std::vector<double> e = numeric_eligibility(policy, theta, obs, action);
+    std::vector<double> e;
+    if (exact_eligibility) {
+      SparseGradient g;
+      g.reserve(policy.max_eligibility_nonzeros());
+      policy.log_prob_and_eligibility(theta.data(), obs, action, g);
+      e = test::dense(g, theta.size());
+    } else {
+      e = numeric_eligibility(policy, theta, obs, action);
+    }
     close(x);
     pending = true;
     pending_e = e;
@@ -151,9 +173,10 @@ LearnerOptions critic_options(double alpha, double truncate, double critic_lambd
 
 /// `o` with the RMSProp actor step of decay `decay`; ε 0.01 keeps the dense reference's
 /// finite-difference eligibility errors (~1e-10) from being amplified by 1 / ε.
-LearnerOptions with_rms(LearnerOptions o, double decay) {
+LearnerOptions with_rms(LearnerOptions o, double decay, RmsMoment moment = RmsMoment::kPlain) {
   o.actor_rms = decay;
   o.actor_rms_eps = 0.01;
+  o.actor_rms_moment = moment;
   return o;
 }
 
@@ -173,9 +196,10 @@ TransitionBatch maze_stream(int steps, std::uint64_t seed, const char* schedule)
 
 /// Feeds the same stream to a Learner and a DenseActorCritic and checks they agree.
 void check_against_dense(const Policy& policy, const LearnerOptions& options, std::size_t task,
-                         const TransitionBatch& stream, double tolerance) {
+                         const TransitionBatch& stream, double tolerance, bool exact_eligibility = false) {
   Learner learner(policy, task, stream.num_rewards, options);
   DenseActorCritic dense(policy, options, task);
+  dense.exact_eligibility = exact_eligibility;
   for (std::size_t i = 0; i < stream.size(); ++i) {
     learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
                  stream.behavior_policy[i]);
@@ -277,11 +301,15 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
         check_against_dense(policy, options, task, stream, 1e-6);
       }
   // The RMSProp step (--actor-rms) is close to a sign step: it amplifies the dense reference's
-  // finite-difference errors more, so it is held to the reference over a shorter stream.
-  const TransitionBatch short_stream = maze_stream(1500, 31, "switching");
+  // finite-difference eligibility errors (~1e-10) more, to ~2e-9 here with ε 0.01 (to ~2e-8 with
+  // ε 1e-8), and an exact eligibility brings θ to within 1e-13. See DenseActorCritic::close
+  // for the one rounding order that matters.
   const std::vector<Variant> rms_variants = {
       {"RMSProp actor step", with_rms(critic_options(0.02, 1.0, 0.0, 0.0), 0.9)},
-      {"RMSProp actor step with traces", with_rms(critic_options(0.002, 1.0, 0.6, 0.8), 0.99)},
+      {"RMSProp actor step with traces", with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99)},
+      {"weighted RMSProp actor step", with_rms(critic_options(0.02, 1.0, 0.0, 0.0), 0.9, RmsMoment::kWeighted)},
+      {"weighted RMSProp actor step with traces",
+       with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99, RmsMoment::kWeighted)},
   };
   for (const Variant& v : rms_variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -289,7 +317,9 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
         INFO(v.name << ", " << to_string(mode) << ", task " << task);
         LearnerOptions options = v.options;
         options.mode = mode;
-        check_against_dense(policy, options, task, short_stream, 1e-6);
+        check_against_dense(policy, options, task, stream, 1e-6);
+        // Without the finite-difference errors only rounding is left.
+        check_against_dense(policy, options, task, stream, 1e-12, true);
       }
 }
 
@@ -320,7 +350,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
     }
     for (const auto& options : {critic_options(0.05, 1.0, 0.0, 0.0), critic_options(0.05, 2.0, 0.5, 0.7),
                                 with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99),
-                                with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99)})
+                                with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99),
+                                with_rms(critic_options(0.001, 1.5, 0.8, 0.5), 0.99, RmsMoment::kWeighted)})
       check_against_dense(policy, options, 0, stream, 1e-6);
   }
 }
@@ -525,4 +556,14 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(message("paper", {{"estimator", "critic"}, {"critic-step", "0.2"}}) == "accepted");
   CHECK(message("recommended", {{"critic-lambda", "2"}}).find("--critic-lambda") != std::string::npos);
   CHECK(message("recommended", {{"alpha", "fast"}}).find("not a number") != std::string::npos);
+  // The weighted RMSProp moment needs the RMSProp step and truncation with (1 − d) c ≤ 1.
+  CHECK(message("recommended", {{"actor-rms-moment", "weighted"}}).find("--actor-rms > 0") != std::string::npos);
+  CHECK(message("recommended", {{"actor-rms", "0.99"}, {"actor-rms-moment", "weighted"}}) == "accepted");
+  CHECK(message("recommended", {{"actor-rms", "0.9"}, {"truncate", "20"}, {"actor-rms-moment", "weighted"}})
+            .find("(1 - actor-rms) * truncate <= 1") != std::string::npos);
+  CHECK(message("recommended", {{"actor-rms", "0.99"}, {"truncate", "0"}, {"actor-rms-moment", "weighted"}})
+            .find("truncate") != std::string::npos);
+  CHECK(message("recommended", {{"actor-rms-moment", "square"}}).find("expected plain or weighted") !=
+        std::string::npos);
+  CHECK(message("paper", {{"actor-rms-moment", "plain"}}).find("--actor-rms-moment") != std::string::npos);
 }

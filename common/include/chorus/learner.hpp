@@ -27,6 +27,12 @@ enum class BaselineKind {
   kAverage,   ///< b = exponential running average of this task's reward, rate baseline_rate
 };
 
+/// The mean square v_i of the RMSProp actor step (LearnerOptions::actor_rms).
+enum class RmsMoment {
+  kPlain,     ///< v_i ← d v_i + (1 − d) g²: every step of the stream counts fully
+  kWeighted,  ///< v_i ← (1 − (1 − d) ρ̄) v_i + (1 − d) g² / ρ̄: each step counts by its weight ρ̄
+};
+
 /// What drives the policy step.
 enum class Estimator {
   kReinforce,  ///< the paper's Figure 1: the reward r − b, with the traces L, ē and Δθ̄
@@ -50,6 +56,10 @@ struct LearnerOptions {
   /// mean square: g = δ z_θ,i,  v_i ← d v_i + (1 − d) g²,  θ_i += α g / (√v_i + ε). 0 = off.
   double actor_rms = 0.0;
   double actor_rms_eps = 1e-8;     ///< kCritic with actor_rms > 0: ε of the RMSProp step, > 0
+  /// kCritic with actor_rms > 0: how v_i averages. kWeighted is the importance-weighted moving
+  /// average of the target policy's (g / ρ̄)², so steps another policy chose (ρ̄ ≈ 0) neither
+  /// shrink v nor get normalized up to full size; it needs truncation with (1 − d) c ≤ 1.
+  RmsMoment actor_rms_moment = RmsMoment::kPlain;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -62,6 +72,8 @@ LearnerMode parse_learner_mode(const std::string& text);   ///< "offpolicy" | "o
 StepRule parse_step_rule(const std::string& text);         ///< "normalized" | "plain"
 BaselineKind parse_baseline(const std::string& text);      ///< "constant" | "average"
 Estimator parse_estimator(const std::string& text);        ///< "reinforce" | "critic"
+RmsMoment parse_rms_moment(const std::string& text);       ///< "plain" | "weighted"
+const char* to_string(RmsMoment moment);                   ///< inverse of parse_rms_moment
 const char* to_string(Estimator estimator);                ///< inverse of parse_estimator
 const char* to_string(LearnerMode mode);                   ///< inverse of parse_learner_mode
 const char* to_string(StepRule rule);                      ///< inverse of parse_step_rule
@@ -144,7 +156,8 @@ struct PendingStep {
 /// With Estimator::kCritic (docs/learning.md) the step of s_t is taken when s_{t+1} arrives:
 ///   δ = r − r̄ + v(s_{t+1}) − v(s_t) (DifferentialCritic, updated with ρ̄ = min(ρ, c)),
 ///   z_θ ← ρ̄ (λ_θ z_θ + ∂ ln π(a_t|s_t)/∂θ),  θ ← θ + α δ z_θ
-/// (or, with actor_rms = d > 0, per entry with g = δ z_θ,i ≠ 0: v_i ← d v_i + (1 − d) g²,
+/// (or, with actor_rms = d > 0, per entry with g = δ z_θ,i ≠ 0: v_i ← d v_i + (1 − d) g², or
+/// with RmsMoment::kWeighted v_i ← (1 − (1 − d) ρ̄) v_i + (1 − d) g² / ρ̄, then
 /// θ_i += α g / (√v_i + ε); entries with g = 0 keep θ_i and v_i).
 /// A trace reset (gap, new epoch, on-policy hand-over) also drops the waiting step.
 class Learner {

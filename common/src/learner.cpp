@@ -22,8 +22,7 @@ void LearnerOptions::validate() const {
     fail("--actor-rms " + std::to_string(actor_rms) + " is out of range (expected 0 = off, or 0 < decay < 1)");
   if (!(actor_rms_eps > 0.0 && std::isfinite(actor_rms_eps)))
     fail("--actor-rms-eps " + std::to_string(actor_rms_eps) + " is out of range (expected a finite eps > 0)");
-  if (actor_rms_moment == RmsMoment::kWeighted) {
-    if (actor_rms == 0.0) fail("--actor-rms-moment weighted needs the RMSProp actor step (--actor-rms > 0)");
+  if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       fail("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 (truncate " +
            std::to_string(truncate) + ", actor-rms " + std::to_string(actor_rms) + ")");
@@ -42,7 +41,7 @@ std::string LearnerOptions::describe() const {
     else
       out << "off";
     if (actor_rms > 0) out << " actor_rms=" << actor_rms << " actor_rms_eps=" << actor_rms_eps;
-    if (actor_rms_moment != RmsMoment::kPlain) out << " actor_rms_moment=" << to_string(actor_rms_moment);
+    if (actor_rms > 0 && actor_rms_moment != RmsMoment::kPlain) out << " actor_rms_moment=" << to_string(actor_rms_moment);
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)

@@ -62,6 +62,9 @@ class Presets(unittest.TestCase):
             (["--preset", "recommended", "--rate-ratio", "0"], ["--rate-ratio", "0 < eta <= 1"]),
             (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
             (["--estimator", "sarsa"], ["sarsa", "reinforce or critic"]),
+            (["--preset", "recommended", "--actor-rms-moment", "square"], ["--actor-rms-moment", "plain or weighted"]),
+            (["--preset", "recommended", "--actor-rms", "0.9", "--truncate", "20", "--actor-rms-moment", "weighted"],
+             ["--actor-rms-moment", "(1 - actor-rms) * truncate <= 1"]),
         ]
         for flags, needles in cases:
             for exe in (self.exe, self.learner):

@@ -556,8 +556,8 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(message("paper", {{"estimator", "critic"}, {"critic-step", "0.2"}}) == "accepted");
   CHECK(message("recommended", {{"critic-lambda", "2"}}).find("--critic-lambda") != std::string::npos);
   CHECK(message("recommended", {{"alpha", "fast"}}).find("not a number") != std::string::npos);
-  // The weighted RMSProp moment needs the RMSProp step and truncation with (1 − d) c ≤ 1.
-  CHECK(message("recommended", {{"actor-rms-moment", "weighted"}}).find("--actor-rms > 0") != std::string::npos);
+  // The weighted RMSProp moment needs truncation with (1 − d) c ≤ 1 when the RMSProp step is on.
+  CHECK(message("recommended", {{"actor-rms-moment", "weighted"}}) == "accepted");  // unused on the maze
   CHECK(message("recommended", {{"actor-rms", "0.99"}, {"actor-rms-moment", "weighted"}}) == "accepted");
   CHECK(message("recommended", {{"actor-rms", "0.9"}, {"truncate", "20"}, {"actor-rms-moment", "weighted"}})
             .find("(1 - actor-rms) * truncate <= 1") != std::string::npos);

@@ -59,6 +59,7 @@ struct LearnerOptions {
   /// kCritic with actor_rms > 0: how v_i averages. kWeighted is the importance-weighted moving
   /// average of the target policy's (g / ρ̄)², so steps another policy chose (ρ̄ ≈ 0) neither
   /// shrink v nor get normalized up to full size; it needs truncation with (1 − d) c ≤ 1.
+  /// Unused while actor_rms = 0.
   RmsMoment actor_rms_moment = RmsMoment::kPlain;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 

@@ -5,6 +5,7 @@ set(CHORUS_CORE_SOURCES
   src/checkpoint.cpp
   src/experiment.cpp
   src/critic.cpp
+  src/data_dir.cpp
   src/learner.cpp
   src/learner_settings.cpp
   src/maze.cpp
@@ -13,6 +14,7 @@ set(CHORUS_CORE_SOURCES
   src/schedule.cpp
   src/tabular.cpp
   src/transition.cpp
+  src/version.cpp
 )
 set(CHORUS_CRAWLER_SOURCES
   src/crawler.cpp
@@ -26,8 +28,7 @@ file(GLOB CHORUS_ENV_FAMILIES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/
 list(REMOVE_ITEM CHORUS_ENV_FAMILIES ${CMAKE_CURRENT_SOURCE_DIR}/src/env_crawler.cpp)
 add_library(chorus_core STATIC ${CHORUS_CORE_SOURCES} ${CHORUS_ENV_FAMILIES})
 target_include_directories(chorus_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(chorus_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE chorus_warnings yaml-cpp)
-target_compile_definitions(chorus_core PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(chorus_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE chorus_warnings yaml-cpp ${CMAKE_DL_LIBS})
 set_target_properties(chorus_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # `#pragma omp simd` in the learner's hot loop (vector reductions; no OpenMP runtime).
 target_compile_options(chorus_core PRIVATE -fopenmp-simd)
@@ -61,9 +62,23 @@ add_library(chorus_mcap STATIC src/mcap_records.cpp src/mcap_writer.cpp src/mcap
 target_include_directories(chorus_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(chorus_mcap PRIVATE chorus_warnings PkgConfig::CHORUS_ZSTD PkgConfig::CHORUS_LZ4)
 
+set(CHORUS_FASTDDS_VERSION none)  # common/dds sets the version it is built against
 if(CHORUS_WITH_DDS)
   add_subdirectory(dds)
 endif()
+set(CHORUS_FASTDDS_VERSION ${CHORUS_FASTDDS_VERSION} PARENT_SCOPE)  # for the packaging tests
+
+# build_version() (chorus/version.hpp): generated at every build from the git revision of the
+# checkout, rewritten only when it changes (cmake/ChorusVersion.cmake).
+set(CHORUS_VERSION_SOURCE ${CMAKE_BINARY_DIR}/generated/build_version.cpp)
+set(CHORUS_VERSION_COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DOUT=${CHORUS_VERSION_SOURCE}
+    -DCHORUS_VERSION=${PROJECT_VERSION} -DFASTDDS_VERSION=${CHORUS_FASTDDS_VERSION}
+    -DCHORUS_GIT_REVISION=${CHORUS_GIT_REVISION} -P ${PROJECT_SOURCE_DIR}/cmake/ChorusVersion.cmake)
+execute_process(COMMAND ${CHORUS_VERSION_COMMAND})
+add_custom_target(chorus_build_version COMMAND ${CHORUS_VERSION_COMMAND} BYPRODUCTS ${CHORUS_VERSION_SOURCE}
+                  COMMENT "chorus version and git revision")
+target_sources(chorus_core PRIVATE ${CHORUS_VERSION_SOURCE})
+add_dependencies(chorus_core chorus_build_version)
 
 add_subdirectory(app)
 

@@ -1,5 +1,8 @@
 #include "chorus/cli_options.hpp"
 
+#include "chorus/data_dir.hpp"
+#include "chorus/version.hpp"
+
 #include <iostream>
 #include <sstream>
 
@@ -32,7 +35,7 @@ void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
 
 void add_env_flags(CLI::App& app, EnvOptions& options) {
   app.add_option("--env", options.env, "environment: " + supported_envs())->capture_default_str();
-  app.add_option("--maze", options.maze_file, "maze file (default: " + default_maze_path() + ")");
+  app.add_option("--maze", options.maze_file, "maze file (default: envs/kimura24.maze in the data directory)");
   app.add_option("--features", options.features, "crawler feature map: broad | grid")->capture_default_str();
   app.add_option("--crawler-config", options.crawler_file, "crawler YAML of physical constants (default: built in)");
 }
@@ -80,8 +83,11 @@ void refuse_negative_unsigned(CLI::App& app) {
 int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   const std::string name = app.get_name();
   refuse_negative_unsigned(app);
+  app.set_version_flag("--version", version_text(name), "print the chorus version, git revision and Fast DDS version");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -132,8 +138,7 @@ void check_range(const std::string& flag, double value, double lo, double hi, Ra
 void DdsFlags::validate(int max_domain) const {
   check_range("--domain", domain, 0, max_domain);
   check_range("--status-period", status_period, 0.0, 3600.0, RangeEnds::kOpenLow, "seconds");
-  if (!std::filesystem::is_regular_file(profiles))
-    throw InputError("--profiles '" + profiles + "' is not a readable file");
+  check_profiles_file("--profiles", profiles);
 }
 
 void add_dds_flags(CLI::App& app, DdsFlags& flags) {

@@ -1,6 +1,9 @@
 # chorus_dds: the only library that includes Fast DDS. The wire types are generated from
 # idl/chorus.idl by fastddsgen into the build tree at build time (nothing generated is committed).
 include(${PROJECT_SOURCE_DIR}/cmake/ChorusIdl.cmake)
+# The Fast DDS version chorus is built against, for build_version() (chorus/version.hpp);
+# dds::fastdds_version() is the same from the headers (tests/unit checks they agree).
+set(CHORUS_FASTDDS_VERSION ${fastrtps_VERSION} PARENT_SCOPE)
 chorus_idl_library(chorus_wire ${PROJECT_SOURCE_DIR}/idl/chorus.idl "generating the chorus wire types from idl/chorus.idl")
 
 set(CHORUS_DDS_SOURCES
@@ -13,7 +16,6 @@ set(CHORUS_DDS_SOURCES
 add_library(chorus_dds STATIC ${CHORUS_DDS_SOURCES})
 target_include_directories(chorus_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(chorus_dds PUBLIC chorus_core PRIVATE chorus_wire chorus_warnings)
-target_compile_definitions(chorus_dds PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # chorus_dds_observer: chorus-monitor's read-only view of a domain (discovery, the chorus
 # topics as JSON, the Fast DDS statistics topics). The statistics struct types are generated

@@ -13,6 +13,7 @@
 
 #include "chorus/environment.hpp"
 #include "chorus/json_io.hpp"
+#include "chorus/version.hpp"
 
 namespace chorus {
 namespace {
@@ -94,6 +95,7 @@ std::uint64_t fnv1a64(const std::string& bytes) {
 void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoint) {
   const LearnerState& s = checkpoint.state;
   const nlohmann::json body_json = {  // the reinforce estimator's state; "critic" below
+      {"chorus_version", version_json()},
       {"task", checkpoint.task},
       {"variant", checkpoint.variant},
       {"param_version", checkpoint.param_version},

@@ -1,4 +1,5 @@
 // The maze's row of the environment table: the paper's grid maze with goal events.
+#include "chorus/data_dir.hpp"
 #include "chorus/maze.hpp"
 #include "chorus/registry.hpp"
 #include "chorus/tabular.hpp"
@@ -46,7 +47,7 @@ std::unique_ptr<Evaluator> make_maze_evaluator(const std::string& config_text, c
 
 }  // namespace
 
-std::string default_maze_path() { return std::string(CHORUS_SOURCE_DIR) + "/deploy/envs/kimura24.maze"; }
+std::string default_maze_path() { return data_file("envs/kimura24.maze"); }
 
 /// The maze's row of env_families().
 EnvFamily maze_family() {

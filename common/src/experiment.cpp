@@ -15,6 +15,7 @@
 #include "chorus/crawler.hpp"
 #endif
 #include "chorus/random.hpp"
+#include "chorus/version.hpp"
 
 namespace chorus {
 
@@ -271,7 +272,7 @@ nlohmann::json best_possible_json(const ExperimentConfig& config) {
 
 /// Each trial's final θ per task: final_params.json.
 nlohmann::json final_params_json(const std::vector<Job>& jobs, const std::vector<TrialResult>& results) {
-  nlohmann::json final_params = nlohmann::json::object();
+  nlohmann::json final_params = {{"chorus_version", version_json()}};  // beside one entry per method
   for (std::size_t i = 0; i < jobs.size(); ++i) {
     nlohmann::json tasks = nlohmann::json::array();
     for (std::size_t k = 0; k < results[i].final_theta.size(); ++k)
@@ -329,6 +330,7 @@ std::vector<CurveRow> run_experiment(const ExperimentConfig& config,
   const std::vector<CurveRow> all_rows = run_jobs(config, jobs, writer, results, on_progress);
 
   nlohmann::json summary;
+  summary["chorus_version"] = version_json();
   summary["config"] = nlohmann::json::parse(config_json(config));
   summary["results"] = summarize(all_rows);
   summary["best_possible"] = best_possible_json(config);

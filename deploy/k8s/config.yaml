@@ -7,7 +7,7 @@ metadata:
 data:
   CHORUS_DOMAIN: "0"
   # UDP only.
-  CHORUS_PROFILES: /usr/local/share/chorus/qos/chorus-udp.xml
+  CHORUS_PROFILES: /usr/share/chorus/qos/chorus-udp.xml
   # Makes the SIMPLE participant of chorus-udp.xml a client of the discovery server.
   ROS_DISCOVERY_SERVER: chorus-discovery:11811
   # "true": every pod uses its role's secure profile from the chorus-identities Secret

@@ -16,7 +16,7 @@ spec:
     spec:
       containers:
         - name: discovery
-          image: chorus:latest
+          image: chorus:0.1.0
           command: ["fastdds", "discovery", "-i", "0", "-l", "0.0.0.0", "-p", "11811"]
           ports:
             - {name: discovery, containerPort: 11811, protocol: UDP}

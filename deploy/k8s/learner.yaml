@@ -19,7 +19,7 @@ spec:
       terminationGracePeriodSeconds: 30
       containers:
         - name: learner
-          image: chorus:latest
+          image: chorus:0.1.0
           command: ["/bin/sh", "-c"]
           args:
             - if [ "$CHORUS_SECURE" = true ]; then

@@ -11,7 +11,7 @@ vars:
   seed: "1"
   ds_address: 127.0.0.1   # the server's address: one every host can reach
   ds_port: "11811"
-  profiles: ${source}/deploy/qos/chorus-udp.xml
+  profiles: ${data}/qos/chorus-udp.xml
   eval_every: "1000"
   log_level: info
 stop_timeout: 15

@@ -14,6 +14,7 @@
 #include "chorus/actor.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/random.hpp"
+#include "chorus/version.hpp"
 #include "batch_sender.hpp"
 #include "behavior_params.hpp"
 #include "chorus/app/timing.hpp"
@@ -277,6 +278,7 @@ dds::ActorStatusMsg ActorRun::publish_status(bool finished) {
   for (double r : window_reward_)
     status.avg_reward.push_back(window_steps_ ? r / static_cast<double>(window_steps_) : 0.0);
   status.finished = finished;
+  status.version = version_id();
   status_writer_->write(status);
   std::fill(window_reward_.begin(), window_reward_.end(), 0.0);
   window_steps_ = 0;
@@ -314,6 +316,7 @@ int ActorRun::run() {
 nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   const std::uint64_t stream_end = sender_.stream_end();
   nlohmann::json j;
+  j["chorus_version"] = version_json();
   j["actor_id"] = actor_id_;
   j["epoch"] = epoch_;
   j["env"] = shape_.name;

@@ -18,6 +18,7 @@
 #include "chorus/experiment.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
+#include "chorus/version.hpp"
 #include "actor_follower.hpp"
 #include "chorus/cadence.hpp"
 #include "chorus/app/timing.hpp"
@@ -222,6 +223,7 @@ class LearnerRun {
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
   std::uint64_t actor_steps_ = 0;
+  std::string mixed_version_warned_;  ///< the actor version last warned about (versions mix)
   const Clock::time_point run_start_ = Clock::now();
   Clock::time_point status_window_start_ = run_start_;
   std::uint64_t status_window_seq_ = 0;
@@ -365,6 +367,11 @@ void LearnerRun::take_stream_news() {
     if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
       actor_steps_ = actor_status.steps;
       follower_.heard(Clock::now());
+      if (actor_status.version != version_id() && actor_status.version != mixed_version_warned_) {
+        spdlog::warn("the actor runs chorus {}, this learner {}: versions mix on this domain", actor_status.version,
+                     version_id());
+        mixed_version_warned_ = actor_status.version;
+      }
     }
 }
 
@@ -396,6 +403,7 @@ dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
   status.metric = served_.evaluator->metric();
   status.metric_value = last_metric_;
   status.finished = finished;
+  status.version = version_id();
   io_.status_writer->write(status);
   status_window_start_ = Clock::now();
   status_window_seq_ = c.transitions_seen;
@@ -467,6 +475,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   const dds::EnvSpecMsg& spec = follower_.spec();
   const StreamId stream = cadence_.started() ? cadence_.stream() : StreamId{spec.actor_id, spec.epoch};
   nlohmann::json j;
+  j["chorus_version"] = version_json();
   j["task"] = config_.task;
   j["task_index"] = served_.task;
   j["learner_id"] = learner_id_;

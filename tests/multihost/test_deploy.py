@@ -25,8 +25,8 @@ def copy_units(args, target, edit=lambda text: text):
     for unit in glob.glob(os.path.join(args.source, "deploy", "systemd", "*.service")):
         with open(unit) as f:
             text = f.read()
-        text = text.replace("/usr/local/bin/", args.bin + "/")
-        text = text.replace("/usr/local/libexec/chorus/", os.path.join(args.source, "deploy", "security") + "/")
+        text = text.replace("/usr/bin/chorus-", args.bin + "/chorus-")
+        text = text.replace("/usr/libexec/chorus/", os.path.join(args.source, "deploy", "security") + "/")
         with open(os.path.join(target, os.path.basename(unit)), "w") as f:
             f.write(edit(text))
     os.symlink("chorus-learner@.service", os.path.join(target, "chorus-learner@goal0.service"))

@@ -15,6 +15,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_learner_paths.cpp
   test_critic.cpp
   test_mcap.cpp
+  test_data_dir.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES
@@ -40,7 +41,8 @@ set_tests_properties(unit.test_names_are_ctest_safe PROPERTIES LABELS unit)
 # Unit tests of the services' parts (fed plain structs; no DDS traffic, no processes).
 if(CHORUS_WITH_DDS)
   add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp
-                                           test_check_range.cpp test_recording.cpp)
+                                           test_check_range.cpp test_recording.cpp
+                                           test_fastdds_version.cpp)
   target_compile_definitions(chorus_service_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(chorus_service_unit_tests PRIVATE chorus_learner_service chorus_actor_service chorus_recording chorus_warnings
                                                   Catch2::Catch2)

@@ -13,6 +13,7 @@
 
 #include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
+#include "chorus/data_dir.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
 #include "launcher.hpp"
@@ -141,7 +142,7 @@ YAML::Node read_yaml(const std::string& path) {
 std::map<std::string, std::string> read_vars(const YAML::Node& root, const std::string& path, const std::string& name,
                                              const std::map<std::string, std::string>& overrides) {
   std::map<std::string, std::string> vars{{"bin", app::executable_dir()},
-                                          {"source", CHORUS_SOURCE_DIR},
+                                          {"data", find_data_dir().value_or("")},
                                           {"name", name},
                                           {"domain", "0"},
                                           {"profiles", dds::default_profiles_file()},

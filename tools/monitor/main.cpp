@@ -4,6 +4,7 @@
 
 #include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
+#include "chorus/data_dir.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
 #include "commands.hpp"
@@ -50,8 +51,7 @@ void validate(const chorus::monitor::CommonOptions& common) {
   if (common.domain < 0 || common.domain > chorus::dds::kMaxDomainId)
     throw chorus::InputError("--domain " + std::to_string(common.domain) + " is out of range [0, " +
                              std::to_string(chorus::dds::kMaxDomainId) + "]");
-  if (!std::filesystem::is_regular_file(common.profiles))
-    throw chorus::InputError("--profiles '" + common.profiles + "' is not a readable file");
+  chorus::check_profiles_file("--profiles", common.profiles);
   if (common.duration != -1.0 && !(common.duration > 0.0 && common.duration <= 86400.0))
     throw chorus::InputError("--duration " + chorus::monitor::fmt(common.duration, 6) + " is out of range (0, 86400] seconds");
 }

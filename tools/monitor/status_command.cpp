@@ -171,6 +171,7 @@ class StatusModel {
       }
       out["learners"].push_back(row);
     }
+    out["versions"] = versions_seen(out);
     if (options_.transport) out["transport"] = transport_snapshot(now);
     return out;
   }
@@ -184,6 +185,16 @@ class StatusModel {
     Clock::time_point received;
     double source_time = 0.0;
   };
+
+  /// {version_id: [who, ...]} over the actors and learners not gone (a build without the field: "unknown").
+  static nlohmann::json versions_seen(const nlohmann::json& out) {
+    nlohmann::json versions = nlohmann::json::object();
+    for (const auto& a : out["actors"])
+      if (a["state"] != "gone") versions[a.value("version", "unknown")].push_back("actor " + a["actor_id"].get<std::string>().substr(0, 8));
+    for (const auto& l : out["learners"])
+      if (l["state"] != "gone") versions[l.value("version", "unknown")].push_back(l.value("task", "?"));
+    return versions;
+  }
 
   static void update(Tracked& t, const nlohmann::json& data, const SampleMeta& meta) {
     if (t.samples == 0) t.first_sample = meta.received;
@@ -290,19 +301,32 @@ std::string count_text(const nlohmann::json& row, const char* key) {
   return row.contains(key) && row[key].is_number() ? std::to_string(row[key].get<std::uint64_t>()) : "-";
 }
 
+/// The warning line when the processes on the domain run different builds, else "".
+std::string version_warning(const nlohmann::json& versions) {
+  if (versions.size() < 2) return "";
+  std::string text = "warning: " + std::to_string(versions.size()) + " chorus versions on this domain:";
+  for (const auto& [version, who] : versions.items()) {
+    std::string names;
+    for (const auto& name : who) names += (names.empty() ? "" : ", ") + name.get<std::string>();
+    text += " " + version + " (" + names + ");";
+  }
+  text.back() = '\n';
+  return text;
+}
+
 std::string render(const nlohmann::json& s, int domain, const StatusOptions& options) {
   std::string text;
   Table actors({"ACTOR", "STATE", "ENV", "STEPS", "STEPS/S", "BEHAVIOR", "NOW", "FLOW", "LEARNERS", "BLOCKED",
-                "FAILED", "AGE"});
+                "FAILED", "AGE", "VERSION"});
   for (const auto& a : s["actors"]) {
     actors.add({a["actor_id"].get<std::string>().substr(0, 8), a["state"].get<std::string>(), fmt_json(a["env_name"]),
                 count_text(a, "steps"), fmt_si(a.value("steps_per_second", 0.0)), fmt_json(a["behavior"]),
                 a["current_policy"].get<std::string>(), fmt_json(a["flow"]), count_text(a, "matched_learners"),
                 fmt(a.value("blocked_seconds", 0.0)) + "s", count_text(a, "write_failures"),
-                fmt_age(a["age_s"].get<double>())});
+                fmt_age(a["age_s"].get<double>()), a.value("version", "unknown")});
   }
   Table learners({"LEARNER", "STATE", "MODE", "TRANSITIONS", "STEPS/S", "LAG", "MEAN-RHO", "MAX-RHO", "ESS", "RESETS",
-                  "GAPS", "DROPPED", "BAD", "PARAMS", "PARAMS-AGE", "METRIC", "AGE"});
+                  "GAPS", "DROPPED", "BAD", "PARAMS", "PARAMS-AGE", "METRIC", "AGE", "VERSION"});
   for (const auto& l : s["learners"]) {
     std::string params = "v" + count_text(l, "params_version");
     std::string params_age = l["params_age_s"].is_number() ? fmt_age(l["params_age_s"].get<double>()) : "-";
@@ -313,12 +337,13 @@ std::string render(const nlohmann::json& s, int domain, const StatusOptions& opt
                   count_text(l, "trace_resets"), count_text(l, "gaps"), count_text(l, "steps_missed"),
                   count_text(l, "bad_batches"), params, params_age,
                   l.value("metric", std::string("metric")) + " " + fmt_json(l["metric_value"], 4),
-                  fmt_age(l["age_s"].get<double>())});
+                  fmt_age(l["age_s"].get<double>()), l.value("version", "unknown")});
   }
   char header[160];
   std::snprintf(header, sizeof header, "chorus status  domain %d  (lease %.1f s; Ctrl-C to quit)\n\n", domain,
                 options.lease);
   text += header;
+  text += version_warning(s["versions"]);
   text += actors.empty() ? "no actor status yet\n" : actors.render();
   text += "\n";
   text += learners.empty() ? "no learner status yet\n" : learners.render();

@@ -2,7 +2,10 @@
 
 #include "participant_factory.hpp"
 
+#include "chorus/data_dir.hpp"
+
 #include <atomic>
+#include <fastrtps/config.h>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -46,7 +49,9 @@ std::string task_partition(const std::string& task) {
   return partitions::kTaskPrefix + task;
 }
 
-std::string default_profiles_file() { return std::string(CHORUS_SOURCE_DIR) + "/deploy/qos/chorus-shm-udp.xml"; }
+std::string fastdds_version() { return FASTRTPS_VERSION_STR; }
+
+std::string default_profiles_file() { return find_data_file(kDefaultProfilesFile).value_or(""); }
 
 namespace {
 

@@ -18,7 +18,8 @@ struct EnvOptions {
   std::string crawler_file;  ///< crawler: optional YAML of physical constants (default: built in)
 };
 
-/// Path of the maze the project ships (deploy/envs/kimura24.maze in the source tree).
+/// Path of the maze the project ships (envs/kimura24.maze in the data directory,
+/// chorus/data_dir.hpp); throws InputError naming every place looked when it is missing.
 std::string default_maze_path();
 
 /// Names of the environments this build supports.

@@ -40,7 +40,7 @@ std::vector<std::string> split_commas(const std::string& text);
 /// out of long's range).
 std::optional<long> parse_whole_integer(const std::string& text);
 
-/// Parses argv into `app` and runs `body`: --help exits 0; a parse error or an InputError
+/// Parses argv into `app` and runs `body`: --help and --version (version_text) exit 0; a parse error or an InputError
 /// thrown by `body` prints "NAME: error: ..." and returns kExitBadInput; other exceptions
 /// print and return 1.
 int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body);

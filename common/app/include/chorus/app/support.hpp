@@ -20,18 +20,14 @@
 #include <thread>
 #include <vector>
 
+#include "chorus/data_dir.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/app/timing.hpp"
 #include "chorus/random.hpp"
 
 namespace chorus::app {
 
-/// The directory of the running executable (/proc/self/exe), "." when unknown.
-inline std::string executable_dir() {
-  std::error_code ec;
-  const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  return ec ? std::string(".") : exe.parent_path().string();
-}
+using ::chorus::executable_dir;  ///< chorus/data_dir.hpp
 
 /// `items` joined by `separator`.
 inline std::string join(const std::vector<std::string>& items, const std::string& separator = ", ") {

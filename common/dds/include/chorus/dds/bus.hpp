@@ -66,8 +66,12 @@ struct ParticipantConfig {
   std::string name = "chorus";  ///< participant name (seen by tools)
 };
 
-/// Path of the default profiles file (deploy/qos/chorus-shm-udp.xml of the source tree).
+/// Path of the default profiles file (kDefaultProfilesFile in the data directory,
+/// chorus/data_dir.hpp), or "" when no candidate holds it (check_profiles_file then names them).
 std::string default_profiles_file();
+
+/// The Fast DDS version of the headers this layer was compiled with (FASTRTPS_VERSION_STR).
+std::string fastdds_version();
 
 /// Wakes a waiting thread when data arrives or a match changes on any reader attached to it.
 class Notifier {

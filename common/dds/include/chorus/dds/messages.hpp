@@ -84,6 +84,7 @@ struct LearnerStatusMsg {
   std::string metric;
   double metric_value = 0.0;
   bool finished = false;
+  std::string version;  ///< the sender's build, version_id()
 };
 /// Every field of LearnerStatusMsg, once, as FIELD(name): the wire conversion and the JSON views derive
 /// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
@@ -110,7 +111,8 @@ struct LearnerStatusMsg {
   FIELD(params_version) \
   FIELD(metric) \
   FIELD(metric_value) \
-  FIELD(finished)
+  FIELD(finished) \
+  FIELD(version)
 
 
 /// Core twin of wire::ActorStatus (about 1 Hz per actor).
@@ -132,6 +134,7 @@ struct ActorStatusMsg {
   std::uint64_t params_rejected = 0;
   std::vector<double> avg_reward;
   bool finished = false;
+  std::string version;  ///< the sender's build, version_id()
 };
 /// Every field of ActorStatusMsg, once, as FIELD(name): the wire conversion and the JSON views derive
 /// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
@@ -152,7 +155,8 @@ struct ActorStatusMsg {
   FIELD(params_accepted) \
   FIELD(params_rejected) \
   FIELD(avg_reward) \
-  FIELD(finished)
+  FIELD(finished) \
+  FIELD(version)
 
 
 }  // namespace chorus::dds

@@ -24,6 +24,11 @@ install(FILES deploy/systemd/chorus-actor.service deploy/systemd/chorus-discover
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES deploy/debian/copyright DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# Debian's changelog.gz of a native package (gzip -n: no time stamp, the same bytes every build).
+execute_process(COMMAND gzip -9n -c ${PROJECT_SOURCE_DIR}/deploy/debian/changelog
+                OUTPUT_FILE ${CMAKE_BINARY_DIR}/changelog.gz)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/deploy/debian/changelog)
+install(FILES ${CMAKE_BINARY_DIR}/changelog.gz DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 # /etc/chorus/chorus.env: GNUInstallDirs' rule for the prefix /usr (its configuration lives in
 # /etc), taken at install time so that the package (prefix /usr) and a private prefix P

@@ -7,11 +7,13 @@ set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "chorus maintainers <maintainers@users.noreply.chorus.example>")
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "distributed off-policy actor/learner reinforcement learning over DDS")
 set(CPACK_PACKAGE_DESCRIPTION "One behavior actor, many task learners, one stream of experience.
-The importance-sampling policy gradient of Kimura and Kobayashi as a C++ library, an in-process
-experiment runner and a distributed actor/learner service over Fast DDS, with a monitor,
-a recorder, systemd units and the Python module chorus.")
+The importance-sampling policy gradient of Kimura and Kobayashi as a C++
+library, an in-process experiment runner and a distributed actor/learner
+service over Fast DDS, with a monitor, a recorder, systemd units and the
+Python module chorus.")
 set(CPACK_SET_DESTDIR ON)  # absolute install paths (/etc/chorus) land in the package root
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_INSTALL_PREFIX /usr)  # the prefix the install runs with under CPACK_SET_DESTDIR
 set(CPACK_STRIP_FILES ON)
 set(CPACK_OUTPUT_FILE_PREFIX ${CMAKE_BINARY_DIR})
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)

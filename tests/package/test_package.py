@@ -152,7 +152,7 @@ def test_deb(args):
     check_no_source_path(root, args.source)
     smoke(args, os.path.join(root, "usr", "bin"), os.path.join(args.work, "run"), args.domain)
     check_containerfile(args, deb)
-    code, out = run(["lintian", "--no-tag-display-limit", deb], timeout=600)
+    code, out = run(["lintian", "--tag-display-limit", "0", deb], timeout=600)
     errors = [line for line in out.splitlines() if line.startswith("E:")]
     check(not errors, "lintian reports errors:\n" + "\n".join(errors))
     warnings = sorted({line.split()[2] for line in out.splitlines() if line.startswith("W:")})

@@ -20,6 +20,8 @@
 #include "chorus/random.hpp"
 #include "chorus/version.hpp"
 #include "actor_follower.hpp"
+#include "chorus/dds/recorded_stream.hpp"
+#include "chorus/mcap.hpp"
 #include "chorus/cadence.hpp"
 #include "chorus/app/timing.hpp"
 #include "chorus/app/support.hpp"
@@ -77,34 +79,13 @@ void LearnerConfig::validate() const {
   (void)dds::task_partition(task);  // the task's parameters go to its own DDS partition
   (void)parse_learner_mode(mode);
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
-  if (publish_every == 0) throw InputError("--publish-every 0 is out of range (expected >= 1)");
-  check_range("--checkpoint-every", checkpoint_every, 0.0, 1e9, RangeEnds::kOpenLow, "seconds");
-  if (eval_every == 0) throw InputError("--eval-every 0 is out of range (expected >= 1)");
-  if (eval_steps == 0) throw InputError("--eval-steps 0 is out of range (expected >= 1)");
-  check_range("--wait-timeout", wait_timeout, 0.0, 86400.0, RangeEnds::kOpenLow, "seconds");
-  check_range("--end-grace", end_grace, 0.0, 3600.0, RangeEnds::kClosed, "seconds");
+  check_fields(*this);
   dds.validate(dds::kMaxDomainId);
+  if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
+  if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
 }
 
-std::string LearnerConfig::to_json() const {
-  nlohmann::json j;
-  j["task"] = task;
-  j["mode"] = mode;
-  j["learner"] = learner.given_json();  // resolved against the actor's EnvSpec at start (γ from it unless given)
-  j["publish_every"] = publish_every;
-  j["domain"] = dds.domain;
-  j["profiles"] = dds.profiles;
-  j["eval_every"] = eval_every;
-  j["eval_steps"] = eval_steps;
-  j["out"] = out;
-  j["wait_timeout"] = wait_timeout;
-  j["end_grace"] = end_grace;
-  j["actor_id"] = actor_id;
-  j["status_period"] = dds.status_period;
-  j["checkpoint"] = checkpoint;
-  j["checkpoint_every"] = checkpoint_every;
-  return j.dump();
-}
+std::string LearnerConfig::to_json() const { return fields_json(*this).dump(); }
 
 namespace {
 
@@ -132,16 +113,16 @@ struct AnnouncedSpec {
 /// timed out.
 std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Reader<dds::EnvSpecMsg>& reader,
                                            dds::Notifier& notifier, const std::atomic<bool>& stop) {
-  const auto wait_start = Clock::now();
+  const auto deadline = Clock::now() + app::seconds(config.wait_timeout);
   AnnouncedSpec found;
   dds::SampleMeta meta;
-  while (!stop.load() && seconds_since(wait_start) < config.wait_timeout) {
+  while (!stop.load() && Clock::now() < deadline) {  // woken by an EnvSpec (reader) and Stop()
     while (reader.take(found.spec, &meta))
       if (meta.valid_data && (config.actor_id == 0 || found.spec.actor_id == config.actor_id)) {
         found.publisher = meta.publisher;
         return found;
       }
-    notifier.wait_for(std::chrono::milliseconds(50));
+    notifier.wait_for(app::time_until(deadline));
   }
   return std::nullopt;
 }
@@ -172,13 +153,14 @@ struct LearnerEndpoints {
 constexpr const char* kStopped = "stopped";
 constexpr const char* kEnded = "end_of_stream";
 constexpr const char* kEndedIncomplete = "end_of_stream_incomplete";
+constexpr const char* kEndOfHistory = "end_of_history";  ///< offline: the recording ends before its EndOfStream
 
 /// One learner at work on the stream of the actor it follows: its endpoints, its Learner, the
 /// shared cadence (chorus/cadence.hpp) and the replacement follower (actor_follower.hpp).
 class LearnerRun {
  public:
-  /// Learns as `served` says from the stream of `first`, over `io`.
-  LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints& io, const AnnouncedSpec& first,
+  /// Learns as `served` says from the stream of `first`, over `io` (null: offline, no DDS).
+  LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints* io, const AnnouncedSpec& first,
              ServedSpec served);
 
   /// Resumes from `resumed` (if any) and writes the first checkpoint; returns an exit code
@@ -186,6 +168,12 @@ class LearnerRun {
   std::optional<int> start(const std::optional<LearnerCheckpoint>& resumed);
   /// Learns until the stream ends or `stop`; then publishes and writes the outputs. Exit code.
   int run(const std::atomic<bool>& stop);
+  /// Learns `history` from where the learner stands (the recorded steps before the live ones).
+  void learn_history(dds::RecordedStream& history);
+  /// Offline: learns `history` and writes the outputs. Exit code (1: a corrupt recording).
+  int run_offline(dds::RecordedStream& history);
+  /// Live: the first live batch waits until `history` (already learned) reaches it.
+  void join_after(dds::RecordedStream& history) { history_ = &history; }
 
  private:
   void publish();
@@ -197,6 +185,10 @@ class LearnerRun {
   void take_spec_updates();
   void take_stream_news();
   void on_batch(const TransitionBatch& batch);
+  /// Live with --history: replays the recording until it reaches `live_seq` (the first live
+  /// step), re-reading files that are still being written, for at most --history-wait s
+  /// without progress; what is still missing then is a counted gap.
+  void reach_live(std::uint64_t live_seq, const std::atomic<bool>& stop);
   void report_status();
   dds::LearnerStatusMsg publish_status(bool finished);
   /// finished_by when the stream is over, null while it goes on.
@@ -206,7 +198,7 @@ class LearnerRun {
 
   const LearnerConfig& config_;
   const std::uint64_t learner_id_;
-  LearnerEndpoints& io_;
+  LearnerEndpoints* io_;
   ServedSpec served_;
   const EnvShape shape_;
   const std::string method_;
@@ -230,6 +222,8 @@ class LearnerRun {
   app::PeriodicDeadline status_due_;
   app::PeriodicDeadline checkpoint_due_;
   LearnerCounters logged_;
+  dds::RecordedStream* history_ = nullptr;  ///< live with --history: until the live stream is reached
+  nlohmann::json history_report_;      ///< the summary's "history"
 };
 
 CadenceHooks cadence_hooks(Learner& learner, const TransitionBatch& batch, const BatchProblem& problem,
@@ -244,7 +238,7 @@ CadenceHooks cadence_hooks(Learner& learner, const TransitionBatch& batch, const
   return hooks;
 }
 
-LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints& io,
+LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints* io,
                        const AnnouncedSpec& first, ServedSpec served)
     : config_(config),
       learner_id_(learner_id),
@@ -292,7 +286,7 @@ std::optional<int> LearnerRun::start(const std::optional<LearnerCheckpoint>& res
     std::filesystem::create_directories(config_.out);
     curves_ = std::make_unique<CurveWriter>(config_.out + "/curves.csv");
   }
-  io_.batch_reader = io_.participant.transition_reader(served_.flow, &io_.notifier);
+  if (io_) io_->batch_reader = io_->participant.transition_reader(served_.flow, &io_->notifier);
   publish();  // now, so the actor's schedule includes this task
   return std::nullopt;
 }
@@ -310,7 +304,7 @@ void LearnerRun::publish() {
   msg.stream_seq = learner_.next_seq();
   msg.publish_every = config_.publish_every;
   msg.theta = learner_.theta();
-  if (!io_.params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
+  if (io_ && !io_->params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
 }
 
 void LearnerRun::evaluate(std::uint64_t step) {
@@ -330,17 +324,17 @@ void LearnerRun::on_batch(const TransitionBatch& batch) {
 }
 
 void LearnerRun::take_spec_updates() {
-  for (std::uint64_t lost : io_.spec_reader->take_lost_publishers()) follower_.lost(lost);
+  for (std::uint64_t lost : io_->spec_reader->take_lost_publishers()) follower_.lost(lost);
   dds::EnvSpecMsg newer;
   dds::SampleMeta meta;
-  while (io_.spec_reader->take(newer, &meta))
+  while (io_->spec_reader->take(newer, &meta))
     if (meta.valid_data) follower_.offer(newer, meta.publisher);
   if (follower_.maybe_switch(Clock::now())) end_total_.reset();
 }
 
 void LearnerRun::take_batches(const std::atomic<bool>& stop) {
   dds::SampleMeta meta;
-  while (!stop.load() && io_.batch_reader->take(batch_, &meta)) {
+  while (!stop.load() && io_->batch_reader->take(batch_, &meta)) {
     if (!meta.valid_data) continue;
     if (batch_.actor_id != follower_.spec().actor_id) {
       ++foreign_batches_;
@@ -348,6 +342,12 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
     }
     last_data_at_ = Clock::now();
     follower_.heard(last_data_at_);
+    if (history_) {
+      TransitionBatch live;
+      std::swap(live, batch_);  // the replay decodes into batch_
+      reach_live(live.first_seq, stop);
+      std::swap(live, batch_);
+    }
     on_batch(batch_);
   }
 }
@@ -356,14 +356,14 @@ void LearnerRun::take_stream_news() {
   dds::SampleMeta meta;
   dds::EndOfStreamMsg eos;
   const dds::EnvSpecMsg& spec = follower_.spec();
-  while (io_.eos_reader->take(eos, &meta))
+  while (io_->eos_reader->take(eos, &meta))
     if (meta.valid_data && eos.actor_id == spec.actor_id && eos.epoch == spec.epoch && !end_total_) {
       end_total_ = eos.total_steps;
       end_seen_at_ = Clock::now();
       spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
     }
   dds::ActorStatusMsg actor_status;
-  while (io_.actor_status_reader->take(actor_status, &meta))
+  while (io_->actor_status_reader->take(actor_status, &meta))
     if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
       actor_steps_ = actor_status.steps;
       follower_.heard(Clock::now());
@@ -404,7 +404,7 @@ dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
   status.metric_value = last_metric_;
   status.finished = finished;
   status.version = version_id();
-  io_.status_writer->write(status);
+  if (io_) io_->status_writer->write(status);
   status_window_start_ = Clock::now();
   status_window_seq_ = c.transitions_seen;
   return status;
@@ -422,6 +422,58 @@ void LearnerRun::report_status() {
   if (c.bad_batches > logged_.bad_batches)
     spdlog::warn("{} malformed batches refused since the last report", c.bad_batches - logged_.bad_batches);
   logged_ = c;
+}
+
+void LearnerRun::learn_history(dds::RecordedStream& history) {
+  const dds::HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch& batch) {
+    on_batch(batch);
+    if (status_due_.due(Clock::now())) report_status();
+  });
+  if (history_report_.is_null()) history_report_ = {{"files", report.files}, {"replays", 0}, {"batches", 0}};
+  history_report_["replays"] = history_report_["replays"].get<std::uint64_t>() + 1;
+  history_report_["batches"] = history_report_["batches"].get<std::uint64_t>() + report.batches;
+  history_report_["other_batches"] = report.other_batches;
+  history_report_["next_seq"] = learner_.next_seq();
+  history_report_["truncations"] = report.truncations;
+  const bool first = history_report_["replays"].get<std::uint64_t>() == 1;
+  spdlog::log(first ? spdlog::level::info : spdlog::level::debug, "history: {} batches from {} file(s), next step {}{}",
+              report.batches, report.files, learner_.next_seq(),
+              report.truncations.empty() ? "" : " (a file ends early: " + report.truncations.back() + ")");
+}
+
+void LearnerRun::reach_live(std::uint64_t live_seq, const std::atomic<bool>& stop) {
+  auto progress_at = Clock::now();
+  while (!stop.load() && learner_.next_seq() < live_seq && seconds_since(progress_at) < config_.history_wait) {
+    const std::uint64_t before = learner_.next_seq();
+    learn_history(*history_);  // the recorder closes a chunk at least every --flush-every s
+    if (learner_.next_seq() > before) progress_at = Clock::now();
+    const Clock::time_point retry_at = Clock::now() + std::chrono::milliseconds(100);
+    while (learner_.next_seq() < live_seq && !stop.load() && Clock::now() < retry_at)
+      io_->notifier.wait_for(std::chrono::duration_cast<std::chrono::milliseconds>(retry_at - Clock::now()));
+  }
+  if (learner_.next_seq() < live_seq)
+    spdlog::warn("the recording ends at step {}, the live stream starts at {}: a gap", learner_.next_seq(), live_seq);
+  else
+    spdlog::info("history reached the live stream (first live step {}, next step {}, {} reads of the recording)",
+                 live_seq, learner_.next_seq(), history_report_["replays"].get<std::uint64_t>());
+  history_report_["live_from"] = live_seq;
+  history_ = nullptr;
+}
+
+int LearnerRun::run_offline(dds::RecordedStream& history) {
+  int code = 0;
+  try {
+    learn_history(history);
+  } catch (const mcap::McapError& e) {
+    spdlog::error("{} (learned up to step {})", e.what(), learner_.next_seq());
+    code = 1;
+  } catch (const InputError& e) {
+    spdlog::error("{} (learned up to step {})", e.what(), learner_.next_seq());
+    code = kExitBadInput;
+  }
+  end_total_ = history.end_total();
+  finish(end_total_ && learner_.next_seq() >= *end_total_ ? kEnded : kEndOfHistory);
+  return code;
 }
 
 const char* LearnerRun::stream_over() const {
@@ -450,7 +502,7 @@ std::chrono::milliseconds LearnerRun::wait_budget() const {
 int LearnerRun::run(const std::atomic<bool>& stop) {
   const char* finished_by = kStopped;
   while (!stop.load()) {
-    io_.notifier.wait_for(wait_budget());
+    io_->notifier.wait_for(wait_budget());
     take_spec_updates();
     take_batches(stop);
     take_stream_news();
@@ -500,6 +552,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["final_metric"] = std::isfinite(last_metric_) ? nlohmann::json(last_metric_) : nlohmann::json(nullptr);
   j["counters"] = learner_.counters();  // chorus/json_io.hpp
   j["foreign_batches"] = foreign_batches_;
+  j["history"] = history_report_;
   j["theta"] = learner_.theta();
   return j;
 }
@@ -515,7 +568,7 @@ void LearnerRun::finish(const char* finished_by) {
       spdlog::error("final checkpoint failed: {}", e.what());
     }
   }
-  if (!io_.params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
+  if (io_ && !io_->params_writer->wait_for_acknowledgments(std::chrono::seconds(2)))
     spdlog::debug("final parameters not acknowledged by every reader");
   const LearnerCounters& c = learner_.counters();
   spdlog::info("{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
@@ -525,6 +578,44 @@ void LearnerRun::finish(const char* finished_by) {
   const std::string path = config_.out + "/final_params.json";
   std::ofstream(path) << summary(finished_by).dump(2) << '\n';
   spdlog::info("wrote {} and {}/curves.csv", path, config_.out);
+}
+
+/// Offline: learns the recording named by --history without joining a domain. Exit code.
+int learn_offline(const LearnerConfig& config, std::uint64_t learner_id,
+                  const std::optional<LearnerCheckpoint>& resumed) {
+  std::optional<dds::RecordedStream> history;
+  std::optional<ServedSpec> served;
+  try {
+    history.emplace(dds::expand_recording_paths(config.history, "--history"));
+    served = serve(config, history->spec());
+  } catch (const mcap::McapError& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  } catch (const InputError& e) {
+    spdlog::error("{}", e.what());
+    return kExitBadInput;
+  }
+  const dds::EnvSpecMsg& spec = history->spec();
+  spdlog::info("offline: learning the recording of actor {:016x} epoch {}: {} with tasks [{}], behavior {}",
+               spec.actor_id, spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior);
+  LearnerRun run(config, learner_id, nullptr, AnnouncedSpec{spec, 0}, std::move(*served));
+  if (const std::optional<int> failed = run.start(resumed)) return *failed;
+  return run.run_offline(*history);
+}
+
+/// The recording named by --history, checked to be the stream of the live actor `live`;
+/// throws InputError (another environment or stream) or mcap::McapError.
+dds::RecordedStream open_history(const LearnerConfig& config, const dds::EnvSpecMsg& live) {
+  dds::RecordedStream history(dds::expand_recording_paths(config.history, "--history"));
+  const dds::EnvSpecMsg& recorded = history.spec();
+  if (recorded.shape.name != live.shape.name || recorded.config_text != live.config_text)
+    throw InputError("--history: a recording of another environment (" + recorded.shape.name +
+                     ") than the live actor's (" + live.shape.name + ")");
+  if (recorded.actor_id != live.actor_id || recorded.epoch != live.epoch)
+    throw InputError("--history: a recording of actor " + std::to_string(recorded.actor_id) + " epoch " +
+                     std::to_string(recorded.epoch) + ", not of the live actor " + std::to_string(live.actor_id) +
+                     " epoch " + std::to_string(live.epoch));
+  return history;
 }
 
 }  // namespace
@@ -541,6 +632,7 @@ int LearnerService::Run() {
     spdlog::error("{}", e.what());
     return kExitBadInput;
   }
+  if (config_.offline) return learn_offline(config_, learner_id, resumed);
   dds::ParticipantConfig participant_config;
   participant_config.domain = config_.dds.domain;
   participant_config.profiles_file = config_.dds.profiles;
@@ -559,14 +651,20 @@ int LearnerService::Run() {
   spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec.actor_id,
                spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior, spec.flow, spec.seed);
   std::optional<ServedSpec> served;
+  std::optional<dds::RecordedStream> history;
   try {
     served = serve(config_, spec);
-  } catch (const InputError& e) {
+    if (!config_.history.empty()) history.emplace(open_history(config_, spec));
+  } catch (const std::exception& e) {  // InputError, mcap::McapError
     spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec.actor_id, e.what());
     return kExitBadInput;
   }
-  LearnerRun run(config_, learner_id, io, *first, std::move(*served));
+  LearnerRun run(config_, learner_id, &io, *first, std::move(*served));
   if (const std::optional<int> failed = run.start(resumed)) return *failed;
+  if (history) {
+    run.learn_history(*history);
+    run.join_after(*history);
+  }
   return run.run(stop_);
 }
 

@@ -5,8 +5,8 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
-#include <sstream>
 
+#include "chorus/app/timing.hpp"
 #include "chorus/dds/raw_capture.hpp"
 #include "chorus/dds/wire_codec.hpp"
 #include "chorus/environment.hpp"
@@ -16,21 +16,13 @@ namespace chorus::record {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+using app::Clock;
+using app::seconds_since;
 
 std::uint64_t now_ns() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
                                         std::chrono::system_clock::now().time_since_epoch())
                                         .count());
-}
-
-void require(bool ok, const std::string& flag, double value, const std::string& range) {
-  if (ok) return;
-  std::ostringstream text;
-  text << flag << ' ' << value << " is out of range (expected " << range << ')';
-  throw InputError(text.str());
 }
 
 std::vector<TopicSpec> topic_specs() {
@@ -41,12 +33,13 @@ std::vector<TopicSpec> topic_specs() {
 
 /// The loop's state: capture, files, stream progress and the figures of the status line.
 struct Session {
-  Session(const RecorderConfig& config, SinkOptions sink_options)
+  Session(const RecorderConfig& config, SinkOptions sink_options, dds::Notifier& wake)
       : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record"}),
-        sink(std::move(sink_options), topic_specs()) {}
+        sink(std::move(sink_options), topic_specs()),
+        notifier(wake) {}
   dds::RawCapture capture;
   RecordingSink sink;
-  dds::Notifier notifier;
+  dds::Notifier& notifier;  ///< the Recorder's: samples, matches and Stop()
   StreamTracker tracker;
   dds::RawSample sample;
   std::optional<dds::FlowMode> flow;
@@ -104,17 +97,12 @@ void print_status(const Session& s, const char* what) {
 }  // namespace
 
 void RecorderConfig::validate() const {
-  require(domain >= 0 && domain <= dds::kMaxDomainId, "--domain", domain, "0..232");
+  check_range("--domain", domain, 0, dds::kMaxDomainId);
   mcap::parse_compression(compression);
-  require(split_size_mb == 0 || (split_size_mb >= 1 && split_size_mb <= 1e6), "--split-size", split_size_mb,
-          "0 (no split) or 1..1000000 MB");
-  require(split_seconds == 0 || (split_seconds >= 1 && split_seconds <= 1e7), "--split-seconds", split_seconds,
-          "0 (no split) or 1..10000000 s");
-  require(chunk_kb >= 1 && chunk_kb <= 1 << 20, "--chunk-size", chunk_kb, "1..1048576 KB");
-  require(wait_timeout >= 0, "--wait-timeout", wait_timeout, ">= 0 s, 0 = forever");
-  require(status_period > 0 && status_period <= 3600, "--status-period", status_period, "(0, 3600] s");
-  require(flush_seconds > 0 && flush_seconds <= 3600, "--flush-every", flush_seconds, "(0, 3600] s");
-  require(end_grace > 0 && end_grace <= 3600, "--end-grace", end_grace, "(0, 3600] s");
+  if (split_size_mb != 0) check_range("--split-size", split_size_mb, 1, 1e6, RangeEnds::kClosed, "MB (or 0: no split)");
+  if (split_seconds != 0)
+    check_range("--split-seconds", split_seconds, 1, 1e7, RangeEnds::kClosed, "seconds (or 0: no split)");
+  check_fields(*this);
   if (out.empty()) throw InputError("--out DIR is required");
 }
 
@@ -128,7 +116,7 @@ int Recorder::Run() {
   options.writer.library = "chorus-record";
   options.split_bytes = static_cast<std::uint64_t>(config_.split_size_mb * 1e6);
   options.split_seconds = config_.split_seconds;
-  Session s(config_, options);
+  Session s(config_, options, notifier_);
   for (std::size_t topic : {std::size_t{0}, std::size_t{2}, std::size_t{3}, std::size_t{4}, std::size_t{5}})
     s.capture.subscribe(topic, dds::FlowMode::kRealtime, &s.notifier);
   spdlog::info("waiting for an actor on domain {} (writing {})", config_.domain, s.sink.files().back());
@@ -136,7 +124,7 @@ int Recorder::Run() {
   int code = 0;
   try {
     while (!stop_.load()) {
-      s.notifier.wait_for(std::chrono::milliseconds(50));
+      s.notifier.wait_for(std::chrono::milliseconds(50));  // 50 ms gathers samples; Stop() wakes it at once
       drain(s);
       if (!s.transitions_matched && s.capture.matched(kTransitions) > 0) {
         s.transitions_matched = true;

@@ -1,5 +1,8 @@
 #include "chorus/cli_options.hpp"
 
+#include "chorus/data_dir.hpp"
+#include "chorus/version.hpp"
+
 #include <iostream>
 #include <sstream>
 
@@ -79,8 +82,11 @@ void refuse_negative_unsigned(CLI::App& app) {
 int run_cli(CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   const std::string name = app.get_name();
   refuse_negative_unsigned(app);
+  app.set_version_flag("--version", version_text(name), "print the chorus version, git revision and Fast DDS version");
   try {
     app.parse(argc, argv);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -110,8 +116,7 @@ namespace chorus {
 void DdsFlags::validate(int max_domain) const {
   check_range("--domain", domain, 0, max_domain);
   check_fields(*this);
-  if (!std::filesystem::is_regular_file(profiles))
-    throw InputError("--profiles '" + profiles + "' is not a readable file");
+  check_profiles_file("--profiles", profiles);
 }
 
 void add_dds_flags(CLI::App& app, DdsFlags& flags) { add_config_flags(app, flags); }

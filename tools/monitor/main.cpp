@@ -4,6 +4,7 @@
 
 #include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
+#include "chorus/data_dir.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/environment.hpp"
 #include "commands.hpp"
@@ -48,8 +49,7 @@ std::string topic_list() {
 /// Checks the options every subcommand shares; throws chorus::InputError.
 void validate(const chorus::monitor::CommonOptions& common) {
   chorus::check_range("--domain", common.domain, 0, chorus::dds::kMaxDomainId);
-  if (!std::filesystem::is_regular_file(common.profiles))
-    throw chorus::InputError("--profiles '" + common.profiles + "' is not a readable file");
+  chorus::check_profiles_file("--profiles", common.profiles);
   if (common.duration != -1.0)  // -1: until stopped
     chorus::check_range("--duration", common.duration, 0.0, 86400.0, chorus::RangeEnds::kOpenLow, "seconds");
 }

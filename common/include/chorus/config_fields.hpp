@@ -97,7 +97,7 @@ nlohmann::json fields_json(const Config& config) {
 template <class Self, class Visit>
 void each_env_field(Self& options, Visit&& visit) {
   visit(Field("--env", "environment: " + supported_envs()), options.env);
-  visit(Field("--maze", "maze file (default: " + default_maze_path() + ")").no_default(), options.maze_file);
+  visit(Field("--maze", "maze file (default: envs/kimura24.maze in the data directory)").no_default(), options.maze_file);
   visit(Field("--features", "crawler feature map: broad | grid"), options.features);
   visit(Field("--crawler-config", "crawler YAML of physical constants (default: built in)").no_default(),
         options.crawler_file);

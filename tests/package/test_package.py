@@ -98,6 +98,12 @@ def test_install(args):
     shutil.rmtree(stage)  # nothing may lead back to the first place
     check_no_source_path(moved, args.source)
     smoke(args, os.path.join(moved, "bin"), os.path.join(args.work, "run"), args.domain)
+    python_dir = os.path.join(moved, "lib", "python3", "dist-packages")
+    if os.path.isdir(python_dir):  # the Python module finds the default maze in the moved prefix too
+        code, out = run(["/usr/bin/python3", "-c", "import chorus; chorus.make('maze').reset(); print(chorus.__file__)"],
+                        timeout=60, env=dict(clean_env(), PYTHONPATH=python_dir))
+        check(code == 0 and out.strip().startswith(python_dir), "the moved Python module: exit %d\n%s" % (code, out))
+        print("PASS the moved Python module made the default maze: %s" % out.strip())
     code, out = run([os.path.join(moved, "bin", "chorus-actor"), "--steps", 1], env=dict(clean_env(),
                     CHORUS_DATA_DIR=os.path.join(args.work, "nowhere")))
     check(code == 2 and "nowhere/qos/chorus-shm-udp.xml" in out and "CHORUS_DATA_DIR" in out,

@@ -55,7 +55,10 @@ struct ServeOptions {
 /// Set by SIGINT / SIGTERM: live commands end their loop and exit 0.
 extern std::atomic<bool> g_stop;
 
-/// Sleeps up to `seconds`, returning early when g_stop is set; false when stopped.
+/// Sets g_stop and wakes every sleep_unless_stopped() at once (SIGINT / SIGTERM's watcher calls it).
+void request_stop();
+
+/// Sleeps up to `seconds`, woken at once by request_stop(); false when stopped.
 bool sleep_unless_stopped(double seconds);
 
 /// Closes an observer when it goes out of scope; declare it after what the observer's

@@ -1,6 +1,7 @@
 #include <csignal>
 #include <filesystem>
-#include <thread>
+#include <condition_variable>
+#include <mutex>
 
 #include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
@@ -13,14 +14,22 @@ namespace chorus::monitor {
 
 std::atomic<bool> g_stop{false};
 
-bool sleep_unless_stopped(double seconds) {
-  const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  while (!g_stop.load()) {
-    const auto now = Clock::now();
-    if (now >= end) return true;
-    std::this_thread::sleep_for(std::min<Clock::duration>(end - now, std::chrono::milliseconds(50)));
+namespace {
+std::mutex g_stop_mutex;             ///< guards the wait on g_stop_changed
+std::condition_variable g_stop_changed;  ///< notified by request_stop()
+}  // namespace
+
+void request_stop() {
+  {
+    std::lock_guard<std::mutex> lock(g_stop_mutex);
+    g_stop.store(true);
   }
-  return false;
+  g_stop_changed.notify_all();
+}
+
+bool sleep_unless_stopped(double seconds) {
+  std::unique_lock<std::mutex> lock(g_stop_mutex);
+  return !g_stop_changed.wait_for(lock, std::chrono::duration<double>(seconds), [] { return g_stop.load(); });
 }
 
 DomainObserver::Options observer_options(const CommonOptions& common) {
@@ -166,6 +175,6 @@ int main(int argc, char** argv) {
       validate_status(status);
       return run_status(common, status);
     };
-    return chorus::app::run_until_signalled(run_command, [] { chorus::monitor::g_stop.store(true); });
+    return chorus::app::run_until_signalled(run_command, chorus::monitor::request_stop);
   });
 }

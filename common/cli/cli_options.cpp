@@ -141,6 +141,9 @@ void add_dds_flags(CLI::App& app, DdsFlags& flags) {
   app.add_option("--profiles", flags.profiles, "Fast DDS XML profiles file")->capture_default_str();
   app.add_option("--status-period", flags.status_period, "seconds between status samples and log lines")
       ->capture_default_str();
+  app.add_option("--system", flags.system,
+                 "system name: every topic in the system's own DDS partitions, so unrelated systems on one "
+                 "domain never match (empty: the unnamed system)");
 }
 
 }  // namespace chorus

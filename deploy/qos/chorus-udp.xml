@@ -134,7 +134,8 @@
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_reader>
 
-        <!-- PolicyParams: keyed by task, reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per task;
+        <!-- PolicyParams: keyed by task and actor, reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per instance,
+             OWNERSHIP EXCLUSIVE (a reader gets only the strongest live learner's: hot standby);
              max_instances raised above Fast DDS's default of 10. -->
         <data_writer profile_name="chorus.params.writer">
             <topic>
@@ -148,6 +149,9 @@
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <ownership><kind>EXCLUSIVE</kind></ownership>
+                <!-- chorus-learner --ownership-strength sets it per learner -->
+                <ownershipStrength><value>0</value></ownershipStrength>
             </qos>
             <times>
                 <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
@@ -166,6 +170,7 @@
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <ownership><kind>EXCLUSIVE</kind></ownership>
             </qos>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_reader>

@@ -40,6 +40,7 @@ void ActorConfig::validate() const {
     throw InputError("--rate " + std::to_string(rate) + " is out of range (expected >= 0; 0 = full speed)");
   check_range("--gamma", gamma, 0.0, 1.0, RangeEnds::kOpenHigh);
   dds.validate(dds::kMaxDomainId);
+  dds::check_system_name(dds.system);
 }
 
 std::string ActorConfig::to_json() const {
@@ -92,6 +93,7 @@ dds::ParticipantConfig participant_config(const ActorConfig& config) {
   out.domain = config.dds.domain;
   out.profiles_file = config.dds.profiles;
   out.name = "chorus-actor";
+  out.system = config.dds.system;
   return out;
 }
 
@@ -274,6 +276,7 @@ dds::ActorStatusMsg ActorRun::publish_status(bool finished) {
   status.blocked_seconds = sender_.blocked_seconds();
   status.params_accepted = params_.accepted();
   status.params_rejected = params_.rejected();
+  status.params_foreign = params_.foreign();
   for (double r : window_reward_)
     status.avg_reward.push_back(window_steps_ ? r / static_cast<double>(window_steps_) : 0.0);
   status.finished = finished;
@@ -333,6 +336,8 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["max_lag"] = config_.max_lag;
   j["params_accepted"] = params_.accepted();
   j["params_rejected"] = params_.rejected();
+  j["params_foreign"] = params_.foreign();
+  j["params_switches"] = params_.switches();
   j["schedule_events"] = params_.events();
   nlohmann::json by_policy = nlohmann::json::object();
   for (const auto& [id, n] : steps_by_policy_) by_policy[policy_name(id, shape_)] = n;

@@ -28,6 +28,7 @@ struct LearnerConfig {
   std::uint64_t actor_id = 0;       ///< follow only this actor (0 = the first one seen)
   std::string checkpoint;           ///< if set: resume from this file when it exists, and save to it
   double checkpoint_every = 60.0;   ///< seconds between checkpoints (and one at clean shutdown), > 0
+  std::int64_t ownership_strength = 0;  ///< OWNERSHIP_STRENGTH of the parameters: the strongest live learner acts
 
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;

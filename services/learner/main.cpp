@@ -28,6 +28,9 @@ int main(int argc, char** argv) {
   app.add_option("--actor-id", config.actor_id, "follow only this actor (0 = the first one seen)");
   app.add_option("--checkpoint", config.checkpoint,
                  "learner checkpoint: resumed from when it exists, written every --checkpoint-every s and at exit");
+  app.add_option("--ownership-strength", config.ownership_strength,
+                 "hot standby: of the learners of one task, the actor follows the strongest live one, 0..2147483647")
+      ->capture_default_str();
   app.add_option("--checkpoint-every", config.checkpoint_every, "seconds between checkpoints, > 0")
       ->capture_default_str();
   app.add_option("--log-level", log_level, "trace | debug | info | warn | error")->capture_default_str();

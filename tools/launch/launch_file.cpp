@@ -144,6 +144,7 @@ std::map<std::string, std::string> read_vars(const YAML::Node& root, const std::
                                           {"source", CHORUS_SOURCE_DIR},
                                           {"name", name},
                                           {"domain", "0"},
+                                          {"system", ""},
                                           {"profiles", dds::default_profiles_file()},
                                           {"out", "out/" + name}};
   if (root["vars"]) {

@@ -27,6 +27,7 @@ DomainObserver::Options observer_options(const CommonOptions& common) {
   DomainObserver::Options options;
   options.domain = common.domain;
   options.profiles_file = common.profiles;
+  options.system = common.system;
   return options;
 }
 
@@ -52,6 +53,7 @@ void validate(const chorus::monitor::CommonOptions& common) {
                              std::to_string(chorus::dds::kMaxDomainId) + "]");
   if (!std::filesystem::is_regular_file(common.profiles))
     throw chorus::InputError("--profiles '" + common.profiles + "' is not a readable file");
+  chorus::dds::check_system_name(common.system);
   if (common.duration != -1.0 && !(common.duration > 0.0 && common.duration <= 86400.0))
     throw chorus::InputError("--duration " + chorus::monitor::fmt(common.duration, 6) + " is out of range (0, 86400] seconds");
 }
@@ -72,6 +74,12 @@ void validate_status(const chorus::monitor::StatusOptions& status) {
     throw chorus::InputError("--lease " + chorus::monitor::fmt(status.lease, 6) + " is out of range (0, 3600] seconds");
   if (!(status.period >= 0.1 && status.period <= 3600.0))
     throw chorus::InputError("--period " + chorus::monitor::fmt(status.period, 6) + " is out of range [0.1, 3600] seconds");
+}
+
+/// Checks the flags of `hz`; throws chorus::InputError.
+void validate_hz(const chorus::monitor::HzOptions& hz) {
+  if (!(hz.window > 0.0 && hz.window <= 3600.0))
+    throw chorus::InputError("--window " + chorus::monitor::fmt(hz.window, 6) + " is out of range (0, 3600] seconds");
 }
 
 /// Checks the flags of `echo`; throws chorus::InputError.
@@ -114,6 +122,7 @@ int main(int argc, char** argv) {
     sub->add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
     sub->add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
         ->capture_default_str();
+    sub->add_option("--system", common.system, "that system's topics (list: its participants only)");
     sub->add_flag("--json", common.json, "machine-readable output (JSON)");
     sub->add_flag("--once", common.once, "one snapshot, then exit");
     sub->add_option("--duration", common.duration, duration_help);
@@ -161,8 +170,7 @@ int main(int argc, char** argv) {
       }
       if (*hz_cmd) {
         hz.topic = resolve_or_throw(hz.topic);
-        if (!(hz.window > 0.0 && hz.window <= 3600.0))
-          throw chorus::InputError("--window " + chorus::monitor::fmt(hz.window, 6) + " is out of range (0, 3600] seconds");
+        validate_hz(hz);
         return run_hz(common, hz);
       }
       if (*echo_cmd) {

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   app.add_flag("--until-end", config.until_end,
                "exit 0 once the actor's EndOfStream and every transition before it are on disk");
   app.add_option("--profiles", config.profiles, "Fast DDS XML profiles file")->capture_default_str();
+  app.add_option("--system", config.system, "record this system's topics (empty: the unnamed system)");
   app.add_option("--wait-timeout", config.wait_timeout, "seconds to wait for an actor, exit 3 after (0: forever)")
       ->capture_default_str();
   app.add_option("--status-period", config.status_period, "seconds between status lines on stderr")

@@ -42,7 +42,7 @@ std::vector<TopicSpec> topic_specs() {
 /// The loop's state: capture, files, stream progress and the figures of the status line.
 struct Session {
   Session(const RecorderConfig& config, SinkOptions sink_options)
-      : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record"}),
+      : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record", config.system}),
         sink(std::move(sink_options), topic_specs()) {}
   dds::RawCapture capture;
   RecordingSink sink;
@@ -106,6 +106,7 @@ void print_status(const Session& s, const char* what) {
 void RecorderConfig::validate() const {
   require(domain >= 0 && domain <= dds::kMaxDomainId, "--domain", domain, "0..232");
   mcap::parse_compression(compression);
+  dds::check_system_name(system);
   require(split_size_mb == 0 || (split_size_mb >= 1 && split_size_mb <= 1e6), "--split-size", split_size_mb,
           "0 (no split) or 1..1000000 MB");
   require(split_seconds == 0 || (split_seconds >= 1 && split_seconds <= 1e7), "--split-seconds", split_seconds,

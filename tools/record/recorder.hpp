@@ -11,6 +11,7 @@ namespace chorus::record {
 struct RecorderConfig {
   int domain = 0;
   std::string profiles;            ///< Fast DDS XML profiles file
+  std::string system;              ///< --system: the system whose topics are recorded; empty: unnamed
   std::string out;                 ///< output directory
   std::string compression = "zstd";
   double split_size_mb = 0;        ///< 0: no split by size

@@ -67,13 +67,14 @@ struct DdsFlags {
   int domain = 0;               ///< --domain: DDS domain id
   std::string profiles;         ///< --profiles: Fast DDS XML profiles file
   double status_period = 1.0;   ///< --status-period: seconds between status samples, (0, 3600]
+  std::string system;           ///< --system: the system's own DDS partitions; empty: the unnamed system
 
   /// Throws InputError for a domain outside 0..max_domain, an unreadable profiles file or a
   /// status period outside (0, 3600].
   void validate(int max_domain) const;
 };
 
-/// Adds --domain, --profiles and --status-period.
+/// Adds --domain, --profiles, --status-period and --system.
 void add_dds_flags(CLI::App& app, DdsFlags& flags);
 
 }  // namespace chorus

@@ -496,13 +496,17 @@ def test_bad_arguments(h):
 
 
 def test_launch(h):
-    """chorus-launch starts actor + 4 learners, interleaves logs, and all exit 0 with outputs."""
+    """chorus-launch (with --system) starts actor + 4 learners, interleaves logs, shows their
+    progress, and all exit 0 with outputs."""
     report = os.path.join(h.work, "report.json")
     launch = h.start("launch", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-4tasks.yaml"),
                      "--domain", h.domain, "--out", h.out("maze"), "--set", "steps=60000", "--report", report,
-                     "--progress", 0.5, dds=False)
+                     "--progress", 0.5, "--system", "launched", dds=False)
     expect_exit(launch, 0, EXIT_TIMEOUT)
     text = launch.text()
+    # --system reaches every process, and the progress table reads that system's statuses.
+    check(text.count('"system":"launched"') == 4, "not every learner ran in system 'launched'")
+    check(re.search(r"(?m)^goal0 +\d+", text), "the progress table has no goal0 row:\n" + text[-3000:])
     for name in ["actor", "goal0", "goal1", "goal2", "goal3"]:
         check("[%-6s]" % name in text, "no prefixed log lines of " + name)
     check("---- progress" in text, "no progress table")

@@ -334,6 +334,8 @@ BAD_VALUES = [
     ("chorus-learner", ["--task", "goal0", "--ownership-strength", "2147483648"], "--ownership-strength 2147483648"),
     ("chorus-learner", ["--task", "goal0", "--system", "a.b"], "system name 'a.b'"),
     ("chorus-actor", ["--system", "lab*"], "system name 'lab*'"),
+    ("chorus-monitor", ["list", "--system", "a b"], "system name 'a b'"),
+    ("chorus-record", ["--system", "a/b", "--out", "/tmp/unused"], "system name 'a/b'"),
     ("chorus-learner", ["--task", "goal0", "--checkpoint-every", "0"], "--checkpoint-every 0"),
     ("chorus-learner", ["--task", "goal0", "--wait-timeout", "0"], "--wait-timeout 0"),
     ("chorus-learner", ["--task", "goal0", "--end-grace", "-1"], "--end-grace -1"),
@@ -346,6 +348,8 @@ BAD_VALUES = [
     ("chorus-experiment", ["--steps", "-1"], "--steps: -1 is out of range"),
     ("chorus-launch", ["--progress", "-1", "x.yaml"], "--progress"),
     ("chorus-launch", ["--set", "novalue", "x.yaml"], "novalue"),
+    ("chorus-launch", ["--system", "a.b", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy",
+                                                      "launch", "maze-4tasks.yaml")], "system name 'a.b'"),
 ]
 
 

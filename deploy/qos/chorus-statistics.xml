@@ -174,13 +174,17 @@
             </times>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_writer>
+        <!-- Depth 8, not 1: with Fast DDS 2.9 exclusive ownership, a KEEP_LAST 1 reader stopped
+             delivering the owner's samples once a weaker writer (a hot standby) wrote the same
+             instance (6 samples taken, then none; the actor stalled on --max-lag). The actor takes
+             every waiting sample, so the depth changes nothing else. -->
         <data_reader profile_name="chorus.params.reader">
             <topic>
-                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
                 <resourceLimitsQos>
-                    <max_samples>256</max_samples>
+                    <max_samples>2048</max_samples>
                     <max_instances>256</max_instances>
-                    <max_samples_per_instance>1</max_samples_per_instance>
+                    <max_samples_per_instance>8</max_samples_per_instance>
                 </resourceLimitsQos>
             </topic>
             <qos>

@@ -125,7 +125,8 @@ std::vector<std::string> BehaviorParams::known_tasks() const {
 
 bool BehaviorParams::stale(std::uint64_t step, std::uint64_t max_lag, std::uint64_t batch) const {
   for (const TaskParams& p : tasks_)
-    if (p.known && p.fresh_at + std::max(max_lag, p.publish_every + batch) < step) return true;
+    // A task in hand-over is never waited for: the standby publishes only once it gets new steps.
+    if (p.known && !p.orphaned && p.fresh_at + std::max(max_lag, p.publish_every + batch) < step) return true;
   return false;
 }
 

@@ -56,7 +56,8 @@ class BehaviorParams {
   /// True when some scheduled task's θ is more than `max_lag` steps older than `step`. A
   /// learner cannot be fresher than its publication period: its bound is raised to
   /// publish_every + `batch` (otherwise the actor would wait for a θ that needs steps it has
-  /// not written yet).
+  /// not written yet). A task whose learner is gone (in hand-over) is never stale: its standby
+  /// publishes only once it gets new steps.
   bool stale(std::uint64_t step, std::uint64_t max_lag, std::uint64_t batch) const;
   /// The version of task `task`'s parameters in use (0 before any).
   std::uint32_t version(std::size_t task) const { return tasks_.at(task).version; }

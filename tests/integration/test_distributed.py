@@ -222,7 +222,9 @@ def test_hot_standby(h):
 
     switch = r"task goal0: now following learner ([0-9a-f]{16}) \(was ([0-9a-f]{16})(, gone)?\)"
     primary, primary_id = goal0_learner("primary", *primary_flags)
-    a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 20000, "--wait-learners", 1, "--seed", 6, *udp)
+    # --max-lag: the actor waits for fresh θ, so a standby that blocked the primary's samples would stall it.
+    a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 20000, "--wait-learners", 1, "--seed", 6,
+              "--max-lag", 1000, *udp)
     joined = wait_for_log(a, r"task goal0 joined the schedule at step \d+ \(learner ([0-9a-f]{16})", 60, "goal0 joining")
     check(joined.group(1) == primary_id, "goal0 joined with learner %s, not the primary %s" % (joined.group(1),
                                                                                          primary_id))
@@ -515,6 +517,18 @@ def test_launch(h):
     for t in ["goal0", "goal1", "goal2", "goal3"]:
         final = load_json(os.path.join(h.out("maze"), t, "final_params.json"))
         check(final["steps"] == 60000, "%s: %s steps" % (t, final["steps"]))
+    # The hot-standby launch file: primary and standby of goal0 both learn the whole stream, and
+    # the actor (--max-lag 300) is never starved of the owner's parameters.
+    standby = h.start("standby", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-standby.yaml"),
+                      "--domain", h.domain, "--out", h.out("standby"), "--set", "steps=30000", dds=False)
+    expect_exit(standby, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(h.out("standby"), "actor", "actor.json"))
+    check(summary["completed"] and summary["params_accepted"] > 100, "maze-standby: actor completed %s, %d "
+          "parameters accepted" % (summary["completed"], summary["params_accepted"]))
+    for name in ["goal0", "goal0-standby", "goal1"]:
+        final = load_json(os.path.join(h.out("standby"), name, "final_params.json"))
+        check(final["finished_by"] == "end_of_stream" and final["counters"]["steps_trained"] > 20000,
+              "maze-standby %s: %s, %d steps trained" % (name, final["finished_by"], final["counters"]["steps_trained"]))
 
 
 def test_launch_interrupt(h):

@@ -194,7 +194,9 @@ TEST_CASE_METHOD(MazeParams, "BehaviorParams: a standby's sample after the learn
   params.lost(50, t0, standby);
   params.expire(t0 + std::chrono::seconds(1));
   REQUIRE(params.known_count() == 1);  // still acting on the gone learner's θ
+  CHECK_FALSE(params.stale(1000000, 300, 10));  // never waited for while in hand-over
   CHECK(params.receive(sample(task, 6, 3), from(60)));  // the standby: its own, lower version
+  CHECK(params.stale(1000000, 300, 10));  // taken over: its θ must be fresh again
   CHECK(params.version(0) == 3);
   CHECK(params.switches() == 1);
   params.expire(t0 + std::chrono::seconds(60));

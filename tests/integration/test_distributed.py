@@ -507,7 +507,7 @@ def test_launch(h):
     expect_exit(launch, 0, EXIT_TIMEOUT)
     text = launch.text()
     # --system reaches every process, and the progress table reads that system's statuses.
-    check(text.count('"system":"launched"') == 4, "not every learner ran in system 'launched'")
+    check(text.count('"system":"launched"') == 5, "not every process (actor, 4 learners) ran in system 'launched'")
     check(re.search(r"(?m)^goal0 +\d+", text), "the progress table has no goal0 row:\n" + text[-3000:])
     for name in ["actor", "goal0", "goal1", "goal2", "goal3"]:
         check("[%-6s]" % name in text, "no prefixed log lines of " + name)

@@ -331,7 +331,7 @@ BAD_VALUES = [
     ("chorus-actor", ["--log-level", "loud"], "loud"),
     ("chorus-learner", ["--task", "goal0", "--publish-every", "0"], "--publish-every 0"),
     ("chorus-learner", ["--task", "goal0", "--ownership-strength", "-1"], "--ownership-strength -1"),
-    ("chorus-learner", ["--task", "goal0", "--ownership-strength", "2147483648"], "--ownership-strength 2147483648"),
+    ("chorus-learner", ["--task", "goal0", "--ownership-strength", "2147483648"], "--ownership-strength = 2147483648"),
     ("chorus-learner", ["--task", "goal0", "--system", "a.b"], "system name 'a.b'"),
     ("chorus-actor", ["--system", "lab*"], "system name 'lab*'"),
     ("chorus-monitor", ["list", "--system", "a b"], "system name 'a b'"),

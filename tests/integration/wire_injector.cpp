@@ -2,6 +2,8 @@
 // would, so that the integration tests can check that the actor and the learners refuse them.
 //   chorus_wire_injector params  DOMAIN PROFILES   bad PolicyParams (actor must refuse 5, ignore 1 foreign)
 //   chorus_wire_injector batches DOMAIN PROFILES   bad TransitionBatch samples (learners must refuse 3)
+//   chorus_wire_injector status  DOMAIN PROFILES   a goal3 LearnerStatus of another build ("0.0.0-injected")
+//                                                  every 0.2 s for 30 s (the monitor must warn of mixed versions)
 // Exit 0 when every sample was delivered (and, for params, the actor counted each refusal).
 #include <chrono>
 #include <cmath>
@@ -145,8 +147,28 @@ int inject_batches(dds::Participant& participant, const dds::EnvSpecMsg& spec, d
 
 }  // namespace
 
+/// Publishes a LearnerStatus of another chorus build for 30 s, as a learner of an older
+/// release on the same domain would.
+int inject_status(dds::Participant& participant, const dds::EnvSpecMsg& spec, dds::Notifier& notifier) {
+  const std::string task = spec.shape.reward_names.back();
+  auto writer = participant.learner_status_writer(task);
+  dds::LearnerStatusMsg status;
+  status.task = task;
+  status.learner_id = 42;
+  status.mode = "offpolicy";
+  status.actor_id = spec.actor_id;
+  status.epoch = spec.epoch;
+  status.version = "0.0.0-injected";
+  const auto end = Clock::now() + std::chrono::seconds(30);
+  while (Clock::now() < end) {
+    if (!writer->write(status)) return fail("could not write the status");
+    notifier.wait_for(std::chrono::milliseconds(200));
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
-  if (argc != 4) return fail("usage: chorus_wire_injector params|batches DOMAIN PROFILES");
+  if (argc != 4) return fail("usage: chorus_wire_injector params|batches|status DOMAIN PROFILES");
   const std::string mode = argv[1];
   dds::ParticipantConfig config;
   config.domain = std::stoi(argv[2]);
@@ -167,5 +189,6 @@ int main(int argc, char** argv) {
   if (!found) return fail("no actor EnvSpec");
   if (mode == "params") return inject_params(participant, spec, notifier);
   if (mode == "batches") return inject_batches(participant, spec, notifier);
+  if (mode == "status") return inject_status(participant, spec, notifier);
   return fail("unknown mode " + mode);
 }

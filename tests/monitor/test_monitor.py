@@ -169,6 +169,22 @@ def test_status_json(h):
     check(batch["data"]["behavior_prob"]["n"] == 100 and len(batch["data"]["behavior_prob"]["head"]) == 4,
           "echo transitions did not summarise behavior_prob: %s" % batch["data"]["behavior_prob"])
 
+    check(len(status["versions"]) == 1, "one build running, but versions %s" % status["versions"])
+    text = h.monitor("status", "--once", "--duration", "2.5")
+    check("chorus versions on this domain" not in text, "mixed-version warning with one build:\n" + text)
+    h.start("inject-status", [os.path.join(h.bin, "chorus_wire_injector"), "status", str(h.domain),
+                              h.profiles("chorus-shm-udp.xml")])
+
+    def mixed():
+        h.check_running()
+        seen = h.monitor_json("status", "--once", "--json", "--duration", "2.5")["versions"]
+        return seen if len(seen) == 2 else None
+    versions = poll("two chorus versions in the status", 30, mixed)
+    check(versions.get("0.0.0-injected") == ["goal3"], "the injected build is not listed: %s" % versions)
+    text = h.monitor("status", "--once", "--duration", "2.5")
+    check("warning: 2 chorus versions on this domain: " in text and "0.0.0-injected (goal3)" in text,
+          "no mixed-version warning:\n" + text)
+
     transport = h.monitor_json("status", "--once", "--json", "--transport", "--duration", "2")
     check(transport["transport"]["statistics_samples"] == 0,
           "statistics received although the services run without chorus-statistics.xml: %s" % transport["transport"]["by_topic"])

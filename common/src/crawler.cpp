@@ -284,7 +284,7 @@ CrawlerEnvironment::CrawlerEnvironment(const CrawlerConfig& config, std::uint64_
 
 CrawlerEnvironment::~CrawlerEnvironment() = default;
 
-void CrawlerEnvironment::physics_step() {
+void CrawlerEnvironment::drive_servos() {
   const double dt = config_.time_step;
   const std::array<btHingeConstraint*, 2> joints = {physics_->shoulder.get(), physics_->elbow.get()};
   const std::array<double, 2> torque = {config_.joint1_max_torque, config_.joint2_max_torque};
@@ -293,10 +293,25 @@ void CrawlerEnvironment::physics_step() {
     const double speed = std::clamp(config_.servo_gain * error, -config_.servo_max_speed, config_.servo_max_speed);
     joints[j]->enableAngularMotor(true, static_cast<btScalar>(speed), static_cast<btScalar>(torque[j] * dt));
   }
-  physics_->world.stepSimulation(static_cast<btScalar>(dt), 0, static_cast<btScalar>(dt));
-  physics_->touch = physics_->tip_touches_ground();
+}
+
+void CrawlerEnvironment::step_world() {
+  const auto dt = static_cast<btScalar>(config_.time_step);
+  physics_->world.stepSimulation(dt, 0, dt);
   ++physics_steps_;
+}
+
+void CrawlerEnvironment::physics_step() {
+  drive_servos();
+  step_world();
+  physics_->touch = physics_->tip_touches_ground();
   if (pose_log_) log_pose();
+}
+
+void CrawlerEnvironment::step_physics_only(const double* action, std::uint64_t count) {
+  set_command(action);
+  drive_servos();
+  for (std::uint64_t i = 0; i < count; ++i) step_world();
 }
 
 void CrawlerEnvironment::hold(double duration) {
@@ -305,7 +320,7 @@ void CrawlerEnvironment::hold(double duration) {
   update_observation();
 }
 
-void CrawlerEnvironment::step(const double* action, double* rewards) {
+void CrawlerEnvironment::set_command(const double* action) {
   const std::array<double, 2> low = {config_.joint1_min, config_.joint2_min};
   const std::array<double, 2> high = {config_.joint1_max, config_.joint2_max};
   for (std::size_t j = 0; j < 2; ++j) {
@@ -314,6 +329,10 @@ void CrawlerEnvironment::step(const double* action, double* rewards) {
     if (u > 1.0) u = 1.0;
     command_[j] = low[j] + u * (high[j] - low[j]);
   }
+}
+
+void CrawlerEnvironment::step(const double* action, double* rewards) {
+  set_command(action);
   const double start_x = physics_->body->getCenterOfMassPosition().x();
   const bool start_touch = physics_->touch;
   const auto max_steps =

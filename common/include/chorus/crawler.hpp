@@ -148,6 +148,11 @@ class CrawlerEnvironment final : public Environment {
 
   /// Holds the joints at their current commands for `duration` seconds (no agent step).
   void hold(double duration);
+  /// chorus-bench's raw-Bullet reference loop on this world: commands `action` as step() does,
+  /// sets each servo's motor once from the current angle error, then steps the Bullet world
+  /// `count` times with nothing else (no servo update, touch sensing, reach test, observation,
+  /// reward or pose log between the physics steps).
+  void step_physics_only(const double* action, std::uint64_t count);
   /// Logs every subsequent physics step as a CSV row to `out` (nullptr stops): writes the
   /// geometry as `# crawler ...` comment lines and the header first. See pose_csv_header().
   void set_pose_log(std::ostream* out);
@@ -156,6 +161,9 @@ class CrawlerEnvironment final : public Environment {
 
  private:
   struct Physics;
+  void set_command(const double* action);  ///< command_ from an action in [0, 1]^2
+  void drive_servos();                     ///< each joint's motor from its angle error
+  void step_world();                       ///< one Bullet step, counted
   void physics_step();
   void update_observation();
   void log_pose();

@@ -116,6 +116,8 @@ namespace chorus {
 void DdsFlags::validate(int max_domain) const {
   check_range("--domain", domain, 0, max_domain);
   check_fields(*this);
+  if (data_sharing != "auto" && data_sharing != "off")
+    throw InputError("--data-sharing '" + data_sharing + "' (expected auto or off)");
   check_profiles_file("--profiles", profiles);
 }
 

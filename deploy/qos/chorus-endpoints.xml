@@ -17,6 +17,13 @@
                     <max_instances>1</max_instances>
                     <max_samples_per_instance>64</max_samples_per_instance>
                     <allocated_samples>64</allocated_samples>
+                    <!-- With data sharing the learners read the samples in place from this pool,
+                         and Fast DDS 2.9 reuses a slot once every reader has acknowledged it,
+                         which a reader does on receipt, before it takes the sample: 128 slots
+                         beyond the history (> the readers' 64) keep a received, not yet taken
+                         sample from being overwritten (without them a lagging learner lost
+                         samples: integration.learn, integration.lossless_pause). -->
+                    <extra_samples>128</extra_samples>
                 </resourceLimitsQos>
             </topic>
             <qos>
@@ -25,6 +32,10 @@
                     <max_blocking_time><sec>1</sec></max_blocking_time>
                 </reliability>
                 <durability><kind>VOLATILE</kind></durability>
+                <!-- Data sharing with readers on this host when the type allows it: chorus
+                     picks the bounded TransitionBatch for batches that fit, else sets OFF
+                     (docs/performance.md, "Data sharing"). -->
+                <data_sharing><kind>AUTOMATIC</kind></data_sharing>
             </qos>
             <times>
                 <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
@@ -44,6 +55,7 @@
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>VOLATILE</kind></durability>
+                <data_sharing><kind>AUTOMATIC</kind></data_sharing>
             </qos>
             <!-- Acknowledge a heartbeat at once (Fast DDS waits 5 ms by default): the writer's
                  bounded history is freed only by acknowledgments, so that delay capped the
@@ -63,6 +75,7 @@
             <qos>
                 <reliability><kind>BEST_EFFORT</kind></reliability>
                 <durability><kind>VOLATILE</kind></durability>
+                <data_sharing><kind>AUTOMATIC</kind></data_sharing>
             </qos>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_writer>
@@ -73,6 +86,7 @@
             <qos>
                 <reliability><kind>BEST_EFFORT</kind></reliability>
                 <durability><kind>VOLATILE</kind></durability>
+                <data_sharing><kind>AUTOMATIC</kind></data_sharing>
             </qos>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_reader>

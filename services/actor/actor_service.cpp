@@ -67,6 +67,7 @@ dds::ParticipantConfig participant_config(const ActorConfig& config) {
   out.domain = config.dds.domain;
   out.profiles_file = config.dds.profiles;
   out.name = "chorus-actor";
+  out.data_sharing = config.dds.data_sharing_allowed();
   return out;
 }
 
@@ -100,13 +101,13 @@ class ActorRun {
   const std::uint32_t epoch_;
   BehaviorActor actor_;
   const EnvShape shape_;
+  const dds::EnvSpecMsg spec_;  ///< before the transition writer: its batch size and dims pick the type
   dds::Participant participant_;
   std::unique_ptr<dds::Writer<dds::EnvSpecMsg>> spec_writer_;
   std::unique_ptr<dds::Writer<TransitionBatch>> batch_writer_;
   std::unique_ptr<dds::Writer<dds::EndOfStreamMsg>> eos_writer_;
   std::unique_ptr<dds::Writer<dds::ActorStatusMsg>> status_writer_;
   std::unique_ptr<dds::Reader<dds::PolicyParamsMsg>> params_reader_;  // one DDS reader per task partition
-  const dds::EnvSpecMsg spec_;
   BehaviorParams params_;
   BatchSender sender_;
   TransitionBatch batch_;
@@ -134,19 +135,22 @@ ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds
       actor_(make_environment(config.env.env, config_text_, stream_seed(config.seed, 0, Stream::kEnvironment)),
              *policy_, schedule_, stream_seed(config.seed, 0, Stream::kActor), actor_id_, epoch_),
       shape_(actor_.shape()),
+      spec_(make_spec(config, actor_, config_text_, schedule_, flow_, actor_id_, epoch_)),
       participant_(participant_config(config)),
       spec_writer_(participant_.env_spec_writer()),
-      batch_writer_(participant_.transition_writer(flow_, &notifier_)),
+      batch_writer_(participant_.transition_writer(flow_, &notifier_, &spec_)),
       eos_writer_(participant_.end_of_stream_writer()),
       status_writer_(participant_.actor_status_writer()),
       params_reader_(participant_.params_reader(&notifier_, shape_.reward_names)),
-      spec_(make_spec(config, actor_, config_text_, schedule_, flow_, actor_id_, epoch_)),
       params_(shape_, policy_->num_params(), actor_),
       sender_([this](const TransitionBatch& b) { return batch_writer_->write(b); },
               flow_ == dds::FlowMode::kLossless),
       window_reward_(shape_.reward_names.size(), 0.0) {
   spdlog::info("actor {:016x} epoch {}: {} ({} tasks, {} parameters per task), config {}", actor_id_, epoch_,
                shape_.name, shape_.reward_names.size(), policy_->num_params(), config_.to_json());
+  spdlog::info("transition stream: {}", batch_writer_->data_sharing()
+                                           ? "bounded type, Fast DDS data sharing with learners on this host"
+                                           : "unbounded type, transports only");
   if (!spec_writer_->write(spec_)) throw dds::DdsError("cannot publish the EnvSpec");
 }
 

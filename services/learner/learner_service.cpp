@@ -286,7 +286,12 @@ std::optional<int> LearnerRun::start(const std::optional<LearnerCheckpoint>& res
     std::filesystem::create_directories(config_.out);
     curves_ = std::make_unique<CurveWriter>(config_.out + "/curves.csv");
   }
-  if (io_) io_->batch_reader = io_->participant.transition_reader(served_.flow, &io_->notifier);
+  if (io_) {
+    io_->batch_reader = io_->participant.transition_reader(served_.flow, &io_->notifier, &follower_.spec());
+    spdlog::info("transition stream: {}", io_->batch_reader->data_sharing()
+                                              ? "bounded type, Fast DDS data sharing with an actor on this host"
+                                              : "unbounded type, transports only");
+  }
   publish();  // now, so the actor's schedule includes this task
   return std::nullopt;
 }
@@ -637,6 +642,7 @@ int LearnerService::Run() {
   participant_config.domain = config_.dds.domain;
   participant_config.profiles_file = config_.dds.profiles;
   participant_config.name = "chorus-learner-" + config_.task;
+  participant_config.data_sharing = config_.dds.data_sharing_allowed();
   dds::Participant participant(participant_config);
   LearnerEndpoints io(participant, notifier_, config_.task);
 

@@ -1,13 +1,13 @@
 # Process-level smoke tests of the command-line tools (no DDS).
 # (A plain list, not a generator expression: an empty one would pass "" as an argument.)
-set(experiment_cli_extra "")
+set(with_crawler_flag "")
 if(CHORUS_WITH_BULLET)
-  set(experiment_cli_extra --with-crawler)
+  set(with_crawler_flag --with-crawler)
 endif()
 add_test(NAME cli.experiment
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_experiment_cli.py
                  --bin $<TARGET_FILE_DIR:chorus-experiment> --source ${PROJECT_SOURCE_DIR}
-                 --work ${CMAKE_CURRENT_BINARY_DIR}/experiment_cli ${experiment_cli_extra})
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/experiment_cli ${with_crawler_flag})
 set_tests_properties(cli.experiment PROPERTIES LABELS cli TIMEOUT 300)
 
 # chorus-bench's distributed cases with tiny sizes (real DDS processes, domains 200..203):
@@ -15,7 +15,8 @@ set_tests_properties(cli.experiment PROPERTIES LABELS cli TIMEOUT 300)
 if(CHORUS_WITH_DDS)
   add_test(NAME cli.bench_smoke
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_cli.py
-                   --bench $<TARGET_FILE:chorus-bench> --work ${CMAKE_CURRENT_BINARY_DIR}/bench_cli --domain-base 200)
+                   --bench $<TARGET_FILE:chorus-bench> --work ${CMAKE_CURRENT_BINARY_DIR}/bench_cli --domain-base 200
+                   ${with_crawler_flag})
   set_tests_properties(cli.bench_smoke PROPERTIES LABELS cli TIMEOUT 300 RESOURCE_LOCK chorus_dds_processes)
 endif()
 

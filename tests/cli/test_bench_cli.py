@@ -1,5 +1,7 @@
-"""Smoke test of chorus-bench's distributed cases (transport, latency, replay) with tiny sizes: the run
-exits 0 and its JSON holds the documented keys with positive, finite values. No timing checks."""
+"""Smoke test of chorus-bench's distributed cases (transport with and without data sharing, latency, replay;
+with --with-crawler the crawler and its raw-Bullet reference) with tiny sizes: the run exits 0 and its JSON
+holds the documented keys with positive, finite values, and the data-sharing run's learner maps the actor's
+data-sharing segment. No timing checks."""
 import argparse
 import json
 import math
@@ -18,6 +20,7 @@ def main():
     parser.add_argument("--bench", required=True, help="path of chorus-bench")
     parser.add_argument("--work", required=True)
     parser.add_argument("--domain-base", type=int, required=True)
+    parser.add_argument("--with-crawler", action="store_true", help="this build has Bullet: run the crawler case")
     args = parser.parse_args()
     os.makedirs(args.work, exist_ok=True)
     out = os.path.join(args.work, "bench.json")
@@ -26,13 +29,16 @@ def main():
     # Bad flags: exit 2, naming the value.
     for flags, named in ((["--cases", "transport,warp"], "warp"),
                          (["--transport-learners", "1,x"], "x"),
-                         (["--transport-batches", "0"], "0")):
+                         (["--transport-batches", "0"], "0"),
+                         (["--transport-data-sharing", "off,on"], "on")):
         run = subprocess.run([args.bench] + flags, capture_output=True, text=True, timeout=60)
         if run.returncode != 2 or named not in run.stderr:
             problems.append("%s: exit %d (expected 2), stderr %r" % (flags, run.returncode, run.stderr[-300:]))
 
-    argv = [args.bench, "--cases", "transport,latency,replay", "--steps", "100000", "--transport-learners", "1,2",
-            "--transport-batches", "16",
+    cases = "transport,latency,replay" + (",crawler" if args.with_crawler else "")
+    # Two transport runs (N = 2, batch 16, data sharing off then auto) and two latency runs: 4 domains.
+    argv = [args.bench, "--cases", cases, "--steps", "100000", "--transport-learners", "2",
+            "--transport-batches", "16", "--transport-data-sharing", "off,auto", "--crawler-steps", "200",
             "--warmup", "0.5", "--seconds", "1", "--latency-samples", "40", "--latency-interval-ms", "5",
             "--domain-base", str(args.domain_base), "--work", os.path.join(args.work, "logs"), "--json", out]
     run = subprocess.run(argv, capture_output=True, text=True, timeout=240)
@@ -48,14 +54,24 @@ def main():
     if not isinstance(rows, list) or len(rows) != 2:
         problems.append("transport: expected a list of 2 rows, got %r" % (rows,))
     else:
-        for row, learners in zip(rows, (1, 2)):
-            if row.get("learners") != learners or row.get("batch") != 16:
-                problems.append("transport row %r: wrong learners/batch" % row)
+        for row, sharing in zip(rows, (False, True)):
+            if row.get("learners") != 2 or row.get("batch") != 16 or row.get("data_sharing") is not sharing:
+                problems.append("transport row %r: wrong learners/batch/data_sharing" % row)
             for key in ("transitions_per_s_per_learner", "inproc_transitions_per_s", "ratio",
                         "actor_cpu_ns_per_transition"):
                 if not positive(row.get(key)):
-                    problems.append("transport N=%d: %s = %r is not a positive finite number" %
-                                    (learners, key, row.get(key)))
+                    problems.append("transport data sharing %s: %s = %r is not a positive finite number" %
+                                    (sharing, key, row.get(key)))
+        # With data sharing the learner maps the actor's transition history (64 samples of the
+        # bounded type, megabytes); without it at most the small end-of-stream segment.
+        off, on = (row.get("learner_shared_bytes", 0) for row in rows)
+        if not on - off >= 1 << 20:
+            problems.append("transport: the data-sharing learner maps %r bytes of data-sharing segments, the other "
+                            "%r: the transition stream did not use data sharing" % (on, off))
+    if args.with_crawler:
+        for key in ("crawler_env_steps_per_s", "crawler_raw_bullet_steps_per_s", "crawler_raw_bullet_ratio"):
+            if not positive(result.get(key)):
+                problems.append("crawler: %s = %r is not a positive finite number" % (key, result.get(key)))
     for key in ("replay_file_steps_per_s", "replay_memory_steps_per_s", "replay_bytes_per_step"):
         if not positive(result.get(key)):
             problems.append("replay: %s = %r is not a positive finite number" % (key, result.get(key)))

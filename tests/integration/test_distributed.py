@@ -65,24 +65,28 @@ def test_learn(h):
 
 
 def test_equivalence(h):
-    """fixed + lossless: each learner's final θ and curve equal chorus-experiment's bit for bit."""
-    check_equivalence(h, [])
+    """fixed + lossless: each learner's final θ and curve equal chorus-experiment's bit for bit
+    (the transition stream through Fast DDS data sharing, the bounded type)."""
+    check_equivalence(h, [], "auto")
 
 
 def test_equivalence_recommended(h):
-    """The same with the critic estimator (--preset recommended): its one-step-delayed update too."""
-    check_equivalence(h, ["--preset", "recommended"])
+    """The same with the critic estimator (--preset recommended): its one-step-delayed update too
+    (and the transition stream without data sharing, the unbounded type)."""
+    check_equivalence(h, ["--preset", "recommended"], "off")
 
 
-def check_equivalence(h, learner_flags):
-    """Runs 3 learners with `learner_flags` over DDS and chorus-experiment in process; compares."""
+def check_equivalence(h, learner_flags, data_sharing):
+    """Runs 3 learners with `learner_flags` over DDS and chorus-experiment in process; compares.
+    Every process runs with --data-sharing `data_sharing` and must log the type it chose."""
     tasks = ["goal0", "goal1", "goal3"]
     seed, steps = 11, 30000
+    sharing = ["--data-sharing", data_sharing]
     # A batch size that does not divide --eval-every, so evaluations fall inside batches.
-    learners = [learner(h, t, "--eval-every", 1000, *learner_flags) for t in tasks]
+    learners = [learner(h, t, "--eval-every", 1000, *sharing, *learner_flags) for t in tasks]
     # --max-lag below the learners' --publish-every: the actor must not wait for θ it cannot get.
     a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps", steps, "--seed", seed,
-              "--wait-learners", len(tasks), "--max-lag", 300)
+              "--wait-learners", len(tasks), "--max-lag", 300, *sharing)
     reference = h.start("experiment", "chorus-experiment", "--env", "maze", "--methods", "fixed", "--trials", 1,
                         "--seed", seed, "--steps", steps, "--eval-every", 1000, "--out", h.out("experiment"),
                         "--quiet", *learner_flags, dds=False)
@@ -90,6 +94,10 @@ def check_equivalence(h, learner_flags):
     expect_exit(a, 0, EXIT_TIMEOUT)
     for p in learners:
         expect_exit(p, 0, EXIT_TIMEOUT)
+    stream = "transition stream: " + ("bounded type, Fast DDS data sharing" if data_sharing == "auto"
+                                      else "unbounded type, transports only")
+    for p in learners + [a]:
+        check(stream in p.text(), "%s did not log '%s'" % (p.name, stream))
     expected = load_json(os.path.join(h.out("experiment"), "final_params.json"))["fixed"]["0"]
     expected_rows = read_curves(os.path.join(h.out("experiment"), "curves.csv"))
     for t in tasks:

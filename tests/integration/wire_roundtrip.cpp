@@ -35,6 +35,24 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
+/// fits_bounded_transitions: batch size times the widest per-step field against the bound.
+void check_bounded_fit() {
+  dds::EnvSpecMsg spec;
+  spec.shape.observation_dim = 3;
+  spec.shape.action_dim = 2;
+  spec.shape.reward_names = {"forward", "backward"};
+  const auto bound = static_cast<std::uint32_t>(dds::transition_sequence_bound());
+  spec.batch_size = bound / 3;
+  expect(dds::fits_bounded_transitions(spec), "a batch of bound/3 steps of 3 observation doubles fits");
+  spec.batch_size = bound / 3 + 1;
+  expect(!dds::fits_bounded_transitions(spec), "a batch of bound/3 + 1 steps of 3 observation doubles does not fit");
+  spec.shape.reward_names.assign(5, "task");
+  spec.batch_size = bound / 5 + 1;
+  expect(!dds::fits_bounded_transitions(spec), "5 reward channels: bound/5 + 1 steps do not fit");
+  spec.batch_size = 0;
+  expect(!dds::fits_bounded_transitions(spec), "batch size 0 does not fit");
+}
+
 }  // namespace
 
 int main() {
@@ -55,6 +73,10 @@ int main() {
     batch.rewards.push_back(i % 50 == 0 ? 100.0 : 0.0);
     batch.rewards.push_back(-0.5 * i);
   }
+  // The data-sharing variant (every sequence bounded) writes the same CDR as the IDL's type, so
+  // recordings and other vendors read it unchanged; a batch fits it up to the bound.
+  expect(dds::encode_bounded(batch) == dds::encode(batch), "bounded TransitionBatch CDR == unbounded CDR");
+  check_bounded_fit();
   const TransitionBatch b = round_trip(batch);
   expect(b.actor_id == batch.actor_id && b.epoch == batch.epoch && b.first_seq == batch.first_seq, "batch header");
   expect(b.observation_dim == 3 && b.action_dim == 2 && b.num_rewards == 2, "batch dims");

@@ -41,7 +41,7 @@ TEST_CASE("check_range: values outside name the flag, the value and the interval
         "--x nan is out of range [0, 1]");
 }
 
-TEST_CASE("DdsFlags: domain, status period and profiles are checked", "[check_range]") {
+TEST_CASE("DdsFlags: domain, status period, data sharing and profiles are checked", "[check_range]") {
   DdsFlags flags;
   flags.profiles = std::string(CHORUS_SOURCE_DIR) + "/deploy/qos/chorus-udp.xml";
   CHECK_NOTHROW(flags.validate(232));
@@ -51,6 +51,12 @@ TEST_CASE("DdsFlags: domain, status period and profiles are checked", "[check_ra
   flags.status_period = 0;
   CHECK_THROWS_WITH(flags.validate(232), "--status-period 0 is out of range (0, 3600] seconds");
   flags.status_period = 1;
+  CHECK(flags.data_sharing_allowed());
+  flags.data_sharing = "on";
+  CHECK_THROWS_WITH(flags.validate(232), "--data-sharing 'on' (expected auto or off)");
+  flags.data_sharing = "off";
+  CHECK_NOTHROW(flags.validate(232));
+  CHECK_FALSE(flags.data_sharing_allowed());
   flags.profiles = "/nonexistent.xml";
   CHECK_THROWS_WITH(flags.validate(232), "--profiles '/nonexistent.xml' is not a readable file");
 }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <memory>
@@ -127,8 +128,9 @@ struct TransportTeam {
 /// Starts `learners` learner processes and a lossless, fixed-behavior actor writing batches of
 /// `batch` steps on `domain`; logs go to `dir`.
 void start_team(TransportTeam& team, const ProcessBenchOptions& options, int learners, std::uint32_t batch,
-                int domain, const std::string& dir) {
+                int domain, bool data_sharing, const std::string& dir) {
   const std::string domain_text = std::to_string(domain);
+  const std::string sharing = data_sharing ? "auto" : "off";
   // Evaluation and publication would happen at multiples of these step counts: never within a
   // run (the learner evaluates once on its first batch and once at the end, before and after
   // the measured window).
@@ -141,7 +143,8 @@ void start_team(TransportTeam& team, const ProcessBenchOptions& options, int lea
         std::vector<std::string>{options.bin_dir + "/chorus-learner", "--task", kTasks[i % 4], "--domain", domain_text,
                                  "--profiles", options.profiles, "--eval-every", never, "--publish-every", never,
                                  "--status-period", "0.2", "--wait-timeout",
-                                 std::to_string(options.discovery_timeout_s), "--log-level", "warn"},
+                                 std::to_string(options.discovery_timeout_s), "--data-sharing", sharing,
+                                 "--log-level", "warn"},
         dir + "/" + name + ".log"));
   }
   team.actor = std::make_unique<ChildProcess>(
@@ -149,7 +152,7 @@ void start_team(TransportTeam& team, const ProcessBenchOptions& options, int lea
       std::vector<std::string>{options.bin_dir + "/chorus-actor", "--behavior", "fixed", "--flow", "lossless",
                                "--batch", std::to_string(batch), "--steps", "0", "--wait-learners",
                                std::to_string(learners), "--domain", domain_text, "--profiles", options.profiles,
-                               "--status-period", "0.2", "--log-level", "warn"},
+                               "--status-period", "0.2", "--data-sharing", sharing, "--log-level", "warn"},
       dir + "/actor.log");
 }
 
@@ -232,18 +235,36 @@ void measure_window(const StatusSamples& samples, double from, double to, Transp
 
 }  // namespace
 
-TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain) {
+std::uint64_t data_sharing_mapped_bytes(int pid) {
+  std::ifstream maps("/proc/" + std::to_string(pid) + "/maps");
+  std::uint64_t bytes = 0;
+  std::string line;
+  while (std::getline(maps, line)) {
+    if (line.find("fast_datasharing_") == std::string::npos) continue;
+    const auto dash = line.find('-');
+    const auto space = line.find(' ');
+    if (dash == std::string::npos || space == std::string::npos || space < dash) continue;
+    bytes += std::stoull(line.substr(dash + 1, space - dash - 1), nullptr, 16) -
+             std::stoull(line.substr(0, dash), nullptr, 16);
+  }
+  return bytes;
+}
+
+TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain,
+                              bool data_sharing) {
   TransportResult result;
   result.learners = learners;
   result.batch = batch;
   result.domain = domain;
+  result.data_sharing = data_sharing;
   result.load_average = load_average_1min();
-  const std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch);
+  const std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch) +
+                          (data_sharing ? "-ds" : "");
   std::filesystem::create_directories(dir);
   // The benchmark's own participant only reads the ~5 Hz status topics.
   const auto participant = bench_participant(options.profiles, domain);
   TransportTeam team;
-  start_team(team, options, learners, batch, domain, dir);
+  start_team(team, options, learners, batch, domain, data_sharing, dir);
   StatusSamples samples(*participant, *team.actor);
   // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
   while (samples.first_step_at < 0) {
@@ -261,6 +282,8 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
     check_interrupted();
     team.require_running("the measurement");
     samples.collect();
+    if (samples.elapsed() > from && result.learner_shared_bytes == 0)
+      result.learner_shared_bytes = data_sharing_mapped_bytes(team.learners.front()->pid());
   }
   finish_team(team);
   measure_window(samples, from, to, result);

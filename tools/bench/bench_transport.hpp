@@ -28,6 +28,10 @@ struct TransportResult {
   int learners = 0;
   std::uint32_t batch = 0;
   int domain = 0;
+  bool data_sharing = false;                 ///< the processes ran with --data-sharing auto (else off)
+  /// Bytes of Fast DDS data-sharing segments (/dev/shm/fast_datasharing_*) the first learner
+  /// had mapped in the window: the actor's transition history when data sharing is in use.
+  std::uint64_t learner_shared_bytes = 0;
   double transitions_per_s_per_learner = 0;  ///< the slowest learner, steady-state window
   double fastest_learner_transitions_per_s = 0;
   double actor_steps_per_s = 0;
@@ -51,9 +55,15 @@ double inprocess_transitions_per_s(int learners, std::uint32_t batch, double war
 
 /// Runs chorus-actor (--behavior fixed --flow lossless --batch `batch`) and `learners`
 /// chorus-learner processes (tasks round robin; evaluation and publication at most once at
-/// start and once at the end) on domain `domain`, waits for discovery within the deadline,
-/// measures the steady-state window from their status topics and /proc, then stops them.
-/// Throws std::runtime_error (with a log tail) when a process fails or a deadline passes.
-TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain);
+/// start and once at the end; all with --data-sharing auto when `data_sharing`, else off) on
+/// domain `domain`, waits for discovery within the deadline, measures the steady-state window
+/// from their status topics and /proc, then stops them. Throws std::runtime_error (with a log
+/// tail) when a process fails or a deadline passes.
+TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain,
+                              bool data_sharing);
+
+/// Bytes of the Fast DDS data-sharing segments process `pid` has mapped (/proc/PID/maps lines
+/// of /dev/shm/fast_datasharing_*); 0 when none or the process is gone.
+std::uint64_t data_sharing_mapped_bytes(int pid);
 
 }  // namespace chorus::bench

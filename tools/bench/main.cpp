@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -62,11 +63,12 @@ std::vector<long> parse_list(const std::string& flag, const std::string& text, l
 /// Markdown tables of the transport and latency results (what docs/performance.md shows).
 void print_tables(const nlohmann::json& out) {
   if (out.contains("transport")) {
-    std::printf("\n| learners | batch | to every learner (transitions/s) | in process (transitions/s) | ratio | actor CPU "
-                "ns/transition | actor in write() | load |\n|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| learners | batch | data sharing | to every learner (transitions/s) | in process (transitions/s) | "
+                "ratio | actor CPU ns/transition | actor in write() | load |\n|---|---|---|---|---|---|---|---|---|\n");
     for (const auto& r : out["transport"])
-      std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.0f%% | %.2f |\n", r["learners"].get<int>(),
-                  r["batch"].get<int>(), r["transitions_per_s_per_learner"].get<double>(),
+      std::printf("| %d | %d | %s | %.0f | %.0f | %.2f | %.0f | %.0f%% | %.2f |\n", r["learners"].get<int>(),
+                  r["batch"].get<int>(), r["data_sharing"].get<bool>() ? "on" : "off",
+                  r["transitions_per_s_per_learner"].get<double>(),
                   r["inproc_transitions_per_s"].get<double>(), r["ratio"].get<double>(),
                   r["actor_cpu_ns_per_transition"].get<double>(), 100 * r["actor_blocked_fraction"].get<double>(),
                   r["load_average"].get<double>());
@@ -99,6 +101,7 @@ struct BenchFlags {
   std::string udp_profiles;
   std::string transport_learners = "1,2,4,8";
   std::string transport_batches = "1,16,64,256";
+  std::string transport_data_sharing = "off,auto";
   chorus::bench::LatencyOptions latency;
   std::string latency_probe;
 #endif
@@ -129,6 +132,9 @@ void add_process_flags(CLI::App& app, BenchFlags& f) {
   app.add_option("--transport-learners", f.transport_learners, "transport: learner process counts")
       ->capture_default_str();
   app.add_option("--transport-batches", f.transport_batches, "transport: steps per TransitionBatch sample")
+      ->capture_default_str();
+  app.add_option("--transport-data-sharing", f.transport_data_sharing,
+                 "transport: the processes' --data-sharing values, each measured for every N and batch")
       ->capture_default_str();
   app.add_option("--warmup", processes.warmup_s, "transport: seconds of stepping before the measured window")
       ->capture_default_str()
@@ -180,28 +186,50 @@ void bench_learners(const BenchFlags& f, nlohmann::json& out) {
 }
 
 #ifdef CHORUS_HAVE_BULLET
-void bench_crawler(const BenchFlags& f, nlohmann::json& out) {
-  chorus::EnvOptions crawler;
-  crawler.env = "crawler";
-  const std::string text = chorus::load_env_config(crawler);
-  const chorus::CrawlerConfig config = chorus::CrawlerConfig::parse(text, "crawler");
+/// One timed crawler run of `steps` uniform random commands from the same seeds: the
+/// environment (step) or, with `raw_count` > 0, its raw-Bullet reference (step_physics_only,
+/// `raw_count` physics steps per command). Its seconds and physics steps.
+std::pair<double, double> time_crawler(const chorus::CrawlerConfig& config, std::size_t steps,
+                                       std::uint64_t raw_count) {
   chorus::CrawlerEnvironment env(config, 1);
   chorus::Rng rng(2);
   double action[2], rewards[2];
   const std::uint64_t physics_before = env.physics_steps();
   const auto start = chorus::app::Clock::now();
-  for (std::size_t i = 0; i < f.crawler_steps; ++i) {
+  for (std::size_t i = 0; i < steps; ++i) {
     action[0] = rng.uniform();
     action[1] = rng.uniform();
-    env.step(action, rewards);
+    if (raw_count > 0) env.step_physics_only(action, raw_count);
+    else env.step(action, rewards);
   }
-  const double seconds = chorus::app::seconds_since(start);
+  return {chorus::app::seconds_since(start), static_cast<double>(env.physics_steps() - physics_before)};
+}
+
+/// The crawler environment against its raw-Bullet loop, alternating, best of --repeats each.
+void bench_crawler(const BenchFlags& f, nlohmann::json& out) {
+  chorus::EnvOptions crawler;
+  crawler.env = "crawler";
+  const chorus::CrawlerConfig config = chorus::CrawlerConfig::parse(chorus::load_env_config(crawler), "crawler");
   const double steps = static_cast<double>(f.crawler_steps);
-  const double substeps = static_cast<double>(env.physics_steps() - physics_before) / steps;
+  double env_seconds = std::numeric_limits<double>::infinity(), raw_rate = 0, substeps = 0;
+  for (int r = 0; r < f.repeats; ++r) {
+    const auto [seconds, physics] = time_crawler(config, f.crawler_steps, 0);
+    env_seconds = std::min(env_seconds, seconds);
+    substeps = physics / steps;
+    const auto raw_count = static_cast<std::uint64_t>(std::max(1.0, std::round(substeps)));
+    const auto [raw_seconds, raw_physics] = time_crawler(config, f.crawler_steps, raw_count);
+    raw_rate = std::max(raw_rate, raw_physics / raw_seconds);
+  }
+  const double env_physics_rate = substeps * steps / env_seconds;
   std::printf("crawler: %.0f environment steps/s, %.1f physics substeps per step (%.0f substeps/s), uniform random commands\n",
-              steps / seconds, substeps, substeps * steps / seconds);
-  out["crawler_env_steps_per_s"] = steps / seconds;
+              steps / env_seconds, substeps, env_physics_rate);
+  std::printf("crawler raw Bullet (same world, stepSimulation alone, servos set once per command): %.0f physics "
+              "steps/s; environment / raw %.2f (best of %d each)\n",
+              raw_rate, env_physics_rate / raw_rate, f.repeats);
+  out["crawler_env_steps_per_s"] = steps / env_seconds;
   out["crawler_substeps_per_step"] = substeps;
+  out["crawler_raw_bullet_steps_per_s"] = raw_rate;
+  out["crawler_raw_bullet_ratio"] = env_physics_rate / raw_rate;
 }
 #endif
 
@@ -225,18 +253,33 @@ class DomainIds {
 /// The transport and latency cases' lists and prerequisites, checked before anything runs.
 struct ProcessPlan {
   std::vector<long> learner_counts, batch_sizes;
+  std::vector<bool> data_sharing;  ///< per (N, batch): the runs, false = --data-sharing off
 };
+
+/// Parses --transport-data-sharing: a comma-separated list of "off" and "auto".
+std::vector<bool> parse_data_sharing(const std::string& text) {
+  std::vector<bool> modes;
+  for (const std::string& item : chorus::split_commas(text)) {
+    if (item != "off" && item != "auto")
+      throw chorus::InputError("--transport-data-sharing '" + text + "': '" + item + "' (expected off or auto)");
+    modes.push_back(item == "auto");
+  }
+  if (modes.empty()) throw chorus::InputError("--transport-data-sharing '" + text + "' names no value");
+  return modes;
+}
 
 ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& selected) {
   ProcessPlan plan;
   if (wanted(selected, "transport")) {
     plan.learner_counts = parse_list("--transport-learners", f.transport_learners, 1, 64);
     plan.batch_sizes = parse_list("--transport-batches", f.transport_batches, 1, 100000);
+    plan.data_sharing = parse_data_sharing(f.transport_data_sharing);
   }
   if (!wanted(selected, "transport") && !wanted(selected, "latency")) return plan;
   const chorus::bench::ProcessBenchOptions& processes = f.processes;
   const long runs =
-      static_cast<long>(plan.learner_counts.size() * plan.batch_sizes.size()) + (wanted(selected, "latency") ? 2 : 0);
+      static_cast<long>(plan.learner_counts.size() * plan.batch_sizes.size() * plan.data_sharing.size()) +
+      (wanted(selected, "latency") ? 2 : 0);
   if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
     throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
                              " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
@@ -254,6 +297,8 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
 nlohmann::json transport_json(const chorus::bench::TransportResult& r) {
   return {{"learners", r.learners},
           {"batch", r.batch},
+          {"data_sharing", r.data_sharing},
+          {"learner_shared_bytes", r.learner_shared_bytes},
           {"transitions_per_s_per_learner", r.transitions_per_s_per_learner},
           {"fastest_learner_transitions_per_s", r.fastest_learner_transitions_per_s},
           {"actor_steps_per_s", r.actor_steps_per_s},
@@ -276,22 +321,31 @@ void bench_transport(const BenchFlags& f, const ProcessPlan& plan, DomainIds& do
   nlohmann::json rows = nlohmann::json::array();
   for (long n : plan.learner_counts)
     for (long b : plan.batch_sizes) {
-      const int domain = domains.take();
       const auto batch = static_cast<std::uint32_t>(b);
-      std::printf("transport N=%ld batch=%ld: running (domain %d, load %.2f)...\n", n, b, domain,
-                  chorus::bench::load_average_1min());
-      std::fflush(stdout);
-      chorus::bench::TransportResult r = chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain);
-      r.inproc_transitions_per_s =
+      std::vector<chorus::bench::TransportResult> runs;
+      for (const bool sharing : plan.data_sharing) {
+        const int domain = domains.take();
+        std::printf("transport N=%ld batch=%ld data sharing %s: running (domain %d, load %.2f)...\n", n, b,
+                    sharing ? "auto" : "off", domain, chorus::bench::load_average_1min());
+        std::fflush(stdout);
+        runs.push_back(chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain, sharing));
+      }
+      // One in-process figure for the row's variants, measured right after them.
+      const double inproc =
           chorus::bench::inprocess_transitions_per_s(static_cast<int>(n), batch, processes.warmup_s, processes.seconds);
-      r.ratio = r.transitions_per_s_per_learner / r.inproc_transitions_per_s;
-      std::printf("transport N=%d batch=%u: %.0f transitions/s to every learner (fastest %.0f); in process "
-                  "%.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core, %.0f%% of the time in write())\n",
-                  r.learners, r.batch, r.transitions_per_s_per_learner, r.fastest_learner_transitions_per_s,
-                  r.inproc_transitions_per_s, r.ratio, r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction,
-                  100 * r.actor_blocked_fraction);
+      for (chorus::bench::TransportResult& r : runs) {
+        r.inproc_transitions_per_s = inproc;
+        r.ratio = r.transitions_per_s_per_learner / inproc;
+        std::printf("transport N=%d batch=%u data sharing %s: %.0f transitions/s to every learner (fastest %.0f); in "
+                    "process %.0f/s; ratio %.2f; actor %.0f ns CPU per transition (%.0f%% of a core, %.0f%% of the "
+                    "time in write()); learner maps %.1f MB of data-sharing segments\n",
+                    r.learners, r.batch, r.data_sharing ? "on" : "off", r.transitions_per_s_per_learner,
+                    r.fastest_learner_transitions_per_s, r.inproc_transitions_per_s, r.ratio,
+                    r.actor_cpu_ns_per_transition, 100 * r.actor_cpu_fraction, 100 * r.actor_blocked_fraction,
+                    static_cast<double>(r.learner_shared_bytes) / 1e6);
+        rows.push_back(transport_json(r));
+      }
       std::fflush(stdout);
-      rows.push_back(transport_json(r));
     }
   out["transport"] = rows;
 }

@@ -18,12 +18,16 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <map>
 
 #include "chorus/environment.hpp"
+#include <fastcdr/Cdr.h>
+
 #include "chorusPubSubTypes.h"
+#include "chorus_bounded.h"
 #include "convert.hpp"
 
 namespace chorus::dds {
@@ -52,6 +56,14 @@ std::string task_partition(const std::string& task) {
 }
 
 std::string fastdds_version() { return FASTRTPS_VERSION_STR; }
+
+std::size_t transition_sequence_bound() { return CHORUS_TRANSITION_SEQUENCE_BOUND; }
+
+bool fits_bounded_transitions(const EnvSpecMsg& spec) {
+  const std::size_t widest = std::max<std::size_t>(
+      {std::size_t{1}, spec.shape.observation_dim, spec.shape.action_dim, spec.shape.reward_names.size()});
+  return spec.batch_size > 0 && static_cast<std::size_t>(spec.batch_size) * widest <= transition_sequence_bound();
+}
 
 std::string default_profiles_file() { return find_data_file(kDefaultProfilesFile).value_or(""); }
 
@@ -117,6 +129,24 @@ struct WireOf<ActorStatusMsg> {
   static constexpr const char* topic = topics::kActorStatus;
 };
 
+/// TransitionBatch for data sharing: the chorus_wire (de)serialization under the same type name,
+/// declared bounded, with the maximum size of the bounded variant derived from the IDL
+/// (chorus_bounded.idl: every sequence at most transition_sequence_bound() elements).
+class BoundedTransitionBatchPubSubType final : public wire::TransitionBatchPubSubType {
+ public:
+  BoundedTransitionBatchPubSubType() {
+    std::size_t size = max_serialized_size();
+    size += eprosima::fastcdr::Cdr::alignment(size, 4);  // possible submessage alignment
+    m_typeSize = static_cast<std::uint32_t>(size) + 4;    // encapsulation
+  }
+  bool is_bounded() const override { return true; }
+  /// CDR bytes of the largest sample (without encapsulation).
+  static std::size_t max_serialized_size() { return wire::bounded::TransitionBatch::getMaxCdrSerializedSize(); }
+};
+
+/// Whether an endpoint keeps its profile's data-sharing QoS or has it off.
+enum class DataSharingQos { kProfile, kOff };
+
 std::uint64_t hash_handle(const fdds::InstanceHandle_t& handle) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
   for (std::size_t i = 0; i < 16; ++i) h = (h ^ handle.value[i]) * 0x100000001b3ULL;
@@ -169,10 +199,25 @@ struct Participant::Impl {
   fdds::Subscriber* subscriber = nullptr;
   std::map<std::string, fdds::Topic*> topics;
   std::string security_dir;  ///< directory of the DDS-Security permissions document; empty: not secure
+  bool data_sharing = true;  ///< ParticipantConfig::data_sharing
+  int transitions_bounded = -1;  ///< the registered TransitionBatch type: 1 bounded, 0 unbounded, -1 none yet
+
+  /// Registers the TransitionBatch type (bounded or not) and topic on first use; DdsError when
+  /// the other variant is registered already.
+  void transition_topic(bool bounded) {
+    if (transitions_bounded == static_cast<int>(bounded)) return;
+    if (transitions_bounded >= 0)
+      throw DdsError(std::string("this participant carries the transition stream with the ") +
+                     (transitions_bounded ? "bounded" : "unbounded") + " type already; it cannot also use the " +
+                     (bounded ? "bounded" : "unbounded") + " one");
+    if (bounded) add_topic<TransitionBatch>(new BoundedTransitionBatchPubSubType());
+    else add_topic<TransitionBatch>(new wire::TransitionBatchPubSubType());
+    transitions_bounded = static_cast<int>(bounded);
+  }
 
   template <class Msg>
-  void add_topic() {
-    fdds::TypeSupport type(new typename WireOf<Msg>::PubSub());
+  void add_topic(fdds::TopicDataType* data_type = new typename WireOf<Msg>::PubSub()) {
+    fdds::TypeSupport type(data_type);
     if (type.register_type(participant) != ReturnCode_t::RETCODE_OK)
       throw DdsError(std::string("cannot register the type of topic ") + WireOf<Msg>::topic);
     fdds::Topic* topic = participant->create_topic(WireOf<Msg>::topic, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -194,14 +239,16 @@ struct Participant::Impl {
   /// A writer of `profile`; in partition `partition` (own publisher) unless empty.
   template <class Msg>
   std::unique_ptr<typename Writer<Msg>::Impl> writer(const std::string& profile, const std::string& partition = {},
-                                                     Notifier* notifier = nullptr);
+                                                     Notifier* notifier = nullptr,
+                                                     DataSharingQos sharing = DataSharingQos::kProfile);
   /// A reader of `profile`: one DDS reader per task partition of `tasks` (own subscribers),
   /// the wildcard of every task partition when `task_partitioned` and `tasks` is empty, else
   /// one reader in the default partition.
   template <class Msg>
   std::unique_ptr<typename Reader<Msg>::Impl> reader(const std::string& profile, Notifier* notifier,
                                                      bool task_partitioned = false,
-                                                     const std::vector<std::string>& tasks = {});
+                                                     const std::vector<std::string>& tasks = {},
+                                                     DataSharingQos sharing = DataSharingQos::kProfile);
 };
 
 template <class Msg>
@@ -212,6 +259,7 @@ struct Writer<Msg>::Impl {
   fdds::DataWriter* writer = nullptr;
   WriterListener listener;
   typename WireOf<Msg>::Wire sample;
+  std::size_t max_serialized = 0;  ///< > 0: the bounded type's largest sample (CDR bytes)
   ~Impl() {
     if (writer) publisher->delete_datawriter(writer);
     if (own_publisher) participant->delete_publisher(publisher);
@@ -238,12 +286,13 @@ struct Reader<Msg>::Impl {
   std::vector<std::unique_ptr<ReaderEndpoint>> endpoints;
   std::size_t next = 0;  ///< endpoint take() tries first (round robin between partitions)
   typename WireOf<Msg>::Wire sample;
+  bool bounded = false;  ///< the bounded type (data sharing accepted)
 };
 
 template <class Msg>
 std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std::string& profile,
                                                                       const std::string& partition,
-                                                                      Notifier* notifier) {
+                                                                      Notifier* notifier, DataSharingQos sharing) {
   auto impl = std::make_unique<typename Writer<Msg>::Impl>();
   impl->listener.notifier = notifier;
   impl->participant = participant;
@@ -255,9 +304,18 @@ std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std:
     if (!impl->publisher) throw DdsError("cannot create a publisher in partition " + partition);
     impl->own_publisher = true;
   }
-  impl->writer = impl->publisher->create_datawriter_with_profile(topics.at(WireOf<Msg>::topic), profile,
-                                                                 &impl->listener,
-                                                                 fdds::StatusMask::publication_matched());
+  fdds::Topic* topic = topics.at(WireOf<Msg>::topic);
+  if (sharing == DataSharingQos::kOff) {
+    fdds::DataWriterQos qos;
+    if (impl->publisher->get_datawriter_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK) {
+      qos.data_sharing().off();
+      impl->writer = impl->publisher->create_datawriter(topic, qos, &impl->listener,
+                                                        fdds::StatusMask::publication_matched());
+    }
+  } else {
+    impl->writer = impl->publisher->create_datawriter_with_profile(topic, profile, &impl->listener,
+                                                                   fdds::StatusMask::publication_matched());
+  }
   if (!impl->writer)
     throw DdsError(std::string("cannot create a writer of ") + WireOf<Msg>::topic + " with profile '" + profile +
                    "': " + refusal_reason("publishing", WireOf<Msg>::topic, partition));
@@ -267,7 +325,8 @@ std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std:
 template <class Msg>
 std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std::string& profile, Notifier* notifier,
                                                                       bool task_partitioned,
-                                                                      const std::vector<std::string>& tasks) {
+                                                                      const std::vector<std::string>& tasks,
+                                                                      DataSharingQos sharing) {
   auto impl = std::make_unique<typename Reader<Msg>::Impl>();
   std::vector<std::pair<std::string, std::string>> parts;  // (task, partition)
   if (!task_partitioned) parts.emplace_back("", "");
@@ -286,9 +345,17 @@ std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std:
       if (!endpoint->subscriber) throw DdsError("cannot create a subscriber in partition " + partition);
       endpoint->own_subscriber = true;
     }
-    endpoint->reader = endpoint->subscriber->create_datareader_with_profile(
-        topics.at(WireOf<Msg>::topic), profile, &endpoint->listener,
-        fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched());
+    fdds::Topic* topic = topics.at(WireOf<Msg>::topic);
+    const fdds::StatusMask mask = fdds::StatusMask::data_available() << fdds::StatusMask::subscription_matched();
+    if (sharing == DataSharingQos::kOff) {
+      fdds::DataReaderQos qos;
+      if (endpoint->subscriber->get_datareader_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK) {
+        qos.data_sharing().off();
+        endpoint->reader = endpoint->subscriber->create_datareader(topic, qos, &endpoint->listener, mask);
+      }
+    } else {
+      endpoint->reader = endpoint->subscriber->create_datareader_with_profile(topic, profile, &endpoint->listener, mask);
+    }
     if (!endpoint->reader)
       throw DdsError(std::string("cannot create a reader of ") + WireOf<Msg>::topic + " with profile '" + profile +
                      "': " + refusal_reason("subscribing to", WireOf<Msg>::topic, partition));
@@ -305,7 +372,25 @@ Writer<Msg>::~Writer() = default;
 template <class Msg>
 bool Writer<Msg>::write(const Msg& msg) {
   to_wire(msg, impl_->sample);
+  if (impl_->max_serialized > 0) {
+    const std::size_t size = WireOf<Msg>::Wire::getCdrSerializedSize(impl_->sample);
+    if (size > impl_->max_serialized)
+      throw DdsError(std::string("a sample of ") + WireOf<Msg>::topic + " of " + std::to_string(size) +
+                     " CDR bytes exceeds the bounded type's " + std::to_string(impl_->max_serialized) +
+                     " (each sequence at most " + std::to_string(transition_sequence_bound()) +
+                     " elements); an actor whose batches do not fit must use the unbounded type");
+  }
   return impl_->writer->write(&impl_->sample);  // Fast DDS 2.x: bool
+}
+
+template <class Msg>
+bool Writer<Msg>::data_sharing() const {
+  return impl_->max_serialized > 0;
+}
+
+template <class Msg>
+bool Reader<Msg>::data_sharing() const {
+  return impl_->bounded;
 }
 
 template <class Msg>
@@ -398,11 +483,12 @@ eprosima::fastdds::dds::DomainParticipant* create_domain_participant(const Parti
 
 Participant::Participant(const ParticipantConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
   impl_->participant = create_domain_participant(config, impl_->security_dir);
+  impl_->data_sharing = config.data_sharing;
   impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!impl_->publisher || !impl_->subscriber) throw DdsError("cannot create a publisher/subscriber");
   impl_->add_topic<EnvSpecMsg>();
-  impl_->add_topic<TransitionBatch>();
+  // TransitionBatch: on the first transition endpoint (Impl::transition_topic), bounded or not.
   impl_->add_topic<EndOfStreamMsg>();
   impl_->add_topic<PolicyParamsMsg>();
   impl_->add_topic<LearnerStatusMsg>();
@@ -432,13 +518,23 @@ std::unique_ptr<Reader<EnvSpecMsg>> Participant::env_spec_reader(Notifier* notif
   return std::unique_ptr<Reader<EnvSpecMsg>>(
       new Reader<EnvSpecMsg>(impl_->reader<EnvSpecMsg>("chorus.latched.reader", notifier)));
 }
-std::unique_ptr<Writer<TransitionBatch>> Participant::transition_writer(FlowMode flow, Notifier* notifier) {
-  return std::unique_ptr<Writer<TransitionBatch>>(
-      new Writer<TransitionBatch>(impl_->writer<TransitionBatch>(transitions_profile(flow, true), {}, notifier)));
+std::unique_ptr<Writer<TransitionBatch>> Participant::transition_writer(FlowMode flow, Notifier* notifier,
+                                                                       const EnvSpecMsg* spec) {
+  const bool bounded = impl_->data_sharing && spec && fits_bounded_transitions(*spec);
+  impl_->transition_topic(bounded);
+  auto impl = impl_->writer<TransitionBatch>(transitions_profile(flow, true), {}, notifier,
+                                             bounded ? DataSharingQos::kProfile : DataSharingQos::kOff);
+  if (bounded) impl->max_serialized = BoundedTransitionBatchPubSubType::max_serialized_size();
+  return std::unique_ptr<Writer<TransitionBatch>>(new Writer<TransitionBatch>(std::move(impl)));
 }
-std::unique_ptr<Reader<TransitionBatch>> Participant::transition_reader(FlowMode flow, Notifier* notifier) {
-  return std::unique_ptr<Reader<TransitionBatch>>(
-      new Reader<TransitionBatch>(impl_->reader<TransitionBatch>(transitions_profile(flow, false), notifier)));
+std::unique_ptr<Reader<TransitionBatch>> Participant::transition_reader(FlowMode flow, Notifier* notifier,
+                                                                       const EnvSpecMsg* spec) {
+  const bool bounded = impl_->data_sharing && spec && fits_bounded_transitions(*spec);
+  impl_->transition_topic(bounded);
+  auto impl = impl_->reader<TransitionBatch>(transitions_profile(flow, false), notifier, false, {},
+                                             bounded ? DataSharingQos::kProfile : DataSharingQos::kOff);
+  impl->bounded = bounded;
+  return std::unique_ptr<Reader<TransitionBatch>>(new Reader<TransitionBatch>(std::move(impl)));
 }
 std::unique_ptr<Writer<EndOfStreamMsg>> Participant::end_of_stream_writer() {
   return std::unique_ptr<Writer<EndOfStreamMsg>>(

@@ -42,7 +42,10 @@ void from_wire(const wire::EnvSpec& in, EnvSpecMsg& out) {
   out.batch_size = in.batch_size();
 }
 
-void to_wire(const TransitionBatch& in, wire::TransitionBatch& out) {
+namespace {
+/// The TransitionBatch fields into either generated type (the IDL's, or its bounded variant).
+template <class Wire>
+void transition_to_wire(const TransitionBatch& in, Wire& out) {
   out.actor_id(in.actor_id);
   out.epoch(in.epoch);
   out.first_seq(in.first_seq);
@@ -56,6 +59,10 @@ void to_wire(const TransitionBatch& in, wire::TransitionBatch& out) {
   out.param_version().assign(in.param_version.begin(), in.param_version.end());
   out.rewards().assign(in.rewards.begin(), in.rewards.end());
 }
+}  // namespace
+
+void to_wire(const TransitionBatch& in, wire::TransitionBatch& out) { transition_to_wire(in, out); }
+void to_wire(const TransitionBatch& in, wire::bounded::TransitionBatch& out) { transition_to_wire(in, out); }
 
 void from_wire(const wire::TransitionBatch& in, TransitionBatch& out) {
   out.actor_id = in.actor_id();

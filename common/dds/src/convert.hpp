@@ -1,6 +1,7 @@
 #pragma once
 // Core <-> wire conversion (internal to chorus_dds: the generated types stay inside).
 #include "chorus.h"
+#include "chorus_bounded.h"
 #include "chorus/dds/messages.hpp"
 #include "chorus/transition.hpp"
 
@@ -9,6 +10,7 @@ namespace chorus::dds {
 void to_wire(const EnvSpecMsg& in, wire::EnvSpec& out);
 void from_wire(const wire::EnvSpec& in, EnvSpecMsg& out);
 void to_wire(const TransitionBatch& in, wire::TransitionBatch& out);
+void to_wire(const TransitionBatch& in, wire::bounded::TransitionBatch& out);
 void from_wire(const wire::TransitionBatch& in, TransitionBatch& out);
 void to_wire(const EndOfStreamMsg& in, wire::EndOfStream& out);
 void from_wire(const wire::EndOfStream& in, EndOfStreamMsg& out);

@@ -6,6 +6,7 @@
 
 #include "chorus/dds/bus.hpp"
 #include "chorusPubSubTypes.h"
+#include "chorus_boundedPubSubTypes.h"
 #include "convert.hpp"
 
 namespace chorus::dds {
@@ -46,6 +47,9 @@ void decode_as(const CdrBytes& bytes, Msg& out) {
 CdrBytes encode(const EnvSpecMsg& msg) { return encode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(msg); }
 CdrBytes encode(const TransitionBatch& msg) {
   return encode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(msg);
+}
+CdrBytes encode_bounded(const TransitionBatch& msg) {
+  return encode_as<wire::bounded::TransitionBatchPubSubType, wire::bounded::TransitionBatch>(msg);
 }
 CdrBytes encode(const EndOfStreamMsg& msg) { return encode_as<wire::EndOfStreamPubSubType, wire::EndOfStream>(msg); }
 CdrBytes encode(const PolicyParamsMsg& msg) {

@@ -64,7 +64,17 @@ struct ParticipantConfig {
   std::string profiles_file;  ///< Fast DDS XML profiles (deploy/qos/)
   std::string participant_profile = "chorus.participant";
   std::string name = "chorus";  ///< participant name (seen by tools)
+  /// The transition endpoints may use Fast DDS data sharing when the batches fit the bounded
+  /// type (fits_bounded_transitions); false: always the unbounded type over the transports.
+  bool data_sharing = true;
 };
+
+/// Elements each sequence of the bounded (data-sharing) TransitionBatch type holds.
+std::size_t transition_sequence_bound();
+/// True when every batch of the actor announcing `spec` fits the bounded TransitionBatch type:
+/// batch_size steps times the widest per-step field (observation, action, rewards) is at most
+/// transition_sequence_bound().
+bool fits_bounded_transitions(const EnvSpecMsg& spec);
 
 /// Path of the default profiles file (kDefaultProfilesFile in the data directory,
 /// chorus/data_dir.hpp), or "" when no candidate holds it (check_profiles_file then names them).
@@ -135,6 +145,8 @@ class Writer {
   int matched() const;
   /// Waits until every matched reader acknowledged everything written; false on timeout.
   bool wait_for_acknowledgments(std::chrono::milliseconds timeout);
+  /// True when the writer has the bounded type and offers Fast DDS data sharing.
+  bool data_sharing() const;
 
  private:
   friend class Participant;
@@ -157,6 +169,8 @@ class Reader {
   int matched() const;
   /// Writers (SampleMeta::publisher hashes) unmatched since the previous call.
   std::vector<std::uint64_t> take_lost_publishers();
+  /// True when the reader has the bounded type and accepts Fast DDS data sharing.
+  bool data_sharing() const;
 
  private:
   friend class Participant;
@@ -182,10 +196,16 @@ class Participant {
   /// EnvSpec reader; `notifier` (may be null) is woken on data and matches.
   std::unique_ptr<Reader<EnvSpecMsg>> env_spec_reader(Notifier* notifier);
   /// Transition stream in flow mode `flow`; `notifier` (may be null) is woken when a reader
-  /// matches or unmatches.
-  std::unique_ptr<Writer<TransitionBatch>> transition_writer(FlowMode flow, Notifier* notifier = nullptr);
-  /// Transition stream reader; must use the actor's flow mode.
-  std::unique_ptr<Reader<TransitionBatch>> transition_reader(FlowMode flow, Notifier* notifier);
+  /// matches or unmatches. With the actor's `spec`, batches that fit (fits_bounded_transitions)
+  /// and ParticipantConfig::data_sharing, the writer has the bounded type and offers Fast DDS
+  /// data sharing to readers on this host; otherwise the unbounded type, transports only. Every
+  /// transition endpoint of one participant has the same type (else DdsError).
+  std::unique_ptr<Writer<TransitionBatch>> transition_writer(FlowMode flow, Notifier* notifier = nullptr,
+                                                             const EnvSpecMsg* spec = nullptr);
+  /// Transition stream reader; must use the actor's flow mode. `spec` (the actor's EnvSpec)
+  /// chooses the type as for transition_writer.
+  std::unique_ptr<Reader<TransitionBatch>> transition_reader(FlowMode flow, Notifier* notifier,
+                                                             const EnvSpecMsg* spec = nullptr);
   /// End of a finite stream, latched.
   std::unique_ptr<Writer<EndOfStreamMsg>> end_of_stream_writer();
   /// End-of-stream reader.

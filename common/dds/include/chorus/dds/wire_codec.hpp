@@ -17,6 +17,10 @@ using CdrBytes = std::vector<unsigned char>;
 CdrBytes encode(const EnvSpecMsg& msg);
 /// See encode(const EnvSpecMsg&).
 CdrBytes encode(const TransitionBatch& msg);
+/// `msg` serialized by the generated code of the bounded (data-sharing) TransitionBatch, derived
+/// from the IDL with every sequence bounded: the same CDR bytes as encode() (bounded and
+/// unbounded sequences encode alike), which integration.wire_roundtrip checks.
+CdrBytes encode_bounded(const TransitionBatch& msg);
 /// See encode(const EnvSpecMsg&).
 CdrBytes encode(const EndOfStreamMsg& msg);
 /// See encode(const EnvSpecMsg&).

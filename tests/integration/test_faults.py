@@ -165,12 +165,15 @@ def long_lease_profiles(h, seconds):
 
 def test_lossless_pause(h):
     """lossless: a learner stopped (SIGSTOP) stalls the actor, which resumes after SIGCONT;
-    nothing is lost: every learner consumes every step once, in order."""
+    nothing is lost: every learner consumes every step once, in order. With Fast DDS data sharing,
+    where the learners read the samples in place in the actor's pool (2 gaps before the lossless
+    profile's extra_samples)."""
     steps = 200000
     profiles = long_lease_profiles(h, 20)
-    learners = {t: learner(h, t, "--profiles", profiles) for t in ["goal0", "goal1", "goal2"]}
+    sharing = ["--data-sharing", "auto"]
+    learners = {t: learner(h, t, "--profiles", profiles, *sharing) for t in ["goal0", "goal1", "goal2"]}
     a = actor(h, "--behavior", "switching", "--flow", "lossless", "--steps", steps, "--rate", 40000,
-              "--wait-learners", 3, "--seed", 12, "--profiles", profiles)
+              "--wait-learners", 3, "--seed", 12, "--profiles", profiles, *sharing)
     wait_for_step(a, 40000, 60)
     learners["goal1"].signal(signal.SIGSTOP)
     stopped_at = time.monotonic()

@@ -51,12 +51,12 @@ TEST_CASE("DdsFlags: domain, status period, data sharing and profiles are checke
   flags.status_period = 0;
   CHECK_THROWS_WITH(flags.validate(232), "--status-period 0 is out of range (0, 3600] seconds");
   flags.status_period = 1;
-  CHECK(flags.data_sharing_allowed());
+  CHECK_FALSE(flags.data_sharing_allowed());
   flags.data_sharing = "on";
   CHECK_THROWS_WITH(flags.validate(232), "--data-sharing 'on' (expected auto or off)");
-  flags.data_sharing = "off";
+  flags.data_sharing = "auto";
   CHECK_NOTHROW(flags.validate(232));
-  CHECK_FALSE(flags.data_sharing_allowed());
+  CHECK(flags.data_sharing_allowed());
   flags.profiles = "/nonexistent.xml";
   CHECK_THROWS_WITH(flags.validate(232), "--profiles '/nonexistent.xml' is not a readable file");
 }

@@ -42,6 +42,7 @@ struct TransportResult {
   double actor_blocked_fraction = 0;         ///< share of the window the actor spent inside write()
   double window_s = 0;
   double load_average = 0;                   ///< 1-minute load average at the start
+  std::string error;                         ///< non-empty: the run failed (why); no figures then
 };
 
 /// The benchmark's own participant ("chorus-bench") on `domain` with profiles file `profiles`.

@@ -65,13 +65,19 @@ void print_tables(const nlohmann::json& out) {
   if (out.contains("transport")) {
     std::printf("\n| learners | batch | data sharing | to every learner (transitions/s) | in process (transitions/s) | "
                 "ratio | actor CPU ns/transition | actor in write() | load |\n|---|---|---|---|---|---|---|---|---|\n");
-    for (const auto& r : out["transport"])
+    for (const auto& r : out["transport"]) {
+      if (r.contains("error")) {
+        std::printf("| %d | %d | %s | failed | | | | | |\n", r["learners"].get<int>(), r["batch"].get<int>(),
+                    r["data_sharing"].get<bool>() ? "on" : "off");
+        continue;
+      }
       std::printf("| %d | %d | %s | %.0f | %.0f | %.2f | %.0f | %.0f%% | %.2f |\n", r["learners"].get<int>(),
                   r["batch"].get<int>(), r["data_sharing"].get<bool>() ? "on" : "off",
                   r["transitions_per_s_per_learner"].get<double>(),
                   r["inproc_transitions_per_s"].get<double>(), r["ratio"].get<double>(),
                   r["actor_cpu_ns_per_transition"].get<double>(), 100 * r["actor_blocked_fraction"].get<double>(),
                   r["load_average"].get<double>());
+    }
   }
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
@@ -295,6 +301,9 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
 }
 
 nlohmann::json transport_json(const chorus::bench::TransportResult& r) {
+  if (!r.error.empty())
+    return {{"learners", r.learners}, {"batch", r.batch}, {"data_sharing", r.data_sharing},
+            {"domain", r.domain},     {"error", r.error}, {"load_average", r.load_average}};
   return {{"learners", r.learners},
           {"batch", r.batch},
           {"data_sharing", r.data_sharing},
@@ -328,12 +337,30 @@ void bench_transport(const BenchFlags& f, const ProcessPlan& plan, DomainIds& do
         std::printf("transport N=%ld batch=%ld data sharing %s: running (domain %d, load %.2f)...\n", n, b,
                     sharing ? "auto" : "off", domain, chorus::bench::load_average_1min());
         std::fflush(stdout);
-        runs.push_back(chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain, sharing));
+        try {
+          runs.push_back(chorus::bench::run_transport(processes, static_cast<int>(n), batch, domain, sharing));
+        } catch (const std::runtime_error& e) {  // recorded as a failed row; the other runs go on
+          if (dynamic_cast<const chorus::bench::Interrupted*>(&e)) throw;
+          chorus::bench::TransportResult failed;
+          failed.learners = static_cast<int>(n);
+          failed.batch = batch;
+          failed.domain = domain;
+          failed.data_sharing = sharing;
+          failed.load_average = chorus::bench::load_average_1min();
+          failed.error = e.what();
+          runs.push_back(failed);
+        }
       }
       // One in-process figure for the row's variants, measured right after them.
       const double inproc =
           chorus::bench::inprocess_transitions_per_s(static_cast<int>(n), batch, processes.warmup_s, processes.seconds);
       for (chorus::bench::TransportResult& r : runs) {
+        if (!r.error.empty()) {
+          std::printf("transport N=%d batch=%u data sharing %s: FAILED: %s\n", r.learners, r.batch,
+                      r.data_sharing ? "on" : "off", r.error.c_str());
+          rows.push_back(transport_json(r));
+          continue;
+        }
         r.inproc_transitions_per_s = inproc;
         r.ratio = r.transitions_per_s_per_learner / inproc;
         std::printf("transport N=%d batch=%u data sharing %s: %.0f transitions/s to every learner (fastest %.0f); in "

@@ -81,12 +81,12 @@ struct DdsFlags {
   int domain = 0;               ///< --domain: DDS domain id
   std::string profiles;         ///< --profiles: Fast DDS XML profiles file
   double status_period = 1.0;   ///< --status-period: seconds between status samples, (0, 3600]
-  std::string data_sharing = "auto";  ///< --data-sharing: "auto" or "off" (the transition stream)
+  std::string data_sharing = "off";  ///< --data-sharing: "auto" or "off" (the transition stream)
 
   /// Throws InputError for a domain outside 0..max_domain, a status period outside (0, 3600],
   /// a --data-sharing other than auto or off, or an unreadable profiles file.
   void validate(int max_domain) const;
-  /// True unless --data-sharing off (dds::ParticipantConfig::data_sharing).
+  /// True for --data-sharing auto (dds::ParticipantConfig::data_sharing).
   bool data_sharing_allowed() const { return data_sharing != "off"; }
 
   /// The fields, once: visit(Field, value&) each.
@@ -98,7 +98,8 @@ struct DdsFlags {
               .in(0.0, 3600.0, RangeEnds::kOpenLow, "seconds"),
           self.status_period);
     visit(Field("--data-sharing",
-                "auto (Fast DDS data sharing of transition batches that fit the bounded type, same host) | off"),
+                "off | auto (Fast DDS data sharing of transition batches that fit the bounded type, same host; "
+                "docs/performance.md)"),
           self.data_sharing);
   }
 };

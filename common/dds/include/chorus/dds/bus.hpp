@@ -66,7 +66,9 @@ struct ParticipantConfig {
   std::string name = "chorus";  ///< participant name (seen by tools)
   /// The transition endpoints may use Fast DDS data sharing when the batches fit the bounded
   /// type (fits_bounded_transitions); false: always the unbounded type over the transports.
-  bool data_sharing = true;
+  /// Off by default: no throughput gain measured on 2 cores, and a lossless writer with 8
+  /// data-sharing learners stalled (docs/performance.md, "Data sharing").
+  bool data_sharing = false;
 };
 
 /// Elements each sequence of the bounded (data-sharing) TransitionBatch type holds.

@@ -1,6 +1,8 @@
 # One learner per task: pod chorus-learner-N learns task goalN (maze: replicas 4 = goal0..3).
 # A StatefulSet keeps each task's name and output volume across restarts. Secure variant: pod N
 # uses identity learner-goalN, which may publish only task goalN's parameters (secret.yaml).
+# Ownership strength 2: the hot standbys of learner-standby.yaml (strength 1) act only while
+# this task's pod is gone (docs/deployment.md).
 apiVersion: apps/v1
 kind: StatefulSet
 metadata:
@@ -27,6 +29,7 @@ spec:
               fi;
               exec chorus-learner --task "goal${HOSTNAME##*-}" --domain "$CHORUS_DOMAIN"
               --profiles "$CHORUS_PROFILES" --wait-timeout 600 --out "/var/lib/chorus/$HOSTNAME"
+              --ownership-strength "${CHORUS_OWNERSHIP_STRENGTH:-2}"
           envFrom:
             - configMapRef: {name: chorus-config}
           volumeMounts:

@@ -20,10 +20,10 @@ processes:
   - name: "${task}"          # one learner per task
     for_each: {task: [forward, backward]}
     command: chorus-learner
-    args: [--task, "${task}", --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+    args: [--task, "${task}", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --eval-every, "${eval_every}",
            --eval-steps, "${eval_steps}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/${task}", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, crawler, --features, "${features}", --behavior, "${behavior}", --flow, "${flow}",
            --steps, "${steps}", --seed, "${seed}", --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "2",
-           --domain, "${domain}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]
+           --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]

@@ -1,6 +1,6 @@
 # The distributed maze (paper §4.1): one actor with the switching behavior, one learner per
 # goal task. Run: build/bin/chorus-launch deploy/launch/maze-4tasks.yaml [--set steps=N] [--progress 2]
-# Variables (override with --set NAME=VALUE): domain, profiles, out, steps, seed, flow, rate,
+# Variables (override with --set NAME=VALUE): domain, system (chorus-launch --system), profiles, out, steps, seed, flow, rate,
 # behavior, mode, preset, eval_every, publish_every, log_level; built in: bin, source, name.
 name: maze-4tasks
 vars:
@@ -20,11 +20,11 @@ processes:
   - name: "${task}"          # one learner per goal task
     for_each: {task: [goal0, goal1, goal2, goal3]}
     command: chorus-learner
-    args: [--task, "${task}", --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+    args: [--task, "${task}", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --eval-every, "${eval_every}",
            --mode, "${mode}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/${task}",
            --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",
-           --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "4", --domain, "${domain}", --profiles, "${profiles}",
+           --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "4", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}",
            --out, "${out}/actor", --log-level, "${log_level}"]

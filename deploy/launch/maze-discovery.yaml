@@ -3,7 +3,7 @@
 # process ROS_DISCOVERY_SERVER=${ds_address}:${ds_port} (a UDP-only chorus-udp.xml participant
 # then becomes a client of the server) and stops the server last.
 # Run: build/bin/chorus-launch deploy/launch/maze-discovery.yaml [--set steps=N] [--set ds_port=P]
-# Variables: domain, profiles, out, steps, seed, ds_address, ds_port, eval_every, log_level;
+# Variables: domain, system, profiles, out, steps, seed, ds_address, ds_port, eval_every, log_level;
 # built in: bin, source, name, discovery_server (= ADDRESS:PORT of the server).
 name: maze-discovery
 vars:
@@ -23,13 +23,13 @@ discovery_server:
 processes:
   - name: goal0
     command: chorus-learner
-    args: [--task, goal0, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+    args: [--task, goal0, --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --eval-every, "${eval_every}",
            --out, "${out}/goal0", --log-level, "${log_level}"]
   - name: goal2
     command: chorus-learner
-    args: [--task, goal2, --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+    args: [--task, goal2, --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --eval-every, "${eval_every}",
            --out, "${out}/goal2", --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, maze, --behavior, switching, --steps, "${steps}", --seed, "${seed}", --wait-learners, "2",
-           --domain, "${domain}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]
+           --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]

@@ -114,7 +114,8 @@
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_reader>
 
-        <!-- PolicyParams: keyed by task, reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per task;
+        <!-- PolicyParams: keyed by task and actor, reliable, TRANSIENT_LOCAL, KEEP_LAST 1 per instance,
+             OWNERSHIP EXCLUSIVE (a reader gets only the strongest live learner's: hot standby);
              max_instances raised above Fast DDS's default of 10. -->
         <data_writer profile_name="chorus.params.writer">
             <topic>
@@ -128,24 +129,32 @@
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <ownership><kind>EXCLUSIVE</kind></ownership>
+                <!-- chorus-learner --ownership-strength sets it per learner -->
+                <ownershipStrength><value>0</value></ownershipStrength>
             </qos>
             <times>
                 <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
             </times>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_writer>
+        <!-- Depth 8, not 1: with Fast DDS 2.9 exclusive ownership, a KEEP_LAST 1 reader stopped
+             delivering the owner's samples once a weaker writer (a hot standby) wrote the same
+             instance (6 samples taken, then none; the actor stalled on --max-lag). The actor takes
+             every waiting sample, so the depth changes nothing else. -->
         <data_reader profile_name="chorus.params.reader">
             <topic>
-                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
                 <resourceLimitsQos>
-                    <max_samples>256</max_samples>
+                    <max_samples>2048</max_samples>
                     <max_instances>256</max_instances>
-                    <max_samples_per_instance>1</max_samples_per_instance>
+                    <max_samples_per_instance>8</max_samples_per_instance>
                 </resourceLimitsQos>
             </topic>
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <ownership><kind>EXCLUSIVE</kind></ownership>
             </qos>
             <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
         </data_reader>

@@ -37,6 +37,7 @@ void ActorConfig::validate() const {
   (void)BehaviorSchedule::parse(behavior, switch_every);
   (void)dds::parse_flow_mode(flow);
   dds.validate(dds::kMaxDomainId);
+  dds::check_system_name(dds.system);
 }
 
 std::string ActorConfig::to_json() const { return fields_json(*this).dump(); }
@@ -67,6 +68,7 @@ dds::ParticipantConfig participant_config(const ActorConfig& config) {
   out.domain = config.dds.domain;
   out.profiles_file = config.dds.profiles;
   out.name = "chorus-actor";
+  out.system = config.dds.system;
   return out;
 }
 
@@ -248,6 +250,7 @@ dds::ActorStatusMsg ActorRun::publish_status(bool finished) {
   status.blocked_seconds = sender_.blocked_seconds();
   status.params_accepted = params_.accepted();
   status.params_rejected = params_.rejected();
+  status.params_foreign = params_.foreign();
   for (double r : window_reward_)
     status.avg_reward.push_back(window_steps_ ? r / static_cast<double>(window_steps_) : 0.0);
   status.finished = finished;
@@ -309,6 +312,8 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["max_lag"] = config_.max_lag;
   j["params_accepted"] = params_.accepted();
   j["params_rejected"] = params_.rejected();
+  j["params_foreign"] = params_.foreign();
+  j["params_switches"] = params_.switches();
   j["schedule_events"] = params_.events();
   nlohmann::json by_policy = nlohmann::json::object();
   for (const auto& [id, n] : steps_by_policy_) by_policy[policy_name(id, shape_)] = n;

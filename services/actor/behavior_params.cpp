@@ -18,8 +18,13 @@ std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params
   return {};
 }
 
-BehaviorParams::BehaviorParams(const EnvShape& shape, std::size_t num_params, BehaviorActor& actor)
-    : shape_(shape), num_params_(num_params), actor_(actor), tasks_(shape.reward_names.size()) {
+BehaviorParams::BehaviorParams(const EnvShape& shape, std::size_t num_params, BehaviorActor& actor,
+                               double handover_seconds)
+    : shape_(shape),
+      num_params_(num_params),
+      actor_(actor),
+      tasks_(shape.reward_names.size()),
+      handover_(std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(handover_seconds))) {
   for (TaskParams& p : tasks_) p.theta.assign(num_params, 0.0);
 }
 
@@ -27,7 +32,10 @@ void BehaviorParams::poll(dds::Reader<dds::PolicyParamsMsg>& reader) {
   dds::PolicyParamsMsg msg;
   dds::SampleMeta meta;
   while (reader.take(msg, &meta)) receive(msg, meta);
-  for (std::uint64_t publisher : reader.take_lost_publishers()) lost(publisher);
+  const Clock::time_point now = Clock::now();
+  auto standby_matched = [&reader](const std::string& task) { return reader.matched(task) > 0; };
+  for (std::uint64_t publisher : reader.take_lost_publishers()) lost(publisher, now, standby_matched);
+  expire(now);
 }
 
 bool BehaviorParams::receive(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta) {
@@ -43,6 +51,11 @@ bool BehaviorParams::receive(const dds::PolicyParamsMsg& msg, const dds::SampleM
     refuse(msg, "written in the partition of task '" + *meta.partition_task + "'", p.version);
     return false;
   }
+  // Isolation of systems: only learners bound to this actor's current run may steer it.
+  if (msg.actor_id != actor_.actor_id() || msg.epoch != actor_.epoch()) {
+    refuse_foreign(msg, meta);
+    return false;
+  }
   const std::string problem = check_params(msg, num_params_, p.known, p.learner_id, p.version);
   if (!problem.empty()) {
     refuse(msg, problem, p.version);
@@ -54,8 +67,13 @@ bool BehaviorParams::receive(const dds::PolicyParamsMsg& msg, const dds::SampleM
 
 void BehaviorParams::accept(std::size_t task, const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta) {
   TaskParams& p = tasks_[task];
-  if (p.known && p.learner_id != msg.learner_id)
-    spdlog::warn("task {}: now following learner {:016x} (was {:016x})", msg.task, msg.learner_id, p.learner_id);
+  if (p.known && p.learner_id != msg.learner_id) {
+    ++switches_;
+    spdlog::warn("task {}: now following learner {:016x} (was {:016x}{}) at step {}, version {}", msg.task,
+                 msg.learner_id, p.learner_id, p.orphaned ? ", gone" : "", actor_.next_seq(), msg.version);
+    record("switched", task);
+  }
+  p.orphaned = false;
   std::copy(msg.theta.begin(), msg.theta.end(), p.theta.begin());
   p.version = msg.version;
   p.learner_id = msg.learner_id;
@@ -73,9 +91,23 @@ void BehaviorParams::accept(std::size_t task, const dds::PolicyParamsMsg& msg, c
   actor_.set_params(task, p.theta.data(), p.version);
 }
 
-void BehaviorParams::lost(std::uint64_t publisher) {
+void BehaviorParams::lost(std::uint64_t publisher, Clock::time_point now,
+                          const std::function<bool(const std::string&)>& may_take_over) {
+  for (std::size_t k = 0; k < tasks_.size(); ++k) {
+    TaskParams& p = tasks_[k];
+    if (!p.known || p.orphaned || p.publisher != publisher) continue;
+    if (!may_take_over(shape_.reward_names[k])) {
+      forget(k);
+      continue;
+    }
+    p.orphaned = true;  // a standby's next sample takes over (DDS ownership passed to it)
+    p.orphaned_at = now;
+  }
+}
+
+void BehaviorParams::expire(Clock::time_point now) {
   for (std::size_t k = 0; k < tasks_.size(); ++k)
-    if (tasks_[k].known && tasks_[k].publisher == publisher) forget(k);
+    if (tasks_[k].known && tasks_[k].orphaned && now - tasks_[k].orphaned_at >= handover_) forget(k);
 }
 
 std::size_t BehaviorParams::known_count() const {
@@ -93,7 +125,8 @@ std::vector<std::string> BehaviorParams::known_tasks() const {
 
 bool BehaviorParams::stale(std::uint64_t step, std::uint64_t max_lag, std::uint64_t batch) const {
   for (const TaskParams& p : tasks_)
-    if (p.known && p.fresh_at + std::max(max_lag, p.publish_every + batch) < step) return true;
+    // A task in hand-over is never waited for: the standby publishes only once it gets new steps.
+    if (p.known && !p.orphaned && p.fresh_at + std::max(max_lag, p.publish_every + batch) < step) return true;
   return false;
 }
 
@@ -107,8 +140,19 @@ void BehaviorParams::refuse(const dds::PolicyParamsMsg& msg, const std::string& 
         msg.task, msg.version, msg.learner_id, problem, kept_version, rejected_);
 }
 
+void BehaviorParams::refuse_foreign(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta) {
+  ++foreign_;
+  // Once per publisher: a learner of another system or run is no fault, but worth one line.
+  if (foreign_logged_.insert(meta.publisher).second)
+    spdlog::info(
+        "ignoring parameters of task '{}' from learner {:016x}: bound to actor {:016x} epoch {}, this is actor "
+        "{:016x} epoch {} (another system, or a learner not yet following this run; logged once per learner)",
+        msg.task, msg.learner_id, msg.actor_id, msg.epoch, actor_.actor_id(), actor_.epoch());
+}
+
 void BehaviorParams::forget(std::size_t task) {
   tasks_[task].known = false;
+  tasks_[task].orphaned = false;
   tasks_[task].fresh_at = 0;
   actor_.forget_params(task);
   spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", shape_.reward_names[task],

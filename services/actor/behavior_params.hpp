@@ -1,7 +1,10 @@
 #pragma once
+#include <chrono>
 #include <cstddef>
+#include <functional>
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -18,18 +21,31 @@ std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params
 
 /// The newest valid PolicyParams of each task, handed to the BehaviorActor as its behavior
 /// parameters. Fed the samples a reader took (with their SampleMeta) and the writers it lost:
-/// refuses malformed, stale or misplaced samples, drops a task whose learner is gone, and
-/// records the schedule's joins and departures.
+/// refuses malformed, stale or misplaced samples and those of learners bound to another actor
+/// or epoch (foreign), hands a task over to a standby learner when its learner is gone, drops
+/// it when none takes over, and records the schedule's joins and departures.
+///
+/// Which of several live learners of one task acts is not decided here: PolicyParams is
+/// OWNERSHIP EXCLUSIVE, so the reader delivers only the strongest one's samples (hot standby).
 class BehaviorParams {
  public:
-  /// Tracks the tasks of `shape` (θ of `num_params` values) for `actor`.
-  BehaviorParams(const EnvShape& shape, std::size_t num_params, BehaviorActor& actor);
+  using Clock = std::chrono::steady_clock;
+
+  /// Tracks the tasks of `shape` (θ of `num_params` values) for `actor`; a task whose learner
+  /// is gone keeps its θ for `handover_seconds`, waiting for a standby's sample.
+  BehaviorParams(const EnvShape& shape, std::size_t num_params, BehaviorActor& actor,
+                 double handover_seconds = 2.0);
 
   /// One sample (instance state changes, meta.valid_data false, are ignored: departures come
   /// by unmatching). True when accepted.
   bool receive(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta);
-  /// Writer `publisher` is gone: every task whose parameters it wrote leaves the schedule.
-  void lost(std::uint64_t publisher);
+  /// Writer `publisher` is gone at `now`: every task whose parameters it wrote leaves the
+  /// schedule, or, when `may_take_over(task name)` says another learner's writer of the task
+  /// is matched (a standby), waits for its sample until expire().
+  void lost(std::uint64_t publisher, Clock::time_point now,
+            const std::function<bool(const std::string&)>& may_take_over);
+  /// Tasks whose learner is gone since more than the hand-over time before `now` leave the schedule.
+  void expire(Clock::time_point now);
   /// Takes every waiting sample of `reader` and its lost writers (the service's poll).
   void poll(dds::Reader<dds::PolicyParamsMsg>& reader);
 
@@ -40,14 +56,19 @@ class BehaviorParams {
   /// True when some scheduled task's θ is more than `max_lag` steps older than `step`. A
   /// learner cannot be fresher than its publication period: its bound is raised to
   /// publish_every + `batch` (otherwise the actor would wait for a θ that needs steps it has
-  /// not written yet).
+  /// not written yet). A task whose learner is gone (in hand-over) is never stale: its standby
+  /// publishes only once it gets new steps.
   bool stale(std::uint64_t step, std::uint64_t max_lag, std::uint64_t batch) const;
   /// The version of task `task`'s parameters in use (0 before any).
   std::uint32_t version(std::size_t task) const { return tasks_.at(task).version; }
   /// Samples accepted so far.
   std::uint64_t accepted() const { return accepted_; }
-  /// Samples refused so far.
+  /// Samples refused so far (malformed, stale, misplaced).
   std::uint64_t rejected() const { return rejected_; }
+  /// Samples of learners bound to another actor or epoch, refused so far.
+  std::uint64_t foreign() const { return foreign_; }
+  /// Hand-overs to another learner of a known task (a standby taking over, or a stronger one).
+  std::uint64_t switches() const { return switches_; }
   /// Joins and departures: [{event, task, step}].
   const nlohmann::json& events() const { return events_; }
 
@@ -61,10 +82,13 @@ class BehaviorParams {
     std::uint32_t version = 0;
     std::uint64_t fresh_at = 0;       ///< actor step θ is current for: its stream_seq, or the join step
     std::uint64_t publish_every = 0;  ///< the learner's publication period (steps)
+    bool orphaned = false;            ///< its learner is gone; kept until orphaned_at + hand-over time
+    Clock::time_point orphaned_at;
   };
 
   void accept(std::size_t task, const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta);
   void refuse(const dds::PolicyParamsMsg& msg, const std::string& problem, std::uint32_t kept_version);
+  void refuse_foreign(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta);
   void forget(std::size_t task);
   void record(const char* event, std::size_t task);
 
@@ -74,6 +98,10 @@ class BehaviorParams {
   std::vector<TaskParams> tasks_;
   std::uint64_t accepted_ = 0;
   std::uint64_t rejected_ = 0;
+  std::uint64_t foreign_ = 0;
+  std::uint64_t switches_ = 0;
+  Clock::duration handover_;
+  std::set<std::uint64_t> foreign_logged_;  ///< publishers whose foreign samples were logged
   nlohmann::json events_ = nlohmann::json::array();
 };
 

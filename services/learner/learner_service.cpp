@@ -81,6 +81,7 @@ void LearnerConfig::validate() const {
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
   check_fields(*this);
   dds.validate(dds::kMaxDomainId);
+  dds::check_system_name(dds.system);
   if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
   if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
 }
@@ -130,13 +131,13 @@ std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Rea
 /// The learner's DDS endpoints, made before the EnvSpec wait so that they match meanwhile;
 /// the transition reader joins once the learner is ready (LearnerRun::start).
 struct LearnerEndpoints {
-  LearnerEndpoints(dds::Participant& on, dds::Notifier& wake, const std::string& task)
+  LearnerEndpoints(dds::Participant& on, dds::Notifier& wake, const std::string& task, std::int32_t strength)
       : participant(on),
         notifier(wake),
         spec_reader(on.env_spec_reader(&wake)),
         eos_reader(on.end_of_stream_reader(&wake)),
         actor_status_reader(on.actor_status_reader(nullptr)),
-        params_writer(on.params_writer(task)),
+        params_writer(on.params_writer(task, strength)),
         status_writer(on.learner_status_writer(task)) {}
 
   dds::Participant& participant;
@@ -207,6 +208,7 @@ class LearnerRun {
   LearnerCadence cadence_;
   std::unique_ptr<CurveWriter> curves_;
   std::uint32_t version_ = 0;
+  std::pair<std::uint64_t, std::uint32_t> published_for_;  ///< (actor id, epoch) of the last publication
   double last_metric_ = std::numeric_limits<double>::quiet_NaN();
   TransitionBatch batch_;
   BatchProblem batch_problem_ = BatchProblem::kOk;
@@ -298,6 +300,10 @@ void LearnerRun::save_checkpoint_now() {
 void LearnerRun::publish() {
   dds::PolicyParamsMsg msg;
   msg.task = config_.task;
+  // Bound to the followed actor's current run: its actor accepts only parameters trained on it.
+  msg.actor_id = follower_.spec().actor_id;
+  msg.epoch = follower_.spec().epoch;
+  published_for_ = {msg.actor_id, msg.epoch};
   msg.version = ++version_;
   msg.learner_id = learner_id_;
   msg.steps_trained = learner_.counters().steps_trained;
@@ -330,6 +336,9 @@ void LearnerRun::take_spec_updates() {
   while (io_->spec_reader->take(newer, &meta))
     if (meta.valid_data) follower_.offer(newer, meta.publisher);
   if (follower_.maybe_switch(Clock::now())) end_total_.reset();
+  // A restarted or replacing actor refuses θ bound to the old run: publish for the new one now.
+  const dds::EnvSpecMsg& spec = follower_.spec();
+  if (published_for_.first != spec.actor_id || published_for_.second != spec.epoch) publish();
 }
 
 void LearnerRun::take_batches(const std::atomic<bool>& stop) {
@@ -637,8 +646,9 @@ int LearnerService::Run() {
   participant_config.domain = config_.dds.domain;
   participant_config.profiles_file = config_.dds.profiles;
   participant_config.name = "chorus-learner-" + config_.task;
+  participant_config.system = config_.dds.system;
   dds::Participant participant(participant_config);
-  LearnerEndpoints io(participant, notifier_, config_.task);
+  LearnerEndpoints io(participant, notifier_, config_.task, config_.ownership_strength);
 
   const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io.spec_reader, notifier_, stop_);
   if (!first) {

@@ -32,6 +32,7 @@ struct LearnerConfig {
   std::vector<std::string> history;  ///< recorded MCAP files or directories to learn first (chorus-record)
   bool offline = false;              ///< learn `history` and exit, without joining a domain
   double history_wait = 5.0;         ///< live: seconds to wait for the recording to reach the live stream, >= 0
+  int ownership_strength = 0;  ///< OWNERSHIP_STRENGTH of the parameters: the strongest live learner acts
 
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;
@@ -72,6 +73,10 @@ struct LearnerConfig {
     visit(Field("--history-wait", "live: seconds to wait for the recording to reach the live stream (then: a gap)")
               .in(0.0, 3600.0, RangeEnds::kClosed, "seconds"),
           c.history_wait);
+    visit(Field("--ownership-strength",
+                "hot standby: of the learners of one task, the actor follows the strongest live one")
+              .in(0.0, dds::kMaxOwnershipStrength),
+          c.ownership_strength);
   }
 };
 

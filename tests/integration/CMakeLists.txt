@@ -48,6 +48,8 @@ function(chorus_process_tests script first_domain)
   endforeach()
 endfunction()
 chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHORUS_INTEGRATION_TESTS})
+# Systems on one domain and hot-standby learners (issue 15): fixed domains 224..229.
+chorus_process_tests(test_distributed.py 224 two_systems_unnamed two_systems_named hot_standby)
 
 # Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 193 by default).
 math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")

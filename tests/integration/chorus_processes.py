@@ -115,6 +115,20 @@ def wait_for_log(process, pattern, timeout, what):
     raise TestFailure("no %s within %.0f s; %s log tail:\n%s" % (what, timeout, process.name, process.text()[-3000:]))
 
 
+def wait_for_count(process, pattern, count, timeout, what):
+    """Waits until the log of `process` matches regex `pattern` at least `count` times; returns the matches."""
+    deadline = time.monotonic() + timeout
+    regex = re.compile(pattern)
+    while True:
+        matches = list(regex.finditer(process.text()))
+        if len(matches) >= count:
+            return matches
+        if process.poll() is not None or time.monotonic() >= deadline:
+            raise TestFailure("%d of %d %s; %s log tail:\n%s" % (len(matches), count, what, process.name,
+                                                               process.text()[-3000:]))
+        time.sleep(0.05)
+
+
 def wait_for_step(actor, step, timeout):
     """Waits until the actor's status log reports at least `step` steps; returns the step seen."""
     deadline = time.monotonic() + timeout

@@ -10,8 +10,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from chorus_processes import (TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_log,
-                              wait_for_step)
+from chorus_processes import (TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_count,
+                              wait_for_log, wait_for_step)
 
 EXIT_TIMEOUT = 90
 
@@ -76,38 +76,200 @@ def test_equivalence_recommended(h):
 
 def check_equivalence(h, learner_flags):
     """Runs 3 learners with `learner_flags` over DDS and chorus-experiment in process; compares."""
-    tasks = ["goal0", "goal1", "goal3"]
-    seed, steps = 11, 30000
+    system = start_fixed_system(h, "", 11, learner_flags)
+    finish_and_compare(h, [system], learner_flags)
+
+
+EQUIVALENCE_TASKS = ["goal0", "goal1", "goal3"]
+EQUIVALENCE_STEPS = 30000
+
+
+def start_fixed_system(h, prefix, seed, learner_flags, *common, actor=True):
+    """Starts one system of the equivalence runs: 3 learners and (unless not `actor`: then
+    start_fixed_actor later) a fixed-behavior lossless actor; process names and outputs are
+    PREFIX + name, `common` flags go to every process. Returns a dict the comparison reads."""
     # A batch size that does not divide --eval-every, so evaluations fall inside batches.
-    learners = [learner(h, t, "--eval-every", 1000, *learner_flags) for t in tasks]
+    learners = [h.start(prefix + t, "chorus-learner", "--task", t, "--out", h.out(prefix + t), "--status-period", "0.5",
+                        "--eval-every", 1000, *learner_flags, *common) for t in EQUIVALENCE_TASKS]
+    system = {"prefix": prefix, "seed": seed, "learners": learners, "common": common}
+    if actor:
+        start_fixed_actor(h, system)
+    return system
+
+
+def start_fixed_actor(h, system):
+    """Starts the actor of a system of start_fixed_system."""
+    prefix = system["prefix"]
     # --max-lag below the learners' --publish-every: the actor must not wait for θ it cannot get.
-    a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps", steps, "--seed", seed,
-              "--wait-learners", len(tasks), "--max-lag", 300)
-    reference = h.start("experiment", "chorus-experiment", "--env", "maze", "--methods", "fixed", "--trials", 1,
-                        "--seed", seed, "--steps", steps, "--eval-every", 1000, "--out", h.out("experiment"),
-                        "--quiet", *learner_flags, dds=False)
-    expect_exit(reference, 0, EXIT_TIMEOUT)
-    expect_exit(a, 0, EXIT_TIMEOUT)
-    for p in learners:
-        expect_exit(p, 0, EXIT_TIMEOUT)
-    expected = load_json(os.path.join(h.out("experiment"), "final_params.json"))["fixed"]["0"]
-    expected_rows = read_curves(os.path.join(h.out("experiment"), "curves.csv"))
-    for t in tasks:
-        index = int(t[len("goal"):])
-        final = load_json(os.path.join(h.out(t), "final_params.json"))
-        want = [e for e in expected if e["task"] == index]
-        check(len(want) == 1, "chorus-experiment has no final θ for task %d" % index)
-        got_theta, want_theta = final["theta"], want[0]["theta"]
-        check(len(got_theta) == len(want_theta), t + ": θ length differs")
-        differing = [i for i, (x, y) in enumerate(zip(got_theta, want_theta)) if x.hex() != y.hex()]
-        check(not differing, "%s: %d of %d parameters differ, first at %d: %r vs %r" % (
-            t, len(differing), len(got_theta), differing[0] if differing else -1,
-            got_theta[differing[0]] if differing else 0, want_theta[differing[0]] if differing else 0))
-        rows = read_curves(os.path.join(h.out(t), "curves.csv"))
-        want_rows = [r for r in expected_rows if r[3] == t]
-        check(rows == want_rows, "%s: curves differ from chorus-experiment's (%d vs %d rows)" % (t, len(rows),
-                                                                                               len(want_rows)))
-        print("%s: %d parameters and %d curve rows identical" % (t, len(got_theta), len(rows)))
+    system["actor"] = h.start(prefix + "actor", "chorus-actor", "--out", h.out(prefix + "actor"), "--status-period",
+                              "0.25", "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps",
+                              EQUIVALENCE_STEPS, "--seed", system["seed"], "--wait-learners", len(EQUIVALENCE_TASKS),
+                              "--max-lag", 300, *system["common"])
+
+
+def finish_and_compare(h, systems, learner_flags):
+    """Waits for every system to finish and holds each learner's final θ and curve to what
+    chorus-experiment learns alone from the system's seed, bit for bit."""
+    for system in systems:
+        expect_exit(system["actor"], 0, EXIT_TIMEOUT)
+        for p in system["learners"]:
+            expect_exit(p, 0, EXIT_TIMEOUT)
+    for seed in sorted({system["seed"] for system in systems}):
+        reference = h.start("experiment-%d" % seed, "chorus-experiment", "--env", "maze", "--methods", "fixed",
+                            "--trials", 1, "--seed", seed, "--steps", EQUIVALENCE_STEPS, "--eval-every", 1000,
+                            "--out", h.out("experiment-%d" % seed), "--quiet", *learner_flags, dds=False)
+        expect_exit(reference, 0, EXIT_TIMEOUT)
+    for system in systems:
+        reference = h.out("experiment-%d" % system["seed"])
+        expected = load_json(os.path.join(reference, "final_params.json"))["fixed"]["0"]
+        expected_rows = read_curves(os.path.join(reference, "curves.csv"))
+        for t in EQUIVALENCE_TASKS:
+            name = system["prefix"] + t
+            index = int(t[len("goal"):])
+            final = load_json(os.path.join(h.out(name), "final_params.json"))
+            want = [e for e in expected if e["task"] == index]
+            check(len(want) == 1, "chorus-experiment has no final θ for task %d" % index)
+            got_theta, want_theta = final["theta"], want[0]["theta"]
+            check(len(got_theta) == len(want_theta), name + ": θ length differs")
+            differing = [i for i, (x, y) in enumerate(zip(got_theta, want_theta)) if x.hex() != y.hex()]
+            check(not differing, "%s: %d of %d parameters differ, first at %d: %r vs %r" % (
+                name, len(differing), len(got_theta), differing[0] if differing else -1,
+                got_theta[differing[0]] if differing else 0, want_theta[differing[0]] if differing else 0))
+            rows = read_curves(os.path.join(h.out(name), "curves.csv"))
+            want_rows = [r for r in expected_rows if r[3] == t]
+            check(rows == want_rows, "%s: curves differ from chorus-experiment's (%d vs %d rows)" % (
+                name, len(rows), len(want_rows)))
+            print("%s (seed %d): %d parameters and %d curve rows identical" % (name, system["seed"], len(got_theta),
+                                                                              len(rows)))
+
+
+def test_two_systems_unnamed(h):
+    """Two complete unnamed systems on one domain, each learner bound to its actor (--actor-id):
+    each learns bit for bit what it learns alone, and each actor ignores the other's learners."""
+    systems = [start_fixed_system(h, "s%d-" % k, seed, [], "--actor-id", actor_id)
+               for k, (seed, actor_id) in enumerate([(11, 101), (12, 102)])]
+    finish_and_compare(h, systems, [])
+    for system in systems:
+        summary = load_json(os.path.join(h.out(system["prefix"] + "actor"), "actor.json"))
+        # Both systems share the default partition: each actor saw the other's 3 learners and ignored them.
+        check(summary["params_foreign"] > 0, "%sactor never saw the other system's learners: the test proves "
+              "nothing" % system["prefix"])
+        logged = system["actor"].text().count("ignoring parameters")
+        check(1 <= logged <= 3, "%sactor logged %d foreign learners, expected 1 to 3 (once per learner)" % (
+            system["prefix"], logged))
+        foreign_batches = [load_json(os.path.join(h.out(system["prefix"] + t), "final_params.json"))["foreign_batches"]
+                           for t in EQUIVALENCE_TASKS]
+        check(all(n > 0 for n in foreign_batches), "%s learners read %s batches of the other actor: they never "
+              "shared a partition, the test proves nothing" % (system["prefix"], foreign_batches))
+        check(summary["params_rejected"] == 0 and summary["params_switches"] == 0,
+              "%sactor: %s rejected, %s switches" % (system["prefix"], summary["params_rejected"],
+                                                     summary["params_switches"]))
+        print("%sactor ignored %d samples of the other system's learners (%d logged)" % (
+            system["prefix"], summary["params_foreign"], logged))
+
+
+def test_two_systems_named(h):
+    """Two complete systems on one domain with --system alpha / bravo: they never match (no
+    foreign sample, no foreign batch), each learns bit for bit what it learns alone, and
+    chorus-monitor lists both systems and filters by name."""
+    # The learners wait for their actors meanwhile: the listing sees both systems alive.
+    systems = [start_fixed_system(h, name + "-", seed, [], "--system", name, actor=False)
+               for name, seed in [("alpha", 11), ("bravo", 12)]]
+    listing = monitor_list(h)
+    names = sorted(s["name"] for s in listing["systems"])
+    check(names == ["alpha", "bravo"], "chorus-monitor list shows systems %s, expected alpha and bravo" % names)
+    only = monitor_list(h, "--system", "alpha")
+    check([s["name"] for s in only["systems"]] == ["alpha"] and
+          all(p["system"] == "alpha" for p in only["participants"]) and len(only["participants"]) >= 3,
+          "chorus-monitor list --system alpha: %s" % only["systems"])
+    for system in systems:
+        start_fixed_actor(h, system)
+    finish_and_compare(h, systems, [])
+    for system in systems:
+        summary = load_json(os.path.join(h.out(system["prefix"] + "actor"), "actor.json"))
+        check(summary["params_foreign"] == 0, "%sactor saw %d samples of the other system" % (
+            system["prefix"], summary["params_foreign"]))
+        for t in EQUIVALENCE_TASKS:
+            final = load_json(os.path.join(h.out(system["prefix"] + t), "final_params.json"))
+            check(final["foreign_batches"] == 0, "%s%s read %d batches of the other system" % (
+                system["prefix"], t, final["foreign_batches"]))
+    print("monitor: systems %s; --system alpha: %d participants; 0 foreign samples and batches" % (
+        names, len(only["participants"])))
+
+
+def monitor_list(h, *args):
+    """chorus-monitor list --json on the test's domain, parsed."""
+    run = subprocess.run([os.path.join(h.bin_dir, "chorus-monitor"), "list", "--json", "--duration", "3",
+                          "--domain", str(h.domain), *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, timeout=60)
+    check(run.returncode == 0, "chorus-monitor list failed (%d): %s" % (run.returncode, run.stderr[-2000:]))
+    return json.loads(run.stdout)
+
+
+def test_hot_standby(h):
+    """Two learners of goal0 at ownership strengths 2 and 1 both learn; the actor follows only the
+    stronger. kill -9 of the primary: the standby takes over without the task leaving the
+    schedule, logged once; the primary restarted from its checkpoint takes over again."""
+    udp = udp_only(h)
+    checkpoint = os.path.join(h.work, "primary.ckpt")
+    # The primary checkpoints often, so that its restart resumes a trained θ.
+    primary_flags = ["--ownership-strength", 2, "--checkpoint", checkpoint, "--checkpoint-every", 0.5]
+
+    def goal0_learner(name, *flags):
+        p = h.start(name, "chorus-learner", "--task", "goal0", "--out", h.out(name), "--status-period", "0.5",
+                    "--publish-every", 200, *flags, *udp)
+        return p, wait_for_log(p, r"learner ([0-9a-f]{16}) config", 30, name + "'s learner id").group(1)
+
+    switch = r"task goal0: now following learner ([0-9a-f]{16}) \(was ([0-9a-f]{16})(, gone)?\)"
+    primary, primary_id = goal0_learner("primary", *primary_flags)
+    # --max-lag: the actor waits for fresh θ, so a standby that blocked the primary's samples would stall it.
+    a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 20000, "--wait-learners", 1, "--seed", 6,
+              "--max-lag", 1000, *udp)
+    joined = wait_for_log(a, r"task goal0 joined the schedule at step \d+ \(learner ([0-9a-f]{16})", 60, "goal0 joining")
+    check(joined.group(1) == primary_id, "goal0 joined with learner %s, not the primary %s" % (joined.group(1),
+                                                                                         primary_id))
+    standby, standby_id = goal0_learner("standby", "--ownership-strength", 1)
+    wait_for_log(standby, r"learning task goal0", 30, "the standby learning")
+    # Both live: the standby learns from the stream, its parameters never act (no switch, no flapping).
+    live_from = wait_for_step(a, 0, 10)
+    wait_for_step(a, live_from + 40000, 60)
+    check(not re.search(switch, a.text()), "the actor switched while both learners lived:\n" + a.text()[-2000:])
+    check(os.path.exists(checkpoint), "the primary wrote no checkpoint")
+    primary.signal(signal.SIGKILL)
+    killed = time.monotonic()
+    check(primary.wait(10) == -signal.SIGKILL, "the primary was not killed")
+    took_over = wait_for_log(a, switch, 20, "the standby taking over")
+    handover_seconds = time.monotonic() - killed
+    check(took_over.group(1) == standby_id and took_over.group(2) == primary_id and took_over.group(3),
+          "switch after the kill: %s" % took_over.group(0))
+    restarted, restarted_id = goal0_learner("restarted", *primary_flags)
+    resumed = wait_for_log(restarted, r"resumed from \S+: parameter version (\d+)", 30, "the primary's resume")
+    switches = wait_for_count(a, switch, 2, 30, "the restarted primary taking over")
+    check(len(switches) == 2 and switches[1].group(1) == restarted_id and switches[1].group(2) == standby_id,
+          "second switch: %s" % [m.group(0) for m in switches])
+    after = wait_for_step(a, 0, 10)
+    wait_for_step(a, after + 40000, 60)
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    for p in [standby, restarted]:
+        expect_exit(p, 0, 30)
+    switches = list(re.finditer(switch, a.text()))
+    check(len(switches) == 2, "%d switches logged, expected 2 (no flapping): %s" % (
+        len(switches), [m.group(0) for m in switches]))
+    summary = load_json(os.path.join(h.out("actor"), "actor.json"))
+    left = [e for e in summary["schedule_events"] if e["event"] == "left"]
+    check(not left and summary["params_switches"] == 2, "schedule events %s, %s switches" % (
+        summary["schedule_events"], summary["params_switches"]))
+    standby_final = load_json(os.path.join(h.out("standby"), "final_params.json"))
+    restarted_final = load_json(os.path.join(h.out("restarted"), "final_params.json"))
+    check(standby_final["counters"]["steps_trained"] > 40000 and restarted_final["counters"]["steps_trained"] > 0,
+          "steps trained: standby %d, restarted primary %d" % (standby_final["counters"]["steps_trained"],
+                                                              restarted_final["counters"]["steps_trained"]))
+    check(int(resumed.group(1)) > 1, "the restarted primary resumed version %s" % resumed.group(1))
+    print("primary %s followed, standby %s learned %d steps meanwhile; kill -9: standby took over %.1f s later "
+          "(task never left the schedule); restarted primary %s (resumed version %s) took over again; 2 switches" % (
+              primary_id, standby_id, standby_final["counters"]["steps_trained"], handover_seconds, restarted_id,
+              resumed.group(1)))
 
 
 def test_join_at_runtime(h):
@@ -242,14 +404,17 @@ def test_malformed_samples(h):
     check(warnings == 5, "%d 'rejected parameters' warnings, expected 5" % warnings)
     check("task 'goal0' version 13" in a.text() and "written in the partition of task 'goal1'" in a.text(),
           "goal0 parameters written in goal1's partition were not refused for the partition:\n" + a.text()[-2000:])
+    check(summary["params_foreign"] == 1 and a.text().count("ignoring parameters") == 1,
+          "parameters of a learner bound to another actor: %d ignored, %d logged, expected 1 and 1" % (
+              summary["params_foreign"], a.text().count("ignoring parameters")))
     joined = [e["task"] for e in summary["schedule_events"] if e["event"] == "joined"]
     check("goal1" in joined, "the good goal1 parameters were not followed: %s" % summary["schedule_events"])
     final = load_json(os.path.join(h.out("goal0"), "final_params.json"))
     c = final["counters"]
     check(c["bad_batches"] == 3, "learner refused %d batches, expected 3: %s" % (c["bad_batches"], c))
     check(c["transitions_seen"] > 0 and all(math.isfinite(x) for x in final["theta"]), "learner state damaged: %s" % c)
-    print("actor refused 5 bad parameter samples, one in another task's partition (kept the good one); "
-          "learner refused 3 bad batches")
+    print("actor refused 5 bad parameter samples, one in another task's partition (kept the good one), and "
+          "ignored 1 of a learner bound to another actor; learner refused 3 bad batches")
 
 
 def test_switching_statistics(h):
@@ -333,13 +498,17 @@ def test_bad_arguments(h):
 
 
 def test_launch(h):
-    """chorus-launch starts actor + 4 learners, interleaves logs, and all exit 0 with outputs."""
+    """chorus-launch (with --system) starts actor + 4 learners, interleaves logs, shows their
+    progress, and all exit 0 with outputs."""
     report = os.path.join(h.work, "report.json")
     launch = h.start("launch", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-4tasks.yaml"),
                      "--domain", h.domain, "--out", h.out("maze"), "--set", "steps=60000", "--report", report,
-                     "--progress", 0.5, dds=False)
+                     "--progress", 0.5, "--system", "launched", dds=False)
     expect_exit(launch, 0, EXIT_TIMEOUT)
     text = launch.text()
+    # --system reaches every process, and the progress table reads that system's statuses.
+    check(text.count('"system":"launched"') == 5, "not every process (actor, 4 learners) ran in system 'launched'")
+    check(re.search(r"(?m)^goal0 +\d+", text), "the progress table has no goal0 row:\n" + text[-3000:])
     for name in ["actor", "goal0", "goal1", "goal2", "goal3"]:
         check("[%-6s]" % name in text, "no prefixed log lines of " + name)
     check("---- progress" in text, "no progress table")
@@ -348,6 +517,18 @@ def test_launch(h):
     for t in ["goal0", "goal1", "goal2", "goal3"]:
         final = load_json(os.path.join(h.out("maze"), t, "final_params.json"))
         check(final["steps"] == 60000, "%s: %s steps" % (t, final["steps"]))
+    # The hot-standby launch file: primary and standby of goal0 both learn the whole stream, and
+    # the actor (--max-lag 300) is never starved of the owner's parameters.
+    standby = h.start("standby", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-standby.yaml"),
+                      "--domain", h.domain, "--out", h.out("standby"), "--set", "steps=30000", dds=False)
+    expect_exit(standby, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(h.out("standby"), "actor", "actor.json"))
+    check(summary["completed"] and summary["params_accepted"] > 100, "maze-standby: actor completed %s, %d "
+          "parameters accepted" % (summary["completed"], summary["params_accepted"]))
+    for name in ["goal0", "goal0-standby", "goal1"]:
+        final = load_json(os.path.join(h.out("standby"), name, "final_params.json"))
+        check(final["finished_by"] == "end_of_stream" and final["counters"]["steps_trained"] > 20000,
+              "maze-standby %s: %s, %d steps trained" % (name, final["finished_by"], final["counters"]["steps_trained"]))
 
 
 def test_launch_interrupt(h):
@@ -539,6 +720,9 @@ TESTS = {
     "launch_respawn": test_launch_respawn,
     "launch_discovery_server": test_launch_discovery_server,
     "checkpoint_restart": test_checkpoint_restart,
+    "two_systems_unnamed": test_two_systems_unnamed,
+    "two_systems_named": test_two_systems_named,
+    "hot_standby": test_hot_standby,
 }
 
 if __name__ == "__main__":

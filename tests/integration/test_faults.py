@@ -11,7 +11,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from chorus_processes import TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_log, wait_for_step
+from chorus_processes import (Skip, TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_log,
+                              wait_for_step)
 from test_distributed import EXIT_TIMEOUT, actor, learned, learner, udp_only
 
 TASKS = ["goal0", "goal1", "goal2", "goal3"]
@@ -286,36 +287,36 @@ def test_shm_leftovers(h):
 
 def test_bad_output_dir(h):
     """chorus-actor / chorus-learner --out that cannot be created or written: exit 2 at start
-    (no actor needed, none waited for), naming the directory and the reason."""
+    (no actor needed, none waited for), naming the directory and the reason. The same cases
+    for every user: a read-only directory is a mode-0555 directory, or as root (whom modes do
+    not stop) a read-only mount in a mount namespace of its own (skipped without unshare)."""
     blocker = os.path.join(h.work, "a-file")
     with open(blocker, "w") as f:
         f.write("not a directory\n")
+    services = [("chorus-actor", ["--steps", 0]), ("chorus-learner", ["--task", "goal0", "--wait-timeout", 60])]
     cases = [(os.path.join(blocker, "out"), "Not a directory"), ("/proc/chorus-out", "cannot create")]
-    if os.geteuid() != 0:
-        readonly = os.path.join(h.work, "read-only")
-        os.makedirs(readonly, exist_ok=True)
-        os.chmod(readonly, 0o555)
-        cases.append((readonly, "not writable"))
     for i, (out, reason) in enumerate(cases):
-        for exe, args in [("chorus-actor", ["--steps", 0]), ("chorus-learner", ["--task", "goal0", "--wait-timeout", 60])]:
+        for exe, args in services:
             p = h.start("%s-%d" % (exe, i), exe, *args, "--out", out)
             expect_exit(p, 2, 20)
             check("--out '%s'" % out in p.text() and reason in p.text(), "%s --out %s: message does not name it:\n%s" % (
                 exe, out, p.text()))
-    # As root permissions do not stop writes: a read-only mount (own mount namespace) does.
-    mounted = 0
-    if os.geteuid() == 0 and shutil.which("unshare"):
-        readonly = os.path.join(h.work, "ro-mount")
-        os.makedirs(readonly, exist_ok=True)
-        for exe, args in [("chorus-actor", ["--steps", 0]), ("chorus-learner", ["--task", "goal0", "--wait-timeout", 60])]:
-            command = " ".join([os.path.join(h.bin_dir, exe)] + [str(a) for a in args] + ["--domain", str(h.domain),
-                                                                                     "--out", readonly])
-            p = subprocess.run(["unshare", "-m", "sh", "-c", "mount -t tmpfs -o ro tmpfs %s && exec %s" % (
-                readonly, command)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
-            check(p.returncode == 2 and "--out '%s': the directory is not writable" % readonly in p.stdout,
-                  "%s on a read-only mount: exit %d\n%s" % (exe, p.returncode, p.stdout))
-            mounted += 1
-    print("%d unusable --out cases exit 2 at start for both services (+%d on a read-only mount)" % (len(cases), mounted))
+    readonly = os.path.join(h.work, "read-only")
+    os.makedirs(readonly, exist_ok=True)
+    if os.geteuid() == 0 and not shutil.which("unshare"):
+        raise Skip("root without unshare(1): no way to make a directory root cannot write")
+    for exe, args in services:
+        command = [os.path.join(h.bin_dir, exe)] + [str(a) for a in args] + ["--domain", str(h.domain), "--out", readonly]
+        if os.geteuid() == 0:  # a read-only mount stops root
+            command = ["unshare", "-m", "sh", "-c", "mount -t tmpfs -o ro tmpfs %s && exec %s" % (
+                readonly, " ".join(command))]
+        else:
+            os.chmod(readonly, 0o555)
+        p = subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
+        check(p.returncode == 2 and "--out '%s': the directory is not writable" % readonly in p.stdout,
+              "%s --out on a read-only directory: exit %d\n%s" % (exe, p.returncode, p.stdout))
+    print("%d unusable --out cases exit 2 at start for both services (%s)" % (
+        len(cases) + 1, "read-only mount, as root" if os.geteuid() == 0 else "read-only directory"))
 
 
 BAD_VALUES = [
@@ -329,6 +330,12 @@ BAD_VALUES = [
     ("chorus-actor", ["--seed", "x"], "--seed"),
     ("chorus-actor", ["--log-level", "loud"], "loud"),
     ("chorus-learner", ["--task", "goal0", "--publish-every", "0"], "--publish-every 0"),
+    ("chorus-learner", ["--task", "goal0", "--ownership-strength", "-1"], "--ownership-strength -1"),
+    ("chorus-learner", ["--task", "goal0", "--ownership-strength", "2147483648"], "--ownership-strength = 2147483648"),
+    ("chorus-learner", ["--task", "goal0", "--system", "a.b"], "system name 'a.b'"),
+    ("chorus-actor", ["--system", "lab*"], "system name 'lab*'"),
+    ("chorus-monitor", ["list", "--system", "a b"], "system name 'a b'"),
+    ("chorus-record", ["--system", "a/b", "--out", "/tmp/unused"], "system name 'a/b'"),
     ("chorus-learner", ["--task", "goal0", "--checkpoint-every", "0"], "--checkpoint-every 0"),
     ("chorus-learner", ["--task", "goal0", "--wait-timeout", "0"], "--wait-timeout 0"),
     ("chorus-learner", ["--task", "goal0", "--end-grace", "-1"], "--end-grace -1"),
@@ -341,6 +348,8 @@ BAD_VALUES = [
     ("chorus-experiment", ["--steps", "-1"], "--steps: -1 is out of range"),
     ("chorus-launch", ["--progress", "-1", "x.yaml"], "--progress"),
     ("chorus-launch", ["--set", "novalue", "x.yaml"], "novalue"),
+    ("chorus-launch", ["--system", "a.b", os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy",
+                                                      "launch", "maze-4tasks.yaml")], "system name 'a.b'"),
 ]
 
 

@@ -1,6 +1,6 @@
 // Test helper: publishes malformed samples on the chorus topics, as a faulty or hostile peer
 // would, so that the integration tests can check that the actor and the learners refuse them.
-//   chorus_wire_injector params  DOMAIN PROFILES   bad PolicyParams (actor must refuse 5)
+//   chorus_wire_injector params  DOMAIN PROFILES   bad PolicyParams (actor must refuse 5, ignore 1 foreign)
 //   chorus_wire_injector batches DOMAIN PROFILES   bad TransitionBatch samples (learners must refuse 3)
 //   chorus_wire_injector status  DOMAIN PROFILES   a goal3 LearnerStatus of another build ("0.0.0-injected")
 //                                                  every 0.2 s for 30 s (the monitor must warn of mixed versions)
@@ -58,6 +58,8 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
   const std::size_t n = spec.shape.num_states * spec.shape.num_actions;
   dds::PolicyParamsMsg good;
   good.task = spec.shape.reward_names.at(1);
+  good.actor_id = spec.actor_id;  // bound to the actor's run, as its learners are
+  good.epoch = spec.epoch;
   good.learner_id = 0xbad0bad0bad0ULL;
   good.theta.assign(n, 0.0);
   auto bad_length = good;
@@ -75,31 +77,41 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
   auto foreign = good;  // task 0's parameters in task 1's partition
   foreign.task = spec.shape.reward_names.at(0);
   foreign.version = 13;
+  auto other_system = good;  // a learner bound to another actor: ignored, counted as foreign
+  other_system.actor_id = spec.actor_id ^ 1;
+  other_system.version = 14;
+  enum class Count { kAccepted, kRejected, kForeign };
   struct Step {
     const dds::PolicyParamsMsg* msg;
-    bool accepted;
+    Count count;
     const char* what;
   };
-  const Step steps[] = {{&bad_length, false, "wrong length"},
-                        {&non_finite, false, "NaN"},
-                        {&good, true, "good"},
-                        {&stale, false, "stale version"},
-                        {&unknown, false, "unknown task"},
-                        {&foreign, false, "another task's partition"}};
+  const Step steps[] = {{&bad_length, Count::kRejected, "wrong length"},
+                        {&non_finite, Count::kRejected, "NaN"},
+                        {&good, Count::kAccepted, "good"},
+                        {&stale, Count::kRejected, "stale version"},
+                        {&unknown, Count::kRejected, "unknown task"},
+                        {&foreign, Count::kRejected, "another task's partition"},
+                        {&other_system, Count::kForeign, "another actor's learner"}};
+  auto counter = [&status](Count count) {
+    return count == Count::kAccepted   ? status.params_accepted
+           : count == Count::kRejected ? status.params_rejected
+                                       : status.params_foreign;
+  };
   for (const Step& step : steps) {
     poll();
-    const auto accepted = status.params_accepted;
-    const auto rejected = status.params_rejected;
+    const auto before = counter(step.count);
     if (!writer->write(*step.msg)) return fail(std::string("cannot write ") + step.what);
-    // One sample at a time (KEEP_LAST 1 per task): wait until the actor has counted it.
+    // One sample at a time (KEEP_LAST 1 per instance): wait until the actor has counted it.
     const bool counted = wait_until(
         [&] {
           poll();
-          return step.accepted ? status.params_accepted > accepted : status.params_rejected > rejected;
+          return counter(step.count) > before;
         },
         notifier, 20);
-    if (!counted) return fail(std::string("the actor did not ") + (step.accepted ? "accept " : "refuse ") + step.what);
-    std::printf("%s: %s\n", step.what, step.accepted ? "accepted" : "refused");
+    const char* verb = step.count == Count::kAccepted ? "accepted" : step.count == Count::kRejected ? "refused" : "ignored";
+    if (!counted) return fail(std::string("the actor has not ") + verb + " " + step.what);
+    std::printf("%s: %s\n", step.what, verb);
   }
   return 0;
 }

@@ -3,6 +3,8 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "chorus/dds/bus.hpp"
 #include "chorus/dds/wire_codec.hpp"
@@ -33,6 +35,65 @@ Msg round_trip(const Msg& msg) {
 
 bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+// Distinct non-default values, by field type; `k` is the field's position in its list.
+void fill(std::string& v, int k) { v = "value-" + std::to_string(k) + std::string(300, 'x'); }  // > 255 chars
+void fill(std::uint64_t& v, int k) { v = 0xfedcba9876543210ULL + static_cast<std::uint64_t>(k); }
+void fill(std::uint32_t& v, int k) { v = 4000000000U + static_cast<std::uint32_t>(k); }
+void fill(std::int32_t& v, int k) { v = -7 - k; }
+void fill(double& v, int k) { v = -0.1 * (k + 1) + 1e-17; }
+void fill(bool& v, int) { v = true; }
+void fill(std::vector<double>& v, int k) {
+  v.clear();
+  for (int i = 0; i < 97; ++i) v.push_back((i - 48) * 0.013 + k + std::numeric_limits<double>::denorm_min() * i);
+}
+void fill(std::vector<std::string>& v, int k) { v = {"goal0", "task-" + std::to_string(k), ""}; }
+
+bool same(const std::vector<double>& a, const std::vector<double>& b) { return same_bits(a, b); }
+bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+template <class T>
+bool same(const T& a, const T& b) {
+  return a == b;
+}
+
+#define VISIT(field) visit(#field, x.field, y.field);
+
+/// Fills every field of a `Msg` with a non-default value (`fields(a, b, visit)` calls
+/// visit(name, a.field, b.field) for each field of the message's list), checks that none is
+/// left at its default, round-trips it and compares every field; then, as a negative control,
+/// checks that the comparison names a field changed after the trip.
+template <class Msg, class Fields>
+void check_flat(const char* type, Fields fields) {
+  Msg msg;
+  int k = 0;
+  fields(msg, msg, [&k](const char*, auto& field, auto&) { fill(field, k++); });
+  auto differing = [&fields](const Msg& x, const Msg& y) {
+    std::vector<std::string> names;
+    fields(x, y, [&names](const char* name, const auto& a, const auto& b) {
+      if (!same(a, b)) names.push_back(name);
+    });
+    return names;
+  };
+  const Msg defaults;
+  const std::size_t count = static_cast<std::size_t>(k);
+  expect(differing(msg, defaults).size() == count, (std::string(type) + ": a field was left at its default").c_str());
+  const Msg back = round_trip(msg);
+  for (const std::string& name : differing(back, msg))
+    expect(false, (std::string(type) + "." + name + " changed in the round trip").c_str());
+  // Negative control: the first field changed after the trip is noticed, by name.
+  Msg changed = back;
+  std::string first;
+  fields(changed, changed, [&first](const char* name, auto& field, auto&) {
+    if (first.empty()) {
+      fill(field, 1000);
+      first = name;
+    }
+  });
+  const std::vector<std::string> noticed = differing(changed, msg);
+  expect(noticed.size() == 1 && noticed[0] == first,
+         (std::string(type) + ": the comparison missed a changed field").c_str());
+  std::printf("%s: %zu fields set, round-tripped and compared\n", type, count);
 }
 
 }  // namespace
@@ -88,52 +149,20 @@ int main() {
              s.batch_size == 64,
          "EnvSpec fields");
 
-  dds::PolicyParamsMsg params;
-  params.task = "goal1";
-  params.version = 17;
-  params.learner_id = 0xabcdefULL;
-  params.steps_trained = 5000;
-  params.stream_seq = 5100;
-  params.publish_every = 100;
-  for (int i = 0; i < 96; ++i) params.theta.push_back((i - 48) * 0.013);
-  const dds::PolicyParamsMsg p = round_trip(params);
-  expect(p.task == "goal1" && p.version == 17 && p.learner_id == 0xabcdefULL && p.steps_trained == 5000 &&
-             p.stream_seq == 5100 && p.publish_every == 100 && same_bits(p.theta, params.theta),
-         "PolicyParams fields");
-
-  dds::EndOfStreamMsg eos{42, 7, 100000};
-  const dds::EndOfStreamMsg e = round_trip(eos);
-  expect(e.actor_id == 42 && e.epoch == 7 && e.total_steps == 100000, "EndOfStream fields");
-
-  dds::LearnerStatusMsg ls;
-  ls.task = "goal3";
-  ls.learner_id = 5;
-  ls.mode = "onpolicy";
-  ls.variant = "onpolicy gamma=0.9";
-  ls.next_seq = 777;
-  ls.gaps = 3;
-  ls.steps_missed = 99;
-  ls.mean_rho = 1.25;
-  ls.metric = "exact_goal_rate";
-  ls.metric_value = 83.3;
-  ls.finished = true;
-  const dds::LearnerStatusMsg l = round_trip(ls);
-  expect(l.task == "goal3" && l.mode == "onpolicy" && l.next_seq == 777 && l.gaps == 3 && l.steps_missed == 99 &&
-             l.mean_rho == 1.25 && l.metric == "exact_goal_rate" && l.metric_value == 83.3 && l.finished,
-         "LearnerStatus fields");
-
-  dds::ActorStatusMsg as;
-  as.actor_id = 42;
-  as.steps = 1000;
-  as.current_policy = -1;
-  as.known_tasks = {"goal0", "goal2"};
-  as.avg_reward = {0.5, 0.0, 1.5, 0.0};
-  as.blocked_seconds = 2.5;
-  as.finished = true;
-  const dds::ActorStatusMsg a = round_trip(as);
-  expect(a.actor_id == 42 && a.steps == 1000 && a.current_policy == -1 && a.known_tasks == as.known_tasks &&
-             same_bits(a.avg_reward, as.avg_reward) && a.blocked_seconds == 2.5 && a.finished,
-         "ActorStatus fields");
+  // The flat messages: every field (from its CHORUS_*_FIELDS list, so a new field is covered
+  // without editing this test) set to a distinct non-default value, and compared after the trip.
+  check_flat<dds::PolicyParamsMsg>("PolicyParams", [](auto& x, auto& y, auto visit) {
+    CHORUS_POLICY_PARAMS_FIELDS(VISIT)
+  });
+  check_flat<dds::EndOfStreamMsg>("EndOfStream", [](auto& x, auto& y, auto visit) {
+    CHORUS_END_OF_STREAM_FIELDS(VISIT)
+  });
+  check_flat<dds::LearnerStatusMsg>("LearnerStatus", [](auto& x, auto& y, auto visit) {
+    CHORUS_LEARNER_STATUS_FIELDS(VISIT)
+  });
+  check_flat<dds::ActorStatusMsg>("ActorStatus", [](auto& x, auto& y, auto visit) {
+    CHORUS_ACTOR_STATUS_FIELDS(VISIT)
+  });
 
   if (failures == 0) std::printf("every wire type round-trips through CDR unchanged\n");
   return failures == 0 ? 0 : 1;

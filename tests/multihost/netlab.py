@@ -9,6 +9,10 @@ import subprocess
 SKIP = 77  # ctest SKIP_RETURN_CODE of the multi-host and security suites
 
 
+class Unavailable(Exception):
+    """A prerequisite of a check is missing here: the test exits SKIP, never passes."""
+
+
 def run(*argv, check=True, stdin=None):
     """Runs argv (text `stdin` as its input); returns its stdout (raises RuntimeError with
     stderr when it fails and check)."""
@@ -103,14 +107,18 @@ class Lab:
         return {"rx_bytes": rx, "tx_bytes": tx, "rx_packets": rxp, "tx_packets": txp}
 
     def multicast_drops(self, name):
-        """UDP packets to multicast addresses that host `name` tried to send (dropped), or None."""
-        if self.multicast or not shutil.which("nft"):
-            return None
-        out = run("ip", "netns", "exec", self.ns(name), "nft", "list", "table", "inet", "chorus", check=False)
-        for word_index, word in enumerate(out.split()):
+        """UDP packets to multicast addresses that host `name` tried to send (dropped by the
+        lab's nft rule); raises Unavailable without nft, RuntimeError without the rule."""
+        if self.multicast:
+            raise RuntimeError("multicast is on in this lab: nothing is dropped")
+        if not shutil.which("nft"):
+            raise Unavailable("no nft (nftables): the multicast packets a host sends cannot be counted")
+        out = run("ip", "netns", "exec", self.ns(name), "nft", "list", "table", "inet", "chorus")
+        words = out.split()
+        for word_index, word in enumerate(words):
             if word == "packets":
-                return int(out.split()[word_index + 1])
-        return None
+                return int(words[word_index + 1])
+        raise RuntimeError("no packet counter in the nft table of host %s:\n%s" % (name, out))
 
     def close(self):
         """Kills what still runs inside this lab's namespaces (e.g. children of a killed

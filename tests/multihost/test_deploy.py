@@ -1,6 +1,7 @@
 """Checks the deployment files: deploy/systemd units with `systemd-analyze verify`, deploy/k8s
 manifests with chorus-check-manifests. Each check also runs on a broken copy (control): it
-must complain there. Exit 77 (skipped) without systemd-analyze."""
+must complain there. The units' identity pre-checks run everywhere; without systemd-analyze
+the test then exits 77 (skipped), never 0."""
 import argparse
 import glob
 import os
@@ -65,11 +66,17 @@ def test_pre_check(args, unit):
 
 
 def test_systemd(args):
-    if not shutil.which("systemd-analyze"):
-        print("SKIP systemd: no systemd-analyze")
-        return 77
     good = os.path.join(args.work, "units")
     copy_units(args, good)
+    # The identity checks before start need no systemd: they run (and may fail) everywhere.
+    for unit in ["chorus-actor.service", "chorus-learner@.service"]:
+        ok, results = test_pre_check(args, os.path.join(good, unit))
+        if not ok:
+            print("FAIL systemd: %s ExecStartPre: %s" % (unit, results))
+            return 1
+    if not shutil.which("systemd-analyze"):
+        print("SKIP systemd: ExecStartPre checks passed, but no systemd-analyze to verify the units")
+        return 77
     code, out = verify_units(good)
     if code != 0 or out:
         print("FAIL systemd: systemd-analyze verify (exit %d):\n%s" % (code, out))
@@ -80,11 +87,6 @@ def test_systemd(args):
     if code == 0 and not said:
         print("FAIL systemd: verify accepted Restart=sometimes (the check is blind)")
         return 1
-    for unit in ["chorus-actor.service", "chorus-learner@.service"]:
-        ok, results = test_pre_check(args, os.path.join(good, unit))
-        if not ok:
-            print("FAIL systemd: %s ExecStartPre: %s" % (unit, results))
-            return 1
     print("PASS systemd: %d units verified clean; the broken control was flagged: %s; ExecStartPre passes plain "
           "and intact secure profiles and stops a tampered one: %s" % (
               len(glob.glob(os.path.join(good, "*.service"))) - 1, said.splitlines()[0],

@@ -104,9 +104,24 @@ def test_discovery_server(run):
         run.lab.add_host(host)
     run.discovery_server("ds")
     learn_across_hosts(run, "ds")
+    check_no_multicast(run)
+
+
+def check_no_multicast(run):
+    """No host tried to send RTPS multicast (the lab's nft counter of dropped UDP to 224/4 is 0
+    on every host; without nft the test is skipped). Control: a multicast datagram sent from one
+    host is counted, so a 0 means something."""
     drops = {h: run.lab.multicast_drops(h) for h in run.lab.hosts}
     print("multicast packets dropped per host: %s" % drops)
-    check(all(d in (None, 0) for d in drops.values()), "a host tried to send multicast: %s" % drops)
+    check(all(d == 0 for d in drops.values()), "a host tried to send multicast: %s" % drops)
+    host = sorted(run.lab.hosts)[0]
+    netlab.run("ip", "netns", "exec", run.lab.ns(host), sys.executable, "-c",
+               "import socket; s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM); "
+               "s.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton('%s')); "
+               "s.sendto(b'control', ('239.255.0.1', 7400))" % run.lab.address(host), check=False)
+    control = run.lab.multicast_drops(host)
+    check(control == 1, "control: a multicast datagram from %s counted %s times, expected 1" % (host, control))
+    print("control: one multicast datagram sent from %s was counted" % host)
 
 
 def test_secure_peers(run):
@@ -127,8 +142,7 @@ def test_secure_peers(run):
     learn_across_hosts(run, None)
     expect_exit(intruder, 3, 30)
     print("a learner without identity on host intruder found no actor (exit 3)")
-    print("multicast packets dropped per host: %s" % {
-        h: run.lab.multicast_drops(h) for h in run.lab.hosts})
+    check_no_multicast(run)
 
 
 class VethCapture:
@@ -263,6 +277,9 @@ def main(tests=None):
                 code = 0
             finally:
                 run.kill_all()
+    except netlab.Unavailable as e:
+        print("SKIP %s: %s" % (args.test, e))
+        return netlab.SKIP
     except (TestFailure, RuntimeError) as e:
         print("FAIL %s (%.1f s): %s" % (args.test, time.monotonic() - start, e))
         return 1

@@ -64,9 +64,23 @@ int run(const Options& o) {
   try {
     if (o.topic == "params") {
       auto writer = participant->params_writer(o.partition.empty() ? o.task : o.partition);
+      // Bound to the actor as a learner would be (its EnvSpec, once seen), so that only what
+      // DDS-Security lets through decides what the actor acts on.
+      std::unique_ptr<chorus::dds::Reader<chorus::dds::EnvSpecMsg>> specs;
+      try {
+        specs = participant->env_spec_reader(nullptr);
+      } catch (const std::exception&) {  // an identity that may not read it: unbound samples
+      }
+      chorus::dds::EnvSpecMsg spec;
       return flood(*writer, o.seconds, [&](std::uint32_t i) {
+        chorus::dds::EnvSpecMsg seen;
+        chorus::dds::SampleMeta meta;
+        while (specs && specs->take(seen, &meta))
+          if (meta.valid_data) spec = seen;
         chorus::dds::PolicyParamsMsg msg;
         msg.task = o.task;
+        msg.actor_id = spec.actor_id;
+        msg.epoch = spec.epoch;
         msg.version = 1000000 + i;
         msg.learner_id = 0xbad;
         msg.theta.assign(o.theta_size, 50.0);

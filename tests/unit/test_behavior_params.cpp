@@ -27,12 +27,19 @@ struct MazeParams {
   dds::PolicyParamsMsg sample(const std::string& task, std::uint64_t learner, std::uint32_t version) const {
     dds::PolicyParamsMsg msg;
     msg.task = task;
+    msg.actor_id = actor.actor_id();  // bound to this actor's run
+    msg.epoch = actor.epoch();
     msg.learner_id = learner;
     msg.version = version;
     msg.publish_every = 100;
     msg.theta.assign(policy->num_params(), 0.25);
     return msg;
   }
+  BehaviorParams::Clock::time_point t0 = BehaviorParams::Clock::now();
+  /// Whether another writer of a task is matched when its learner's goes (lost()'s question).
+  std::function<bool(const std::string&)> standby = [](const std::string&) { return true; };
+  std::function<bool(const std::string&)> no_standby = [](const std::string&) { return false; };
+
   static dds::SampleMeta from(std::uint64_t publisher) {
     dds::SampleMeta meta;
     meta.publisher = publisher;
@@ -93,14 +100,19 @@ TEST_CASE_METHOD(MazeParams, "BehaviorParams: a second learner of a task takes o
   CHECK(params.receive(sample(task, 6, 1), from(60)));  // another learner: its own version count
   CHECK(params.version(0) == 1);
   CHECK_FALSE(params.receive(sample(task, 6, 1), from(60)));
-  params.lost(50);  // the first learner's writer leaving no longer concerns the task
+  params.lost(50, t0, standby);  // the first learner's writer leaving no longer concerns the task
+  params.expire(t0 + std::chrono::seconds(10));
   CHECK(params.known_count() == 1);
+  CHECK(params.switches() == 1);
 }
 
 TEST_CASE_METHOD(MazeParams, "BehaviorParams: a task whose learner is gone leaves the schedule", "[behavior_params]") {
   REQUIRE(params.receive(sample(shape.reward_names[0], 5, 1), from(50)));
   REQUIRE(params.receive(sample(shape.reward_names[1], 6, 1), from(60)));
-  params.lost(50);
+  params.lost(50, t0, standby);
+  params.expire(t0 + std::chrono::milliseconds(1999));  // still waiting for a standby (hand-over 2 s)
+  CHECK(params.known_count() == 2);
+  params.expire(t0 + std::chrono::seconds(2));
   CHECK(params.known_tasks() == std::vector<std::string>{shape.reward_names[1]});
   CHECK(params.events().back()["event"] == "left");
   CHECK(params.receive(sample(shape.reward_names[0], 5, 1), from(51)));  // back: joins again at any version
@@ -157,4 +169,52 @@ TEST_CASE("BatchSender: realtime drops a refused batch and moves the stream past
   CHECK(sender.send(batch, [](double) -> bool { FAIL("realtime never waits"); return false; }));
   CHECK(sender.write_failures() == 1);
   CHECK(sender.stream_end() == 43);
+}
+
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: learners bound to another actor or epoch are ignored and counted",
+                 "[behavior_params]") {
+  const std::string task = shape.reward_names[0];
+  dds::PolicyParamsMsg other_actor = sample(task, 5, 1);
+  other_actor.actor_id = actor.actor_id() + 1;  // another system's actor
+  CHECK_FALSE(params.receive(other_actor, from(50)));
+  dds::PolicyParamsMsg old_run = sample(task, 5, 2);
+  old_run.epoch = actor.epoch() + 1;  // this actor id, another run
+  CHECK_FALSE(params.receive(old_run, from(50)));
+  CHECK(params.foreign() == 2);
+  CHECK(params.rejected() == 0);  // no fault of the sample: counted apart from the malformed
+  CHECK(params.known_count() == 0);
+  CHECK(params.receive(sample(task, 5, 3), from(50)));  // control: bound to this run, accepted
+  CHECK(params.foreign() == 2);
+}
+
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: a standby's sample after the learner is gone is a hand-over",
+                 "[behavior_params]") {
+  const std::string task = shape.reward_names[0];
+  REQUIRE(params.receive(sample(task, 5, 7), from(50)));
+  params.lost(50, t0, standby);
+  params.expire(t0 + std::chrono::seconds(1));
+  REQUIRE(params.known_count() == 1);  // still acting on the gone learner's θ
+  CHECK_FALSE(params.stale(1000000, 300, 10));  // never waited for while in hand-over
+  CHECK(params.receive(sample(task, 6, 3), from(60)));  // the standby: its own, lower version
+  CHECK(params.stale(1000000, 300, 10));  // taken over: its θ must be fresh again
+  CHECK(params.version(0) == 3);
+  CHECK(params.switches() == 1);
+  params.expire(t0 + std::chrono::seconds(60));
+  CHECK(params.known_count() == 1);  // taken over: no departure
+  CHECK(params.events().back()["event"] == "switched");
+  params.lost(70, t0, standby);  // a writer that never wrote the task changes nothing
+  params.expire(t0 + std::chrono::seconds(60));
+  CHECK(params.known_count() == 1);
+  params.lost(60, t0, standby);
+  params.expire(t0 + std::chrono::seconds(3));  // no standby's sample within the hand-over time: it leaves
+  CHECK(params.known_count() == 0);
+  CHECK(params.events().back()["event"] == "left");
+}
+
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: without another writer of the task it leaves at once",
+                 "[behavior_params]") {
+  REQUIRE(params.receive(sample(shape.reward_names[0], 5, 1), from(50)));
+  params.lost(50, t0, no_standby);
+  CHECK(params.known_count() == 0);
+  CHECK(params.events().back()["event"] == "left");
 }

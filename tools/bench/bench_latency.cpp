@@ -122,7 +122,7 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
   dds::Notifier notifier;
   VersionPublisher versions(*participant, task, make_policy("maze", load_env_config({}))->num_params());
   auto batches = participant->transition_reader(dds::FlowMode::kRealtime, &notifier);
-  versions.publish(1);  // the actor starts once this task has parameters and a reader is matched
+  auto specs = participant->env_spec_reader(&notifier);
   ChildProcess actor("actor",
                      {options.bin_dir + "/chorus-actor", "--behavior", "task:" + task, "--flow", "realtime", "--batch",
                       "1", "--rate", std::to_string(latency.rate), "--steps", "0", "--wait-learners", "1", "--domain",
@@ -130,6 +130,7 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
                      dir + "/actor.log");
   LatencySamples samples;
   const auto start = Clock::now();
+  bool bound = false;  // the actor acts on parameters bound to its id and epoch (its EnvSpec)
   while (!samples.stepping) {
     check_interrupted();
     require_actor_running(actor);
@@ -137,6 +138,15 @@ LatencyResult run_latency(const ProcessBenchOptions& options, const LatencyOptio
       throw std::runtime_error("latency: no transition within " + std::to_string(options.discovery_timeout_s) +
                                " s; actor log tail:\n" + actor.log_tail());
     notifier.wait_for(std::chrono::milliseconds(20));
+    dds::EnvSpecMsg spec;
+    dds::SampleMeta meta;
+    while (!bound && specs->take(spec, &meta))
+      if (meta.valid_data) {
+        versions.params.actor_id = spec.actor_id;
+        versions.params.epoch = spec.epoch;
+        versions.publish(1);  // the actor starts once this task has parameters and a reader is matched
+        bound = true;
+      }
     samples.drain(*batches, versions);
   }
   // Let the actor settle on version 1 before the measured versions.

@@ -144,6 +144,7 @@ std::map<std::string, std::string> read_vars(const YAML::Node& root, const std::
                                           {"data", find_data_dir().value_or("")},
                                           {"name", name},
                                           {"domain", "0"},
+                                          {"system", ""},
                                           {"profiles", dds::default_profiles_file()},
                                           {"out", "out/" + name}};
   if (root["vars"]) {
@@ -230,6 +231,7 @@ LaunchFile LaunchFile::load(const std::string& path, const std::map<std::string,
     file.name = root["name"] ? scalar<std::string>(root["name"], path, "name", "a string")
                              : std::filesystem::path(path).stem().string();
     file.vars = read_vars(root, path, file.name, overrides);
+    dds::check_system_name(file.vars.at("system"));  // before any process starts
     if (root["stop_timeout"]) {
       file.stop_timeout = scalar<double>(root["stop_timeout"], path, "stop_timeout", "a number of seconds");
       if (!(file.stop_timeout > 0.0 && std::isfinite(file.stop_timeout)))

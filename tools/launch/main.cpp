@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   std::string domain;
   std::string out;
+  std::string system;
   chorus::LaunchOptions options;
 
   CLI::App app{"Starts a chorus actor and its learners from a launch file, with prefixed logs and clean shutdown.",
@@ -17,6 +18,7 @@ int main(int argc, char** argv) {
   app.add_option("--set", sets, "override a launch-file variable: NAME=VALUE (repeatable)");
   app.add_option("--domain", domain, "DDS domain id for every process (same as --set domain=N)");
   app.add_option("--out", out, "output directory (same as --set out=DIR)");
+  app.add_option("--system", system, "system name for every process (same as --set system=NAME)");
   app.add_option("--progress", options.progress_period, "print a progress table every S seconds (0 = off)")
       ->capture_default_str();
   app.add_option("--report", options.report, "write the exit report as JSON to this file");
@@ -31,6 +33,7 @@ int main(int argc, char** argv) {
     }
     if (!domain.empty()) overrides["domain"] = domain;
     if (!out.empty()) overrides["out"] = out;
+    if (!system.empty()) overrides["system"] = system;
     if (!(options.progress_period >= 0.0))
       throw chorus::InputError("--progress " + std::to_string(options.progress_period) + " must be >= 0 seconds");
     chorus::Launcher launcher(chorus::LaunchFile::load(file, overrides), options);

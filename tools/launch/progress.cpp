@@ -65,6 +65,7 @@ void progress_loop(const std::map<std::string, std::string>& vars, double period
   config.domain = std::stoi(vars.at("domain"));
   config.profiles_file = vars.at("profiles");
   config.name = "chorus-launch";
+  config.system = vars.at("system");
   dds::Participant participant(config);
   struct {
     std::unique_ptr<dds::Reader<dds::LearnerStatusMsg>> learners;

@@ -10,6 +10,7 @@ namespace chorus::monitor {
 struct CommonOptions {
   int domain = 0;             ///< DDS domain id
   std::string profiles;       ///< Fast DDS XML profiles file (the services' file)
+  std::string system;         ///< --system: that system only (list) / its topics (the others); empty: unnamed
   bool json = false;          ///< machine-readable output
   bool once = false;          ///< one snapshot, then exit
   double duration = -1.0;     ///< seconds to collect before a snapshot (< 0: the command's default)

@@ -3,6 +3,7 @@
 #include <set>
 
 #include "chorus/app/support.hpp"
+#include "chorus/dds/bus.hpp"
 #include "commands.hpp"
 #include "text.hpp"
 
@@ -13,8 +14,18 @@ bool is_chorus_topic(const std::string& topic) { return topic.rfind("chorus/", 0
 
 using app::join;
 
+/// The --system of a participant (its propagated property), empty for the unnamed system.
+std::string system_of(const ParticipantInfo& p) {
+  const auto it = p.properties.find(dds::partitions::kSystemProperty);
+  return it == p.properties.end() ? std::string() : it->second;
+}
+
+/// "(unnamed)" or the name: how the listing shows a system.
+std::string system_label(const std::string& system) { return system.empty() ? "(unnamed)" : system; }
+
 nlohmann::json participant_json(const ParticipantInfo& p) {
   return {{"guid", p.guid},
+          {"system", system_of(p)},
           {"name", p.name},
           {"vendor", p.vendor},
           {"alive", p.alive},
@@ -35,8 +46,19 @@ nlohmann::json participant_json(const ParticipantInfo& p) {
 int run_list(const CommonOptions& common, const ListOptions& options) {
   DomainObserver observer(observer_options(common));
   sleep_unless_stopped(common.duration > 0 ? common.duration : 2.0);
-  const auto participants = observer.participants();
-  const auto endpoints = observer.endpoints();
+  // --system keeps that system's participants only; without it every system is listed.
+  std::vector<ParticipantInfo> participants;
+  std::map<std::string, std::size_t> systems;  // system -> live participants
+  std::set<std::string> shown;                 // GUID prefixes of the participants listed
+  for (const auto& p : observer.participants()) {
+    if (!p.alive || (!common.system.empty() && system_of(p) != common.system)) continue;
+    participants.push_back(p);
+    shown.insert(p.guid);
+    ++systems[system_of(p)];
+  }
+  std::vector<EndpointInfo> endpoints;
+  for (const auto& e : observer.endpoints())
+    if (shown.count(e.participant_guid)) endpoints.push_back(e);
 
   struct TopicSummary {
     std::set<std::string> types;
@@ -52,10 +74,10 @@ int run_list(const CommonOptions& common, const ListOptions& options) {
   }
 
   if (common.json) {
-    nlohmann::json out = {{"domain", common.domain}, {"participants", nlohmann::json::array()},
-                          {"topics", nlohmann::json::array()}};
+    nlohmann::json out = {{"domain", common.domain}, {"systems", nlohmann::json::array()},
+                          {"participants", nlohmann::json::array()}, {"topics", nlohmann::json::array()}};
+    for (const auto& [system, count] : systems) out["systems"].push_back({{"name", system}, {"participants", count}});
     for (const auto& p : participants) {
-      if (!p.alive) continue;
       nlohmann::json j = participant_json(p);
       j["writers"] = nlohmann::json::array();
       j["readers"] = nlohmann::json::array();
@@ -76,14 +98,14 @@ int run_list(const CommonOptions& common, const ListOptions& options) {
     return 0;
   }
 
-  std::size_t alive = 0;
-  for (const auto& p : participants) alive += p.alive;
-  std::cout << "domain " << common.domain << ": " << alive << " participant(s)\n";
-  Table pt({"PARTICIPANT", "GUID PREFIX", "HOST", "PID", "PROCESS", "LOCATORS"});
+  std::vector<std::string> system_counts;
+  for (const auto& [system, count] : systems) system_counts.push_back(system_label(system) + " " + std::to_string(count));
+  std::cout << "domain " << common.domain << ": " << participants.size() << " participant(s); systems: "
+            << (system_counts.empty() ? "none" : join(system_counts, ", ")) << "\n";
+  Table pt({"PARTICIPANT", "SYSTEM", "GUID PREFIX", "HOST", "PID", "PROCESS", "LOCATORS"});
   for (const auto& p : participants) {
-    if (!p.alive) continue;
     std::string host = p.host.empty() ? (p.same_host ? "this host" : "host id " + std::to_string(p.host_id)) : p.host;
-    pt.add({p.name, p.guid, host, std::to_string(p.pid) + (p.pid_exact ? "" : "?"), p.process.empty() ? "-" : p.process, join(p.locators, " ")});
+    pt.add({p.name, system_label(system_of(p)), p.guid, host, std::to_string(p.pid) + (p.pid_exact ? "" : "?"), p.process.empty() ? "-" : p.process, join(p.locators, " ")});
   }
   std::cout << pt.render() << "\n";
   Table tt({"TOPIC", "TYPE", "WRITERS", "READERS"});

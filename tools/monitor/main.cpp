@@ -37,6 +37,7 @@ DomainObserver::Options observer_options(const CommonOptions& common) {
   DomainObserver::Options options;
   options.domain = common.domain;
   options.profiles_file = common.profiles;
+  options.system = common.system;
   return options;
 }
 
@@ -59,6 +60,7 @@ std::string topic_list() {
 void validate(const chorus::monitor::CommonOptions& common) {
   chorus::check_range("--domain", common.domain, 0, chorus::dds::kMaxDomainId);
   chorus::check_profiles_file("--profiles", common.profiles);
+  chorus::dds::check_system_name(common.system);
   if (common.duration != -1.0)  // -1: until stopped
     chorus::check_range("--duration", common.duration, 0.0, 86400.0, chorus::RangeEnds::kOpenLow, "seconds");
 }
@@ -117,6 +119,7 @@ int main(int argc, char** argv) {
     sub->add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
     sub->add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
         ->capture_default_str();
+    sub->add_option("--system", common.system, "that system's topics (list: its participants only)");
     sub->add_flag("--json", common.json, "machine-readable output (JSON)");
     sub->add_flag("--once", common.once, "one snapshot, then exit");
     sub->add_option("--duration", common.duration, duration_help);

@@ -34,7 +34,7 @@ std::vector<TopicSpec> topic_specs() {
 /// The loop's state: capture, files, stream progress and the figures of the status line.
 struct Session {
   Session(const RecorderConfig& config, SinkOptions sink_options, dds::Notifier& wake)
-      : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record"}),
+      : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record", config.system}),
         sink(std::move(sink_options), topic_specs()),
         notifier(wake) {}
   dds::RawCapture capture;
@@ -99,6 +99,7 @@ void print_status(const Session& s, const char* what) {
 void RecorderConfig::validate() const {
   check_range("--domain", domain, 0, dds::kMaxDomainId);
   mcap::parse_compression(compression);
+  dds::check_system_name(system);
   if (split_size_mb != 0) check_range("--split-size", split_size_mb, 1, 1e6, RangeEnds::kClosed, "MB (or 0: no split)");
   if (split_seconds != 0)
     check_range("--split-seconds", split_seconds, 1, 1e7, RangeEnds::kClosed, "seconds (or 0: no split)");

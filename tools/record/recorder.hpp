@@ -14,6 +14,7 @@ namespace chorus::record {
 struct RecorderConfig {
   int domain = 0;
   std::string profiles;            ///< Fast DDS XML profiles file
+  std::string system;              ///< --system: the system whose topics are recorded; empty: unnamed
   std::string out;                 ///< output directory
   std::string compression = "zstd";
   double split_size_mb = 0;        ///< 0: no split by size
@@ -43,6 +44,7 @@ struct RecorderConfig {
               .no_default(),
           c.until_end);
     visit(Field("--profiles", "Fast DDS XML profiles file"), c.profiles);
+    visit(Field("--system", "record this system's topics (empty: the unnamed system)"), c.system);
     visit(Field("--wait-timeout", "seconds to wait for an actor, exit 3 after (0: forever)").at_least(0),
           c.wait_timeout);
     visit(Field("--status-period", "seconds between status lines on stderr")

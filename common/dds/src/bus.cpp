@@ -21,6 +21,7 @@
 #include <cctype>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include "chorus/environment.hpp"
 #include "chorusPubSubTypes.h"
@@ -37,21 +38,41 @@ FlowMode parse_flow_mode(const std::string& text) {
 
 const char* to_string(FlowMode mode) { return mode == FlowMode::kLossless ? "lossless" : "realtime"; }
 
-bool is_partition_safe(const std::string& task) {
-  if (task.empty() || task.size() > 64) return false;
-  for (char c : task)
+bool is_partition_safe(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (char c : name)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-')) return false;
   return true;
 }
 
-std::string task_partition(const std::string& task) {
+void check_system_name(const std::string& system) {
+  if (!system.empty() && !is_partition_safe(system))
+    throw InputError("system name '" + system +
+                     "' cannot name a DDS partition (expected 1 to 64 letters, digits, '_' or '-')");
+}
+
+std::string system_partition(const std::string& system) {
+  check_system_name(system);
+  return system.empty() ? std::string() : partitions::kSystemPrefix + system;
+}
+
+namespace {
+/// "chorus.task." (unnamed) or "chorus.system.S.task.": what a task name or "*" follows.
+std::string task_prefix(const std::string& system) {
+  return system.empty() ? std::string(partitions::kTaskPrefix) : system_partition(system) + ".task.";
+}
+}  // namespace
+
+std::string task_partition(const std::string& task, const std::string& system) {
   if (!is_partition_safe(task))
     throw InputError("task name '" + task +
                      "' cannot name a DDS partition (expected 1 to 64 letters, digits, '_' or '-')");
-  return partitions::kTaskPrefix + task;
+  return task_prefix(system) + task;
 }
 
 std::string fastdds_version() { return FASTRTPS_VERSION_STR; }
+
+std::string all_tasks_partition(const std::string& system) { return task_prefix(system) + "*"; }
 
 std::string default_profiles_file() { return find_data_file(kDefaultProfilesFile).value_or(""); }
 
@@ -169,6 +190,7 @@ struct Participant::Impl {
   fdds::Subscriber* subscriber = nullptr;
   std::map<std::string, fdds::Topic*> topics;
   std::string security_dir;  ///< directory of the DDS-Security permissions document; empty: not secure
+  std::string system;        ///< ParticipantConfig::system
 
   template <class Msg>
   void add_topic() {
@@ -191,10 +213,13 @@ struct Participant::Impl {
            "deploy/security/make-identities NAME:learner:TASK)";
   }
 
-  /// A writer of `profile`; in partition `partition` (own publisher) unless empty.
+  /// A writer of `profile`; in partition `partition` (own publisher) unless empty (then in the
+  /// system's partition); `notifier` (may be null) is woken on matches; with `strength`, that
+  /// OWNERSHIP_STRENGTH instead of the profile's.
   template <class Msg>
   std::unique_ptr<typename Writer<Msg>::Impl> writer(const std::string& profile, const std::string& partition = {},
-                                                     Notifier* notifier = nullptr);
+                                                     Notifier* notifier = nullptr,
+                                                     std::optional<std::int32_t> strength = std::nullopt);
   /// A reader of `profile`: one DDS reader per task partition of `tasks` (own subscribers),
   /// the wildcard of every task partition when `task_partitioned` and `tasks` is empty, else
   /// one reader in the default partition.
@@ -243,7 +268,8 @@ struct Reader<Msg>::Impl {
 template <class Msg>
 std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std::string& profile,
                                                                       const std::string& partition,
-                                                                      Notifier* notifier) {
+                                                                      Notifier* notifier,
+                                                                      std::optional<std::int32_t> strength) {
   auto impl = std::make_unique<typename Writer<Msg>::Impl>();
   impl->listener.notifier = notifier;
   impl->participant = participant;
@@ -255,9 +281,12 @@ std::unique_ptr<typename Writer<Msg>::Impl> Participant::Impl::writer(const std:
     if (!impl->publisher) throw DdsError("cannot create a publisher in partition " + partition);
     impl->own_publisher = true;
   }
-  impl->writer = impl->publisher->create_datawriter_with_profile(topics.at(WireOf<Msg>::topic), profile,
-                                                                 &impl->listener,
-                                                                 fdds::StatusMask::publication_matched());
+  fdds::DataWriterQos qos;
+  if (impl->publisher->get_datawriter_qos_from_profile(profile, qos) == ReturnCode_t::RETCODE_OK) {
+    if (strength) qos.ownership_strength().value = static_cast<std::uint32_t>(*strength);
+    impl->writer = impl->publisher->create_datawriter(topics.at(WireOf<Msg>::topic), qos, &impl->listener,
+                                                      fdds::StatusMask::publication_matched());
+  }
   if (!impl->writer)
     throw DdsError(std::string("cannot create a writer of ") + WireOf<Msg>::topic + " with profile '" + profile +
                    "': " + refusal_reason("publishing", WireOf<Msg>::topic, partition));
@@ -271,9 +300,9 @@ std::unique_ptr<typename Reader<Msg>::Impl> Participant::Impl::reader(const std:
   auto impl = std::make_unique<typename Reader<Msg>::Impl>();
   std::vector<std::pair<std::string, std::string>> parts;  // (task, partition)
   if (!task_partitioned) parts.emplace_back("", "");
-  else if (tasks.empty()) parts.emplace_back("", partitions::kAllTasks);
+  else if (tasks.empty()) parts.emplace_back("", all_tasks_partition(system));
   else
-    for (const std::string& task : tasks) parts.emplace_back(task, task_partition(task));
+    for (const std::string& task : tasks) parts.emplace_back(task, task_partition(task, system));
   for (const auto& [task, partition] : parts) {
     auto endpoint = std::make_unique<ReaderEndpoint>(notifier);
     endpoint->participant = participant;
@@ -353,6 +382,14 @@ int Reader<Msg>::matched() const {
 }
 
 template <class Msg>
+int Reader<Msg>::matched(const std::string& task) const {
+  int matched = 0;
+  for (const auto& endpoint : impl_->endpoints)
+    if (endpoint->task == task) matched += endpoint->listener.matched.load();
+  return matched;
+}
+
+template <class Msg>
 std::vector<std::uint64_t> Reader<Msg>::take_lost_publishers() {
   std::vector<std::uint64_t> lost;
   for (const auto& endpoint : impl_->endpoints) {
@@ -374,6 +411,9 @@ eprosima::fastdds::dds::DomainParticipant* create_domain_participant(const Parti
   if (factory->get_participant_qos_from_profile(config.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
     throw DdsError("no participant profile '" + config.participant_profile + "' in '" + config.profiles_file + "'");
   qos.name(config.name);
+  check_system_name(config.system);
+  if (!config.system.empty())  // propagated: chorus-monitor lists the systems on a domain
+    qos.properties().properties().emplace_back(partitions::kSystemProperty, config.system, true);
   for (const auto& property : qos.properties().properties())
     if (property.name() == "dds.sec.access.builtin.Access-Permissions.permissions") {
       std::string path = property.value();
@@ -398,8 +438,16 @@ eprosima::fastdds::dds::DomainParticipant* create_domain_participant(const Parti
 
 Participant::Participant(const ParticipantConfig& config) : config_(config), impl_(std::make_unique<Impl>()) {
   impl_->participant = create_domain_participant(config, impl_->security_dir);
-  impl_->publisher = impl_->participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  impl_->system = config.system;
+  // The system-wide topics: the default partition, or the named system's own.
+  fdds::PublisherQos publisher_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  fdds::SubscriberQos subscriber_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  if (const std::string partition = system_partition(config.system); !partition.empty()) {
+    publisher_qos.partition().push_back(partition.c_str());
+    subscriber_qos.partition().push_back(partition.c_str());
+  }
+  impl_->publisher = impl_->participant->create_publisher(publisher_qos);
+  impl_->subscriber = impl_->participant->create_subscriber(subscriber_qos);
   if (!impl_->publisher || !impl_->subscriber) throw DdsError("cannot create a publisher/subscriber");
   impl_->add_topic<EnvSpecMsg>();
   impl_->add_topic<TransitionBatch>();
@@ -448,9 +496,10 @@ std::unique_ptr<Reader<EndOfStreamMsg>> Participant::end_of_stream_reader(Notifi
   return std::unique_ptr<Reader<EndOfStreamMsg>>(
       new Reader<EndOfStreamMsg>(impl_->reader<EndOfStreamMsg>("chorus.latched.reader", notifier)));
 }
-std::unique_ptr<Writer<PolicyParamsMsg>> Participant::params_writer(const std::string& task) {
-  return std::unique_ptr<Writer<PolicyParamsMsg>>(
-      new Writer<PolicyParamsMsg>(impl_->writer<PolicyParamsMsg>("chorus.params.writer", task_partition(task))));
+std::unique_ptr<Writer<PolicyParamsMsg>> Participant::params_writer(const std::string& task,
+                                                                    std::int32_t ownership_strength) {
+  return std::unique_ptr<Writer<PolicyParamsMsg>>(new Writer<PolicyParamsMsg>(impl_->writer<PolicyParamsMsg>(
+      "chorus.params.writer", task_partition(task, config_.system), nullptr, ownership_strength)));
 }
 std::unique_ptr<Reader<PolicyParamsMsg>> Participant::params_reader(Notifier* notifier,
                                                                     const std::vector<std::string>& tasks) {
@@ -459,7 +508,8 @@ std::unique_ptr<Reader<PolicyParamsMsg>> Participant::params_reader(Notifier* no
 }
 std::unique_ptr<Writer<LearnerStatusMsg>> Participant::learner_status_writer(const std::string& task) {
   return std::unique_ptr<Writer<LearnerStatusMsg>>(
-      new Writer<LearnerStatusMsg>(impl_->writer<LearnerStatusMsg>("chorus.status.writer", task_partition(task))));
+      new Writer<LearnerStatusMsg>(
+          impl_->writer<LearnerStatusMsg>("chorus.status.writer", task_partition(task, config_.system))));
 }
 std::unique_ptr<Reader<LearnerStatusMsg>> Participant::learner_status_reader(Notifier* notifier,
                                                                             const std::vector<std::string>& tasks) {

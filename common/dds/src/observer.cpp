@@ -268,7 +268,8 @@ const std::vector<std::string>& transport_statistics_topics() {
 struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
   fdds::DomainParticipant* participant = nullptr;
   fdds::Subscriber* subscriber = nullptr;
-  fdds::Subscriber* task_subscriber = nullptr;  ///< partition chorus.task.*: params, learner status
+  fdds::Subscriber* task_subscriber = nullptr;  ///< the system's task wildcard: params, learner status
+  fdds::Subscriber* system_subscriber = nullptr;  ///< the system's partition: the other chorus topics
   rtps::GuidPrefix_t own_prefix;
   std::once_flag own_prefix_once;
   std::map<std::string, fdds::Topic*> topics;
@@ -405,7 +406,8 @@ struct DomainObserver::Impl final : public fdds::DomainParticipantListener {
                                                                   participant->find_type(t->get_type_name()).get());
     // Learners publish their task's topics in the task's partition (chorus/dds/bus.hpp).
     namespace topics = chorus::dds::topics;
-    fdds::Subscriber* in = name == topics::kParams || name == topics::kLearnerStatus ? task_subscriber : subscriber;
+    fdds::Subscriber* in =
+        name == topics::kParams || name == topics::kLearnerStatus ? task_subscriber : system_subscriber;
     sub->reader = in->create_datareader_with_profile(t, reader_profile(name), sub.get(),
                                                      fdds::StatusMask::data_available());
     if (!sub->reader)
@@ -472,9 +474,16 @@ DomainObserver::DomainObserver(const Options& options) : impl_(std::make_unique<
   impl_->learn_own_prefix(impl_->participant);
   impl_->subscriber = impl_->participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   fdds::SubscriberQos task_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-  task_qos.partition().push_back(chorus::dds::partitions::kAllTasks);
+  task_qos.partition().push_back(chorus::dds::all_tasks_partition(options.system).c_str());
   impl_->task_subscriber = impl_->participant->create_subscriber(task_qos);
-  if (!impl_->subscriber || !impl_->task_subscriber) throw std::runtime_error("cannot create a subscriber");
+  impl_->system_subscriber = impl_->subscriber;
+  if (const std::string partition = chorus::dds::system_partition(options.system); !partition.empty()) {
+    fdds::SubscriberQos system_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+    system_qos.partition().push_back(partition.c_str());
+    impl_->system_subscriber = impl_->participant->create_subscriber(system_qos);
+  }
+  if (!impl_->subscriber || !impl_->task_subscriber || !impl_->system_subscriber)
+    throw std::runtime_error("cannot create a subscriber");
   Impl* impl = impl_.get();
   fdds::Topic* physical = impl_->statistics_topic<stats::PhysicalDataPubSubType>(
       "physical_data", "eprosima::fastdds::statistics::PhysicalData");

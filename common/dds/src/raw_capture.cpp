@@ -131,11 +131,13 @@ struct RawCapture::Impl {
   fdds::DomainParticipant* participant = nullptr;
   std::vector<Endpoint> endpoints = std::vector<Endpoint>(captured_topics().size());
   fdds::SampleInfo info;
+  std::string system;  ///< ParticipantConfig::system: whose partitions are captured
 };
 
 RawCapture::RawCapture(const ParticipantConfig& config) : impl_(std::make_unique<Impl>()) {
   std::string security_dir;
   impl_->participant = create_domain_participant(config, security_dir);
+  impl_->system = config.system;
 }
 
 RawCapture::~RawCapture() {
@@ -154,7 +156,9 @@ void RawCapture::subscribe(std::size_t topic, FlowMode flow, Notifier* notifier)
   fdds::Topic* t = impl_->participant->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
   if (!t) throw DdsError("cannot create topic " + name);
   fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
-  if (topic == 3 || topic == 4) sub_qos.partition().push_back(partitions::kAllTasks);
+  const std::string partition =
+      topic == 3 || topic == 4 ? all_tasks_partition(impl_->system) : system_partition(impl_->system);
+  if (!partition.empty()) sub_qos.partition().push_back(partition.c_str());
   endpoint.subscriber = impl_->participant->create_subscriber(sub_qos);
   if (!endpoint.subscriber) throw DdsError("cannot create a subscriber for " + name);
   endpoint.listener = std::make_unique<MatchListener>(notifier);

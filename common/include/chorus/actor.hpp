@@ -34,6 +34,10 @@ class BehaviorActor {
   /// Sets `batch`'s header (actor id, epoch, dims) and clears it starting at next_seq().
   void begin_batch(TransitionBatch& batch) const;
 
+  /// The actor id its batches carry.
+  std::uint64_t actor_id() const { return actor_id_; }
+  /// The epoch (this run of the actor) its batches carry.
+  std::uint32_t epoch() const { return epoch_; }
   /// Sequence number of the next step (= steps taken so far).
   std::uint64_t next_seq() const { return next_seq_; }
   /// Policy id that acted in the last step.

@@ -81,6 +81,7 @@ struct DdsFlags {
   int domain = 0;               ///< --domain: DDS domain id
   std::string profiles;         ///< --profiles: Fast DDS XML profiles file
   double status_period = 1.0;   ///< --status-period: seconds between status samples, (0, 3600]
+  std::string system;           ///< --system: the system's own DDS partitions; empty: the unnamed system
 
   /// Throws InputError for a domain outside 0..max_domain, a status period outside (0, 3600]
   /// or an unreadable profiles file.
@@ -94,10 +95,14 @@ struct DdsFlags {
     visit(Field("--status-period", "seconds between status samples and log lines")
               .in(0.0, 3600.0, RangeEnds::kOpenLow, "seconds"),
           self.status_period);
+    visit(Field("--system",
+                "system name: every topic in the system's own DDS partitions, so unrelated systems on one domain "
+                "never match (empty: the unnamed system)"),
+          self.system);
   }
 };
 
-/// Adds --domain, --profiles and --status-period.
+/// Adds --domain, --profiles, --status-period and --system.
 void add_dds_flags(CLI::App& app, DdsFlags& flags);
 
 }  // namespace chorus

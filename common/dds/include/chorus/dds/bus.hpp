@@ -31,6 +31,8 @@ const char* to_string(FlowMode mode);
 
 /// Largest domain id whose RTPS ports stay below 65536 with the default port mapping.
 constexpr int kMaxDomainId = 232;
+/// Largest OWNERSHIP_STRENGTH a learner's parameters may have (--ownership-strength).
+constexpr std::int32_t kMaxOwnershipStrength = 2147483647;
 
 /// Topic names of the wire contract.
 namespace topics {
@@ -42,21 +44,34 @@ constexpr const char* kLearnerStatus = "chorus/learner_status";
 constexpr const char* kActorStatus = "chorus/actor_status";
 }  // namespace topics
 
-/// DDS partitions. The learner of task T publishes chorus/params and chorus/learner_status in
-/// partition task_partition(T) only, so that DDS-Security permissions can grant a learner
-/// identity the parameters of its own task (deploy/security/make-identities); every other
-/// topic uses the default partition.
+/// DDS partitions: the one place that names them. The learner of task T publishes chorus/params
+/// and chorus/learner_status in partition task_partition(T) only, so that DDS-Security
+/// permissions can grant a learner identity the parameters of its own task
+/// (deploy/security/make-identities). Every other topic uses system_partition(): the default
+/// partition for the unnamed system, so unrelated systems (--system) on one domain never match.
+///
+///   unnamed system:  ""                 chorus.task.T                chorus.task.*
+///   system S:        chorus.system.S    chorus.system.S.task.T       chorus.system.S.task.*
 namespace partitions {
-constexpr const char* kTaskPrefix = "chorus.task.";  ///< task_partition(T) = kTaskPrefix + T
-constexpr const char* kAllTasks = "chorus.task.*";   ///< wildcard: every task's partition
+constexpr const char* kTaskPrefix = "chorus.task.";      ///< task_partition(T) = kTaskPrefix + T
+constexpr const char* kAllTasks = "chorus.task.*";       ///< wildcard: every task's partition
+constexpr const char* kSystemPrefix = "chorus.system.";  ///< system_partition(S) = kSystemPrefix + S
+/// Participant property (propagated through discovery) naming the system; absent when unnamed.
+constexpr const char* kSystemProperty = "chorus.system";
 }  // namespace partitions
 
-/// True when `task` may be put into a partition name: 1 to 64 letters, digits, '_' or '-'
-/// (no '.', and none of the partition wildcard characters * ? [ ] \).
-bool is_partition_safe(const std::string& task);
-/// The partition of task `task` ("chorus.task." + task); throws InputError naming the task
+/// True when `name` (a task or a system) may be put into a partition name: 1 to 64 letters,
+/// digits, '_' or '-' (no '.', and none of the partition wildcard characters * ? [ ] \).
+bool is_partition_safe(const std::string& name);
+/// Throws InputError naming `system` unless it is empty (the unnamed system) or partition-safe.
+void check_system_name(const std::string& system);
+/// The partition of the system-wide topics of `system`: "" (default) when unnamed.
+std::string system_partition(const std::string& system);
+/// The partition of task `task` of `system`; throws InputError naming the task or the system
 /// when it is not partition-safe.
-std::string task_partition(const std::string& task);
+std::string task_partition(const std::string& task, const std::string& system = "");
+/// The wildcard partition of every task of `system`.
+std::string all_tasks_partition(const std::string& system = "");
 
 /// Where and how to join the DDS domain.
 struct ParticipantConfig {
@@ -64,6 +79,7 @@ struct ParticipantConfig {
   std::string profiles_file;  ///< Fast DDS XML profiles (deploy/qos/)
   std::string participant_profile = "chorus.participant";
   std::string name = "chorus";  ///< participant name (seen by tools)
+  std::string system;           ///< --system: the system's own partitions; empty: the unnamed system
 };
 
 /// Path of the default profiles file (kDefaultProfilesFile in the data directory,
@@ -155,6 +171,9 @@ class Reader {
   bool take(Msg& msg, SampleMeta* meta = nullptr);
   /// Number of matched writers.
   int matched() const;
+  /// Number of matched writers in the partition of task `task` (a reader of given tasks; 0
+  /// for a task it does not read).
+  int matched(const std::string& task) const;
   /// Writers (SampleMeta::publisher hashes) unmatched since the previous call.
   std::vector<std::uint64_t> take_lost_publishers();
 
@@ -190,10 +209,11 @@ class Participant {
   std::unique_ptr<Writer<EndOfStreamMsg>> end_of_stream_writer();
   /// End-of-stream reader.
   std::unique_ptr<Reader<EndOfStreamMsg>> end_of_stream_reader(Notifier* notifier);
-  /// Policy parameters of task `task`, keyed by task, latched, KEEP_LAST 1, in the task's
-  /// partition; throws InputError (task name not partition-safe) or DdsError (refused, e.g.
-  /// by DDS-Security permissions).
-  std::unique_ptr<Writer<PolicyParamsMsg>> params_writer(const std::string& task);
+  /// Policy parameters of task `task`, keyed by task and actor, latched, KEEP_LAST 1, in the
+  /// task's partition, OWNERSHIP EXCLUSIVE with `ownership_strength` (readers get only the
+  /// strongest live learner of an instance: hot standby); throws InputError (task name not
+  /// partition-safe) or DdsError (refused, e.g. by DDS-Security permissions).
+  std::unique_ptr<Writer<PolicyParamsMsg>> params_writer(const std::string& task, std::int32_t ownership_strength = 0);
   /// Policy parameters reader of the partitions of `tasks` (one DDS reader each; see
   /// SampleMeta::partition_task), or of every task partition (wildcard) when `tasks` is empty.
   std::unique_ptr<Reader<PolicyParamsMsg>> params_reader(Notifier* notifier, const std::vector<std::string>& tasks = {});

@@ -37,9 +37,12 @@ struct EndOfStreamMsg {
   FIELD(total_steps)
 
 
-/// Core twin of wire::PolicyParams: one task learner's θ.
+/// Core twin of wire::PolicyParams: one task learner's θ, and the actor stream it was trained
+/// on (the instance is task and actor_id; see idl/chorus.idl).
 struct PolicyParamsMsg {
   std::string task;
+  std::uint64_t actor_id = 0;  ///< the actor the learner is bound to
+  std::uint32_t epoch = 0;     ///< that actor's epoch when θ was taken
   std::uint32_t version = 0;
   std::uint64_t learner_id = 0;
   std::uint64_t steps_trained = 0;
@@ -51,6 +54,8 @@ struct PolicyParamsMsg {
 /// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
 #define CHORUS_POLICY_PARAMS_FIELDS(FIELD) \
   FIELD(task) \
+  FIELD(actor_id) \
+  FIELD(epoch) \
   FIELD(version) \
   FIELD(learner_id) \
   FIELD(steps_trained) \
@@ -132,6 +137,7 @@ struct ActorStatusMsg {
   double blocked_seconds = 0.0;
   std::uint64_t params_accepted = 0;
   std::uint64_t params_rejected = 0;
+  std::uint64_t params_foreign = 0;  ///< samples of learners bound to another actor or epoch
   std::vector<double> avg_reward;
   bool finished = false;
   std::string version;  ///< the sender's build, version_id()
@@ -154,6 +160,7 @@ struct ActorStatusMsg {
   FIELD(blocked_seconds) \
   FIELD(params_accepted) \
   FIELD(params_rejected) \
+  FIELD(params_foreign) \
   FIELD(avg_reward) \
   FIELD(finished) \
   FIELD(version)

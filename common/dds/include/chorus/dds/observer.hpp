@@ -92,6 +92,7 @@ class DomainObserver {
     std::string profiles_file;
     std::string participant_profile = "chorus.participant";
     std::string name = "chorus-monitor";
+    std::string system;  ///< whose topics subscribe() reads (chorus/dds/bus.hpp partitions); empty: unnamed
   };
 
   /// Joins the domain; throws std::runtime_error when the profiles file, the profile or the

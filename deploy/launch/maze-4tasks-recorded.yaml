@@ -3,7 +3,7 @@
 # (chorus-learner --history ${out}/recording [--offline]). The actor waits for 5 readers of its
 # transitions (the 4 learners and the recorder), so the recording starts at step 0.
 # Run: build/bin/chorus-launch deploy/launch/maze-4tasks-recorded.yaml [--set steps=N]
-# Variables: as maze-4tasks.yaml, plus compression (zstd | lz4 | none) and flush_every (s).
+# Variables: as maze-4tasks.yaml (system included), plus compression (zstd | lz4 | none) and flush_every (s).
 name: maze-4tasks-recorded
 vars:
   steps: "300000"
@@ -23,16 +23,16 @@ stop_timeout: 15
 processes:
   - name: recorder
     command: chorus-record
-    args: [--domain, "${domain}", --profiles, "${profiles}", --out, "${out}/recording", --until-end,
+    args: [--domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --out, "${out}/recording", --until-end,
            --compression, "${compression}", --flush-every, "${flush_every}"]
   - name: "${task}"
     for_each: {task: [goal0, goal1, goal2, goal3]}
     command: chorus-learner
-    args: [--task, "${task}", --domain, "${domain}", --profiles, "${profiles}", --eval-every, "${eval_every}",
+    args: [--task, "${task}", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --eval-every, "${eval_every}",
            --mode, "${mode}", --preset, "${preset}", --publish-every, "${publish_every}", --out, "${out}/${task}",
            --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
     args: [--env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",
-           --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "5", --domain, "${domain}", --profiles, "${profiles}",
+           --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "5", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}",
            --out, "${out}/actor", --log-level, "${log_level}"]

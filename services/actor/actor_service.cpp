@@ -314,6 +314,7 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["params_rejected"] = params_.rejected();
   j["params_foreign"] = params_.foreign();
   j["params_switches"] = params_.switches();
+  j["params_outranked"] = params_.outranked();
   j["schedule_events"] = params_.events();
   nlohmann::json by_policy = nlohmann::json::object();
   for (const auto& [id, n] : steps_by_policy_) by_policy[policy_name(id, shape_)] = n;

@@ -61,6 +61,10 @@ bool BehaviorParams::receive(const dds::PolicyParamsMsg& msg, const dds::SampleM
     refuse(msg, problem, p.version);
     return false;
   }
+  if (outranked(p, msg)) {
+    refuse_outranked(msg, meta, p);
+    return false;
+  }
   accept(static_cast<std::size_t>(task), msg, meta);
   return true;
 }
@@ -80,6 +84,7 @@ void BehaviorParams::accept(std::size_t task, const dds::PolicyParamsMsg& msg, c
   p.publisher = meta.publisher;
   p.fresh_at = std::max(p.fresh_at, msg.stream_seq);
   p.publish_every = msg.publish_every;
+  p.strength = msg.ownership_strength;
   ++accepted_;
   if (!p.known) {
     p.known = true;
@@ -89,6 +94,23 @@ void BehaviorParams::accept(std::size_t task, const dds::PolicyParamsMsg& msg, c
     record("joined", task);
   }
   actor_.set_params(task, p.theta.data(), p.version);
+}
+
+bool BehaviorParams::outranked(const TaskParams& p, const dds::PolicyParamsMsg& msg) {
+  // The reader's exclusive ownership should hide these, but Fast DDS 2.9 can still hand out a
+  // sample the weaker writer sent just before a stronger one took over (seen: one queued standby
+  // sample between the restarted primary's first two). Following it would flap the task.
+  return p.known && !p.orphaned && msg.learner_id != p.learner_id && msg.ownership_strength < p.strength;
+}
+
+void BehaviorParams::refuse_outranked(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta,
+                                      const TaskParams& followed) {
+  ++outranked_;
+  if (outranked_logged_.insert(meta.publisher).second)
+    spdlog::info(
+        "task {}: ignoring parameters of learner {:016x} (ownership strength {}): following learner {:016x} "
+        "(strength {}) at step {} (logged once per learner)",
+        msg.task, msg.learner_id, msg.ownership_strength, followed.learner_id, followed.strength, actor_.next_seq());
 }
 
 void BehaviorParams::lost(std::uint64_t publisher, Clock::time_point now,

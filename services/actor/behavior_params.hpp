@@ -67,6 +67,9 @@ class BehaviorParams {
   std::uint64_t rejected() const { return rejected_; }
   /// Samples of learners bound to another actor or epoch, refused so far.
   std::uint64_t foreign() const { return foreign_; }
+  /// Samples of a weaker learner of a task refused while a stronger one is followed and live
+  /// (queued before DDS ownership passed; see outranked()).
+  std::uint64_t outranked() const { return outranked_; }
   /// Hand-overs to another learner of a known task (a standby taking over, or a stronger one).
   std::uint64_t switches() const { return switches_; }
   /// Joins and departures: [{event, task, step}].
@@ -82,12 +85,16 @@ class BehaviorParams {
     std::uint32_t version = 0;
     std::uint64_t fresh_at = 0;       ///< actor step θ is current for: its stream_seq, or the join step
     std::uint64_t publish_every = 0;  ///< the learner's publication period (steps)
+    std::int32_t strength = 0;        ///< the learner's ownership strength
     bool orphaned = false;            ///< its learner is gone; kept until orphaned_at + hand-over time
     Clock::time_point orphaned_at;
   };
 
   void accept(std::size_t task, const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta);
   void refuse(const dds::PolicyParamsMsg& msg, const std::string& problem, std::uint32_t kept_version);
+  /// True when `msg` comes from another learner weaker than the live one `p` follows.
+  static bool outranked(const TaskParams& p, const dds::PolicyParamsMsg& msg);
+  void refuse_outranked(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta, const TaskParams& followed);
   void refuse_foreign(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta);
   void forget(std::size_t task);
   void record(const char* event, std::size_t task);
@@ -100,8 +107,10 @@ class BehaviorParams {
   std::uint64_t rejected_ = 0;
   std::uint64_t foreign_ = 0;
   std::uint64_t switches_ = 0;
+  std::uint64_t outranked_ = 0;
   Clock::duration handover_;
   std::set<std::uint64_t> foreign_logged_;  ///< publishers whose foreign samples were logged
+  std::set<std::uint64_t> outranked_logged_;  ///< publishers whose outranked samples were logged
   nlohmann::json events_ = nlohmann::json::array();
 };
 

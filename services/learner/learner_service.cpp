@@ -309,6 +309,7 @@ void LearnerRun::publish() {
   msg.steps_trained = learner_.counters().steps_trained;
   msg.stream_seq = learner_.next_seq();
   msg.publish_every = config_.publish_every;
+  msg.ownership_strength = config_.ownership_strength;
   msg.theta = learner_.theta();
   if (io_ && !io_->params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
 }

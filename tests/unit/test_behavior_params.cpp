@@ -218,3 +218,33 @@ TEST_CASE_METHOD(MazeParams, "BehaviorParams: without another writer of the task
   CHECK(params.known_count() == 0);
   CHECK(params.events().back()["event"] == "left");
 }
+
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: a weaker learner's queued sample never takes a live stronger one's task",
+                 "[behavior_params]") {
+  const std::string task = shape.reward_names[0];
+  auto with_strength = [&](std::uint64_t learner, std::uint32_t version, std::int32_t strength) {
+    dds::PolicyParamsMsg msg = sample(task, learner, version);
+    msg.ownership_strength = strength;
+    return msg;
+  };
+  // The standby (strength 1) acts while the primary is gone ...
+  REQUIRE(params.receive(with_strength(6, 639, 1), from(60)));
+  // ... the restarted primary (strength 2) takes over ...
+  CHECK(params.receive(with_strength(5, 198, 2), from(50)));
+  CHECK(params.switches() == 1);
+  // ... and a standby sample the reader still had queued is refused: no flapping.
+  CHECK_FALSE(params.receive(with_strength(6, 640, 1), from(60)));
+  CHECK(params.outranked() == 1);
+  CHECK(params.rejected() == 0);  // no fault of the sample
+  CHECK(params.switches() == 1);
+  CHECK(params.version(0) == 198);
+  CHECK(params.receive(with_strength(5, 200, 2), from(50)));  // the primary goes on
+  // An equal strength is DDS's choice (it breaks ties): followed.
+  CHECK(params.receive(with_strength(7, 3, 2), from(70)));
+  CHECK(params.switches() == 2);
+  // The followed learner gone: a weaker standby takes over (the hand-over).
+  params.lost(70, t0, standby);
+  CHECK(params.receive(with_strength(6, 641, 1), from(60)));
+  CHECK(params.switches() == 3);
+  CHECK(params.outranked() == 1);
+}

@@ -48,6 +48,7 @@ struct PolicyParamsMsg {
   std::uint64_t steps_trained = 0;
   std::uint64_t stream_seq = 0;     ///< actor steps consumed when θ was taken
   std::uint64_t publish_every = 0;  ///< the learner publishes at least every this many steps
+  std::int32_t ownership_strength = 0;  ///< its writer's OWNERSHIP_STRENGTH (the strongest live learner acts)
   std::vector<double> theta;
 };
 /// Every field of PolicyParamsMsg, once, as FIELD(name): the wire conversion and the JSON views derive
@@ -61,6 +62,7 @@ struct PolicyParamsMsg {
   FIELD(steps_trained) \
   FIELD(stream_seq) \
   FIELD(publish_every) \
+  FIELD(ownership_strength) \
   FIELD(theta)
 
 

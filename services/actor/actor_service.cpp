@@ -115,6 +115,7 @@ class ActorRun {
   std::map<std::int32_t, std::uint64_t> steps_by_policy_;
   std::int32_t last_policy_ = kInitialPolicy - 1;
   double lag_wait_seconds_ = 0.0;
+  std::uint64_t max_params_lag_ = 0;  ///< largest BehaviorParams::lag() at a batch start
   std::vector<double> window_reward_;
   std::uint64_t window_steps_ = 0;
   std::uint64_t window_start_seq_ = 0;
@@ -281,6 +282,7 @@ int ActorRun::run() {
       wait_for_fresh_params();
     else
       params_.poll(*params_reader_);
+    max_params_lag_ = std::max(max_params_lag_, params_.lag(actor_.next_seq()));
     step_batch();
     send_batch();
     if (status_due.due(Clock::now())) report_status();
@@ -310,6 +312,7 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["max_write_seconds"] = sender_.max_write_seconds();
   j["lag_wait_seconds"] = lag_wait_seconds_;
   j["max_lag"] = config_.max_lag;
+  j["max_params_lag_steps"] = max_params_lag_;
   j["params_accepted"] = params_.accepted();
   j["params_rejected"] = params_.rejected();
   j["params_foreign"] = params_.foreign();

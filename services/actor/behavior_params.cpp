@@ -96,6 +96,13 @@ void BehaviorParams::accept(std::size_t task, const dds::PolicyParamsMsg& msg, c
   actor_.set_params(task, p.theta.data(), p.version);
 }
 
+std::uint64_t BehaviorParams::lag(std::uint64_t step) const {
+  std::uint64_t worst = 0;
+  for (const TaskParams& p : tasks_)
+    if (p.known && !p.orphaned && step > p.fresh_at) worst = std::max(worst, step - p.fresh_at);
+  return worst;
+}
+
 bool BehaviorParams::outranked(const TaskParams& p, const dds::PolicyParamsMsg& msg) {
   // The reader's exclusive ownership should hide these, but Fast DDS 2.9 can still hand out a
   // sample the weaker writer sent just before a stronger one took over (seen: one queued standby
@@ -108,7 +115,7 @@ void BehaviorParams::refuse_outranked(const dds::PolicyParamsMsg& msg, const dds
   ++outranked_;
   if (outranked_logged_.insert(meta.publisher).second)
     spdlog::info(
-        "task {}: ignoring parameters of learner {:016x} (ownership strength {}): following learner {:016x} "
+        "task {}: parameters of learner {:016x} (ownership strength {}) outranked: following learner {:016x} "
         "(strength {}) at step {} (logged once per learner)",
         msg.task, msg.learner_id, msg.ownership_strength, followed.learner_id, followed.strength, actor_.next_seq());
 }

@@ -59,6 +59,9 @@ class BehaviorParams {
   /// not written yet). A task whose learner is gone (in hand-over) is never stale: its standby
   /// publishes only once it gets new steps.
   bool stale(std::uint64_t step, std::uint64_t max_lag, std::uint64_t batch) const;
+  /// How many steps the stalest scheduled θ (not in hand-over) is older than `step`: step minus
+  /// the step it is current for; 0 without tasks.
+  std::uint64_t lag(std::uint64_t step) const;
   /// The version of task `task`'s parameters in use (0 before any).
   std::uint32_t version(std::size_t task) const { return tasks_.at(task).version; }
   /// Samples accepted so far.

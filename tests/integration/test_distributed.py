@@ -399,9 +399,11 @@ def test_malformed_samples(h):
     expect_exit(a, 0, 30)
     expect_exit(goal0, 0, 30)
     summary = load_json(os.path.join(h.out("actor"), "actor.json"))
-    check(summary["params_rejected"] == 5, "actor refused %s parameter samples, expected 5" % summary["params_rejected"])
+    check(summary["params_rejected"] == 6, "actor refused %s parameter samples, expected 6" % summary["params_rejected"])
     warnings = a.text().count("rejected parameters")
-    check(warnings == 5, "%d 'rejected parameters' warnings, expected 5" % warnings)
+    check(warnings == 6, "%d 'rejected parameters' warnings, expected 6" % warnings)
+    check(a.text().count("theta has a non-finite value") == 2, "the NaN and the -Inf θ were not both refused as "
+          "non-finite:\n" + a.text()[-2000:])
     check("task 'goal0' version 13" in a.text() and "written in the partition of task 'goal1'" in a.text(),
           "goal0 parameters written in goal1's partition were not refused for the partition:\n" + a.text()[-2000:])
     check(summary["params_foreign"] == 1 and a.text().count("ignoring parameters") == 1,
@@ -413,7 +415,7 @@ def test_malformed_samples(h):
     c = final["counters"]
     check(c["bad_batches"] == 3, "learner refused %d batches, expected 3: %s" % (c["bad_batches"], c))
     check(c["transitions_seen"] > 0 and all(math.isfinite(x) for x in final["theta"]), "learner state damaged: %s" % c)
-    print("actor refused 5 bad parameter samples, one in another task's partition (kept the good one), and "
+    print("actor refused 6 bad parameter samples (NaN and -Inf among them), one in another task's partition (kept the good one), and "
           "ignored 1 of a learner bound to another actor; learner refused 3 bad batches")
 
 

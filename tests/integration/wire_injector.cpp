@@ -68,6 +68,9 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
   auto non_finite = good;
   non_finite.version = 11;
   non_finite.theta[3] = std::numeric_limits<double>::quiet_NaN();
+  auto infinite = good;
+  infinite.version = 15;
+  infinite.theta[5] = -std::numeric_limits<double>::infinity();
   good.version = 5;
   auto stale = good;
   stale.version = 3;
@@ -88,6 +91,7 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
   };
   const Step steps[] = {{&bad_length, Count::kRejected, "wrong length"},
                         {&non_finite, Count::kRejected, "NaN"},
+                        {&infinite, Count::kRejected, "-Inf"},
                         {&good, Count::kAccepted, "good"},
                         {&stale, Count::kRejected, "stale version"},
                         {&unknown, Count::kRejected, "unknown task"},

@@ -5,7 +5,7 @@ find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_executable(chorus-rogue chorus_rogue.cpp)
 target_link_libraries(chorus-rogue PRIVATE chorus_dds chorus_warnings)
 
-set(CHORUS_SECURITY_TESTS learn encrypted no_identity wrong_role tampered foreign_task)
+set(CHORUS_SECURITY_TESTS learn encrypted no_identity wrong_role tampered foreign_task identities)
 if(TARGET chorus-monitor)
   list(APPEND CHORUS_SECURITY_TESTS monitor)
 endif()

@@ -307,7 +307,83 @@ def test_monitor(s):
         seen["plain"]["writers"]))
 
 
-TESTS = {"learn": test_learn, "monitor": test_monitor, "encrypted": test_encrypted, "no_identity": test_no_identity,
+def refused_at_start(s, name, task, profile, domain=None):
+    """A learner with `profile` that must not get a participant: its exit code and the fatal
+    line (TestFailure when it started, or failed without naming the identity)."""
+    p = s.learner(task, profile, "--wait-timeout", 1, name=name, domain=domain)
+    code = p.wait(30)
+    text = re.sub(r"\x1b\[[0-9;]*m", "", p.text())
+    fatal = [line for line in text.splitlines() if "cannot create a participant" in line]
+    check(code not in (0, 3) and fatal, "%s: exit %s without the participant error:\n%s" % (name, code, text[-2000:]))
+    return code, fatal[-1].strip()
+
+
+def bad_identity_names(s):
+    """make-identities refuses malformed identity specifications, exit 2 naming the value."""
+    bad = [("learner-x:learner:goal 1", "task 'goal 1'"), ("learner-x:learner:go/al", "task 'go/al'"),
+           ("learner-x:learner:" + "g" * 65, "task '%s'" % ("g" * 65)), ("learner-x:learner:goal0,", "tasks 'goal0,'"),
+           ("pilot-1:pilot", "role 'pilot'"), ("bad/name:learner", "identity name 'bad/name'")]
+    for spec, named in bad:
+        p = subprocess.run([os.path.join(s.args.source, "deploy", "security", "make-identities"), "--out",
+                            os.path.join(s.args.work, "bad-names"), spec], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True, timeout=60)
+        check(p.returncode == 2 and named in p.stdout, "make-identities %r: exit %d, expected 2 naming %r: %s" % (
+            spec, p.returncode, named, p.stdout.strip()))
+    s.make(os.path.join(s.args.work, "good-name"), "learner-x:learner:goal_1-b")  # control: accepted
+    return len(bad)
+
+
+def expired_identity(s):
+    """An identity whose permissions expired (made with make-identities' clock two days back)."""
+    fake = os.path.join(s.args.work, "fakebin")
+    os.makedirs(fake, exist_ok=True)
+    with open(os.path.join(fake, "date"), "w") as f:
+        f.write('#!/bin/sh\n# two days back: validity from two days ago to yesterday\n'
+                'case "$*" in *days*) exec /bin/date -u -d "1 day ago" +%Y-%m-%dT%H:%M:%S ;; esac\n'
+                'exec /bin/date -d "2 days ago" "$@"\n')
+    os.chmod(os.path.join(fake, "date"), 0o755)
+    out = os.path.join(s.args.work, "expired")
+    shutil.rmtree(out, ignore_errors=True)
+    env = dict(os.environ, PATH=fake + os.pathsep + os.environ["PATH"])
+    p = subprocess.run([os.path.join(s.args.source, "deploy", "security", "make-identities"), "--out", out, "learner"],
+                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60, env=env)
+    check(p.returncode == 0, "make-identities (clock two days back) failed:\n" + p.stdout)
+    return os.path.join(out, "learner", "profiles.xml")
+
+
+def test_identities(s):
+    """Identity edge cases: expired permissions and a domain the documents do not cover are
+    refused at start (control: the same identity inside its domains starts); one learner
+    identity for several tasks serves each of them and no other; malformed names are refused."""
+    expired = expired_identity(s)
+    code, fatal = refused_at_start(s, "expired", "goal0", expired)
+    checked, said = check_identity(s, expired)
+    check(checked == 1 and "expired at" in said, "check-identity on the expired identity: exit %d: %s" % (checked, said))
+    narrow = s.make(os.path.join(s.args.work, "narrow"), "--domains", "0-10", "learner")
+    narrow_profile = os.path.join(narrow, "learner", "profiles.xml")
+    uncovered = s.learner("goal0", narrow_profile, "--wait-timeout", 1, name="uncovered-domain")
+    code_domain = uncovered.wait(30)
+    text = re.sub(r"\x1b\[[0-9;]*m", "", uncovered.text())
+    check(code_domain not in (0, 3) and "DDS-Security refused it" in text and "do not cover domain %d" % s.h.domain
+          in text, "domains 0-10 on domain %d: exit %s without naming the domain:\n%s" % (
+              s.h.domain, code_domain, text[-2000:]))
+    inside = s.learner("goal0", narrow_profile, "--wait-timeout", 1, name="covered-domain", domain=7)
+    expect_exit(inside, 3, 30)  # control: a participant on domain 7, waiting for an actor
+    s.make(s.dir, "learner-multi:learner:goal0,goal2")
+    multi = s.profile("learner-multi")
+    rates = run_pair(s, s.profile("actor"), [("goal0", multi), ("goal2", multi)], 30000, 3)
+    wrong = s.learner("goal1", multi, "--wait-timeout", 4, name="multi-goal1")
+    wrong_code = wrong.wait(30)
+    text = re.sub(r"\x1b\[[0-9;]*m", "", wrong.text())
+    check(wrong_code not in (0, 3) and "DDS-Security refused it" in text and "chorus.task.goal1" in text,
+          "chorus-learner --task goal1 with the goal0,goal2 identity: exit %s:\n%s" % (wrong_code, text[-2000:]))
+    names = bad_identity_names(s)
+    print("expired: exit %d (%s), check-identity: %s; domains 0-10 on domain %d: exit %d, on 7: starts; identity "
+          "for goal0,goal2: both learn (%s), goal1 refused (exit %d); %d malformed names refused" % (
+              code, fatal[:90], said, s.h.domain, code_domain, rates, wrong_code, names))
+
+
+TESTS = {"identities": test_identities, "learn": test_learn, "monitor": test_monitor, "encrypted": test_encrypted, "no_identity": test_no_identity,
          "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task}
 
 

@@ -248,3 +248,21 @@ TEST_CASE_METHOD(MazeParams, "BehaviorParams: a weaker learner's queued sample n
   CHECK(params.switches() == 3);
   CHECK(params.outranked() == 1);
 }
+
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: lag is the stalest scheduled theta's age in steps", "[behavior_params]") {
+  CHECK(params.lag(5000) == 0);  // no task yet
+  dds::PolicyParamsMsg first = sample(shape.reward_names[0], 5, 1);
+  first.stream_seq = 4000;
+  REQUIRE(params.receive(first, from(50)));  // joins at max(stream_seq, next_seq 0) = 4000
+  dds::PolicyParamsMsg second = sample(shape.reward_names[1], 6, 1);
+  second.stream_seq = 4600;
+  REQUIRE(params.receive(second, from(60)));
+  CHECK(params.lag(5000) == 1000);  // the older one counts
+  CHECK(params.lag(3000) == 0);     // a θ fresher than the step is no lag
+  first.version = 2;
+  first.stream_seq = 4900;
+  REQUIRE(params.receive(first, from(50)));
+  CHECK(params.lag(5000) == 400);
+  params.lost(60, t0, standby);  // in hand-over: not counted
+  CHECK(params.lag(5000) == 100);
+}

@@ -209,8 +209,9 @@ struct Participant::Impl {
     if (security_dir.empty()) return "is the profile in the profiles file?";
     return "DDS-Security refused it: the permissions of the identity in " + security_dir + " do not allow " + what +
            " " + topic + where + " (see " + security_dir +
-           "/permissions.xml: wrong role, or a learner identity of another task; make one with "
-           "deploy/security/make-identities NAME:learner:TASK)";
+           "/permissions.xml: wrong role, a learner identity of another task, or documents that do not cover "
+           "domain " + std::to_string(participant->get_domain_id()) + " (make-identities --domains); make one "
+           "with deploy/security/make-identities NAME:learner:TASK)";
   }
 
   /// A writer of `profile`; in partition `partition` (own publisher) unless empty (then in the

@@ -1,5 +1,7 @@
 #pragma once
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <string>
 
 #include "chorus/dds/observer.hpp"
@@ -61,6 +63,20 @@ void request_stop();
 
 /// Sleeps up to `seconds`, woken at once by request_stop(); false when stopped.
 bool sleep_unless_stopped(double seconds);
+
+/// While it lives, request_stop() also notifies a command's own condition variable `cv`
+/// (under `mutex`), so a wait on it with `g_stop` in its predicate ends at once.
+class StopNotice {
+ public:
+  StopNotice(std::mutex& mutex, std::condition_variable& cv);
+  ~StopNotice();
+  StopNotice(const StopNotice&) = delete;
+  StopNotice& operator=(const StopNotice&) = delete;
+
+ private:
+  std::mutex& mutex_;
+  std::condition_variable& cv_;
+};
 
 /// Closes an observer when it goes out of scope; declare it after what the observer's
 /// callbacks use, so the callbacks stop before that is destroyed.

@@ -34,6 +34,7 @@ int run_echo(const CommonOptions& common, const EchoOptions& options) {
   std::mutex mutex;
   std::condition_variable cv;
   std::deque<Received> queue;
+  StopNotice stop_notice(mutex, cv);  // Ctrl-C ends the wait below at once
   CloseOnExit close_first{observer};
   observer.subscribe(options.topic, true, [&](const nlohmann::json& data, const SampleMeta& meta) {
     {
@@ -53,10 +54,12 @@ int run_echo(const CommonOptions& common, const EchoOptions& options) {
     Received r;
     {
       std::unique_lock<std::mutex> lock(mutex);
-      if (!cv.wait_for(lock, std::chrono::milliseconds(100), [&] { return !queue.empty(); })) {
-        if (common.once && Clock::now() >= deadline) break;
-        continue;
-      }
+      const auto ready = [&] { return !queue.empty() || g_stop.load(); };
+      if (common.once)
+        cv.wait_until(lock, deadline, ready);
+      else
+        cv.wait(lock, ready);
+      if (queue.empty()) break;  // stopped, or --once's deadline passed
       r = std::move(queue.front());
       queue.pop_front();
     }

@@ -1,7 +1,10 @@
+#include <algorithm>
+#include <condition_variable>
 #include <csignal>
 #include <filesystem>
-#include <condition_variable>
 #include <mutex>
+#include <utility>
+#include <vector>
 
 #include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
@@ -18,14 +21,27 @@ std::atomic<bool> g_stop{false};
 namespace {
 std::mutex g_stop_mutex;             ///< guards the wait on g_stop_changed
 std::condition_variable g_stop_changed;  ///< notified by request_stop()
+std::vector<std::pair<std::mutex*, std::condition_variable*>> g_stop_notices;  ///< under g_stop_mutex
 }  // namespace
 
 void request_stop() {
-  {
-    std::lock_guard<std::mutex> lock(g_stop_mutex);
-    g_stop.store(true);
-  }
+  std::lock_guard<std::mutex> lock(g_stop_mutex);
+  g_stop.store(true);
   g_stop_changed.notify_all();
+  for (auto& [mutex, cv] : g_stop_notices) {
+    std::lock_guard<std::mutex> own(*mutex);  // not between the waiter's predicate check and its wait
+    cv->notify_all();
+  }
+}
+
+StopNotice::StopNotice(std::mutex& mutex, std::condition_variable& cv) : mutex_(mutex), cv_(cv) {
+  std::lock_guard<std::mutex> lock(g_stop_mutex);
+  g_stop_notices.emplace_back(&mutex_, &cv_);
+}
+
+StopNotice::~StopNotice() {
+  std::lock_guard<std::mutex> lock(g_stop_mutex);
+  g_stop_notices.erase(std::find(g_stop_notices.begin(), g_stop_notices.end(), std::make_pair(&mutex_, &cv_)));
 }
 
 bool sleep_unless_stopped(double seconds) {

@@ -10,7 +10,7 @@ BehaviorActor::BehaviorActor(std::unique_ptr<Environment> env, const Policy& pol
                              std::uint64_t seed, std::uint64_t actor_id, std::uint32_t epoch)
     : env_(std::move(env)),
       policy_(policy),
-      cursor_(std::move(schedule), env_->shape().reward_names),
+      cursor_(std::move(schedule), env_->shape().reward_names, seed),
       rng_(seed),
       actor_id_(actor_id),
       epoch_(epoch),
@@ -58,6 +58,7 @@ void BehaviorActor::step(TransitionBatch& batch) {
   batch.observations.insert(batch.observations.end(), obs, obs + obs_dim);
   const double log_prob = policy_.sample(theta, obs, rng_, action_.data());
   env_->step(action_.data(), rewards_.data());
+  cursor_.observe(rewards_.data());
 
   batch.actions.insert(batch.actions.end(), action_.begin(), action_.end());
   batch.behavior_prob.push_back(std::exp(log_prob));

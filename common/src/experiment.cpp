@@ -21,16 +21,18 @@
 
 namespace chorus {
 
-Method Method::parse(const std::string& name, std::uint64_t switch_every) {
-  if (name == "switching") return {name, BehaviorSchedule::parse("switching", switch_every), LearnerMode::kOffPolicy};
+Method Method::parse(const std::string& name, std::uint64_t switch_every, double lag_weight) {
+  if (name == "switching")
+    return {name, BehaviorSchedule::parse("switching", switch_every, lag_weight), LearnerMode::kOffPolicy};
   if (name == "fixed") return {name, BehaviorSchedule::parse("fixed", switch_every), LearnerMode::kOffPolicy};
-  if (name == "onpolicy") return {name, BehaviorSchedule::parse("switching", switch_every), LearnerMode::kOnPolicy};
+  if (name == "onpolicy")
+    return {name, BehaviorSchedule::parse("switching", switch_every, lag_weight), LearnerMode::kOnPolicy};
   throw InputError("unknown method '" + name + "' (expected switching, fixed or onpolicy)");
 }
 
 void ExperimentConfig::validate() const {
   if (methods.empty()) throw InputError("no methods given (expected a list of switching, fixed, onpolicy)");
-  for (const auto& m : methods) Method::parse(m, switch_every);
+  for (const auto& m : methods) Method::parse(m, switch_every, lag_weight);
   for (const auto& [flag, value] : {std::pair<const char*, std::uint64_t>{"--steps", steps}, {"--trials", trials},
                                      {"--eval-every", eval_every}, {"--switch-every", switch_every}, {"--jobs", jobs},
                                      {"--eval-steps", eval.rollout_steps}})
@@ -133,6 +135,7 @@ std::string config_json(const ExperimentConfig& config) {
   j["eval_every"] = config.eval_every;
   j["seed"] = config.seed;
   j["switch_every"] = config.switch_every;
+  j["lag_weight"] = config.lag_weight;
   j["gamma"] = config.learner.gamma;
   j["alpha"] = config.learner.alpha;
   j["baseline"] = to_string(config.learner.baseline);
@@ -206,7 +209,7 @@ std::vector<Job> make_jobs(const ExperimentConfig& config) {
   std::vector<Job> jobs;
   for (const auto& name : config.methods)
     for (std::uint64_t trial = 0; trial < config.trials; ++trial)
-      jobs.push_back({Method::parse(name, config.switch_every), trial});
+      jobs.push_back({Method::parse(name, config.switch_every, config.lag_weight), trial});
   return jobs;
 }
 

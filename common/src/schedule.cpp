@@ -1,15 +1,29 @@
 #include "chorus/schedule.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 #include "chorus/config_fields.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/transition.hpp"
 
 namespace chorus {
 
-BehaviorSchedule BehaviorSchedule::parse(const std::string& text, std::uint64_t switch_every) {
+namespace {
+
+/// Smoothing rate of a task's window-to-window progress (the latest change weighs this much).
+constexpr double kProgressRate = 0.5;
+/// Offset of the slot draws' seed from the seed the cursor is given.
+constexpr std::uint64_t kSlotSeedOffset = 0x5C4EDu;
+
+}  // namespace
+
+BehaviorSchedule BehaviorSchedule::parse(const std::string& text, std::uint64_t switch_every, double lag_weight) {
   check_range("--switch-every", static_cast<double>(switch_every), 1, kNoMax, RangeEnds::kClosed, "steps");
+  check_range("--lag-weight", lag_weight, 0, 1);
   BehaviorSchedule schedule;
   schedule.switch_every = switch_every;
+  schedule.lag_weight = lag_weight;
   if (text == "switching") {
     schedule.kind = Kind::kSwitching;
   } else if (text == "fixed") {
@@ -32,8 +46,11 @@ std::string BehaviorSchedule::to_string() const {
   return "?";
 }
 
-ScheduleCursor::ScheduleCursor(BehaviorSchedule schedule, std::vector<std::string> task_names)
-    : schedule_(std::move(schedule)), num_tasks_(task_names.size()) {
+ScheduleCursor::ScheduleCursor(BehaviorSchedule schedule, std::vector<std::string> task_names, std::uint64_t seed)
+    : schedule_(std::move(schedule)),
+      num_tasks_(task_names.size()),
+      rng_(mix_seed(seed + kSlotSeedOffset)),
+      history_(task_names.size()) {
   if (schedule_.kind == BehaviorSchedule::Kind::kTask) {
     for (std::size_t i = 0; i < task_names.size(); ++i)
       if (task_names[i] == schedule_.task) fixed_task_ = static_cast<std::int32_t>(i);
@@ -46,6 +63,61 @@ ScheduleCursor::ScheduleCursor(BehaviorSchedule schedule, std::vector<std::strin
   }
 }
 
+std::int32_t ScheduleCursor::next_known_after(std::int32_t start, const std::vector<bool>& known,
+                                              bool unmeasured_only) const {
+  for (std::size_t offset = 1; offset <= num_tasks_; ++offset) {
+    const std::size_t candidate = (static_cast<std::size_t>(start + static_cast<std::int32_t>(num_tasks_)) + offset) %
+                                  num_tasks_;
+    if (known[candidate] && (!unmeasured_only || history_[candidate].windows < 2))
+      return static_cast<std::int32_t>(candidate);
+  }
+  return kInitialPolicy;
+}
+
+double ScheduleCursor::lag(std::size_t task) const {
+  const TaskWindows& h = history_[task];
+  return h.windows >= 2 && h.scale > 0 ? h.progress / h.scale : 0.0;
+}
+
+std::vector<double> ScheduleCursor::slot_probabilities(const std::vector<bool>& known) const {
+  std::vector<double> p(num_tasks_, 0.0);
+  double total_lag = 0;
+  std::size_t count = 0;
+  for (std::size_t k = 0; k < num_tasks_; ++k)
+    if (known[k]) {
+      total_lag += lag(k);
+      ++count;
+    }
+  if (count == 0) return p;
+  const double w = schedule_.lag_weight;
+  for (std::size_t k = 0; k < num_tasks_; ++k)
+    if (known[k])
+      p[k] = total_lag > 0 ? (1 - w) / static_cast<double>(count) + w * lag(k) / total_lag
+                           : 1.0 / static_cast<double>(count);
+  return p;
+}
+
+void ScheduleCursor::observe(const double* rewards) {
+  if (schedule_.lag_weight <= 0 || current_ < 0) return;
+  window_reward_ += rewards[static_cast<std::size_t>(current_)];
+  ++window_steps_;
+}
+
+void ScheduleCursor::close_window() {
+  if (current_ >= 0 && window_steps_ > 0) {
+    TaskWindows& h = history_[static_cast<std::size_t>(current_)];
+    const double rate = window_reward_ / static_cast<double>(window_steps_);
+    const double change = std::fabs(rate - h.last_rate);
+    if (h.windows == 1) h.progress = change;
+    if (h.windows >= 2) h.progress += kProgressRate * (change - h.progress);
+    h.scale = std::max(h.scale, std::fabs(rate));
+    h.last_rate = rate;
+    ++h.windows;
+  }
+  window_reward_ = 0;
+  window_steps_ = 0;
+}
+
 std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<bool>& known) {
   switch (schedule_.kind) {
     case BehaviorSchedule::Kind::kFixed: return kInitialPolicy;
@@ -55,21 +127,28 @@ std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<boo
   }
   const std::uint64_t slot = step / schedule_.switch_every;
   const bool current_still_known = current_ >= 0 && known[static_cast<std::size_t>(current_)];
-  if (slot != slot_ || !current_still_known) {
+  if (slot == slot_ && current_still_known) return current_;
+  // Within a slot whose task left, take the next one but keep the slot's boundaries.
+  slot_ = slot;
+  if (schedule_.lag_weight <= 0) {
     // Next known task after the current one, cyclically; a new slot always advances.
-    const std::int32_t start = current_;
-    std::int32_t chosen = kInitialPolicy;
-    for (std::size_t offset = 1; offset <= num_tasks_; ++offset) {
-      const auto candidate = static_cast<std::int32_t>(
-          (static_cast<std::size_t>(start + static_cast<std::int32_t>(num_tasks_)) + offset) % num_tasks_);
-      if (known[static_cast<std::size_t>(candidate)]) {
-        chosen = candidate;
-        break;
-      }
-    }
-    // Within a slot whose task left, take the next one but keep the slot's boundaries.
-    current_ = chosen;
-    slot_ = slot;
+    current_ = next_known_after(current_, known, false);
+    return current_;
+  }
+  close_window();
+  const std::int32_t unmeasured = next_known_after(current_, known, true);
+  if (unmeasured != kInitialPolicy) {
+    current_ = unmeasured;
+    return current_;
+  }
+  const std::vector<double> p = slot_probabilities(known);
+  double u = rng_.uniform();
+  current_ = kInitialPolicy;
+  for (std::size_t k = 0; k < num_tasks_; ++k) {
+    if (p[k] <= 0) continue;
+    current_ = static_cast<std::int32_t>(k);  // the last known task takes any rounding remainder
+    if (u < p[k]) break;
+    u -= p[k];
   }
   return current_;
 }

@@ -7,6 +7,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_tabular.cpp
   test_maze.cpp
   test_schedule.cpp
+  test_schedule_lag.cpp
   test_actor.cpp
   test_experiment.cpp
   test_cadence.cpp

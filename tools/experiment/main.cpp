@@ -60,6 +60,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--switch-every", config.switch_every, "steps per task of the switching behavior")
       ->capture_default_str();
+  app.add_option("--lag-weight", config.lag_weight,
+                 "share of the switching behavior's slots drawn in proportion to each task's lag (relative "
+                 "learning progress of its own windows), in [0, 1]; 0 is round robin")
+      ->capture_default_str();
   app.add_option("--jobs", config.jobs, "trials run in parallel threads")->capture_default_str();
   app.add_option("--record-steps", config.record_steps,
                  "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 poses as CSV)")

@@ -17,7 +17,7 @@ namespace chorus {
 class BehaviorActor {
  public:
   /// Takes ownership of `env`; `policy` (same shape for every task) must outlive the actor.
-  /// `seed` seeds the action draws.
+  /// `seed` seeds the action draws (and, offset, a lag-weighted schedule's slot draws).
   BehaviorActor(std::unique_ptr<Environment> env, const Policy& policy, BehaviorSchedule schedule,
                 std::uint64_t seed, std::uint64_t actor_id = 0, std::uint32_t epoch = 0);
 

@@ -16,8 +16,9 @@ struct Method {
   std::string name;            ///< "switching", "fixed" or "onpolicy"
   BehaviorSchedule behavior;   ///< actor schedule
   LearnerMode mode;            ///< learner mode of every task
-  /// Parses a method name; throws InputError for an unknown one.
-  static Method parse(const std::string& name, std::uint64_t switch_every);
+  /// Parses a method name; throws InputError for an unknown one. `lag_weight` is the
+  /// switching schedule's (BehaviorSchedule::lag_weight), shared by switching and onpolicy.
+  static Method parse(const std::string& name, std::uint64_t switch_every, double lag_weight = 0.0);
 };
 
 /// Configuration of chorus-experiment.
@@ -29,6 +30,7 @@ struct ExperimentConfig {
   std::uint64_t eval_every = 1000;  ///< evaluate every task's policy every this many steps
   std::uint64_t seed = 1;
   std::uint64_t switch_every = 500;
+  double lag_weight = 0.0;          ///< share of switching slots drawn by lag, [0, 1]
   LearnerOptions learner;
   EvalOptions eval;
   std::string out_dir = "out";

@@ -48,7 +48,7 @@ void BehaviorActor::begin_batch(TransitionBatch& batch) const {
 
 void BehaviorActor::step(TransitionBatch& batch) {
   CHORUS_DEMAND(batch.first_seq + batch.size() == next_seq_, "step() into a batch not begun at this actor's step");
-  const std::int32_t policy_id = cursor_.policy_at(next_seq_, known_);
+  const std::int32_t policy_id = cursor_.policy_at(next_seq_, known_, theta_.data(), initial_theta_.size());
   current_policy_ = policy_id;
   const double* theta = policy_id == kInitialPolicy ? initial_theta_.data() : theta_[static_cast<std::size_t>(policy_id)];
   const std::uint32_t version = policy_id == kInitialPolicy ? 0 : version_[static_cast<std::size_t>(policy_id)];

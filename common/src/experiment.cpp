@@ -21,18 +21,18 @@
 
 namespace chorus {
 
-Method Method::parse(const std::string& name, std::uint64_t switch_every, double lag_weight) {
-  if (name == "switching")
-    return {name, BehaviorSchedule::parse("switching", switch_every, lag_weight), LearnerMode::kOffPolicy};
+Method Method::parse(const std::string& name, std::uint64_t switch_every, double lag_weight,
+                     const std::string& lag_signal) {
+  const BehaviorSchedule switching = BehaviorSchedule::parse("switching", switch_every, lag_weight, lag_signal);
+  if (name == "switching") return {name, switching, LearnerMode::kOffPolicy};
   if (name == "fixed") return {name, BehaviorSchedule::parse("fixed", switch_every), LearnerMode::kOffPolicy};
-  if (name == "onpolicy")
-    return {name, BehaviorSchedule::parse("switching", switch_every, lag_weight), LearnerMode::kOnPolicy};
+  if (name == "onpolicy") return {name, switching, LearnerMode::kOnPolicy};
   throw InputError("unknown method '" + name + "' (expected switching, fixed or onpolicy)");
 }
 
 void ExperimentConfig::validate() const {
   if (methods.empty()) throw InputError("no methods given (expected a list of switching, fixed, onpolicy)");
-  for (const auto& m : methods) Method::parse(m, switch_every, lag_weight);
+  for (const auto& m : methods) Method::parse(m, switch_every, lag_weight, lag_signal);
   for (const auto& [flag, value] : {std::pair<const char*, std::uint64_t>{"--steps", steps}, {"--trials", trials},
                                      {"--eval-every", eval_every}, {"--switch-every", switch_every}, {"--jobs", jobs},
                                      {"--eval-steps", eval.rollout_steps}})
@@ -136,6 +136,7 @@ std::string config_json(const ExperimentConfig& config) {
   j["seed"] = config.seed;
   j["switch_every"] = config.switch_every;
   j["lag_weight"] = config.lag_weight;
+  j["lag_signal"] = config.lag_signal;
   j["gamma"] = config.learner.gamma;
   j["alpha"] = config.learner.alpha;
   j["baseline"] = to_string(config.learner.baseline);
@@ -209,7 +210,7 @@ std::vector<Job> make_jobs(const ExperimentConfig& config) {
   std::vector<Job> jobs;
   for (const auto& name : config.methods)
     for (std::uint64_t trial = 0; trial < config.trials; ++trial)
-      jobs.push_back({Method::parse(name, config.switch_every, config.lag_weight), trial});
+      jobs.push_back({Method::parse(name, config.switch_every, config.lag_weight, config.lag_signal), trial});
   return jobs;
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "chorus/config_fields.hpp"
+#include "chorus/demand.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/transition.hpp"
 
@@ -18,12 +19,20 @@ constexpr std::uint64_t kSlotSeedOffset = 0x5C4EDu;
 
 }  // namespace
 
-BehaviorSchedule BehaviorSchedule::parse(const std::string& text, std::uint64_t switch_every, double lag_weight) {
+BehaviorSchedule BehaviorSchedule::parse(const std::string& text, std::uint64_t switch_every, double lag_weight,
+                                         const std::string& lag_signal) {
   check_range("--switch-every", static_cast<double>(switch_every), 1, kNoMax, RangeEnds::kClosed, "steps");
   check_range("--lag-weight", lag_weight, 0, 1);
   BehaviorSchedule schedule;
   schedule.switch_every = switch_every;
   schedule.lag_weight = lag_weight;
+  if (lag_signal == "reward") {
+    schedule.lag_signal = LagSignal::kReward;
+  } else if (lag_signal == "policy") {
+    schedule.lag_signal = LagSignal::kPolicy;
+  } else {
+    throw InputError("--lag-signal '" + lag_signal + "' is not a lag signal (expected reward or policy)");
+  }
   if (text == "switching") {
     schedule.kind = Kind::kSwitching;
   } else if (text == "fixed") {
@@ -35,6 +44,10 @@ BehaviorSchedule BehaviorSchedule::parse(const std::string& text, std::uint64_t 
     throw InputError("unknown behavior '" + text + "' (expected switching, fixed or task:NAME)");
   }
   return schedule;
+}
+
+std::string BehaviorSchedule::to_string(LagSignal signal) {
+  return signal == LagSignal::kPolicy ? "policy" : "reward";
 }
 
 std::string BehaviorSchedule::to_string() const {
@@ -68,15 +81,27 @@ std::int32_t ScheduleCursor::next_known_after(std::int32_t start, const std::vec
   for (std::size_t offset = 1; offset <= num_tasks_; ++offset) {
     const std::size_t candidate = (static_cast<std::size_t>(start + static_cast<std::int32_t>(num_tasks_)) + offset) %
                                   num_tasks_;
-    if (known[candidate] && (!unmeasured_only || history_[candidate].windows < 2))
+    if (known[candidate] && (!unmeasured_only || history_[candidate].windows < windows_to_measure()))
       return static_cast<std::int32_t>(candidate);
   }
   return kInitialPolicy;
 }
 
+std::uint64_t ScheduleCursor::windows_to_measure() const {
+  return schedule_.lag_signal == BehaviorSchedule::LagSignal::kPolicy ? 1 : 2;
+}
+
 double ScheduleCursor::lag(std::size_t task) const {
   const TaskWindows& h = history_[task];
-  return h.windows >= 2 && h.scale > 0 ? h.progress / h.scale : 0.0;
+  if (h.windows < windows_to_measure()) return 0.0;
+  if (schedule_.lag_signal == BehaviorSchedule::LagSignal::kPolicy) return h.progress;
+  return h.scale > 0 ? h.progress / h.scale : 0.0;
+}
+
+const double* ScheduleCursor::current_params() const {
+  if (schedule_.lag_signal != BehaviorSchedule::LagSignal::kPolicy || current_ < 0) return nullptr;
+  CHORUS_DEMAND(params_ != nullptr, "the policy lag signal needs policy_at() with the tasks' parameters");
+  return params_[static_cast<std::size_t>(current_)];
 }
 
 std::vector<double> ScheduleCursor::slot_probabilities(const std::vector<bool>& known) const {
@@ -104,12 +129,21 @@ void ScheduleCursor::observe(const double* rewards) {
 }
 
 void ScheduleCursor::close_window() {
-  if (current_ >= 0 && window_steps_ > 0) {
+  const double* theta = current_params();
+  const bool params_gone = schedule_.lag_signal == BehaviorSchedule::LagSignal::kPolicy && theta == nullptr;
+  if (current_ >= 0 && window_steps_ > 0 && !params_gone) {
     TaskWindows& h = history_[static_cast<std::size_t>(current_)];
-    const double rate = window_reward_ / static_cast<double>(window_steps_);
-    const double change = std::fabs(rate - h.last_rate);
-    if (h.windows == 1) h.progress = change;
-    if (h.windows >= 2) h.progress += kProgressRate * (change - h.progress);
+    const double steps = static_cast<double>(window_steps_);
+    const double rate = window_reward_ / steps;
+    double change = std::fabs(rate - h.last_rate);
+    if (schedule_.lag_signal == BehaviorSchedule::LagSignal::kPolicy) {
+      change = 0;
+      for (std::size_t i = 0; i < num_params_; ++i) change += std::fabs(theta[i] - window_start_params_[i]);
+      change /= steps;
+    }
+    // The first measured change is taken as it is, later ones smoothed.
+    if (h.windows + 1 == windows_to_measure()) h.progress = change;
+    if (h.windows + 1 > windows_to_measure()) h.progress += kProgressRate * (change - h.progress);
     h.scale = std::max(h.scale, std::fabs(rate));
     h.last_rate = rate;
     ++h.windows;
@@ -118,7 +152,15 @@ void ScheduleCursor::close_window() {
   window_steps_ = 0;
 }
 
-std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<bool>& known) {
+void ScheduleCursor::open_window() {
+  const double* theta = current_params();
+  if (theta != nullptr) window_start_params_.assign(theta, theta + num_params_);
+}
+
+std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<bool>& known, const double* const* params,
+                                       std::size_t num_params) {
+  params_ = params;
+  num_params_ = num_params;
   switch (schedule_.kind) {
     case BehaviorSchedule::Kind::kFixed: return kInitialPolicy;
     case BehaviorSchedule::Kind::kTask:
@@ -139,6 +181,7 @@ std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<boo
   const std::int32_t unmeasured = next_known_after(current_, known, true);
   if (unmeasured != kInitialPolicy) {
     current_ = unmeasured;
+    open_window();
     return current_;
   }
   const std::vector<double> p = slot_probabilities(known);
@@ -150,6 +193,7 @@ std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<boo
     if (u < p[k]) break;
     u -= p[k];
   }
+  open_window();
   return current_;
 }
 

@@ -153,3 +153,47 @@ TEST_CASE("lag weight: only known tasks, and the logged behavior probabilities s
   for (std::size_t i = 25; i < batch.size(); i += 25) repeated = repeated || batch.behavior_policy[i] == batch.behavior_policy[i - 25];
   CHECK(repeated);
 }
+
+TEST_CASE("lag signal policy: how far each task's parameters move in its own windows", "[schedule]") {
+  CHECK(BehaviorSchedule::parse("switching", 10, 0.5, "policy").lag_signal == BehaviorSchedule::LagSignal::kPolicy);
+  CHECK_THROWS_AS(BehaviorSchedule::parse("switching", 10, 0.5, "progress"), InputError);
+  ScheduleCursor cursor(BehaviorSchedule::parse("switching", 10, 0.8, "policy"), kTasks, 3);
+  const std::vector<bool> known(3, true);
+  std::vector<std::vector<double>> theta(3, std::vector<double>(2, 0.0));
+  const double* params[3] = {theta[0].data(), theta[1].data(), theta[2].data()};
+  // Task k's parameters move by speed[k] per step (task 2 not at all), whoever acts.
+  const double speed[3] = {0.01, 0.03, 0.0};
+  std::vector<double> reference(3, 0.0);
+  std::vector<int> windows(3, 0);
+  std::vector<double> start(3, 0.0);
+  std::int32_t acting = kInitialPolicy;
+  for (std::uint64_t t = 0; t < 3000; ++t) {
+    const std::int32_t chosen = cursor.policy_at(t, known, params, 2);
+    if (t % 10 == 0) {
+      if (acting >= 0) {
+        const auto a = static_cast<std::size_t>(acting);
+        const double change = (std::fabs(theta[a][0] - start[a]) + std::fabs(theta[a][1] + start[a])) / 10;
+        reference[a] = windows[a] == 0 ? change : reference[a] + 0.5 * (change - reference[a]);
+        ++windows[a];
+      }
+      for (std::size_t k = 0; k < 3; ++k) CHECK(cursor.lag(k) == Approx(reference[k]).margin(1e-12));
+      if (t < 30) CHECK(chosen == static_cast<std::int32_t>(t / 10));  // one round-robin cycle first
+      acting = chosen;
+      start[static_cast<std::size_t>(acting)] = theta[static_cast<std::size_t>(acting)][0];
+    }
+    const double r[3] = {0, 0, 0};
+    cursor.observe(r);
+    for (std::size_t k = 0; k < 3; ++k) {
+      theta[k][0] += speed[k];
+      theta[k][1] -= speed[k];
+    }
+  }
+  // The reference: both parameters move speed[k] per step, so the lag is 2 · speed[k].
+  CHECK(cursor.lag(0) == Approx(0.02));
+  CHECK(cursor.lag(1) == Approx(0.06));
+  CHECK(cursor.lag(2) == 0.0);
+  const std::vector<double> p = cursor.slot_probabilities(known);
+  CHECK(p[0] == Approx(0.2 / 3 + 0.8 * 0.25));
+  CHECK(p[1] == Approx(0.2 / 3 + 0.8 * 0.75));
+  CHECK(p[2] == Approx(0.2 / 3));
+}

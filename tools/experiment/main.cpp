@@ -64,6 +64,10 @@ int main(int argc, char** argv) {
                  "share of the switching behavior's slots drawn in proportion to each task's lag (relative "
                  "learning progress of its own windows), in [0, 1]; 0 is round robin")
       ->capture_default_str();
+  app.add_option("--lag-signal", config.lag_signal,
+                 "what measures a task's lag for --lag-weight: reward (relative change of its own-window reward "
+                 "rate) or policy (how far its parameters move during its own windows)")
+      ->capture_default_str();
   app.add_option("--jobs", config.jobs, "trials run in parallel threads")->capture_default_str();
   app.add_option("--record-steps", config.record_steps,
                  "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 poses as CSV)")

@@ -16,9 +16,10 @@ struct Method {
   std::string name;            ///< "switching", "fixed" or "onpolicy"
   BehaviorSchedule behavior;   ///< actor schedule
   LearnerMode mode;            ///< learner mode of every task
-  /// Parses a method name; throws InputError for an unknown one. `lag_weight` is the
-  /// switching schedule's (BehaviorSchedule::lag_weight), shared by switching and onpolicy.
-  static Method parse(const std::string& name, std::uint64_t switch_every, double lag_weight = 0.0);
+  /// Parses a method name; throws InputError for an unknown one. `lag_weight` and
+  /// `lag_signal` are the switching schedule's (BehaviorSchedule), shared by switching and onpolicy.
+  static Method parse(const std::string& name, std::uint64_t switch_every, double lag_weight = 0.0,
+                      const std::string& lag_signal = "reward");
 };
 
 /// Configuration of chorus-experiment.
@@ -31,6 +32,7 @@ struct ExperimentConfig {
   std::uint64_t seed = 1;
   std::uint64_t switch_every = 500;
   double lag_weight = 0.0;          ///< share of switching slots drawn by lag, [0, 1]
+  std::string lag_signal = "reward";  ///< what measures a task's lag: "reward" or "policy"
   LearnerOptions learner;
   EvalOptions eval;
   std::string out_dir = "out";

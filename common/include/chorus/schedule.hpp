@@ -20,10 +20,19 @@ struct BehaviorSchedule {
   /// For kSwitching, in [0, 1]: the share of slots drawn in proportion to each task's lag
   /// (ScheduleCursor::slot_probabilities); 0 is the plain round robin.
   double lag_weight = 0.0;
+  /// What a task's lag is measured by (ScheduleCursor::lag).
+  enum class LagSignal {
+    kReward,  ///< "reward": relative change of its own-window reward rate between its windows
+    kPolicy,  ///< "policy": how far its parameters moved during its own windows (L1 per step)
+  };
+  LagSignal lag_signal = LagSignal::kReward;
 
   /// Parses "switching", "fixed" or "task:NAME"; throws InputError otherwise (also for
-  /// switch_every 0 or lag_weight outside [0, 1]).
-  static BehaviorSchedule parse(const std::string& text, std::uint64_t switch_every = 500, double lag_weight = 0.0);
+  /// switch_every 0, lag_weight outside [0, 1] or a lag signal other than "reward" or "policy").
+  static BehaviorSchedule parse(const std::string& text, std::uint64_t switch_every = 500, double lag_weight = 0.0,
+                                const std::string& lag_signal = "reward");
+  /// "reward" or "policy".
+  static std::string to_string(LagSignal signal);
   /// The text form accepted by parse().
   std::string to_string() const;
 };
@@ -41,7 +50,10 @@ class ScheduleCursor {
   /// (cyclic, task order); with no known task the initial policy acts.
   /// With lag_weight > 0, a new slot instead goes to a known task not yet measured twice (in
   /// the same cyclic order) or else is drawn from slot_probabilities(known).
-  std::int32_t policy_at(std::uint64_t step, const std::vector<bool>& known);
+  /// The "policy" lag signal reads each task's current parameters: `params[k]` (num_params
+  /// doubles, nullptr for an unknown task), at the start and end of task k's windows.
+  std::int32_t policy_at(std::uint64_t step, const std::vector<bool>& known, const double* const* params = nullptr,
+                         std::size_t num_params = 0);
 
   /// Records the step just taken under policy_at()'s answer: `rewards` holds every task's
   /// reward; the acting task's own reward adds to its current window.
@@ -54,7 +66,7 @@ class ScheduleCursor {
   /// |rate| it has had.
   std::vector<double> slot_probabilities(const std::vector<bool>& known) const;
 
-  /// Task k's lag g_k (0 before its second window).
+  /// Task k's lag g_k (0 until it is measured: two own windows for "reward", one for "policy").
   double lag(std::size_t task) const;
 
  private:
@@ -65,6 +77,9 @@ class ScheduleCursor {
     double progress = 0.0;      ///< smoothed |rate change| between consecutive windows
     double scale = 0.0;         ///< largest |rate| of a window so far
   };
+  std::uint64_t windows_to_measure() const;
+  const double* current_params() const;
+  void open_window();
   void close_window();
   std::int32_t next_known_after(std::int32_t start, const std::vector<bool>& known, bool unmeasured_only) const;
 
@@ -77,6 +92,9 @@ class ScheduleCursor {
   std::vector<TaskWindows> history_;
   double window_reward_ = 0.0;
   std::uint64_t window_steps_ = 0;
+  const double* const* params_ = nullptr;  ///< policy_at()'s, during the call
+  std::size_t num_params_ = 0;
+  std::vector<double> window_start_params_;
 };
 
 }  // namespace chorus

@@ -79,6 +79,8 @@ class ExperimentCli(unittest.TestCase):
             (["--baseline", "median"], "median"),
             (["--env", "moon"], "moon"),
             (["--maze", os.path.join(self.work, "missing.maze")], "missing.maze"),
+            (["--lag-weight", "1.5"], "--lag-weight 1.5 is out of range [0, 1]"),
+            (["--lag-signal", "mood"], "expected reward or policy"),
         ]
         for extra, needle in cases:
             with self.subTest(extra=extra):
@@ -104,6 +106,9 @@ class ExperimentCli(unittest.TestCase):
         self.assertEqual(config["truncate"], 2)
         self.assertEqual(config["baseline"], "average")
         self.assertIn("truncate=2", config["variant"])
+        proc = run(self.exe, "--dump-config", "--lag-weight", "0.8", "--lag-signal", "policy", expect=0)
+        config = json.loads(proc.stdout)
+        self.assertEqual((config["lag_weight"], config["lag_signal"]), (0.8, "policy"))
 
     def test_plot_and_table_tools(self):
         out = os.path.join(self.work, "run")

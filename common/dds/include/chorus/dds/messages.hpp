@@ -37,25 +37,32 @@ struct EndOfStreamMsg {
   FIELD(total_steps)
 
 
-/// Core twin of wire::PolicyParams: one task learner's θ.
+/// Core twin of wire::PolicyParams: one task learner's θ, and the actor stream it was trained
+/// on (the instance is task and actor_id; see idl/chorus.idl).
 struct PolicyParamsMsg {
   std::string task;
+  std::uint64_t actor_id = 0;  ///< the actor the learner is bound to
+  std::uint32_t epoch = 0;     ///< that actor's epoch when θ was taken
   std::uint32_t version = 0;
   std::uint64_t learner_id = 0;
   std::uint64_t steps_trained = 0;
   std::uint64_t stream_seq = 0;     ///< actor steps consumed when θ was taken
   std::uint64_t publish_every = 0;  ///< the learner publishes at least every this many steps
+  std::int32_t ownership_strength = 0;  ///< its writer's OWNERSHIP_STRENGTH (the strongest live learner acts)
   std::vector<double> theta;
 };
 /// Every field of PolicyParamsMsg, once, as FIELD(name): the wire conversion and the JSON views derive
 /// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
 #define CHORUS_POLICY_PARAMS_FIELDS(FIELD) \
   FIELD(task) \
+  FIELD(actor_id) \
+  FIELD(epoch) \
   FIELD(version) \
   FIELD(learner_id) \
   FIELD(steps_trained) \
   FIELD(stream_seq) \
   FIELD(publish_every) \
+  FIELD(ownership_strength) \
   FIELD(theta)
 
 
@@ -132,6 +139,7 @@ struct ActorStatusMsg {
   double blocked_seconds = 0.0;
   std::uint64_t params_accepted = 0;
   std::uint64_t params_rejected = 0;
+  std::uint64_t params_foreign = 0;  ///< samples of learners bound to another actor or epoch
   std::vector<double> avg_reward;
   bool finished = false;
   std::string version;  ///< the sender's build, version_id()
@@ -154,6 +162,7 @@ struct ActorStatusMsg {
   FIELD(blocked_seconds) \
   FIELD(params_accepted) \
   FIELD(params_rejected) \
+  FIELD(params_foreign) \
   FIELD(avg_reward) \
   FIELD(finished) \
   FIELD(version)

@@ -30,6 +30,7 @@ find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
+find_package(muparser REQUIRED)  # reward expressions (libmuparser-dev)
 find_package(Threads REQUIRED)
 
 # The build tree's data directory: build/share/chorus/{envs,qos,launch} link into the checkout's

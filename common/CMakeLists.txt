@@ -12,6 +12,7 @@ set(CHORUS_CORE_SOURCES
   src/maze.cpp
   src/policy.cpp
   src/registry.cpp
+  src/reward_expression.cpp
   src/schedule.cpp
   src/tabular.cpp
   src/transition.cpp
@@ -29,7 +30,7 @@ file(GLOB CHORUS_ENV_FAMILIES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/
 list(REMOVE_ITEM CHORUS_ENV_FAMILIES ${CMAKE_CURRENT_SOURCE_DIR}/src/env_crawler.cpp)
 add_library(chorus_core STATIC ${CHORUS_CORE_SOURCES} ${CHORUS_ENV_FAMILIES})
 target_include_directories(chorus_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(chorus_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE chorus_warnings yaml-cpp ${CMAKE_DL_LIBS})
+target_link_libraries(chorus_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE chorus_warnings yaml-cpp muparser::muparser ${CMAKE_DL_LIBS})
 set_target_properties(chorus_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # `#pragma omp simd` in the learner's hot loop (vector reductions; no OpenMP runtime).
 target_compile_options(chorus_core PRIVATE -fopenmp-simd)

@@ -30,6 +30,13 @@ void BehaviorActor::set_params(std::size_t task, const double* theta, std::uint3
   known_[task] = true;
 }
 
+std::size_t BehaviorActor::add_task() {
+  theta_.push_back(nullptr);
+  version_.push_back(0);
+  known_.push_back(false);
+  return theta_.size() - 1;
+}
+
 void BehaviorActor::forget_params(std::size_t task) {
   CHORUS_DEMAND(task < theta_.size(), "forget_params of task " + std::to_string(task));
   theta_[task] = nullptr;
@@ -43,6 +50,7 @@ void BehaviorActor::begin_batch(TransitionBatch& batch) const {
   batch.observation_dim = static_cast<std::uint32_t>(shape.observation_dim);
   batch.action_dim = static_cast<std::uint32_t>(shape.action_dim);
   batch.num_rewards = static_cast<std::uint32_t>(shape.reward_names.size());
+  batch.num_signals = static_cast<std::uint32_t>(shape.signal_names.size());
   batch.clear(next_seq_);
 }
 
@@ -64,6 +72,8 @@ void BehaviorActor::step(TransitionBatch& batch) {
   batch.behavior_policy.push_back(policy_id);
   batch.param_version.push_back(version);
   batch.rewards.insert(batch.rewards.end(), rewards_.begin(), rewards_.end());
+  const double* signals = env_->signals();
+  batch.signals.insert(batch.signals.end(), signals, signals + batch.num_signals);
   ++next_seq_;
 }
 

@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -262,6 +263,7 @@ CrawlerEnvironment::CrawlerEnvironment(const CrawlerConfig& config, std::uint64_
   shape_.observation_dim = kCrawlerObservationDim;
   shape_.action_dim = kCrawlerActionDim;
   shape_.reward_names = {"forward", "backward"};
+  shape_.signal_names = crawler_signal_names();
 
   Rng rng(seed);
   const double clearance = config_.link_radius + 0.01;
@@ -291,6 +293,7 @@ void CrawlerEnvironment::physics_step() {
   for (std::size_t j = 0; j < 2; ++j) {
     const double error = command_[j] - joints[j]->getHingeAngle();
     const double speed = std::clamp(config_.servo_gain * error, -config_.servo_max_speed, config_.servo_max_speed);
+    effort_ += std::abs(speed) * dt;
     joints[j]->enableAngularMotor(true, static_cast<btScalar>(speed), static_cast<btScalar>(torque[j] * dt));
   }
   physics_->world.stepSimulation(static_cast<btScalar>(dt), 0, static_cast<btScalar>(dt));
@@ -315,7 +318,11 @@ void CrawlerEnvironment::step(const double* action, double* rewards) {
     command_[j] = low[j] + u * (high[j] - low[j]);
   }
   const double start_x = physics_->body->getCenterOfMassPosition().x();
+  const double start_z = physics_->body->getCenterOfMassPosition().z();
+  const double start_pitch = pose().body.angle;
+  const std::array<double, 2> start_q = joint_angles();
   const bool start_touch = physics_->touch;
+  effort_ = 0.0;
   const auto max_steps =
       std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(config_.step_time_cap / config_.time_step)));
   last_end_ = StepEnd::kTimeCap;
@@ -339,8 +346,31 @@ void CrawlerEnvironment::step(const double* action, double* rewards) {
   const double displacement = physics_->body->getCenterOfMassPosition().x() - start_x;
   rewards[0] = displacement;
   rewards[1] = -displacement;
+  const std::array<double, 2> q = joint_angles();
+  signals_ = {displacement,
+              physics_->body->getCenterOfMassPosition().z() - start_z,
+              pose().body.angle - start_pitch,
+              start_q[0],
+              start_q[1],
+              q[0],
+              q[1],
+              start_touch ? 1.0 : 0.0,
+              physics_->touch ? 1.0 : 0.0,
+              command_[0],
+              command_[1],
+              effort_,
+              static_cast<double>(taken) * config_.time_step};
   update_observation();
 }
+
+const std::vector<std::string>& crawler_signal_names() {
+  static const std::vector<std::string> names{"dx",     "dz",    "pitch",    "joint1_before", "joint2_before",
+                                              "joint1", "joint2", "touch_before", "touch", "command1",
+                                              "command2", "effort", "duration"};
+  return names;
+}
+
+std::vector<TaskExpression> crawler_task_expressions() { return {{"forward", "dx"}, {"backward", "-dx"}}; }
 
 void CrawlerEnvironment::update_observation() {
   const std::array<double, 2> q = joint_angles();
@@ -397,7 +427,7 @@ void CrawlerEnvironment::log_pose() {
 
 RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy, const double* theta,
                               std::uint64_t steps, std::uint64_t env_seed, std::uint64_t action_seed,
-                              std::ostream* pose_csv) {
+                              std::ostream* pose_csv, RewardExpression* expression) {
   CrawlerEnvironment env(config, env_seed);
   Rng rng(action_seed);
   if (pose_csv) env.set_pose_log(pose_csv);
@@ -411,9 +441,12 @@ RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy,
     policy.sample(theta, env.observation(), rng, action.data());
     env.step(action.data(), rewards.data());
     for (std::size_t k = 0; k < rewards.size(); ++k) result.mean_reward[k] += rewards[k];
+    if (expression) result.mean_expression += expression->evaluate(env.signals());
   }
-  if (steps > 0)
+  if (steps > 0) {
     for (double& r : result.mean_reward) r /= static_cast<double>(steps);
+    result.mean_expression /= static_cast<double>(steps);
+  }
   result.distance = env.pose().body.x - start_x;
   result.sim_time = env.sim_time() - start_time;
   return result;
@@ -435,24 +468,29 @@ RolloutResult record_crawler_rollout(const std::string& config_text, const Polic
 
 namespace {
 
-/// avg_reward: mean reward per step of one task's channel over a seeded rollout of the task's
-/// policy in a fresh environment. Every evaluation uses the same seeds (common random numbers),
-/// so differences between evaluations come from θ alone.
+/// avg_reward: mean reward per step of one task's channel (or of a reward expression) over a
+/// seeded rollout of the task's policy in a fresh environment. Every evaluation uses the same
+/// seeds (common random numbers), so differences between evaluations come from θ alone.
 class CrawlerEvaluator final : public Evaluator {
  public:
-  CrawlerEvaluator(CrawlerConfig config, const Policy& policy, const EvalOptions& options)
-      : config_(std::move(config)), policy_(policy), options_(options) {}
+  CrawlerEvaluator(CrawlerConfig config, const Policy& policy, const EvalOptions& options,
+                   std::optional<RewardExpression> expression = std::nullopt)
+      : config_(std::move(config)), policy_(policy), options_(options), expression_(std::move(expression)) {}
   const std::string& metric() const override { return metric_; }
   double evaluate(std::size_t task, const double* theta) override {
     const std::uint64_t env_seed = mix_seed(options_.seed ^ 0x6372617765720001ULL);
     const std::uint64_t action_seed = mix_seed(options_.seed ^ 0x6372617765720002ULL);
-    return crawler_rollout(config_, policy_, theta, options_.rollout_steps, env_seed, action_seed).mean_reward.at(task);
+    RewardExpression* expression = expression_ ? &*expression_ : nullptr;
+    const RolloutResult result =
+        crawler_rollout(config_, policy_, theta, options_.rollout_steps, env_seed, action_seed, nullptr, expression);
+    return expression ? result.mean_expression : result.mean_reward.at(task);
   }
 
  private:
   CrawlerConfig config_;
   const Policy& policy_;
   EvalOptions options_;
+  std::optional<RewardExpression> expression_;
   std::string metric_ = "avg_reward";
 };
 
@@ -484,5 +522,13 @@ std::unique_ptr<Evaluator> make_crawler_evaluator(const std::string& config_text
                                                   const EvalOptions& options) {
   return std::make_unique<CrawlerEvaluator>(CrawlerConfig::parse(config_text, "crawler config"), policy, options);
 }
+
+std::unique_ptr<Evaluator> make_crawler_reward_evaluator(const std::string& config_text, const Policy& policy,
+                                                         const EvalOptions& options, RewardExpression reward) {
+  return std::make_unique<CrawlerEvaluator>(CrawlerConfig::parse(config_text, "crawler config"), policy, options,
+                                            std::move(reward));
+}
+
+std::vector<TaskExpression> crawler_config_tasks(const std::string&) { return crawler_task_expressions(); }
 
 }  // namespace chorus

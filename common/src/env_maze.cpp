@@ -27,6 +27,27 @@ class MazeEvaluator final : public Evaluator {
   std::string metric_ = "exact_goal_rate";
 };
 
+/// Exact evaluation of a reward expression: the average reward per step from the stationary
+/// distribution, on the maze MDP whose rewards are the expression's expected value per (s, a).
+class MazeRewardEvaluator final : public Evaluator {
+ public:
+  MazeRewardEvaluator(const MazeLayout& layout, const Policy& policy, RewardExpression reward)
+      : mdp_(maze_expression_mdp(layout, reward)),
+        policy_(dynamic_cast<const TabularSoftmaxPolicy&>(policy)),
+        best_(optimal_average_reward(mdp_, 0)) {}
+  const std::string& metric() const override { return metric_; }
+  double evaluate(std::size_t, const double* theta) override {
+    return average_reward(mdp_, softmax_table(policy_, theta), 0);
+  }
+  double best_possible(std::size_t) const override { return best_; }
+
+ private:
+  TabularMdp mdp_;
+  const TabularSoftmaxPolicy& policy_;
+  double best_;
+  std::string metric_ = "exact_avg_reward";
+};
+
 std::string load_maze_config(const EnvOptions& options) {
   return MazeLayout::load(options.maze_file.empty() ? default_maze_path() : options.maze_file).text;
 }
@@ -45,13 +66,23 @@ std::unique_ptr<Evaluator> make_maze_evaluator(const std::string& config_text, c
   return std::make_unique<MazeEvaluator>(MazeLayout::parse(config_text, "maze"), policy);
 }
 
+std::unique_ptr<Evaluator> make_maze_reward_evaluator(const std::string& config_text, const Policy& policy,
+                                                      const EvalOptions&, RewardExpression reward) {
+  return std::make_unique<MazeRewardEvaluator>(MazeLayout::parse(config_text, "maze"), policy, std::move(reward));
+}
+
+std::vector<TaskExpression> maze_config_tasks(const std::string& config_text) {
+  return maze_task_expressions(MazeLayout::parse(config_text, "maze"));
+}
+
 }  // namespace
 
 std::string default_maze_path() { return data_file("envs/kimura24.maze"); }
 
 /// The maze's row of env_families().
 EnvFamily maze_family() {
-  return {"maze", load_maze_config, make_maze_environment, make_maze_policy, make_maze_evaluator, 0.01};  // the paper's α
+  return {"maze",           load_maze_config,  make_maze_environment, make_maze_policy, make_maze_evaluator,
+          maze_config_tasks, make_maze_reward_evaluator, 0.01};  // the paper's α
 }
 
 }  // namespace chorus

@@ -227,14 +227,29 @@ MazeEnvironment::MazeEnvironment(MazeLayout layout, std::uint64_t seed) : layout
   shape_.action_dim = 1;
   shape_.num_actions = 4;
   for (std::size_t t = 0; t < layout_.num_tasks; ++t) shape_.reward_names.push_back("goal" + std::to_string(t));
+  shape_.signal_names = maze_signal_names();
   state_ = rng_.uniform_int(layout_.num_states());
   observation_ = static_cast<double>(state_);
 }
+
+namespace {
+
+/// The signals of choosing `action` in `state`, all but next_state (known after the move).
+void step_signals(const MazeLayout& layout, std::size_t state, std::size_t action, double* signals) {
+  const int task = layout.goal_task(state, action);
+  signals[0] = static_cast<double>(state);
+  signals[1] = static_cast<double>(action);
+  signals[3] = static_cast<double>(task);
+  signals[4] = task < 0 && layout.wall[state][action] ? 1.0 : 0.0;
+}
+
+}  // namespace
 
 void MazeEnvironment::step(const double* action, double* rewards) {
   const auto a = static_cast<std::size_t>(action[0]);
   std::fill(rewards, rewards + layout_.num_tasks, 0.0);
   const int task = layout_.goal_task(state_, a);
+  step_signals(layout_, state_, a, signals_.data());
   if (task >= 0) {
     rewards[task] = kGoalReward;
     state_ = rng_.uniform_int(layout_.num_states());
@@ -242,6 +257,43 @@ void MazeEnvironment::step(const double* action, double* rewards) {
     state_ = layout_.move(state_, a);
   }
   observation_ = static_cast<double>(state_);
+  signals_[2] = observation_;
+}
+
+const std::vector<std::string>& maze_signal_names() {
+  static const std::vector<std::string> names{"state", "action", "next_state", "goal", "wall"};
+  return names;
+}
+
+std::vector<TaskExpression> maze_task_expressions(const MazeLayout& layout) {
+  std::vector<TaskExpression> tasks;
+  for (std::size_t t = 0; t < layout.num_tasks; ++t) {
+    std::string events;
+    for (const MazeGoal& goal : layout.goals)
+      if (goal.task == t)
+        events += std::string(events.empty() ? "" : " || ") + "(state == " + std::to_string(goal.state) +
+                  " && action == " + std::to_string(goal.action) + ")";
+    tasks.push_back({"goal" + std::to_string(t), std::to_string(static_cast<int>(kGoalReward)) + " * (" + events + ")"});
+  }
+  return tasks;
+}
+
+TabularMdp maze_expression_mdp(const MazeLayout& layout, RewardExpression& reward) {
+  TabularMdp mdp = maze_mdp(layout);
+  mdp.num_rewards = 1;
+  mdp.rewards.assign(mdp.num_states * 4, 0.0);
+  std::array<double, 5> signals{};
+  for (std::size_t s = 0; s < mdp.num_states; ++s)
+    for (std::size_t a = 0; a < 4; ++a) {
+      step_signals(layout, s, a, signals.data());
+      double expected = 0.0;
+      for (const auto& outcome : mdp.outcomes[s * 4 + a]) {
+        signals[2] = static_cast<double>(outcome.next_state);
+        expected += outcome.probability * reward.evaluate(signals.data());
+      }
+      mdp.rewards[s * 4 + a] = expected;
+    }
+  return mdp;
 }
 
 TabularMdp maze_mdp(const MazeLayout& layout) {

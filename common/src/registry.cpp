@@ -49,3 +49,17 @@ std::unique_ptr<Evaluator> make_evaluator(const std::string& env, const std::str
 }
 
 }  // namespace chorus
+
+namespace chorus {
+
+std::vector<TaskExpression> task_expressions(const std::string& env, const std::string& config_text) {
+  return env_family(env).task_expressions(config_text);
+}
+
+std::unique_ptr<Evaluator> make_reward_evaluator(const std::string& env, const std::string& config_text,
+                                                 const Policy& policy, const EvalOptions& options,
+                                                 RewardExpression reward) {
+  return env_family(env).make_reward_evaluator(config_text, policy, options, std::move(reward));
+}
+
+}  // namespace chorus

@@ -33,7 +33,7 @@ std::string BehaviorSchedule::to_string() const {
 }
 
 ScheduleCursor::ScheduleCursor(BehaviorSchedule schedule, std::vector<std::string> task_names)
-    : schedule_(std::move(schedule)), num_tasks_(task_names.size()) {
+    : schedule_(std::move(schedule)) {
   if (schedule_.kind == BehaviorSchedule::Kind::kTask) {
     for (std::size_t i = 0; i < task_names.size(); ++i)
       if (task_names[i] == schedule_.task) fixed_task_ = static_cast<std::int32_t>(i);
@@ -56,12 +56,13 @@ std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<boo
   const std::uint64_t slot = step / schedule_.switch_every;
   const bool current_still_known = current_ >= 0 && known[static_cast<std::size_t>(current_)];
   if (slot != slot_ || !current_still_known) {
+    const std::size_t num_tasks = known.size();  // grows when a task joins at runtime
     // Next known task after the current one, cyclically; a new slot always advances.
     const std::int32_t start = current_;
     std::int32_t chosen = kInitialPolicy;
-    for (std::size_t offset = 1; offset <= num_tasks_; ++offset) {
+    for (std::size_t offset = 1; offset <= num_tasks; ++offset) {
       const auto candidate = static_cast<std::int32_t>(
-          (static_cast<std::size_t>(start + static_cast<std::int32_t>(num_tasks_)) + offset) % num_tasks_);
+          (static_cast<std::size_t>(start + static_cast<std::int32_t>(num_tasks)) + offset) % num_tasks);
       if (known[static_cast<std::size_t>(candidate)]) {
         chosen = candidate;
         break;

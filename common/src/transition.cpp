@@ -25,6 +25,7 @@ void append_steps(TransitionBatch& target, const TransitionBatch& source, std::s
   append(target.behavior_policy, source.behavior_policy, 1);
   append(target.param_version, source.param_version, 1);
   append(target.rewards, source.rewards, source.num_rewards);
+  append(target.signals, source.signals, source.num_signals);
 }
 
 BatchProblem validate_batch(const TransitionBatch& batch, const EnvShape& shape) {
@@ -36,6 +37,9 @@ BatchProblem validate_batch(const TransitionBatch& batch, const EnvShape& shape)
       batch.behavior_policy.size() != n || batch.param_version.size() != n ||
       batch.rewards.size() != n * batch.num_rewards)
     return BatchProblem::kInconsistentSizes;
+  if ((batch.num_signals != 0 && batch.num_signals != shape.signal_names.size()) ||
+      batch.signals.size() != n * batch.num_signals || !all_finite(batch.signals))
+    return BatchProblem::kBadSignals;
   if (!all_finite(batch.observations) || !all_finite(batch.actions) || !all_finite(batch.rewards))
     return BatchProblem::kNonFinite;
   if (shape.num_states > 0) {
@@ -50,7 +54,7 @@ BatchProblem validate_batch(const TransitionBatch& batch, const EnvShape& shape)
     if (!std::isfinite(p) || p <= 0.0 || (shape.discrete_actions() && p > 1.0)) return BatchProblem::kBadBehaviorProb;
   }
   for (std::int32_t id : batch.behavior_policy) {
-    if (id < kInitialPolicy || id >= static_cast<std::int64_t>(batch.num_rewards)) return BatchProblem::kBadPolicyId;
+    if (id < kInitialPolicy || id >= static_cast<std::int64_t>(kMaxPolicyId)) return BatchProblem::kBadPolicyId;
   }
   return BatchProblem::kOk;
 }
@@ -65,6 +69,7 @@ const char* to_string(BatchProblem problem) {
     case BatchProblem::kBadAction: return "action index out of range";
     case BatchProblem::kBadBehaviorProb: return "behavior probability out of range";
     case BatchProblem::kBadPolicyId: return "behavior policy id out of range";
+    case BatchProblem::kBadSignals: return "raw signals of another width than the environment's, or not finite";
   }
   return "unknown";
 }

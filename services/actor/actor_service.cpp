@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -26,9 +27,42 @@ namespace {
 using app::Clock;
 using app::seconds_since;
 
-std::string policy_name(std::int32_t policy, const EnvShape& shape) {
-  return policy == kInitialPolicy ? "initial" : shape.reward_names[static_cast<std::size_t>(policy)];
-}
+/// The actor's PolicyParams readers: one per task partition of the environment's tasks, one
+/// per task a learner adds (a reward expression), and a wildcard reader of every task
+/// partition that only discovers those new tasks. It never feeds parameters itself: a task's
+/// parameters count only from its own partition's reader, so the partition check (and the
+/// security permissions, which grant partitions) apply to new tasks unchanged.
+class ParamsReaders {
+ public:
+  ParamsReaders(dds::Participant& participant, dds::Notifier* notifier, const std::vector<std::string>& tasks)
+      : participant_(participant), notifier_(notifier), subscribed_(tasks.begin(), tasks.end()) {
+    readers_.push_back(participant_.params_reader(notifier_, tasks));
+    discovery_ = participant_.params_reader(notifier_);
+  }
+  /// Feeds every waiting sample of the task partitions to `params`; a sample of a task not yet
+  /// read opens a reader of that task's partition (its latest sample arrives there: TRANSIENT_LOCAL).
+  void poll(BehaviorParams& params) {
+    for (auto& reader : readers_) params.poll(*reader);
+    dds::PolicyParamsMsg msg;
+    dds::SampleMeta meta;
+    while (discovery_->take(msg, &meta)) {
+      if (!meta.valid_data || subscribed_.count(msg.task) || !dds::is_partition_safe(msg.task) ||
+          subscribed_.size() >= static_cast<std::size_t>(kMaxPolicyId))
+        continue;
+      subscribed_.insert(msg.task);
+      readers_.push_back(participant_.params_reader(notifier_, {msg.task}));
+      spdlog::info("a learner publishes task {}, which this environment lacks: reading its partition", msg.task);
+    }
+    (void)discovery_->take_lost_publishers();  // departures come through the task's own reader
+  }
+
+ private:
+  dds::Participant& participant_;
+  dds::Notifier* notifier_;
+  std::set<std::string> subscribed_;
+  std::vector<std::unique_ptr<dds::Reader<dds::PolicyParamsMsg>>> readers_;
+  std::unique_ptr<dds::Reader<dds::PolicyParamsMsg>> discovery_;
+};
 
 }  // namespace
 
@@ -105,7 +139,7 @@ class ActorRun {
   std::unique_ptr<dds::Writer<TransitionBatch>> batch_writer_;
   std::unique_ptr<dds::Writer<dds::EndOfStreamMsg>> eos_writer_;
   std::unique_ptr<dds::Writer<dds::ActorStatusMsg>> status_writer_;
-  std::unique_ptr<dds::Reader<dds::PolicyParamsMsg>> params_reader_;  // one DDS reader per task partition
+  ParamsReaders params_readers_;
   const dds::EnvSpecMsg spec_;
   BehaviorParams params_;
   BatchSender sender_;
@@ -139,7 +173,7 @@ ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds
       batch_writer_(participant_.transition_writer(flow_, &notifier_)),
       eos_writer_(participant_.end_of_stream_writer()),
       status_writer_(participant_.actor_status_writer()),
-      params_reader_(participant_.params_reader(&notifier_, shape_.reward_names)),
+      params_readers_(participant_, &notifier_, shape_.reward_names),
       spec_(make_spec(config, actor_, config_text_, schedule_, flow_, actor_id_, epoch_)),
       params_(shape_, policy_->num_params(), actor_),
       sender_([this](const TransitionBatch& b) { return batch_writer_->write(b); },
@@ -156,7 +190,7 @@ void ActorRun::wait_for_learners() {
   app::PeriodicDeadline wait_log(5.0, wait_start + app::seconds(5.0));
   const std::size_t wanted_known = std::min<std::size_t>(config_.wait_learners, shape_.reward_names.size());
   while (!stop_.load()) {  // woken by a match (transition writer), parameters (reader) and Stop()
-    params_.poll(*params_reader_);
+    params_readers_.poll(params_);
     const bool matched = static_cast<std::uint32_t>(batch_writer_->matched()) >= config_.wait_learners;
     if (matched && params_.known_count() >= wanted_known) break;
     if (wait_log.due(Clock::now()))
@@ -184,7 +218,7 @@ void ActorRun::step_batch() {
     const std::int32_t acted = actor_.current_policy();
     ++steps_by_policy_[acted];
     if (acted != last_policy_) {
-      spdlog::debug("step {}: behavior {}", actor_.next_seq() - 1, policy_name(acted, shape_));
+      spdlog::debug("step {}: behavior {}", actor_.next_seq() - 1, params_.task_name(acted));
       last_policy_ = acted;
     }
     const double* r = batch_.reward(batch_.size() - 1);
@@ -204,7 +238,7 @@ void ActorRun::send_batch() {
       spdlog::warn("lossless: batch at step {} waiting {:.1f} s for the slowest of {} learners", batch_.first_seq,
                    waited, batch_writer_->matched());
     }
-    params_.poll(*params_reader_);  // a dead learner unmatches here
+    params_readers_.poll(params_);  // a dead learner unmatches here
     return !stop_.load();
   });
   // Stopped while a learner holds the stream back: this batch never enters it, and the end
@@ -218,7 +252,7 @@ void ActorRun::wait_for_fresh_params() {
   const auto warn_at = wait_start + app::seconds(2.0);
   bool warned = false;
   for (;;) {  // woken by parameters (reader) and Stop()
-    params_.poll(*params_reader_);
+    params_readers_.poll(params_);
     if (!params_.stale(actor_.next_seq(), config_.max_lag, config_.batch) || stop_.load()) break;
     if (!warned && Clock::now() >= warn_at) {
       warned = true;
@@ -263,7 +297,7 @@ dds::ActorStatusMsg ActorRun::publish_status(bool finished) {
 void ActorRun::report_status() {
   const dds::ActorStatusMsg status = publish_status(false);
   spdlog::info("step {} {:.0f} steps/s behavior {} tasks {} learners {} blocked {:.1f}s", status.steps,
-               status.steps_per_second, policy_name(status.current_policy, shape_), status.known_tasks.size(),
+               status.steps_per_second, params_.task_name(status.current_policy), status.known_tasks.size(),
                status.matched_learners, status.blocked_seconds);
 }
 
@@ -277,7 +311,7 @@ int ActorRun::run() {
     if (config_.max_lag > 0 && flow_ == dds::FlowMode::kLossless)
       wait_for_fresh_params();
     else
-      params_.poll(*params_reader_);
+      params_readers_.poll(params_);
     step_batch();
     send_batch();
     if (status_due.due(Clock::now())) report_status();
@@ -311,7 +345,7 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["params_rejected"] = params_.rejected();
   j["schedule_events"] = params_.events();
   nlohmann::json by_policy = nlohmann::json::object();
-  for (const auto& [id, n] : steps_by_policy_) by_policy[policy_name(id, shape_)] = n;
+  for (const auto& [id, n] : steps_by_policy_) by_policy[params_.task_name(id)] = n;
   j["steps_by_policy"] = by_policy;
   j["drained"] = drained;
   return j;

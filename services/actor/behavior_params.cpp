@@ -19,8 +19,13 @@ std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params
 }
 
 BehaviorParams::BehaviorParams(const EnvShape& shape, std::size_t num_params, BehaviorActor& actor)
-    : shape_(shape), num_params_(num_params), actor_(actor), tasks_(shape.reward_names.size()) {
+    : names_(shape.reward_names), num_params_(num_params), actor_(actor), tasks_(shape.reward_names.size()) {
   for (TaskParams& p : tasks_) p.theta.assign(num_params, 0.0);
+}
+
+int BehaviorParams::task_index(const std::string& task) const {
+  const auto found = std::find(names_.begin(), names_.end(), task);
+  return found == names_.end() ? -1 : static_cast<int>(found - names_.begin());
 }
 
 void BehaviorParams::poll(dds::Reader<dds::PolicyParamsMsg>& reader) {
@@ -32,12 +37,9 @@ void BehaviorParams::poll(dds::Reader<dds::PolicyParamsMsg>& reader) {
 
 bool BehaviorParams::receive(const dds::PolicyParamsMsg& msg, const dds::SampleMeta& meta) {
   if (!meta.valid_data) return false;
-  const int task = shape_.task_index(msg.task);
-  if (task < 0) {
-    refuse(msg, "unknown task", 0);
-    return false;
-  }
-  TaskParams& p = tasks_[static_cast<std::size_t>(task)];
+  int task = task_index(msg.task);
+  const TaskParams none;
+  const TaskParams& p = task < 0 ? none : tasks_[static_cast<std::size_t>(task)];
   // Only the partition tells who may write a task (DDS-Security grants partitions, not keys).
   if (meta.partition_task && *meta.partition_task != msg.task) {
     refuse(msg, "written in the partition of task '" + *meta.partition_task + "'", p.version);
@@ -47,6 +49,16 @@ bool BehaviorParams::receive(const dds::PolicyParamsMsg& msg, const dds::SampleM
   if (!problem.empty()) {
     refuse(msg, problem, p.version);
     return false;
+  }
+  if (task < 0) {
+    // A task the environment does not know (a learner's --reward): it joins as a new task index.
+    if (names_.size() >= static_cast<std::size_t>(kMaxPolicyId)) {
+      refuse(msg, "already " + std::to_string(names_.size()) + " tasks (at most " + std::to_string(kMaxPolicyId) + ")", 0);
+      return false;
+    }
+    task = static_cast<int>(actor_.add_task());
+    names_.push_back(msg.task);
+    tasks_.emplace_back().theta.assign(num_params_, 0.0);
   }
   accept(static_cast<std::size_t>(task), msg, meta);
   return true;
@@ -84,10 +96,14 @@ std::size_t BehaviorParams::known_count() const {
   return n;
 }
 
+std::string BehaviorParams::task_name(std::int32_t task) const {
+  return task == kInitialPolicy ? "initial" : names_.at(static_cast<std::size_t>(task));
+}
+
 std::vector<std::string> BehaviorParams::known_tasks() const {
   std::vector<std::string> names;
   for (std::size_t k = 0; k < tasks_.size(); ++k)
-    if (tasks_[k].known) names.push_back(shape_.reward_names[k]);
+    if (tasks_[k].known) names.push_back(names_[k]);
   return names;
 }
 
@@ -111,13 +127,13 @@ void BehaviorParams::forget(std::size_t task) {
   tasks_[task].known = false;
   tasks_[task].fresh_at = 0;
   actor_.forget_params(task);
-  spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", shape_.reward_names[task],
+  spdlog::info("task {} left the schedule at step {} (learner {:016x} gone)", names_[task],
                actor_.next_seq(), tasks_[task].learner_id);
   record("left", task);
 }
 
 void BehaviorParams::record(const char* event, std::size_t task) {
-  events_.push_back({{"event", event}, {"task", shape_.reward_names[task]}, {"step", actor_.next_seq()}});
+  events_.push_back({{"event", event}, {"task", names_[task]}, {"step", actor_.next_seq()}});
 }
 
 }  // namespace chorus

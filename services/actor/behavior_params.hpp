@@ -19,7 +19,8 @@ std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params
 /// The newest valid PolicyParams of each task, handed to the BehaviorActor as its behavior
 /// parameters. Fed the samples a reader took (with their SampleMeta) and the writers it lost:
 /// refuses malformed, stale or misplaced samples, drops a task whose learner is gone, and
-/// records the schedule's joins and departures.
+/// records the schedule's joins and departures. A task the environment does not have (a
+/// learner's reward expression) joins as a new task index, after the environment's ones.
 class BehaviorParams {
  public:
   /// Tracks the tasks of `shape` (θ of `num_params` values) for `actor`.
@@ -35,6 +36,9 @@ class BehaviorParams {
 
   /// Number of tasks with parameters (in the schedule).
   std::size_t known_count() const;
+  /// Name of task index `task` (the environment's, then the tasks that joined), or "initial"
+  /// for kInitialPolicy.
+  std::string task_name(std::int32_t task) const;
   /// Names of the tasks in the schedule.
   std::vector<std::string> known_tasks() const;
   /// True when some scheduled task's θ is more than `max_lag` steps older than `step`. A
@@ -54,7 +58,7 @@ class BehaviorParams {
  private:
   /// One task's behavior parameters as the actor holds them.
   struct TaskParams {
-    std::vector<double> theta;  ///< storage BehaviorActor points at (never reallocated)
+    std::vector<double> theta;  ///< storage BehaviorActor points at (never reallocated; moves keep it)
     bool known = false;
     std::uint64_t learner_id = 0;
     std::uint64_t publisher = 0;  ///< writer handle hash of the accepted samples
@@ -68,7 +72,9 @@ class BehaviorParams {
   void forget(std::size_t task);
   void record(const char* event, std::size_t task);
 
-  const EnvShape& shape_;
+  int task_index(const std::string& task) const;
+
+  std::vector<std::string> names_;  ///< task names by index: the environment's, then the joined ones
   std::size_t num_params_;
   BehaviorActor& actor_;
   std::vector<TaskParams> tasks_;

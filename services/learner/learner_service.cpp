@@ -18,6 +18,8 @@
 #include "chorus/experiment.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/random.hpp"
+#include "chorus/reward_expression.hpp"
+#include "chorus/registry.hpp"
 #include "chorus/version.hpp"
 #include "actor_follower.hpp"
 #include "chorus/dds/recorded_stream.hpp"
@@ -36,23 +38,43 @@ using app::join;
 
 /// What a learner builds from an actor's EnvSpec.
 struct ServedSpec {
+  EnvShape shape;                        ///< the stream's shape; with --reward one more channel, the task
   std::size_t task = 0;                  ///< reward channel learned
+  std::optional<RewardExpression> reward;  ///< --reward: computes channel `task` from each step's signals
   std::unique_ptr<Policy> policy;        ///< the policy family (same as the actor's)
   std::unique_ptr<Evaluator> evaluator;  ///< on the learner's own environment copy
   dds::FlowMode flow = dds::FlowMode::kLossless;
   LearnerOptions options;  ///< in force (γ from the EnvSpec unless --gamma)
 };
 
+/// The --reward expression over the stream's signals; throws InputError when the task name is
+/// one of the stream's channels, the stream has no signals or the expression does not parse.
+RewardExpression reward_of(const LearnerConfig& config, const EnvShape& shape) {
+  if (shape.task_index(config.task) >= 0)
+    throw InputError("--task " + config.task + " is one of the stream's reward channels; a --reward task needs a new name");
+  if (shape.signal_names.empty())
+    throw InputError("--reward: the stream carries no raw signals (an actor or recording of a build before them); "
+                     "a task the actor never had cannot be learned from it");
+  return RewardExpression(config.reward, shape.signal_names);
+}
+
 /// Builds the learner's side of `spec`; throws InputError when it cannot serve it (unknown
 /// task, an environment this build lacks, shapes that disagree with the announced ones).
 ServedSpec serve(const LearnerConfig& config, const dds::EnvSpecMsg& spec) {
   const EnvShape& shape = spec.shape;
-  const int task_index = shape.task_index(config.task);
-  if (task_index < 0)
-    throw InputError("task '" + config.task +
-                     "' is not one of its reward channels (expected one of: " + join(shape.reward_names) + ")");
   ServedSpec served;
-  served.task = static_cast<std::size_t>(task_index);
+  served.shape = shape;
+  const int task_index = shape.task_index(config.task);
+  if (!config.reward.empty()) {
+    served.reward = reward_of(config, shape);
+    served.task = shape.reward_names.size();
+    served.shape.reward_names.push_back(config.task);
+  } else if (task_index < 0) {
+    throw InputError("task '" + config.task + "' is not one of its reward channels (expected one of: " +
+                     join(shape.reward_names) + "; a new task needs --reward EXPR)");
+  } else {
+    served.task = static_cast<std::size_t>(task_index);
+  }
   const std::unique_ptr<Environment> copy = make_environment(shape.name, spec.config_text, 0);
   const EnvShape& own = copy->shape();
   if (own.observation_dim != shape.observation_dim || own.action_dim != shape.action_dim ||
@@ -63,7 +85,9 @@ ServedSpec serve(const LearnerConfig& config, const dds::EnvSpecMsg& spec) {
   EvalOptions eval;
   eval.rollout_steps = config.eval_steps;
   eval.seed = stream_seed(spec.seed, 0, Stream::kEvaluation);
-  served.evaluator = make_evaluator(shape.name, spec.config_text, *served.policy, eval);
+  served.evaluator = served.reward ? make_reward_evaluator(shape.name, spec.config_text, *served.policy, eval,
+                                                           reward_of(config, shape))
+                                   : make_evaluator(shape.name, spec.config_text, *served.policy, eval);
   served.flow = dds::parse_flow_mode(spec.flow);
   served.options = config.learner.resolve(shape.name);
   if (!config.gamma_given) served.options.gamma = spec.gamma;
@@ -184,7 +208,7 @@ class LearnerRun {
   void take_batches(const std::atomic<bool>& stop);
   void take_spec_updates();
   void take_stream_news();
-  void on_batch(const TransitionBatch& batch);
+  void on_batch(TransitionBatch& batch);
   /// Live with --history: replays the recording until it reaches `live_seq` (the first live
   /// step), re-reading files that are still being written, for at most --history-wait s
   /// without progress; what is still missing then is a counted gap.
@@ -208,6 +232,7 @@ class LearnerRun {
   std::unique_ptr<CurveWriter> curves_;
   std::uint32_t version_ = 0;
   double last_metric_ = std::numeric_limits<double>::quiet_NaN();
+  double reward_total_ = 0.0;  ///< the task's reward summed over the steps trained by this process
   TransitionBatch batch_;
   BatchProblem batch_problem_ = BatchProblem::kOk;
   std::uint64_t foreign_batches_ = 0;
@@ -244,7 +269,7 @@ LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, Le
       learner_id_(learner_id),
       io_(io),
       served_(std::move(served)),
-      shape_(first.spec.shape),
+      shape_(served_.shape),
       method_(served_.options.mode == LearnerMode::kOnPolicy ? "onpolicy" : first.spec.behavior),
       learner_(*served_.policy, served_.task, shape_.reward_names.size(), served_.options),
       follower_(first.spec, first.publisher, config.actor_id, Clock::now()),
@@ -315,9 +340,11 @@ void LearnerRun::evaluate(std::uint64_t step) {
   }
 }
 
-void LearnerRun::on_batch(const TransitionBatch& batch) {
+void LearnerRun::on_batch(TransitionBatch& batch) {
   // Validated once; the cadence then has the steps learned in place, stopping at each boundary.
-  batch_problem_ = learner_.check(batch, shape_);
+  // A --reward task's channel is computed from the signals first (a batch without them is refused).
+  batch_problem_ = served_.reward && !append_reward_channel(batch, *served_.reward) ? BatchProblem::kBadSignals
+                                                                                     : learner_.check(batch, shape_);
   if (batch_problem_ != BatchProblem::kOk)
     spdlog::debug("refused batch at step {}: {}", batch.first_seq, to_string(batch_problem_));
   cadence_.feed(StreamId{batch.actor_id, batch.epoch}, batch.first_seq, batch.size());
@@ -377,6 +404,7 @@ void LearnerRun::take_stream_news() {
 
 dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
   WeightWindow window = learner_.take_window();
+  reward_total_ += window.sum_reward;
   const LearnerCounters& c = learner_.counters();
   const double elapsed = seconds_since(status_window_start_);
   dds::LearnerStatusMsg status;
@@ -425,8 +453,8 @@ void LearnerRun::report_status() {
 }
 
 void LearnerRun::learn_history(dds::RecordedStream& history) {
-  const dds::HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch& batch) {
-    on_batch(batch);
+  const dds::HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch&) {
+    on_batch(batch_);  // the replay decodes into batch_ and hands it out
     if (status_due_.due(Clock::now())) report_status();
   });
   if (history_report_.is_null()) history_report_ = {{"files", report.files}, {"replays", 0}, {"batches", 0}};
@@ -530,6 +558,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["chorus_version"] = version_json();
   j["task"] = config_.task;
   j["task_index"] = served_.task;
+  j["reward"] = config_.reward.empty() ? nlohmann::json(nullptr) : nlohmann::json(config_.reward);
   j["learner_id"] = learner_id_;
   j["actor_id"] = stream.actor_id;
   j["epoch"] = stream.epoch;
@@ -551,6 +580,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["metric"] = served_.evaluator->metric();
   j["final_metric"] = std::isfinite(last_metric_) ? nlohmann::json(last_metric_) : nlohmann::json(nullptr);
   j["counters"] = learner_.counters();  // chorus/json_io.hpp
+  j["reward_total"] = reward_total_;
   j["foreign_batches"] = foreign_batches_;
   j["history"] = history_report_;
   j["theta"] = learner_.theta();

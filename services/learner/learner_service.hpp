@@ -15,7 +15,8 @@ constexpr int kExitNoActor = 3;
 
 /// Configuration of chorus-learner (one task learner consuming an actor's stream).
 struct LearnerConfig {
-  std::string task;                    ///< reward channel of the EnvSpec to learn
+  std::string task;                    ///< reward channel of the EnvSpec to learn (or the --reward task's name)
+  std::string reward;                  ///< if set: the task's reward, an expression over the stream's raw signals
   std::string mode = "offpolicy";      ///< "offpolicy" | "onpolicy"
   LearnerFlags learner;                ///< the core learner options as flags
   bool gamma_given = false;            ///< false: γ comes from the actor's EnvSpec
@@ -43,6 +44,11 @@ struct LearnerConfig {
   static void each_field(Self& c, Visit&& visit) {
     visit(Field("--task", "task to learn: a reward channel name of the actor's EnvSpec").no_default().needed(),
           c.task);
+    visit(Field("--reward",
+                "a task the actor never had: its reward as an expression over the EnvSpec's raw signals "
+                "(muParser syntax, e.g. '100 * (state == 3 && action == 0)')")
+              .no_default(),
+          c.reward);
     visit(Field("--mode", "offpolicy (every transition, importance-weighted) | onpolicy"), c.mode);
     visit(Field("--preset", "").as("learner"), c.learner);  // --preset and one flag per learner setting
     visit(Field("--publish-every", "publish parameters every N consumed steps").at_least(1), c.publish_every);

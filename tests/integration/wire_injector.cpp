@@ -84,7 +84,7 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
                         {&non_finite, false, "NaN"},
                         {&good, true, "good"},
                         {&stale, false, "stale version"},
-                        {&unknown, false, "unknown task"},
+                        {&unknown, false, "another task's name in task 1's partition"},
                         {&foreign, false, "another task's partition"}};
   for (const Step& step : steps) {
     poll();

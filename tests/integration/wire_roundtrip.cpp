@@ -35,6 +35,28 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
 }
 
+/// A batch as an older build wrote it (no signals field at all) decodes with no signals; a
+/// batch cut anywhere else still does not decode.
+void older_builds_decode(TransitionBatch batch) {
+  batch.signals.clear();
+  batch.num_signals = 0;
+  dds::CdrBytes older = dds::encode(batch);
+  older.resize(older.size() - 4);  // the empty signals sequence's length
+  TransitionBatch decoded;
+  dds::decode(older, decoded);
+  expect(decoded.size() == batch.size() && same_bits(decoded.rewards, batch.rewards) && decoded.num_signals == 0 &&
+             decoded.signals.empty(),
+         "an older build's batch decodes without signals");
+  older.resize(older.size() - 100);
+  bool refused = false;
+  try {
+    dds::decode(older, decoded);
+  } catch (const dds::DdsError&) {
+    refused = true;
+  }
+  expect(refused, "a batch cut inside its rewards is refused");
+}
+
 }  // namespace
 
 int main() {
@@ -54,7 +76,10 @@ int main() {
     batch.param_version.push_back(static_cast<std::uint32_t>(i * 7));
     batch.rewards.push_back(i % 50 == 0 ? 100.0 : 0.0);
     batch.rewards.push_back(-0.5 * i);
+    batch.signals.push_back(i * 0.25);
+    batch.signals.push_back(-1.0 / (i + 3));
   }
+  batch.num_signals = 2;
   const TransitionBatch b = round_trip(batch);
   expect(b.actor_id == batch.actor_id && b.epoch == batch.epoch && b.first_seq == batch.first_seq, "batch header");
   expect(b.observation_dim == 3 && b.action_dim == 2 && b.num_rewards == 2, "batch dims");
@@ -62,6 +87,8 @@ int main() {
              same_bits(b.behavior_prob, batch.behavior_prob) && same_bits(b.rewards, batch.rewards),
          "batch doubles bit for bit");
   expect(b.behavior_policy == batch.behavior_policy && b.param_version == batch.param_version, "batch integers");
+  expect(b.num_signals == 2 && same_bits(b.signals, batch.signals), "batch signals bit for bit");
+  older_builds_decode(batch);
 
   dds::EnvSpecMsg spec;
   spec.actor_id = 42;
@@ -80,7 +107,16 @@ int main() {
   spec.seed = 99;
   spec.planned_steps = 100000;
   spec.batch_size = 64;
+  spec.shape.signal_names = {"state", "action"};
   const dds::EnvSpecMsg s = round_trip(spec);
+  expect(s.shape.signal_names == spec.shape.signal_names, "EnvSpec signal names");
+  spec.shape.signal_names.clear();
+  dds::CdrBytes older = dds::encode(spec);
+  older.resize(older.size() - 4);  // an older build's EnvSpec ends before the signal names
+  dds::EnvSpecMsg from_older;
+  dds::decode(older, from_older);
+  expect(from_older.config_text == spec.config_text && from_older.batch_size == 64 && from_older.shape.signal_names.empty(),
+         "an older build's EnvSpec decodes without signal names");
   expect(s.actor_id == 42 && s.epoch == 7 && s.shape.name == "maze" && s.shape.num_states == 24 &&
              s.shape.num_actions == 4 && s.shape.reward_names == spec.shape.reward_names &&
              s.config_text == spec.config_text && s.gamma == 0.9 && s.behavior == "task:goal2" &&

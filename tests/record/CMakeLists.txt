@@ -24,3 +24,7 @@ chorus_recording_tests(test_record.py ${CHORUS_RECORD_DOMAIN_BASE}
 # the dashboard's 190..191 and the monitor's 195..) for the launch file with the recorder.
 chorus_recording_tests(test_history.py ${CHORUS_HISTORY_DOMAIN_BASE} history_offline history_join history_faults)
 chorus_recording_tests(test_history.py 194 history_launch)
+# chorus-learner --reward (tasks the actor never had) on recordings and live. Domains 146..147
+# (free between the integration tests' 150.. and anything below; DDS domain ids end at 232).
+set(CHORUS_REWARD_DOMAIN_BASE 146 CACHE STRING "First DDS domain id of the reward expression tests")
+chorus_recording_tests(test_reward.py ${CHORUS_REWARD_DOMAIN_BASE} reward_offline reward_live)

@@ -72,9 +72,7 @@ TEST_CASE_METHOD(MazeParams, "BehaviorParams: stale, short and non-finite sample
   CHECK(params.receive(sample(task, 5, 4), from(50)));
 }
 
-TEST_CASE_METHOD(MazeParams, "BehaviorParams: unknown tasks, foreign partitions and state changes are refused",
-                 "[behavior_params]") {
-  CHECK_FALSE(params.receive(sample("no_such_task", 5, 1), from(50)));
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: foreign partitions and state changes are refused", "[behavior_params]") {
   const std::string other = shape.reward_names[1];
   dds::SampleMeta misplaced = from(50);
   misplaced.partition_task = &other;
@@ -83,7 +81,37 @@ TEST_CASE_METHOD(MazeParams, "BehaviorParams: unknown tasks, foreign partitions 
   state_change.valid_data = false;
   CHECK_FALSE(params.receive(sample(shape.reward_names[0], 5, 1), state_change));
   CHECK(params.known_count() == 0);
-  CHECK(params.rejected() == 2);  // a state change is no refusal
+  CHECK(params.rejected() == 1);  // a state change is no refusal
+}
+
+TEST_CASE_METHOD(MazeParams, "BehaviorParams: a task the environment lacks joins the schedule as a new task index",
+                 "[behavior_params]") {
+  const std::string misplaced_in = shape.reward_names[1];
+  dds::SampleMeta misplaced = from(50);
+  misplaced.partition_task = &misplaced_in;
+  CHECK_FALSE(params.receive(sample("far_goal", 5, 1), misplaced));  // its partition still applies
+  dds::PolicyParamsMsg short_theta = sample("far_goal", 5, 1);
+  short_theta.theta.pop_back();
+  CHECK_FALSE(params.receive(short_theta, from(50)));  // and the checks of its parameters
+  CHECK(params.known_count() == 0);
+  const std::string own = "far_goal";
+  dds::SampleMeta in_own = from(50);
+  in_own.partition_task = &own;
+  REQUIRE(params.receive(sample("far_goal", 5, 1), in_own));
+  CHECK(params.known_tasks() == std::vector<std::string>{"far_goal"});
+  const std::size_t index = shape.reward_names.size();
+  CHECK(actor.knows(index));
+  CHECK(params.version(index) == 1);
+  CHECK(params.events().back()["task"] == "far_goal");
+  // It is the only known task, so the switching schedule follows it.
+  TransitionBatch batch;
+  actor.begin_batch(batch);
+  for (int i = 0; i < 10; ++i) actor.step(batch);
+  CHECK(batch.behavior_policy.back() == static_cast<std::int32_t>(index));
+  CHECK(validate_batch(batch, shape) == BatchProblem::kOk);
+  params.lost(50);
+  CHECK(params.known_count() == 0);
+  CHECK_FALSE(actor.knows(index));
 }
 
 TEST_CASE_METHOD(MazeParams, "BehaviorParams: a second learner of a task takes over from its first version",

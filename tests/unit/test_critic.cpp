@@ -362,13 +362,15 @@ TEST_CASE("Learner's critic estimator: a gap or a new epoch drops the waiting st
   const std::string text = load_env_config({});
   const MazeLayout layout = MazeLayout::parse(text, "maze");
   const TabularSoftmaxPolicy policy(layout.num_states(), 4);
-  const EnvShape shape{"maze", 1, layout.num_states(), 1, 4, {"goal0", "goal1", "goal2", "goal3"}};
+  const EnvShape shape{"maze", 1, layout.num_states(), 1, 4, {"goal0", "goal1", "goal2", "goal3"},
+                        maze_signal_names()};
   const TransitionBatch stream = maze_stream(400, 41, "switching");
   const LearnerOptions options = critic_options(0.02, 1.0, 0.5, 0.5);
   TransitionBatch first, second;
   first.observation_dim = second.observation_dim = 1;
   first.action_dim = second.action_dim = 1;
   first.num_rewards = second.num_rewards = 4;
+  first.num_signals = second.num_signals = stream.num_signals;
   first.clear(0);
   append_steps(first, stream, 0, 200);
   second.clear(250);  // steps 200..249 lost

@@ -737,8 +737,12 @@ TEST_CASE_METHOD(Small, "Learner::consume refuses bad batches and leaves theta a
       {"behavior prob 0", [](TransitionBatch& b) { b.behavior_prob[2] = 0.0; }, BatchProblem::kBadBehaviorProb},
       {"behavior prob < 0", [](TransitionBatch& b) { b.behavior_prob[2] = -0.25; }, BatchProblem::kBadBehaviorProb},
       {"behavior prob > 1", [](TransitionBatch& b) { b.behavior_prob[2] = 1.5; }, BatchProblem::kBadBehaviorProb},
-      {"policy id too big", [](TransitionBatch& b) { b.behavior_policy[1] = 2; }, BatchProblem::kBadPolicyId},
+      {"policy id too big", [](TransitionBatch& b) { b.behavior_policy[1] = kMaxPolicyId; }, BatchProblem::kBadPolicyId},
       {"policy id < -1", [](TransitionBatch& b) { b.behavior_policy[1] = -2; }, BatchProblem::kBadPolicyId},
+      {"signals of another width", [](TransitionBatch& b) { b.num_signals = 1; b.signals.assign(b.size(), 0.0); },
+       BatchProblem::kBadSignals},
+      {"signals short", [](TransitionBatch& b) { b.num_signals = 5; b.signals.assign(5 * b.size() - 1, 0.0); },
+       BatchProblem::kBadSignals},
   };
   std::uint64_t bad = learner.counters().bad_batches;
   for (const Case& c : cases) {

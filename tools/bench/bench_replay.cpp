@@ -28,6 +28,7 @@ std::vector<TransitionBatch> cut_batches(const TransitionBatch& stream) {
     batch.observation_dim = stream.observation_dim;
     batch.action_dim = stream.action_dim;
     batch.num_rewards = stream.num_rewards;
+    batch.num_signals = stream.num_signals;
     batch.clear(begin);
     append_steps(batch, stream, begin, std::min(stream.size(), begin + kBatchSteps));
     batches.push_back(std::move(batch));

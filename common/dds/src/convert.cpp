@@ -21,6 +21,7 @@ void to_wire(const EnvSpecMsg& in, wire::EnvSpec& out) {
   out.seed(in.seed);
   out.planned_steps(in.planned_steps);
   out.batch_size(in.batch_size);
+  out.signal_names(in.shape.signal_names);
 }
 
 void from_wire(const wire::EnvSpec& in, EnvSpecMsg& out) {
@@ -40,6 +41,7 @@ void from_wire(const wire::EnvSpec& in, EnvSpecMsg& out) {
   out.seed = in.seed();
   out.planned_steps = in.planned_steps();
   out.batch_size = in.batch_size();
+  out.shape.signal_names = in.signal_names();
 }
 
 void to_wire(const TransitionBatch& in, wire::TransitionBatch& out) {
@@ -55,6 +57,7 @@ void to_wire(const TransitionBatch& in, wire::TransitionBatch& out) {
   out.behavior_policy().assign(in.behavior_policy.begin(), in.behavior_policy.end());
   out.param_version().assign(in.param_version.begin(), in.param_version.end());
   out.rewards().assign(in.rewards.begin(), in.rewards.end());
+  out.signals().assign(in.signals.begin(), in.signals.end());
 }
 
 void from_wire(const wire::TransitionBatch& in, TransitionBatch& out) {
@@ -70,6 +73,9 @@ void from_wire(const wire::TransitionBatch& in, TransitionBatch& out) {
   out.behavior_policy.assign(in.behavior_policy().begin(), in.behavior_policy().end());
   out.param_version.assign(in.param_version().begin(), in.param_version().end());
   out.rewards.assign(in.rewards().begin(), in.rewards().end());
+  out.signals.assign(in.signals().begin(), in.signals().end());
+  const std::size_t steps = in.behavior_prob().size();
+  out.num_signals = steps > 0 ? static_cast<std::uint32_t>(in.signals().size() / steps) : 0;
 }
 
 // The flat messages: one field list each (messages.hpp), the same names on the wire.

@@ -21,24 +21,35 @@ CdrBytes encode_as(const Msg& msg) {
   return CdrBytes(payload.data, payload.data + payload.length);
 }
 
+/// Zero bytes appended to a payload that ends before the type's last fields: an older build's
+/// EnvSpec or TransitionBatch, which lacks the trailing sequence (signal names, signals). They
+/// read as alignment padding and an empty sequence (idl/chorus.idl: fields are only appended).
+constexpr std::size_t kOlderTail = 8;
+
 /// Deserializes through buffers kept per thread (a replay decodes millions of samples: their
 /// capacity is reused rather than allocated again for each).
 template <class PubSub, class Wire, class Msg>
-void decode_as(const unsigned char* data, std::size_t size, Msg& out) {
+void decode_as(const unsigned char* data, std::size_t size, Msg& out, bool older_tail = false) {
   thread_local PubSub type;
   thread_local eprosima::fastrtps::rtps::SerializedPayload_t payload;
   thread_local Wire wire;
-  if (payload.max_size < size) payload.reserve(static_cast<std::uint32_t>(size));
+  if (payload.max_size < size + kOlderTail) payload.reserve(static_cast<std::uint32_t>(size + kOlderTail));
   if (size > 0) std::memcpy(payload.data, data, size);
   payload.length = static_cast<std::uint32_t>(size);
   payload.pos = 0;
-  if (!type.deserialize(&payload, &wire)) throw DdsError(std::string("cannot deserialize a ") + type.getName());
+  if (!type.deserialize(&payload, &wire)) {
+    if (!older_tail) throw DdsError(std::string("cannot deserialize a ") + type.getName());
+    std::memset(payload.data + size, 0, kOlderTail);  // an older build's sample: the tail is empty
+    payload.length = static_cast<std::uint32_t>(size + kOlderTail);
+    payload.pos = 0;
+    if (!type.deserialize(&payload, &wire)) throw DdsError(std::string("cannot deserialize a ") + type.getName());
+  }
   from_wire(wire, out);
 }
 
 template <class PubSub, class Wire, class Msg>
-void decode_as(const CdrBytes& bytes, Msg& out) {
-  decode_as<PubSub, Wire>(bytes.data(), bytes.size(), out);
+void decode_as(const CdrBytes& bytes, Msg& out, bool older_tail = false) {
+  decode_as<PubSub, Wire>(bytes.data(), bytes.size(), out, older_tail);
 }
 
 }  // namespace
@@ -56,12 +67,14 @@ CdrBytes encode(const LearnerStatusMsg& msg) {
 }
 CdrBytes encode(const ActorStatusMsg& msg) { return encode_as<wire::ActorStatusPubSubType, wire::ActorStatus>(msg); }
 
-void decode(const CdrBytes& bytes, EnvSpecMsg& out) { decode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(bytes, out); }
+void decode(const CdrBytes& bytes, EnvSpecMsg& out) {
+  decode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(bytes, out, true);
+}
 void decode(const unsigned char* data, std::size_t size, TransitionBatch& out) {
-  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(data, size, out);
+  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(data, size, out, true);
 }
 void decode(const CdrBytes& bytes, TransitionBatch& out) {
-  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(bytes, out);
+  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(bytes, out, true);
 }
 void decode(const CdrBytes& bytes, EndOfStreamMsg& out) {
   decode_as<wire::EndOfStreamPubSubType, wire::EndOfStream>(bytes, out);

@@ -26,6 +26,10 @@ class BehaviorActor {
   void set_params(std::size_t task, const double* theta, std::uint32_t version);
   /// Forgets task `task`'s parameters (a learner left); the schedule skips it.
   void forget_params(std::size_t task);
+  /// Adds a task to the schedule (one the environment has no reward channel for: a learner's
+  /// reward expression); returns its task index, after every existing one. It acts once
+  /// set_params gives it parameters.
+  std::size_t add_task();
   /// True when task `task` has behavior parameters.
   bool knows(std::size_t task) const { return known_[task]; }
 

@@ -9,6 +9,7 @@
 #include "chorus/environment.hpp"
 #include "chorus/gaussian_policy.hpp"
 #include "chorus/policy.hpp"
+#include "chorus/reward_expression.hpp"
 
 namespace chorus {
 
@@ -104,6 +105,17 @@ struct CrawlerPose {
   std::array<double, 2> tip{};  ///< tip centre (x, z)
 };
 
+/// The crawler's raw signals per step: dx, dz (body displacement, m), pitch (change of the
+/// body's pitch, rad), joint1_before, joint2_before, joint1, joint2 (joint angles before and
+/// after the step, rad), touch_before, touch (0/1), command1, command2 (commanded angles, rad),
+/// effort (commanded servo motion, the sum over physics steps and joints of |speed| times the
+/// time step, rad) and duration (simulated seconds of the step).
+const std::vector<std::string>& crawler_signal_names();
+
+/// The crawler's tasks as reward expressions over crawler_signal_names(): forward = dx,
+/// backward = -dx.
+std::vector<TaskExpression> crawler_task_expressions();
+
 /// The two-link crawling arm on Bullet rigid-body physics (paper §4.2).
 /// Observation: (φ1, φ2, φ3) = joint angles normalized to [0, 1] over their ranges, touch 0/1.
 /// Action: two commanded angles in [0, 1], clipped to [0, 1] (the joint range; a NaN command
@@ -126,6 +138,7 @@ class CrawlerEnvironment final : public Environment {
   const std::string& config_text() const override { return config_text_; }
   const double* observation() const override { return observation_.data(); }
   void step(const double* action, double* rewards) override;
+  const double* signals() const override { return signals_.data(); }
 
   /// The configuration.
   const CrawlerConfig& config() const { return config_; }
@@ -166,6 +179,8 @@ class CrawlerEnvironment final : public Environment {
   std::unique_ptr<Physics> physics_;
   std::array<double, 2> command_{};  ///< joint targets, rad
   std::array<double, 3> observation_{};
+  std::array<double, 13> signals_{};
+  double effort_ = 0.0;  ///< commanded servo motion since the step began
   std::ostream* pose_log_ = nullptr;
   StepEnd last_end_ = StepEnd::kReached;
   std::uint64_t last_physics_steps_ = 0;
@@ -176,16 +191,17 @@ class CrawlerEnvironment final : public Environment {
 /// Result of a policy rollout.
 struct RolloutResult {
   std::vector<double> mean_reward;  ///< per reward channel, per step
+  double mean_expression = 0.0;     ///< per step, of the rollout's reward expression (if one was given)
   double sim_time = 0.0;            ///< simulated seconds the rollout took
   double distance = 0.0;            ///< body displacement along +x over the rollout, m
 };
 
 /// Rolls out `policy` with parameters `theta` for `steps` agent steps in a fresh environment
 /// (start pose seeded by `env_seed`, actions by `action_seed`), logging poses to `pose_csv`
-/// when it is not null.
+/// when it is not null, and averaging `expression` over the steps' signals when it is not null.
 RolloutResult crawler_rollout(const CrawlerConfig& config, const Policy& policy, const double* theta,
                               std::uint64_t steps, std::uint64_t env_seed, std::uint64_t action_seed,
-                              std::ostream* pose_csv = nullptr);
+                              std::ostream* pose_csv = nullptr, RewardExpression* expression = nullptr);
 
 /// Records a `steps`-step rollout of `theta` (environment and action seeds derived from
 /// `seed`) as a pose CSV at `csv_path` for tools/render-crawler, and returns its result.

@@ -3,8 +3,10 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "chorus/registry.hpp"
+#include "chorus/reward_expression.hpp"
 
 namespace chorus {
 
@@ -17,5 +19,10 @@ std::unique_ptr<Policy> make_crawler_policy(const std::string& config_text);
 /// Rollout evaluator (metric avg_reward) of crawler policies.
 std::unique_ptr<Evaluator> make_crawler_evaluator(const std::string& config_text, const Policy& policy,
                                                   const EvalOptions& options);
+/// Rollout evaluator (metric avg_reward) of a reward expression over the crawler's signals.
+std::unique_ptr<Evaluator> make_crawler_reward_evaluator(const std::string& config_text, const Policy& policy,
+                                                         const EvalOptions& options, RewardExpression reward);
+/// The crawler's built-in tasks as reward expressions (forward, backward).
+std::vector<TaskExpression> crawler_config_tasks(const std::string& config_text);
 
 }  // namespace chorus

@@ -22,6 +22,7 @@ struct EnvShape {
   std::size_t action_dim = 0;             ///< doubles per action (1 for a discrete action index)
   std::size_t num_actions = 0;            ///< > 0: discrete actions [0, num_actions); 0: continuous
   std::vector<std::string> reward_names;  ///< one reward channel per task, in task order
+  std::vector<std::string> signal_names;  ///< the raw signals of a step, what rewards are made of
 
   /// True when actions are indices of a finite set (probabilities, not densities).
   bool discrete_actions() const { return num_actions > 0; }
@@ -46,6 +47,9 @@ class Environment {
   virtual const double* observation() const = 0;
   /// Performs `action` (`shape().action_dim` doubles) and writes one reward per task.
   virtual void step(const double* action, double* rewards) = 0;
+  /// The raw signals of the last step (`shape().signal_names.size()` doubles), from which
+  /// every task's reward is computed (chorus/reward_expression.hpp).
+  virtual const double* signals() const = 0;
 };
 
 }  // namespace chorus

@@ -6,6 +6,7 @@
 
 #include "chorus/environment.hpp"
 #include "chorus/random.hpp"
+#include "chorus/reward_expression.hpp"
 #include "chorus/tabular.hpp"
 
 namespace chorus {
@@ -49,6 +50,15 @@ struct MazeLayout {
 /// Reward a goal event gives to its task (paper §4.1).
 constexpr double kGoalReward = 100.0;
 
+/// The maze's raw signals per step: state, action (0..3 = N E S W), next_state (after the
+/// step: the random state a goal event jumps to), goal (task of the goal event that fired, -1
+/// for none), wall (1 when the move was blocked by a wall).
+const std::vector<std::string>& maze_signal_names();
+
+/// The maze's tasks as reward expressions over maze_signal_names(), from the goal lines:
+/// goalK = kGoalReward times "(state, action) is one of task K's goal events".
+std::vector<TaskExpression> maze_task_expressions(const MazeLayout& layout);
+
 /// The maze world (paper §4.1): observation = state index, actions N E S W, a goal event
 /// gives kGoalReward to its task and 0 to the others, then the agent jumps to a uniformly
 /// random state; moving into a wall keeps the state. Tasks are named goal0, goal1, ...
@@ -60,6 +70,7 @@ class MazeEnvironment final : public Environment {
   const std::string& config_text() const override { return layout_.text; }
   const double* observation() const override { return &observation_; }
   void step(const double* action, double* rewards) override;
+  const double* signals() const override { return signals_.data(); }
 
   /// The layout.
   const MazeLayout& layout() const { return layout_; }
@@ -72,10 +83,15 @@ class MazeEnvironment final : public Environment {
   Rng rng_;
   std::size_t state_ = 0;
   double observation_ = 0.0;
+  std::array<double, 5> signals_{};
 };
 
 /// The maze as a TabularMdp (goal events jump uniformly; rewards kGoalReward).
 TabularMdp maze_mdp(const MazeLayout& layout);
+
+/// The maze MDP with one reward channel: `reward` over the signals of each (state, action,
+/// next state), averaged over the next states (the exact expected reward of every (s, a)).
+TabularMdp maze_expression_mdp(const MazeLayout& layout, RewardExpression& reward);
 
 /// Exact average goal rate of `task` (goal events per 1000 steps) of a policy with action
 /// probabilities `pi`, from the stationary distribution.

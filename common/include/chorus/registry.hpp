@@ -7,6 +7,7 @@
 
 #include "chorus/environment.hpp"
 #include "chorus/policy.hpp"
+#include "chorus/reward_expression.hpp"
 
 namespace chorus {
 
@@ -60,6 +61,17 @@ struct EvalOptions {
 std::unique_ptr<Evaluator> make_evaluator(const std::string& env, const std::string& config_text,
                                           const Policy& policy, const EvalOptions& options);
 
+/// The built-in tasks of environment `env` as named reward expressions over its signals, in
+/// reward channel order (maze: from the goal lines; crawler: forward, backward).
+std::vector<TaskExpression> task_expressions(const std::string& env, const std::string& config_text);
+
+/// The evaluator of a task whose reward is `reward` over `env`'s signals (maze: the exact
+/// average reward, metric exact_avg_reward; crawler: rollouts, metric avg_reward); the
+/// Evaluator's task argument is ignored. `policy` must outlive it.
+std::unique_ptr<Evaluator> make_reward_evaluator(const std::string& env, const std::string& config_text,
+                                                 const Policy& policy, const EvalOptions& options,
+                                                 RewardExpression reward);
+
 /// One environment family: everything chorus needs to run it (one row of env_families()).
 struct EnvFamily {
   std::string name;  ///< the --env value
@@ -72,6 +84,11 @@ struct EnvFamily {
   /// Builds the evaluator of its learning curves; `policy` must outlive it.
   std::unique_ptr<Evaluator> (*make_evaluator)(const std::string& config_text, const Policy& policy,
                                                const EvalOptions& options);
+  /// Its built-in tasks as named reward expressions over its signals (channel order).
+  std::vector<TaskExpression> (*task_expressions)(const std::string& config_text);
+  /// Builds the evaluator of a task defined by a reward expression over its signals.
+  std::unique_ptr<Evaluator> (*make_reward_evaluator)(const std::string& config_text, const Policy& policy,
+                                                      const EvalOptions& options, RewardExpression reward);
   double default_alpha = 0.01;  ///< the learners' policy step size unless --alpha or a preset sets one
 };
 

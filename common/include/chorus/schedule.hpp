@@ -29,7 +29,7 @@ class ScheduleCursor {
   ScheduleCursor(BehaviorSchedule schedule, std::vector<std::string> task_names);
 
   /// Policy to follow at `step` (task index, or kInitialPolicy = -1), given which tasks
-  /// currently have parameters (`known[i]`). Call with non-decreasing steps. For switching, a
+  /// currently have parameters (`known[i]`; tasks may be appended between calls). Call with non-decreasing steps. For switching, a
   /// slot of switch_every steps goes to the next known task after the previous slot's task
   /// (cyclic, task order); with no known task the initial policy acts.
   std::int32_t policy_at(std::uint64_t step, const std::vector<bool>& known);
@@ -37,7 +37,6 @@ class ScheduleCursor {
  private:
   BehaviorSchedule schedule_;
   std::int32_t fixed_task_ = -1;
-  std::size_t num_tasks_;
   std::int32_t current_ = -1;
   std::uint64_t slot_ = ~std::uint64_t{0};
 };

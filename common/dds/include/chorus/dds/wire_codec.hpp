@@ -27,7 +27,8 @@ CdrBytes encode(const LearnerStatusMsg& msg);
 CdrBytes encode(const ActorStatusMsg& msg);
 
 /// Deserializes `bytes` into the wire type and converts it to `out`; throws DdsError when
-/// they do not decode.
+/// they do not decode. An EnvSpec or TransitionBatch of an older build, which ends before the
+/// raw signal fields, decodes with them empty.
 void decode(const CdrBytes& bytes, EnvSpecMsg& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).
 void decode(const CdrBytes& bytes, TransitionBatch& out);

@@ -37,7 +37,7 @@ class MazeRewardEvaluator final : public Evaluator {
         best_(optimal_average_reward(mdp_, 0)) {}
   const std::string& metric() const override { return metric_; }
   double evaluate(std::size_t, const double* theta) override {
-    return average_reward(mdp_, softmax_table(policy_, theta), 0);
+    return restart_average_reward(mdp_, softmax_table(policy_, theta), 0, kRestart);
   }
   double best_possible(std::size_t) const override { return best_; }
 
@@ -46,6 +46,7 @@ class MazeRewardEvaluator final : public Evaluator {
   const TabularSoftmaxPolicy& policy_;
   double best_;
   std::string metric_ = "exact_avg_reward";
+  static constexpr double kRestart = 1e-9;
 };
 
 std::string load_maze_config(const EnvOptions& options) {

@@ -80,6 +80,17 @@ double average_reward(const TabularMdp& mdp, const std::vector<double>& pi, std:
   return total;
 }
 
+double restart_average_reward(const TabularMdp& mdp, const std::vector<double>& pi, std::size_t k, double restart) {
+  check_pi(mdp, pi);
+  CHORUS_DEMAND(restart > 0.0 && restart <= 1.0, "restart probability out of (0, 1]");
+  const auto n = static_cast<Eigen::Index>(mdp.num_states);
+  // d = (1 − δ) d P + δ u:  (I − (1 − δ) Pᵀ) dᵀ = δ u, nonsingular for δ > 0.
+  const Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n) - (1.0 - restart) * chain_matrix(mdp, pi).transpose();
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(n, restart / static_cast<double>(n));
+  const Eigen::VectorXd d = A.partialPivLu().solve(u);
+  return d.dot(policy_rewards(mdp, pi, k)) / d.sum();
+}
+
 double optimal_average_reward(const TabularMdp& mdp, std::size_t k) {
   constexpr double kTau = 0.5;  // self-loop weight of the aperiodic transform
   const std::size_t S = mdp.num_states, A = mdp.num_actions;

@@ -461,6 +461,7 @@ void LearnerRun::learn_history(dds::RecordedStream& history) {
   history_report_["replays"] = history_report_["replays"].get<std::uint64_t>() + 1;
   history_report_["batches"] = history_report_["batches"].get<std::uint64_t>() + report.batches;
   history_report_["other_batches"] = report.other_batches;
+  history_report_["skipped_batches"] = report.skipped_batches;  // of the last read: already learned, not decoded
   history_report_["next_seq"] = learner_.next_seq();
   history_report_["truncations"] = report.truncations;
   const bool first = history_report_["replays"].get<std::uint64_t>() == 1;

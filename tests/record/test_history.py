@@ -31,6 +31,18 @@ def record_run(h, name, steps, *actor_args, task="goal0", recorder_args=("--chun
     return out, h.out(name + "-" + task)
 
 
+def live_recording(h, steps, behavior, *first_learner_args):
+    """Recorder (--until-end, chunks closed every 0.2 s) + a lossless actor of `steps` at 50 000
+    steps/s with `behavior` + goal0's learner (`first_learner_args`) that releases it; returns
+    (recording directory, recorder, actor, goal0's learner)."""
+    out = h.out("record")
+    rec = recorder(h, "record", out, "--until-end", "--flush-every", 0.2)
+    a = actor(h, "--behavior", behavior, "--flow", "lossless", "--batch", 100, "--steps", steps, "--rate", 50000,
+              "--wait-learners", 1)
+    wait_for_log(rec, r"matched the actor's transition writer", 30, "recorder matched the transitions")
+    return out, rec, a, learner(h, "goal0", *first_learner_args)
+
+
 def offline(h, name, task, *history, code=0, preset="paper"):
     """chorus-learner --offline on `history` (no --domain: it joins none); returns (process, out)."""
     out = h.out(name)
@@ -75,12 +87,7 @@ def test_history_join(h):
     once (then live), equal bit for bit to learning the whole recording; a learner that joins
     at the same moment without history (control) starts where it joined."""
     steps, join_at = 300000, 100000
-    out = h.out("record")
-    rec = recorder(h, "record", out, "--until-end", "--flush-every", 0.2)
-    a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 100, "--steps", steps, "--rate", 50000,
-              "--wait-learners", 1)
-    wait_for_log(rec, r"matched the actor's transition writer", 30, "recorder matched the transitions")
-    first = learner(h, "goal0")
+    out, rec, a, first = live_recording(h, steps, "fixed")
     wait_for_step(a, join_at, 60)
     joined = learner(h, "goal1", "--history", out)
     fresh = h.start("goal1-fresh", "chorus-learner", "--task", "goal1", "--out", h.out("goal1-fresh"),

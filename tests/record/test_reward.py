@@ -12,12 +12,13 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "integration"))
 from chorus_processes import check, expect_exit, load_json, main, read_curves, wait_for_log, wait_for_step  # noqa: E402
-from test_history import offline, record_run, same_learning  # noqa: E402
-from test_record import actor, files_of, learner, recorder  # noqa: E402
+from test_history import live_recording, offline, record_run  # noqa: E402
+from test_record import files_of, learner  # noqa: E402
 
 EXIT_TIMEOUT = 120
 median = statistics.median
 FAR_GOAL = "100 * (state == 17 && action == 1)"  # 17 E: the right-hand dead end, far from the four goals
+ENTER_FAR = "100 * (next_state == 17 && state != 17)"  # entering 17 (the best policy walks in and out)
 
 
 def maze_goal_expression(source, task):
@@ -104,6 +105,7 @@ def test_reward_offline(h):
     steps = 100000
     rec, live = record_run(h, "record", steps, task="goal1", recorder_args=("--compression", "none"))
     far_events = goal1_events = recorded = 0
+    states, last_next = [], None  # the stream's states in order; next_state of its last step
     for path in files_of(rec):
         for payload in mcap_messages(path, "chorus/transitions"):
             b = decode_batch(payload)
@@ -116,11 +118,16 @@ def test_reward_offline(h):
                 check(sig[0] == state and sig[1] == action, "step %d: signals %s, state %s action %s"
                       % (b["first_seq"] + i, sig, state, action))
                 far_events += state == 17 and action == 1
+                states.append(state)
+                last_next = sig[2]
                 goal1_events += state == 22 and action == 1
                 check((b["rewards"][b["num_rewards"] * i + 1] == 100.0) == (state == 22 and action == 1),
                       "goal1 reward disagrees with its goal line at step %d" % (b["first_seq"] + i))
             recorded += n
     check(recorded == steps, "decoded %d steps, expected %d" % (recorded, steps))
+    # next_state by hand: the state of the following step (the stream is contiguous from 0).
+    successors = states[1:] + [last_next]
+    entering = sum(1 for s, n in zip(states, successors) if n == 17 and s != 17)
     check(far_events > 0, "the fixed behavior never reached the far goal in %d steps" % steps)
 
     p, far = offline(h, "offline-far", "far", rec, "--reward", FAR_GOAL)
@@ -130,6 +137,11 @@ def test_reward_offline(h):
           % (s["reward_total"], far_events))
     check(s["metric"] == "exact_avg_reward", "far: metric %s" % s["metric"])
 
+    _, enter = offline(h, "offline-enter", "enter", rec, "--reward", ENTER_FAR)
+    e = load_json(os.path.join(enter, "final_params.json"))
+    check(entering > 0 and e["reward_total"] == 100.0 * entering, "entering 17: reward total %s, hand count %d x 100"
+          % (e["reward_total"], entering))
+
     _, g1 = offline(h, "offline-goal1-expr", "goal1_expr", rec, "--reward", maze_goal_expression(h.source, 1))
     g = load_json(os.path.join(g1, "final_params.json"))
     check(g["theta"] == load_json(os.path.join(live, "final_params.json"))["theta"],
@@ -138,7 +150,7 @@ def test_reward_offline(h):
           % (g["reward_total"], goal1_events))
     rates = [float(r[5]) for r in read_curves(os.path.join(live, "curves.csv"))]
     averages = [float(r[5]) for r in read_curves(os.path.join(g1, "curves.csv"))]
-    check(len(rates) == len(averages) and all(abs(a * 10.0 - r) <= 1e-9 * max(1.0, r) for a, r in zip(averages, rates)),
+    check(len(rates) == len(averages) and all(abs(a * 10.0 - r) <= 1e-6 * max(1.0, r) for a, r in zip(averages, rates)),
           "exact_avg_reward x 10 != exact_goal_rate along the curve")
 
     bad = [(FAR_GOAL.replace("state", "stat", 1), ["unknown signal 'stat'", "at position 7", "signals: state, action"]),
@@ -150,7 +162,8 @@ def test_reward_offline(h):
             check(needle in p.text(), "bad expression %r: no %r in:\n%s" % (expr, needle, p.text()))
     p, _ = offline(h, "bad-name", "goal1", rec, "--reward", FAR_GOAL, code=2)
     check("is one of the stream's reward channels" in p.text(), "reward task named goal1:\n" + p.text())
-    print("far goal: %d events in %d recorded steps = reward total %.0f; goal1 as an expression = goal1 bit for bit; "
+    print("entering 17: %d times by hand = reward total %.0f; " % (entering, e["reward_total"]) +
+          "far goal: %d events in %d recorded steps = reward total %.0f; goal1 as an expression = goal1 bit for bit; "
           "%d bad expressions exit 2" % (far_events, steps, s["reward_total"], len(bad) + 1))
 
 
@@ -160,15 +173,10 @@ def test_reward_live(h):
     schedule; the history learner trains every step once and both improve the far goal's exact
     average reward over the initial policy's."""
     steps, join_at = 300000, 100000
-    out = h.out("record")
-    rec = recorder(h, "record", out, "--until-end", "--flush-every", 0.2)
-    a = actor(h, "--behavior", "switching", "--flow", "lossless", "--batch", 100, "--steps", steps, "--rate", 50000,
-              "--wait-learners", 1)
-    wait_for_log(rec, r"matched the actor's transition writer", 30, "recorder matched the transitions")
-    first = learner(h, "goal0", "--preset", "recommended")
+    out, rec, a, first = live_recording(h, steps, "switching", "--preset", "recommended")
     wait_for_step(a, join_at, 60)
-    joined = learner(h, "far_h", "--reward", FAR_GOAL, "--history", out, "--preset", "recommended")
-    fresh = learner(h, "far_f", "--reward", FAR_GOAL, "--preset", "recommended")
+    joined = learner(h, "far_h", "--reward", ENTER_FAR, "--history", out, "--preset", "recommended")
+    fresh = learner(h, "far_f", "--reward", ENTER_FAR, "--preset", "recommended")
     for p in (a, first, joined, fresh, rec):
         expect_exit(p, 0, EXIT_TIMEOUT)
     for task in ("far_h", "far_f"):

@@ -137,7 +137,7 @@ TEST_CASE("the exact maze evaluation of an expression equals the goal rate and t
     CHECK(evaluator->metric() == "exact_avg_reward");
     // goals per 1000 steps = 1000 * average reward / kGoalReward
     CHECK(evaluator->evaluate(0, theta.data()) * 1000.0 / kGoalReward ==
-          Approx(exact_goal_rate(layout, mdp, pi, k)).epsilon(1e-12));
+          Approx(exact_goal_rate(layout, mdp, pi, k)).epsilon(1e-6));  // the evaluator's restart: 1e-9 per step
     CHECK(evaluator->best_possible(0) * 1000.0 / kGoalReward == Approx(optimal_goal_rate(layout, k)).epsilon(1e-9));
   }
   // A reward on the next state: its long-run average is the stationary probability of that state.
@@ -145,8 +145,16 @@ TEST_CASE("the exact maze evaluation of an expression equals the goal rate and t
   for (std::size_t s : {0u, 7u, 23u}) {
     auto evaluator = make_reward_evaluator("maze", layout.text, policy, options,
                                            RewardExpression("next_state == " + std::to_string(s), maze_signal_names()));
-    CHECK(evaluator->evaluate(0, theta.data()) == Approx(d[s]).epsilon(1e-12));
+    CHECK(evaluator->evaluate(0, theta.data()) == Approx(d[s]).epsilon(1e-6));
   }
+  // A policy so deterministic that the chain is numerically reducible: pushing east in the dead
+  // end 17 (no teleport) is kept for ever once reached, and is reached from everywhere.
+  std::vector<double> stuck(policy.num_params(), 0.0);
+  stuck[17 * 4 + 1] = 800.0;  // π(E | 17) = 1 exactly in double precision
+  auto pushing = make_reward_evaluator("maze", layout.text, policy, options,
+                                       RewardExpression("100 * (state == 17 && action == 1)", maze_signal_names()));
+  CHECK(pushing->evaluate(0, stuck.data()) == Approx(100.0).epsilon(1e-6));
+  CHECK(pushing->best_possible(0) == Approx(100.0).epsilon(1e-9));
 }
 
 #ifdef CHORUS_HAVE_BULLET
@@ -173,5 +181,23 @@ TEST_CASE("crawler tasks as expressions give bit for bit the environment's rewar
     moving += moved.evaluate(signals) > 0 ? 1 : 0;
   }
   CHECK(moving > 0);
+}
+
+TEST_CASE("crawler rollouts of an expression equal the built-in task's for the same reward") {
+  const std::string text = CrawlerConfig{}.to_yaml();
+  const auto policy = make_policy("crawler", text);
+  std::vector<double> theta(policy->num_params());
+  Rng rng(8);
+  for (double& v : theta) v = 0.5 * rng.uniform() - 0.25;
+  EvalOptions options;
+  options.rollout_steps = 60;
+  options.seed = 11;
+  auto builtin = make_evaluator("crawler", text, *policy, options);
+  auto forward = make_reward_evaluator("crawler", text, *policy, options, RewardExpression("dx", crawler_signal_names()));
+  auto frugal = make_reward_evaluator("crawler", text, *policy, options,
+                                      RewardExpression("dx - 0.01 * effort", crawler_signal_names()));
+  CHECK(forward->metric() == "avg_reward");
+  CHECK(forward->evaluate(0, theta.data()) == builtin->evaluate(0, theta.data()));
+  CHECK(frugal->evaluate(0, theta.data()) < forward->evaluate(0, theta.data()));  // effort > 0 costs
 }
 #endif

@@ -4,7 +4,7 @@ file(READ ${PROJECT_SOURCE_DIR}/idl/chorus.idl CHORUS_WIRE_IDL_TEXT)
 configure_file(wire_idl.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/wire_idl.cpp @ONLY)
 
 add_library(chorus_recording STATIC recording.cpp ${CMAKE_CURRENT_BINARY_DIR}/wire_idl.cpp)
-target_include_directories(chorus_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(chorus_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/common/dds/include)  # cdr_peek.hpp: no Fast DDS
 target_link_libraries(chorus_recording PUBLIC chorus_mcap PRIVATE chorus_warnings)
 
 add_executable(chorus-mcap-info mcap_info.cpp)

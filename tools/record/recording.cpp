@@ -8,40 +8,6 @@ namespace chorus::record {
 
 namespace {
 
-/// Reads CDR fields of a serialized payload (after its 4-byte encapsulation header; alignment
-/// is relative to the body, as XCDR1 has it).
-class CdrPeek {
- public:
-  CdrPeek(const unsigned char* data, std::size_t size) : data_(data), size_(size) {
-    ok_ = size >= 4 && data[0] == 0 && (data[1] == 0 || data[1] == 1);
-    little_ = ok_ && data[1] == 1;
-  }
-  bool ok() const { return ok_; }
-  std::uint64_t u64() { return read(8); }
-  std::uint32_t u32() { return static_cast<std::uint32_t>(read(4)); }
-
- private:
-  std::uint64_t read(std::size_t n) {
-    pos_ = (pos_ + n - 1) / n * n;
-    if (!ok_ || 4 + pos_ + n > size_) {
-      ok_ = false;
-      return 0;
-    }
-    std::uint64_t v = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t shift = little_ ? i : n - 1 - i;
-      v |= static_cast<std::uint64_t>(data_[4 + pos_ + i]) << (8 * shift);
-    }
-    pos_ += n;
-    return v;
-  }
-  const unsigned char* data_;
-  std::size_t size_;
-  std::size_t pos_ = 0;
-  bool ok_ = false;
-  bool little_ = true;
-};
-
 std::string utc_stamp() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -52,31 +18,6 @@ std::string utc_stamp() {
 }
 
 }  // namespace
-
-std::optional<BatchHeader> peek_batch(const unsigned char* data, std::size_t size) {
-  CdrPeek in(data, size);
-  BatchHeader h;
-  h.actor_id = in.u64();
-  h.epoch = in.u32();
-  h.first_seq = in.u64();
-  const std::uint32_t observation_dim = in.u32();
-  in.u32();  // action_dim
-  in.u32();  // num_rewards
-  const std::uint32_t observations = in.u32();
-  if (!in.ok() || observation_dim == 0) return std::nullopt;
-  h.steps = observations / observation_dim;
-  return h;
-}
-
-std::optional<EndOfStreamFields> peek_end_of_stream(const unsigned char* data, std::size_t size) {
-  CdrPeek in(data, size);
-  EndOfStreamFields e;
-  e.actor_id = in.u64();
-  e.epoch = in.u32();
-  e.total_steps = in.u64();
-  if (!in.ok()) return std::nullopt;
-  return e;
-}
 
 RecordingSink::RecordingSink(SinkOptions options, std::vector<TopicSpec> topics)
     : options_(std::move(options)), topics_(std::move(topics)), stem_("chorus-" + utc_stamp()), latched_(topics_.size()) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "chorus/dds/cdr_peek.hpp"
 #include "chorus/mcap.hpp"
 
 namespace chorus::record {
@@ -22,25 +23,10 @@ struct TopicSpec {
   bool latched = false;  ///< its last sample is written again at the start of every split file
 };
 
-/// First fields of a TransitionBatch, read from its CDR payload without decoding the arrays.
-struct BatchHeader {
-  std::uint64_t actor_id = 0;
-  std::uint32_t epoch = 0;
-  std::uint64_t first_seq = 0;
-  std::uint64_t steps = 0;
-};
-/// Reads the header of a serialized TransitionBatch (encapsulation + XCDR1, either byte
-/// order); nullopt when the bytes are too short or not CDR.
-std::optional<BatchHeader> peek_batch(const unsigned char* data, std::size_t size);
-
-/// The fields of a serialized EndOfStream; nullopt when the bytes do not hold one.
-struct EndOfStreamFields {
-  std::uint64_t actor_id = 0;
-  std::uint32_t epoch = 0;
-  std::uint64_t total_steps = 0;
-};
-/// Reads a serialized EndOfStream.
-std::optional<EndOfStreamFields> peek_end_of_stream(const unsigned char* data, std::size_t size);
+using dds::BatchHeader;  // the CDR peeks of common/dds (chorus/dds/cdr_peek.hpp)
+using dds::EndOfStreamFields;
+using dds::peek_batch;
+using dds::peek_end_of_stream;
 
 /// Where and how to write the recording.
 struct SinkOptions {

@@ -1,5 +1,7 @@
 #include "chorus/dds/recorded_stream.hpp"
 
+#include "chorus/dds/cdr_peek.hpp"
+
 #include <algorithm>
 #include <filesystem>
 
@@ -112,6 +114,13 @@ HistoryReport RecordedStream::replay(std::uint64_t from_seq, TransitionBatch& ba
         const auto end = decode_message<EndOfStreamMsg>(file, message, "chorus EndOfStream");
         if (end.actor_id == spec_.actor_id && end.epoch == spec_.epoch) end_total_ = end.total_steps;
       } else if (channel.topic == topics::kTransitions) {
+        // A batch the learner already has (a re-read of a growing file) is skipped on its header.
+        const std::optional<BatchHeader> header = peek_batch(message.data, message.size);
+        if (header && header->actor_id == spec_.actor_id && header->epoch == spec_.epoch &&
+            header->first_seq + header->steps <= from_seq) {
+          ++report.skipped_batches;
+          return;
+        }
         decode_into(file, message, "chorus TransitionBatch", batch);
         if (batch.actor_id != spec_.actor_id || batch.epoch != spec_.epoch) {
           ++report.other_batches;

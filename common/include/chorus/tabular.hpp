@@ -34,6 +34,13 @@ std::vector<double> stationary_distribution(const TabularMdp& mdp, const std::ve
 /// Long-run average reward per step of channel `k` under `pi`.
 double average_reward(const TabularMdp& mdp, const std::vector<double>& pi, std::size_t k);
 
+/// Long-run average reward per step of channel `k` under `pi` from a uniform start, on the
+/// chain that restarts in a uniform state with probability `restart` per step: well defined and
+/// well conditioned also when `pi` is so nearly deterministic that the chain is (numerically)
+/// reducible, where average_reward()'s stationary distribution is not unique. It differs from
+/// average_reward() of an irreducible chain by about `restart` times its mixing time.
+double restart_average_reward(const TabularMdp& mdp, const std::vector<double>& pi, std::size_t k, double restart);
+
 /// Largest long-run average reward per step of channel `k` over all policies (relative value
 /// iteration on the aperiodic transform τI + (1−τ)P, to 1e-12 in span).
 double optimal_average_reward(const TabularMdp& mdp, std::size_t k);

@@ -24,6 +24,7 @@ struct HistoryReport {
   std::uint64_t files = 0;
   std::uint64_t batches = 0;          ///< batches of the followed stream handed out
   std::uint64_t other_batches = 0;    ///< batches of other actors or epochs, skipped
+  std::uint64_t skipped_batches = 0;  ///< batches wholly before the replay's first step, skipped undecoded
   std::uint64_t next_seq = 0;         ///< one past the last recorded step of the stream
   std::vector<std::string> truncations;  ///< one line per file that ends early (recorder killed)
 };
@@ -45,7 +46,8 @@ class RecordedStream {
   std::optional<std::uint64_t> end_total() const { return end_total_; }
 
   /// Replays every file, decoding each batch into `buffer` and handing those that end after
-  /// `from_seq` to `sink` (`buffer` is what the sink gets, so no batch is copied). Throws
+  /// `from_seq` to `sink` (`buffer` is what the sink gets, so no batch is copied); a batch that
+  /// ends at or before `from_seq` is recognized by its CDR header and not decoded. Throws
   /// InputError for a file of another stream and mcap::McapError naming the file and offset
   /// of a corrupt chunk (no message of that chunk is handed out). Files may still be growing:
   /// a replay reads each up to its last complete chunk, and a later replay reads further.

@@ -8,6 +8,7 @@ Run by ctest: test_reward.py TEST --bin DIR --work DIR --domain N --source DIR."
 import os
 import statistics
 import struct
+import zlib
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "integration"))
@@ -85,6 +86,68 @@ class Cdr:
         return self.take("%d%s" % (n, fmt), size)
 
 
+def encoded_strings(names):
+    """Bytes of a CDR sequence<string> `names` starting at a 4-aligned offset."""
+    out = struct.pack("<I", len(names))
+    for name in names:
+        out += b"\0" * ((-len(out)) % 4) + struct.pack("<I", len(name) + 1) + name.encode() + b"\0"
+    return out
+
+
+def older_build_copy(src, dst):
+    """`src` (uncompressed) as a build before raw signals would have written it: EnvSpec without
+    its signal names, batches without their signals. Written up to the last chunk (like a killed
+    recorder's file: no summary), chunk CRCs recomputed; returns the steps it holds."""
+    data = open(src, "rb").read()
+    out, channels, steps = bytearray(data[:8]), {}, 0
+    signals_tail = encoded_strings(["state", "action", "next_state", "goal", "wall"])
+
+    def record(op, body):
+        return bytes([op]) + struct.pack("<Q", len(body)) + body
+
+    def strip(topic, payload):
+        nonlocal steps
+        if topic == "chorus/env_spec":  # the signal names, then zero padding to a multiple of 4
+            at = payload.rfind(signals_tail)
+            check(at > 0 and len(payload) - at - len(signals_tail) < 4 and not any(payload[at + len(signals_tail):]),
+                  "EnvSpec does not end with the maze's signal names")
+            return payload[:at]
+        if topic == "chorus/transitions":
+            b = decode_batch(payload)
+            steps += len(b["behavior_prob"])
+            cut = len(payload) - 8 * len(b["signals"])  # the doubles, then the alignment and the count
+            cut -= (cut - 4) % 8 if b["signals"] else 0
+            while struct.unpack_from("<I", payload, cut - 4)[0] != len(b["signals"]):
+                cut -= 4
+            return payload[:cut - 4]
+        return payload
+
+    pos = 8
+    while pos + 9 <= len(data) and data[pos] != 0x0F:  # up to Data End
+        op, length = data[pos], struct.unpack_from("<Q", data, pos + 1)[0]
+        body = data[pos + 9:pos + 9 + length]
+        pos += 9 + length
+        if op == 0x04:
+            channels[struct.unpack_from("<H", body, 0)[0]] = body[8:8 + struct.unpack_from("<I", body, 4)[0]].decode()
+        if op == 0x06:
+            clen = struct.unpack_from("<I", body, 28)[0]
+            rpos = 32 + clen
+            inner, ipos, iend = bytearray(), rpos + 8, rpos + 8 + struct.unpack_from("<Q", body, rpos)[0]
+            while ipos < iend:
+                iop, ilen = body[ipos], struct.unpack_from("<Q", body, ipos + 1)[0]
+                ibody = body[ipos + 9:ipos + 9 + ilen]
+                ipos += 9 + ilen
+                if iop == 0x05:
+                    ibody = ibody[:22] + strip(channels.get(struct.unpack_from("<H", ibody, 0)[0]), ibody[22:])
+                inner += record(iop, ibody)
+            head = body[:16] + struct.pack("<QI", len(inner), zlib.crc32(bytes(inner))) + body[28:rpos]
+            out += record(op, head + struct.pack("<Q", len(inner)) + bytes(inner))
+        elif op != 0x07:  # message indexes would point into the old chunks: left out
+            out += record(op, body)
+    open(dst, "wb").write(bytes(out))
+    return steps
+
+
 def decode_batch(payload):
     """TransitionBatch fields by idl/chorus.idl's order."""
     c = Cdr(payload)
@@ -160,11 +223,21 @@ def test_reward_offline(h):
         p, _ = offline(h, "bad-%d" % i, "far", rec, "--reward", expr, code=2)
         for needle in needles:
             check(needle in p.text(), "bad expression %r: no %r in:\n%s" % (expr, needle, p.text()))
+    # A recording of a build before raw signals: still learned for a built-in task; --reward refuses it.
+    older = os.path.join(h.out("older"), "older.mcap")
+    os.makedirs(os.path.dirname(older), exist_ok=True)
+    older_steps = older_build_copy(files_of(rec)[0], older)
+    p, old_goal1 = offline(h, "older-goal1", "goal1", older)
+    check(load_json(os.path.join(old_goal1, "final_params.json"))["counters"]["steps_trained"] == older_steps,
+          "the older recording was not learned whole (%d steps)" % older_steps)
+    p, _ = offline(h, "older-reward", "far", older, "--reward", FAR_GOAL, code=2)
+    check("the stream carries no raw signals" in p.text(), "--reward on an older recording:\n" + p.text())
     p, _ = offline(h, "bad-name", "goal1", rec, "--reward", FAR_GOAL, code=2)
     check("is one of the stream's reward channels" in p.text(), "reward task named goal1:\n" + p.text())
     print("entering 17: %d times by hand = reward total %.0f; " % (entering, e["reward_total"]) +
           "far goal: %d events in %d recorded steps = reward total %.0f; goal1 as an expression = goal1 bit for bit; "
-          "%d bad expressions exit 2" % (far_events, steps, s["reward_total"], len(bad) + 1))
+          "%d bad expressions exit 2; a recording without signals (%d steps) is learned for goal1 and refused for --reward"
+          % (far_events, steps, s["reward_total"], len(bad) + 1, older_steps))
 
 
 def test_reward_live(h):

@@ -105,6 +105,7 @@ void LearnerConfig::validate() const {
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
   check_fields(*this);
   dds.validate(dds::kMaxDomainId);
+  dds::check_system_name(dds.system);
   if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
   if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
 }
@@ -154,13 +155,13 @@ std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Rea
 /// The learner's DDS endpoints, made before the EnvSpec wait so that they match meanwhile;
 /// the transition reader joins once the learner is ready (LearnerRun::start).
 struct LearnerEndpoints {
-  LearnerEndpoints(dds::Participant& on, dds::Notifier& wake, const std::string& task)
+  LearnerEndpoints(dds::Participant& on, dds::Notifier& wake, const std::string& task, std::int32_t strength)
       : participant(on),
         notifier(wake),
         spec_reader(on.env_spec_reader(&wake)),
         eos_reader(on.end_of_stream_reader(&wake)),
         actor_status_reader(on.actor_status_reader(nullptr)),
-        params_writer(on.params_writer(task)),
+        params_writer(on.params_writer(task, strength)),
         status_writer(on.learner_status_writer(task)) {}
 
   dds::Participant& participant;
@@ -208,6 +209,8 @@ class LearnerRun {
   void take_batches(const std::atomic<bool>& stop);
   void take_spec_updates();
   void take_stream_news();
+  /// Re-announces this learner when the actor has evidently dropped it: see the definition.
+  void rejoin_if_dropped();
   void on_batch(TransitionBatch& batch);
   /// Live with --history: replays the recording until it reaches `live_seq` (the first live
   /// step), re-reading files that are still being written, for at most --history-wait s
@@ -231,6 +234,7 @@ class LearnerRun {
   LearnerCadence cadence_;
   std::unique_ptr<CurveWriter> curves_;
   std::uint32_t version_ = 0;
+  std::pair<std::uint64_t, std::uint32_t> published_for_;  ///< (actor id, epoch) of the last publication
   double last_metric_ = std::numeric_limits<double>::quiet_NaN();
   double reward_total_ = 0.0;  ///< the task's reward summed over the steps trained by this process
   TransitionBatch batch_;
@@ -239,6 +243,9 @@ class LearnerRun {
   std::optional<std::uint64_t> end_total_;
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
+  Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
+  Clock::time_point last_rejoin_ = Clock::now();
+  std::uint64_t rejoins_ = 0;  ///< endpoints re-announced by rejoin_if_dropped()
   std::uint64_t actor_steps_ = 0;
   std::string mixed_version_warned_;  ///< the actor version last warned about (versions mix)
   const Clock::time_point run_start_ = Clock::now();
@@ -323,11 +330,16 @@ void LearnerRun::save_checkpoint_now() {
 void LearnerRun::publish() {
   dds::PolicyParamsMsg msg;
   msg.task = config_.task;
+  // Bound to the followed actor's current run: its actor accepts only parameters trained on it.
+  msg.actor_id = follower_.spec().actor_id;
+  msg.epoch = follower_.spec().epoch;
+  published_for_ = {msg.actor_id, msg.epoch};
   msg.version = ++version_;
   msg.learner_id = learner_id_;
   msg.steps_trained = learner_.counters().steps_trained;
   msg.stream_seq = learner_.next_seq();
   msg.publish_every = config_.publish_every;
+  msg.ownership_strength = config_.ownership_strength;
   msg.theta = learner_.theta();
   if (io_ && !io_->params_writer->write(msg)) spdlog::warn("could not publish parameters version {}", version_);
 }
@@ -357,6 +369,9 @@ void LearnerRun::take_spec_updates() {
   while (io_->spec_reader->take(newer, &meta))
     if (meta.valid_data) follower_.offer(newer, meta.publisher);
   if (follower_.maybe_switch(Clock::now())) end_total_.reset();
+  // A restarted or replacing actor refuses θ bound to the old run: publish for the new one now.
+  const dds::EnvSpecMsg& spec = follower_.spec();
+  if (published_for_.first != spec.actor_id || published_for_.second != spec.epoch) publish();
 }
 
 void LearnerRun::take_batches(const std::atomic<bool>& stop) {
@@ -393,13 +408,36 @@ void LearnerRun::take_stream_news() {
   while (io_->actor_status_reader->take(actor_status, &meta))
     if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
       actor_steps_ = actor_status.steps;
-      follower_.heard(Clock::now());
+      last_status_at_ = Clock::now();
+      follower_.heard(last_status_at_);
       if (actor_status.version != version_id() && actor_status.version != mixed_version_warned_) {
         spdlog::warn("the actor runs chorus {}, this learner {}: versions mix on this domain", actor_status.version,
                      version_id());
         mixed_version_warned_ = actor_status.version;
       }
     }
+}
+
+// After a stall at the lease's edge (SIGSTOP, a frozen VM) discovery can end up one-sided: the
+// actor (or the discovery server) dropped this learner at its lease, while this side never saw
+// the actor go, so nobody re-announces the endpoints and nothing comes again (chaos runs: once
+// in 16 stops; Fast DDS re-sends endpoint data only to peers it saw lost). Hearing nothing from
+// a followed actor (no batch, no status) for longer than the lease shows it: a new status writer
+// makes this participant announce its endpoints again, and the actor matches them. Harmless when
+// the actor is merely stalled; at most every kRetrySeconds.
+void LearnerRun::rejoin_if_dropped() {
+  constexpr double kSilentSeconds = 6.0;  // longer than the participant lease (4 s in deploy/qos)
+  constexpr double kRetrySeconds = 10.0;
+  if (!io_ || !io_->batch_reader || end_total_ || learner_.counters().transitions_seen == 0) return;
+  const double silent = seconds_since(std::max(last_data_at_, last_status_at_));
+  if (silent < kSilentSeconds || seconds_since(last_rejoin_) < kRetrySeconds) return;
+  spdlog::warn("nothing from actor {:016x} for {:.1f} s (at step {}): re-announcing this learner's endpoints, in "
+               "case the actor dropped it",
+               follower_.spec().actor_id, silent, learner_.next_seq());
+  io_->status_writer = io_->participant.learner_status_writer(config_.task);
+  last_rejoin_ = Clock::now();
+  ++rejoins_;
+  publish();
 }
 
 dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
@@ -535,6 +573,7 @@ int LearnerRun::run(const std::atomic<bool>& stop) {
     take_spec_updates();
     take_batches(stop);
     take_stream_news();
+    rejoin_if_dropped();
     if (!config_.checkpoint.empty() && checkpoint_due_.due(Clock::now())) {
       try {
         save_checkpoint_now();
@@ -583,6 +622,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["counters"] = learner_.counters();  // chorus/json_io.hpp
   j["reward_total"] = reward_total_;
   j["foreign_batches"] = foreign_batches_;
+  j["rejoins"] = rejoins_;
   j["history"] = history_report_;
   j["theta"] = learner_.theta();
   return j;
@@ -668,8 +708,9 @@ int LearnerService::Run() {
   participant_config.domain = config_.dds.domain;
   participant_config.profiles_file = config_.dds.profiles;
   participant_config.name = "chorus-learner-" + config_.task;
+  participant_config.system = config_.dds.system;
   dds::Participant participant(participant_config);
-  LearnerEndpoints io(participant, notifier_, config_.task);
+  LearnerEndpoints io(participant, notifier_, config_.task, config_.ownership_strength);
 
   const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io.spec_reader, notifier_, stop_);
   if (!first) {

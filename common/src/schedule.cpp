@@ -62,6 +62,7 @@ std::string BehaviorSchedule::to_string() const {
 ScheduleCursor::ScheduleCursor(BehaviorSchedule schedule, std::vector<std::string> task_names, std::uint64_t seed)
     : schedule_(std::move(schedule)),
       num_tasks_(task_names.size()),
+      num_channels_(task_names.size()),
       rng_(mix_seed(seed + kSlotSeedOffset)),
       history_(task_names.size()) {
   if (schedule_.kind == BehaviorSchedule::Kind::kTask) {
@@ -123,7 +124,8 @@ std::vector<double> ScheduleCursor::slot_probabilities(const std::vector<bool>& 
 }
 
 void ScheduleCursor::observe(const double* rewards) {
-  if (schedule_.lag_weight <= 0 || current_ < 0) return;
+  // A task that joined at runtime has no reward channel here: its windows measure no reward.
+  if (schedule_.lag_weight <= 0 || current_ < 0 || static_cast<std::size_t>(current_) >= num_channels_) return;
   window_reward_ += rewards[static_cast<std::size_t>(current_)];
   ++window_steps_;
 }
@@ -161,6 +163,10 @@ std::int32_t ScheduleCursor::policy_at(std::uint64_t step, const std::vector<boo
                                        std::size_t num_params) {
   params_ = params;
   num_params_ = num_params;
+  if (known.size() > num_tasks_) {  // a task joined at runtime (a learner's reward expression)
+    num_tasks_ = known.size();
+    history_.resize(num_tasks_);
+  }
   switch (schedule_.kind) {
     case BehaviorSchedule::Kind::kFixed: return kInitialPolicy;
     case BehaviorSchedule::Kind::kTask:

@@ -23,7 +23,9 @@ std::string check_params(const dds::PolicyParamsMsg& msg, std::size_t num_params
 /// parameters. Fed the samples a reader took (with their SampleMeta) and the writers it lost:
 /// refuses malformed, stale or misplaced samples and those of learners bound to another actor
 /// or epoch (foreign), hands a task over to a standby learner when its learner is gone, drops
-/// it when none takes over, and records the schedule's joins and departures.
+/// it when none takes over, and records the schedule's joins and departures. A task the
+/// environment does not have (a learner's reward expression) joins as a new task index,
+/// after the environment's ones.
 ///
 /// Which of several live learners of one task acts is not decided here: PolicyParams is
 /// OWNERSHIP EXCLUSIVE, so the reader delivers only the strongest one's samples (hot standby).
@@ -51,6 +53,9 @@ class BehaviorParams {
 
   /// Number of tasks with parameters (in the schedule).
   std::size_t known_count() const;
+  /// Name of task index `task` (the environment's, then the tasks that joined), or "initial"
+  /// for kInitialPolicy.
+  std::string task_name(std::int32_t task) const;
   /// Names of the tasks in the schedule.
   std::vector<std::string> known_tasks() const;
   /// True when some scheduled task's θ is more than `max_lag` steps older than `step`. A
@@ -102,7 +107,9 @@ class BehaviorParams {
   void forget(std::size_t task);
   void record(const char* event, std::size_t task);
 
-  const EnvShape& shape_;
+  int task_index(const std::string& task) const;
+
+  std::vector<std::string> names_;  ///< task names by index: the environment's, then the joined ones
   std::size_t num_params_;
   BehaviorActor& actor_;
   std::vector<TaskParams> tasks_;

@@ -94,7 +94,7 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
                         {&infinite, Count::kRejected, "-Inf"},
                         {&good, Count::kAccepted, "good"},
                         {&stale, Count::kRejected, "stale version"},
-                        {&unknown, Count::kRejected, "unknown task"},
+                        {&unknown, Count::kRejected, "another task's name in task 1's partition"},
                         {&foreign, Count::kRejected, "another task's partition"},
                         {&other_system, Count::kForeign, "another actor's learner"}};
   auto counter = [&status](Count count) {

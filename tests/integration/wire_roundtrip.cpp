@@ -51,8 +51,35 @@ void check_bounded_fit() {
   spec.shape.reward_names.assign(5, "task");
   spec.batch_size = bound / 5 + 1;
   expect(!dds::fits_bounded_transitions(spec), "5 reward channels: bound/5 + 1 steps do not fit");
+  spec.shape.signal_names.assign(13, "signal");  // the crawler's raw signals per step
+  spec.batch_size = bound / 13 + 1;
+  expect(!dds::fits_bounded_transitions(spec), "13 raw signals: bound/13 + 1 steps do not fit");
+  spec.batch_size = bound / 13;
+  expect(dds::fits_bounded_transitions(spec), "13 raw signals: bound/13 steps fit");
   spec.batch_size = 0;
   expect(!dds::fits_bounded_transitions(spec), "batch size 0 does not fit");
+}
+
+/// A batch as an older build wrote it (no signals field at all) decodes with no signals; a
+/// batch cut anywhere else still does not decode.
+void older_builds_decode(TransitionBatch batch) {
+  batch.signals.clear();
+  batch.num_signals = 0;
+  dds::CdrBytes older = dds::encode(batch);
+  older.resize(older.size() - 4);  // the empty signals sequence's length
+  TransitionBatch decoded;
+  dds::decode(older, decoded);
+  expect(decoded.size() == batch.size() && same_bits(decoded.rewards, batch.rewards) && decoded.num_signals == 0 &&
+             decoded.signals.empty(),
+         "an older build's batch decodes without signals");
+  older.resize(older.size() - 100);
+  bool refused = false;
+  try {
+    dds::decode(older, decoded);
+  } catch (const dds::DdsError&) {
+    refused = true;
+  }
+  expect(refused, "a batch cut inside its rewards is refused");
 }
 
 // Distinct non-default values, by field type; `k` is the field's position in its list.
@@ -133,7 +160,10 @@ int main() {
     batch.param_version.push_back(static_cast<std::uint32_t>(i * 7));
     batch.rewards.push_back(i % 50 == 0 ? 100.0 : 0.0);
     batch.rewards.push_back(-0.5 * i);
+    batch.signals.push_back(i * 0.25);
+    batch.signals.push_back(-1.0 / (i + 3));
   }
+  batch.num_signals = 2;
   // The data-sharing variant (every sequence bounded) writes the same CDR as the IDL's type, so
   // recordings and other vendors read it unchanged; a batch fits it up to the bound.
   expect(dds::encode_bounded(batch) == dds::encode(batch), "bounded TransitionBatch CDR == unbounded CDR");
@@ -145,6 +175,8 @@ int main() {
              same_bits(b.behavior_prob, batch.behavior_prob) && same_bits(b.rewards, batch.rewards),
          "batch doubles bit for bit");
   expect(b.behavior_policy == batch.behavior_policy && b.param_version == batch.param_version, "batch integers");
+  expect(b.num_signals == 2 && same_bits(b.signals, batch.signals), "batch signals bit for bit");
+  older_builds_decode(batch);
 
   dds::EnvSpecMsg spec;
   spec.actor_id = 42;
@@ -163,7 +195,16 @@ int main() {
   spec.seed = 99;
   spec.planned_steps = 100000;
   spec.batch_size = 64;
+  spec.shape.signal_names = {"state", "action"};
   const dds::EnvSpecMsg s = round_trip(spec);
+  expect(s.shape.signal_names == spec.shape.signal_names, "EnvSpec signal names");
+  spec.shape.signal_names.clear();
+  dds::CdrBytes older = dds::encode(spec);
+  older.resize(older.size() - 4);  // an older build's EnvSpec ends before the signal names
+  dds::EnvSpecMsg from_older;
+  dds::decode(older, from_older);
+  expect(from_older.config_text == spec.config_text && from_older.batch_size == 64 && from_older.shape.signal_names.empty(),
+         "an older build's EnvSpec decodes without signal names");
   expect(s.actor_id == 42 && s.epoch == 7 && s.shape.name == "maze" && s.shape.num_states == 24 &&
              s.shape.num_actions == 4 && s.shape.reward_names == spec.shape.reward_names &&
              s.config_text == spec.config_text && s.gamma == 0.9 && s.behavior == "task:goal2" &&

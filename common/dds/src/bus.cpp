@@ -80,7 +80,8 @@ std::size_t transition_sequence_bound() { return CHORUS_TRANSITION_SEQUENCE_BOUN
 
 bool fits_bounded_transitions(const EnvSpecMsg& spec) {
   const std::size_t widest = std::max<std::size_t>(
-      {std::size_t{1}, spec.shape.observation_dim, spec.shape.action_dim, spec.shape.reward_names.size()});
+      {std::size_t{1}, spec.shape.observation_dim, spec.shape.action_dim, spec.shape.reward_names.size(),
+       spec.shape.signal_names.size()});
   return spec.batch_size > 0 && static_cast<std::size_t>(spec.batch_size) * widest <= transition_sequence_bound();
 }
 

@@ -45,7 +45,8 @@ class ScheduleCursor {
   ScheduleCursor(BehaviorSchedule schedule, std::vector<std::string> task_names, std::uint64_t seed = 0);
 
   /// Policy to follow at `step` (task index, or kInitialPolicy = -1), given which tasks
-  /// currently have parameters (`known[i]`). Call with non-decreasing steps. For switching, a
+  /// currently have parameters (`known[i]`; tasks may be appended between calls). Call with
+  /// non-decreasing steps. For switching, a
   /// slot of switch_every steps goes to the next known task after the previous slot's task
   /// (cyclic, task order); with no known task the initial policy acts.
   /// With lag_weight > 0, a new slot instead goes to a known task not yet measured twice (in
@@ -85,7 +86,8 @@ class ScheduleCursor {
 
   BehaviorSchedule schedule_;
   std::int32_t fixed_task_ = -1;
-  std::size_t num_tasks_;
+  std::size_t num_tasks_;     ///< grows when a task joins at runtime (a learner's reward expression)
+  std::size_t num_channels_;  ///< the environment's tasks: the reward channels observe() gets
   std::int32_t current_ = -1;
   std::uint64_t slot_ = ~std::uint64_t{0};
   Rng rng_;

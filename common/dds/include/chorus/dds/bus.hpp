@@ -90,7 +90,7 @@ struct ParticipantConfig {
 /// Elements each sequence of the bounded (data-sharing) TransitionBatch type holds.
 std::size_t transition_sequence_bound();
 /// True when every batch of the actor announcing `spec` fits the bounded TransitionBatch type:
-/// batch_size steps times the widest per-step field (observation, action, rewards) is at most
+/// batch_size steps times the widest per-step field (observation, action, rewards, raw signals) is at most
 /// transition_sequence_bound().
 bool fits_bounded_transitions(const EnvSpecMsg& spec);
 

@@ -49,6 +49,9 @@ endif()
 if(CHORUS_WITH_DDS)
   add_subdirectory(services)
 endif()
+if(CHORUS_WITH_PYTHON AND CHORUS_WITH_DDS)
+  add_subdirectory(python/actor)  # needs the actor service
+endif()
 
 include(cmake/ChorusInstall.cmake)
 include(cmake/ChorusPackage.cmake)

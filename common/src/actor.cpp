@@ -57,7 +57,12 @@ void BehaviorActor::step(TransitionBatch& batch) {
   const std::size_t obs_dim = env_->shape().observation_dim;
   batch.observations.insert(batch.observations.end(), obs, obs + obs_dim);
   const double log_prob = policy_.sample(theta, obs, rng_, action_.data());
-  env_->step(action_.data(), rewards_.data());
+  try {
+    env_->step(action_.data(), rewards_.data());
+  } catch (...) {  // a failing environment (EnvironmentFailure): the batch keeps whole steps only
+    batch.observations.resize(batch.observations.size() - obs_dim);
+    throw;
+  }
 
   batch.actions.insert(batch.actions.end(), action_.begin(), action_.end());
   batch.behavior_prob.push_back(std::exp(log_prob));

@@ -7,10 +7,12 @@ EnvFamily maze_family();
 #ifdef CHORUS_HAVE_BULLET
 EnvFamily crawler_family();
 #endif
+EnvFamily python_family();
 
 const std::vector<EnvFamily>& env_families() {
   static const std::vector<EnvFamily> families{
       maze_family(),
+      python_family(),
 #ifdef CHORUS_HAVE_BULLET
       crawler_family(),
 #endif
@@ -37,6 +39,12 @@ std::string load_env_config(const EnvOptions& options) { return env_family(optio
 std::unique_ptr<Environment> make_environment(const std::string& env, const std::string& config_text,
                                               std::uint64_t seed) {
   return env_family(env).make_environment(config_text, seed);
+}
+
+EnvShape env_shape(const std::string& env, const std::string& config_text) {
+  const EnvFamily& family = env_family(env);
+  if (family.shape) return family.shape(config_text);
+  return family.make_environment(config_text, 0)->shape();
 }
 
 std::unique_ptr<Policy> make_policy(const std::string& env, const std::string& config_text) {

@@ -6,6 +6,9 @@ policy gradient for continuing tasks, and an off-policy actor-critic), from Pyth
 - ``chorus.experiment(...)``: the in-process runner of ``chorus-experiment`` with every option
   and preset; NumPy curves plus the summary, equal to the command's numbers for the same seed.
 - ``chorus.Learner(task, ...)``: a task learner you feed batches as arrays.
+- ``chorus.serve_actor(env, domain=..., behavior=..., steps=...)``: your own environment (an
+  object with Gymnasium-style ``reset``/``step`` and spaces) as the environment of a real
+  chorus actor publishing over DDS; C++ ``chorus-learner`` processes learn from it.
 - ``chorus.presets()`` and ``chorus.settings()``: the learner presets and settings.
 """
 import json
@@ -17,7 +20,7 @@ import numpy as np
 
 from . import _core
 
-__all__ = ["make", "experiment", "Learner", "Env", "Discrete", "Box", "presets", "settings", "InputError"]
+__all__ = ["make", "experiment", "Learner", "serve_actor", "EnvironmentFailure", "Env", "Discrete", "Box", "presets", "settings", "InputError"]
 
 InputError = _core.InputError
 
@@ -256,3 +259,77 @@ def experiment(env="maze", methods=("switching", "fixed", "onpolicy"), steps=100
     metric = rows[0][4] if rows else ""
     return {"steps": np.array(eval_steps_list), "curves": curves, "metric": metric, "summary": summary,
             "out": directory}
+
+
+class EnvironmentFailure(RuntimeError):
+    """Raised by serve_actor when the environment failed (an exception in ``reset``/``step``,
+    or a result of the wrong type or shape); the actor had ended its stream cleanly first."""
+
+
+def _space_description(space, what):
+    if space is None:
+        raise TypeError(f"the environment has no {what}: give it a Discrete (with .n) or a Box (with .shape)")
+    if hasattr(space, "n"):
+        if int(getattr(space, "start", 0)) != 0:
+            raise ValueError(f"{what} {space!r}: a Discrete space must start at 0")
+        return {"discrete": int(space.n)}
+    if hasattr(space, "shape"):
+        return {"box": [int(d) for d in space.shape]}
+    raise TypeError(f"{what} {space!r} is neither a Discrete (with .n) nor a Box (with .shape)")
+
+
+def _describe(env):
+    for method in ("reset", "step"):
+        if not callable(getattr(env, method, None)):
+            raise TypeError(f"{type(env).__name__} has no {method}() method (an environment needs reset and step)")
+    return {"name": type(env).__name__,
+            "observation": _space_description(getattr(env, "observation_space", None), "observation_space"),
+            "action": _space_description(getattr(env, "action_space", None), "action_space"),
+            "tasks": [str(t) for t in getattr(env, "task_names", ["reward"])]}
+
+
+def _actor_flags():
+    from . import _actor
+    return dict(_actor.flags())
+
+
+_ENV_FLAGS = ("--env", "--maze", "--features", "--crawler-config")  # the object passed is the environment
+
+
+def serve_actor(env, log_level="info", **options):
+    """Runs a chorus actor whose environment is ``env``, in this process, publishing over DDS
+    exactly as ``chorus-actor`` does (EnvSpec, TransitionBatch with behavior probabilities,
+    ActorStatus, EndOfStream; it follows the learners' PolicyParams). Returns a dict with
+    ``exit_code`` once the stream has ended.
+
+    ``env`` is any object with ``reset(seed=...) -> (obs, info)``, ``step(action) -> (obs,
+    rewards, terminated, truncated, info)``, ``observation_space`` and ``action_space``, and
+    ``task_names`` (one name per reward; default ``["reward"]``). Supported spaces: a Discrete
+    observation (a state index) with Discrete actions; the learners use a tabular softmax
+    policy. Rewards: one number per task. An episode's end resets ``env`` (chorus tasks are
+    continuing). Options are chorus-actor's flags as keywords (``--wait-learners 2`` is
+    ``wait_learners=2``), see ``chorus.actor_options()``. Raises EnvironmentFailure when ``env``
+    fails (after ending the stream), ValueError for bad options or unsupported spaces,
+    TypeError for an unknown keyword; Ctrl-C stops the actor cleanly and raises
+    KeyboardInterrupt.
+    """
+    from . import _actor
+    flags = _actor_flags()
+    args = []
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if flag not in flags or flag in _ENV_FLAGS:
+            names = ", ".join(f[2:].replace("-", "_") for f in flags if f not in _ENV_FLAGS)
+            raise TypeError(f"serve_actor() got an unexpected keyword argument {key!r} (expected one of: {names})")
+        args += [flag, value if isinstance(value, str) else repr(value)]
+    description = json.dumps(_describe(env))
+    _actor.describe(description)  # unsupported spaces: a ValueError before anything starts
+    result = _actor.serve(env, description, args, log_level)
+    if result["failure"] is not None:
+        raise EnvironmentFailure(result["failure"])
+    return result
+
+
+def actor_options():
+    """Every serve_actor option as ``{keyword: help}`` (chorus-actor's flags)."""
+    return {f[2:].replace("-", "_"): h for f, h in _actor_flags().items() if f not in _ENV_FLAGS}

@@ -73,10 +73,15 @@ dds::ParticipantConfig participant_config(const ActorConfig& config) {
 /// One actor at work: its BehaviorActor, endpoints, behavior parameters and batch sender.
 class ActorRun {
  public:
-  /// Builds the environment, joins the domain and announces the EnvSpec; `stop` ends the run.
-  ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds::Notifier& notifier);
-  /// Waits for the learners, steps until done or stopped, ends the stream; the exit code.
+  /// Builds the environment (unless `given`), joins the domain and announces the EnvSpec;
+  /// `stop` ends the run.
+  ActorRun(const ActorConfig& config, std::unique_ptr<Environment> given, const std::atomic<bool>& stop,
+           dds::Notifier& notifier);
+  /// Waits for the learners, steps until done, stopped or the environment fails, ends the
+  /// stream; the exit code.
   int run();
+  /// The environment's error that ended the stream (empty: none).
+  const std::string& failure() const { return failure_; }
 
  private:
   void wait_for_learners();
@@ -92,6 +97,7 @@ class ActorRun {
   const ActorConfig& config_;
   const std::atomic<bool>& stop_;
   dds::Notifier& notifier_;
+  const std::string env_name_;
   const std::string config_text_;
   const std::unique_ptr<Policy> policy_;
   const BehaviorSchedule schedule_;
@@ -112,6 +118,7 @@ class ActorRun {
   TransitionBatch batch_;
   std::map<std::int32_t, std::uint64_t> steps_by_policy_;
   std::int32_t last_policy_ = kInitialPolicy - 1;
+  std::string failure_;
   double lag_wait_seconds_ = 0.0;
   std::vector<double> window_reward_;
   std::uint64_t window_steps_ = 0;
@@ -121,17 +128,20 @@ class ActorRun {
   Clock::time_point next_step_time_;
 };
 
-ActorRun::ActorRun(const ActorConfig& config, const std::atomic<bool>& stop, dds::Notifier& notifier)
+ActorRun::ActorRun(const ActorConfig& config, std::unique_ptr<Environment> given, const std::atomic<bool>& stop,
+                   dds::Notifier& notifier)
     : config_(config),
       stop_(stop),
       notifier_(notifier),
-      config_text_(load_env_config(config.env)),
-      policy_(make_policy(config.env.env, config_text_)),
+      env_name_(given ? given->shape().name : config.env.env),
+      config_text_(given ? given->config_text() : load_env_config(config.env)),
+      policy_(make_policy(env_name_, config_text_)),
       schedule_(BehaviorSchedule::parse(config.behavior, config.switch_every)),
       flow_(dds::parse_flow_mode(config.flow)),
       actor_id_(config.actor_id ? config.actor_id : app::derive_process_id()),
       epoch_(app::derive_epoch()),  // new at every start, even within one second
-      actor_(make_environment(config.env.env, config_text_, stream_seed(config.seed, 0, Stream::kEnvironment)),
+      actor_(given ? std::move(given)
+                   : make_environment(env_name_, config_text_, stream_seed(config.seed, 0, Stream::kEnvironment)),
              *policy_, schedule_, stream_seed(config.seed, 0, Stream::kActor), actor_id_, epoch_),
       shape_(actor_.shape()),
       participant_(participant_config(config)),
@@ -273,17 +283,23 @@ int ActorRun::run() {
   batch_.reserve(config_.batch);
   run_start_ = window_start_ = next_step_time_ = Clock::now();
   app::PeriodicDeadline status_due(config_.dds.status_period, run_start_);
-  while (!stop_.load() && !done()) {
-    if (config_.max_lag > 0 && flow_ == dds::FlowMode::kLossless)
-      wait_for_fresh_params();
-    else
-      params_.poll(*params_reader_);
-    step_batch();
-    send_batch();
-    if (status_due.due(Clock::now())) report_status();
+  try {
+    while (!stop_.load() && !done()) {
+      if (config_.max_lag > 0 && flow_ == dds::FlowMode::kLossless)
+        wait_for_fresh_params();
+      else
+        params_.poll(*params_reader_);
+      step_batch();
+      send_batch();
+      if (status_due.due(Clock::now())) report_status();
+    }
+  } catch (const EnvironmentFailure& e) {
+    failure_ = e.what();
+    spdlog::error("the environment failed at step {}: {}; ending the stream", actor_.next_seq(), failure_);
+    send_batch();  // the whole steps before the failure
   }
   finish();
-  return 0;
+  return failure_.empty() ? 0 : 1;
 }
 
 nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
@@ -314,6 +330,7 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   for (const auto& [id, n] : steps_by_policy_) by_policy[policy_name(id, shape_)] = n;
   j["steps_by_policy"] = by_policy;
   j["drained"] = drained;
+  j["environment_error"] = failure_.empty() ? nlohmann::json(nullptr) : nlohmann::json(failure_);
   return j;
 }
 
@@ -343,11 +360,16 @@ void ActorRun::finish() {
 
 }  // namespace
 
-ActorService::ActorService(ActorConfig config) : config_(std::move(config)) { config_.validate(); }
+ActorService::ActorService(ActorConfig config, std::unique_ptr<Environment> environment)
+    : config_(std::move(config)), environment_(std::move(environment)) {
+  config_.validate();
+}
 
 int ActorService::Run() {
-  ActorRun run(config_, stop_, notifier_);
-  return run.run();
+  ActorRun run(config_, std::move(environment_), stop_, notifier_);
+  const int code = run.run();
+  failure_ = run.failure();
+  return code;
 }
 
 }  // namespace chorus

@@ -1,6 +1,7 @@
 #pragma once
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "chorus/dds/bus.hpp"
@@ -60,10 +61,14 @@ struct ActorConfig {
 /// EndOfStream; follows the newest valid PolicyParams of each task.
 class ActorService {
  public:
-  /// Keeps a copy of `config` (validated).
-  explicit ActorService(ActorConfig config);
-  /// Runs until the configured steps are done or Stop() is called; returns the exit code.
+  /// Keeps a copy of `config` (validated). `environment`, when given, is stepped instead of
+  /// one built from config.env (chorus.serve_actor's Python environment).
+  explicit ActorService(ActorConfig config, std::unique_ptr<Environment> environment = nullptr);
+  /// Runs until the configured steps are done or Stop() is called; returns the exit code
+  /// (1 when the environment failed: the stream was ended cleanly, failure() says why).
   int Run();
+  /// The environment's error that ended the last Run() (empty: none).
+  const std::string& failure() const { return failure_; }
   /// Requests a clean stop and wakes the loop (not async-signal-safe: run_until_signalled
   /// calls it from its signal-watcher thread).
   void Stop() {
@@ -73,6 +78,8 @@ class ActorService {
 
  private:
   ActorConfig config_;
+  std::unique_ptr<Environment> environment_;
+  std::string failure_;
   std::atomic<bool> stop_{false};
   dds::Notifier notifier_;  ///< wakes the loop: data, matches, Stop()
 };

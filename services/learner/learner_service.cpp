@@ -38,7 +38,7 @@ using app::join;
 struct ServedSpec {
   std::size_t task = 0;                  ///< reward channel learned
   std::unique_ptr<Policy> policy;        ///< the policy family (same as the actor's)
-  std::unique_ptr<Evaluator> evaluator;  ///< on the learner's own environment copy
+  std::unique_ptr<Evaluator> evaluator;  ///< on the learner's own environment copy, or the stream's estimate
   dds::FlowMode flow = dds::FlowMode::kLossless;
   LearnerOptions options;  ///< in force (γ from the EnvSpec unless --gamma)
 };
@@ -53,8 +53,7 @@ ServedSpec serve(const LearnerConfig& config, const dds::EnvSpecMsg& spec) {
                      "' is not one of its reward channels (expected one of: " + join(shape.reward_names) + ")");
   ServedSpec served;
   served.task = static_cast<std::size_t>(task_index);
-  const std::unique_ptr<Environment> copy = make_environment(shape.name, spec.config_text, 0);
-  const EnvShape& own = copy->shape();
+  const EnvShape own = env_shape(shape.name, spec.config_text);
   if (own.observation_dim != shape.observation_dim || own.action_dim != shape.action_dim ||
       own.num_actions != shape.num_actions || own.num_states != shape.num_states ||
       own.reward_names != shape.reward_names)
@@ -226,11 +225,15 @@ class LearnerRun {
   nlohmann::json history_report_;      ///< the summary's "history"
 };
 
-CadenceHooks cadence_hooks(Learner& learner, const TransitionBatch& batch, const BatchProblem& problem,
-                           std::function<void(std::uint64_t)> evaluate, std::function<void()> publish) {
+CadenceHooks cadence_hooks(Learner& learner, Evaluator& evaluator, const TransitionBatch& batch,
+                           const BatchProblem& problem, std::function<void(std::uint64_t)> evaluate,
+                           std::function<void()> publish) {
   CadenceHooks hooks;
-  hooks.learn = [&learner, &batch, &problem](std::size_t offset, std::size_t count) {
-    if (problem == BatchProblem::kOk) learner.consume_steps(batch, offset, offset + count);
+  hooks.learn = [&learner, &evaluator, &batch, &problem](std::size_t offset, std::size_t count) {
+    if (problem != BatchProblem::kOk) return;
+    learner.consume_steps(batch, offset, offset + count);
+    for (std::size_t i = offset; i < offset + count; ++i)  // a stream estimate's steps (others ignore them)
+      evaluator.observe(batch.observation(i), batch.action(i), batch.behavior_prob[i], batch.reward(i));
   };
   hooks.position = [&learner] { return learner.next_seq(); };
   hooks.evaluate = std::move(evaluate);
@@ -250,7 +253,7 @@ LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, Le
       follower_(first.spec, first.publisher, config.actor_id, Clock::now()),
       cadence_(config.eval_every, config.publish_every,
                cadence_hooks(
-                   learner_, batch_, batch_problem_, [this](std::uint64_t step) { evaluate(step); },
+                   learner_, *served_.evaluator, batch_, batch_problem_, [this](std::uint64_t step) { evaluate(step); },
                    [this] { publish(); })),
       status_due_(config.dds.status_period, run_start_),
       checkpoint_due_(config.checkpoint_every, run_start_ + std::chrono::duration_cast<Clock::duration>(

@@ -21,7 +21,7 @@ struct LearnerConfig {
   bool gamma_given = false;            ///< false: γ comes from the actor's EnvSpec
   std::uint64_t publish_every = 1000;  ///< publish θ every this many consumed steps, >= 1
   std::uint64_t eval_every = 1000;  ///< evaluate every this many actor steps, >= 1
-  std::uint64_t eval_steps = 2000;  ///< crawler: steps per evaluation rollout
+  std::uint64_t eval_steps = 2000;  ///< crawler: steps per evaluation rollout; python: steps the estimate weights
   DdsFlags dds;                        ///< --domain, --profiles, --status-period
   std::string out;                  ///< if set: DIR/curves.csv and DIR/final_params.json
   double wait_timeout = 30.0;       ///< seconds to wait for an actor's EnvSpec, > 0
@@ -48,7 +48,8 @@ struct LearnerConfig {
     visit(Field("--publish-every", "publish parameters every N consumed steps").at_least(1), c.publish_every);
     DdsFlags::each_field(c.dds, visit);
     visit(Field("--eval-every", "evaluate the policy every M actor steps").at_least(1), c.eval_every);
-    visit(Field("--eval-steps", "crawler: steps of each evaluation rollout").at_least(1), c.eval_steps);
+    visit(Field("--eval-steps", "crawler: steps of each evaluation rollout; python: stream steps the estimate weights")
+              .at_least(1), c.eval_steps);
     visit(Field("--out", "directory for curves.csv and final_params.json").no_default(), c.out);
     visit(Field("--wait-timeout", "seconds to wait for an actor (exit 3 after)")
               .in(0.0, 86400.0, RangeEnds::kOpenLow, "seconds"),

@@ -5,3 +5,10 @@ add_test(NAME python.module
          COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_chorus.py)
 set_tests_properties(python.module PROPERTIES LABELS python TIMEOUT 300
   ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHORUS_BIN=${CMAKE_BINARY_DIR}/bin;CHORUS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work;CHORUS_WITH_BULLET=$<BOOL:${CHORUS_WITH_BULLET}>")
+
+# chorus.serve_actor over real DDS with C++ chorus-learner processes (domain 232, one test after the other: the only valid id of the four given to it).
+add_test(NAME python.serve_actor
+         COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_serve_actor.py)
+set_tests_properties(python.serve_actor PROPERTIES LABELS "python;integration" TIMEOUT 600 SKIP_RETURN_CODE 77
+  RESOURCE_LOCK chorus_dds_processes
+  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHORUS_BIN=${CMAKE_BINARY_DIR}/bin;CHORUS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CHORUS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work-serve;CHORUS_TEST_DOMAIN=232")

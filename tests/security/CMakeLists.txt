@@ -9,13 +9,22 @@ set(CHORUS_SECURITY_TESTS learn encrypted no_identity wrong_role tampered foreig
 if(TARGET chorus-monitor)
   list(APPEND CHORUS_SECURITY_TESTS monitor)
 endif()
-set(domain 212)
-foreach(test IN LISTS CHORUS_SECURITY_TESTS)
+function(chorus_security_test test domain)
   add_test(NAME security.${test}
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_security.py ${test}
             --bin $<TARGET_FILE_DIR:chorus-actor> --rogue $<TARGET_FILE:chorus-rogue>
             --work ${CMAKE_CURRENT_BINARY_DIR}/work/${test} --domain ${domain} --source ${PROJECT_SOURCE_DIR})
   set_tests_properties(security.${test} PROPERTIES LABELS integration TIMEOUT 240 SKIP_RETURN_CODE 77
                        RESOURCE_LOCK chorus_dds_processes)
+endfunction()
+set(domain 212)
+foreach(test IN LISTS CHORUS_SECURITY_TESTS)
+  chorus_security_test(${test} ${domain})
   math(EXPR domain "${domain} + 2")
 endforeach()
+
+# chorus-monitor serve under DDS-Security with the monitor identity (domain 232: inside the
+# default --domains of make-identities).
+if(TARGET chorus-monitor)
+  chorus_security_test(dashboard 232)
+endif()

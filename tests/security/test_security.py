@@ -307,7 +307,35 @@ def test_monitor(s):
         seen["plain"]["writers"]))
 
 
-TESTS = {"learn": test_learn, "monitor": test_monitor, "encrypted": test_encrypted, "no_identity": test_no_identity,
+def test_dashboard(s):
+    """chorus-monitor serve with the monitor identity shows a secured system's learners and
+    their curves; the same dashboard without an identity shows nothing of it."""
+    sys.path.insert(0, os.path.join(os.path.dirname(HERE), "dashboard"))
+    from test_dashboard import TASKS, fetch, wait_for_curves  # the dashboard test's HTTP part
+    import json
+    learners = [s.learner(t, s.profile("learner"), "--eval-every", 1000, "--preset", "recommended") for t in TASKS]
+    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 40000, "--rate", 8000, "--wait-learners",
+                len(TASKS))
+    dashboards = {}
+    for name, profile in [("monitor", s.profile("monitor")), ("plain", s.plain())]:
+        d = s.h.start("serve-" + name, "chorus-monitor", "serve", "--port", 0, "--profiles", profile, "--domain",
+                      s.h.domain, dds=False)
+        dashboards[name] = wait_for_log(d, r"serving (http://\S+/)", 30, "the %s dashboard's address" % name).group(1)
+    state = wait_for_curves(dashboards["monitor"], 3, 90)
+    check({l["task"] for l in state["learners"]} == set(TASKS), "secure dashboard learners: %s" % state["learners"])
+    check(state["actors"], "the secure dashboard shows no actor")
+    plain = json.loads(fetch(dashboards["plain"] + "api/state")[2])
+    check(not plain["learners"] and not plain["actors"] and not any(plain["curves"].values()),
+          "a dashboard without identity saw the secure system: %s" % json.dumps(plain)[:1000])
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    for p in learners:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    print("secure dashboard (monitor identity): learners %s, curve points %s; without identity: %d learners, "
+          "%d actors" % (sorted(l["task"] for l in state["learners"]),
+                         {t: len(state["curves"][t]) for t in TASKS}, len(plain["learners"]), len(plain["actors"])))
+
+
+TESTS = {"learn": test_learn, "monitor": test_monitor, "dashboard": test_dashboard, "encrypted": test_encrypted, "no_identity": test_no_identity,
          "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task}
 
 

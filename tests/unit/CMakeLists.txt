@@ -16,6 +16,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_critic.cpp
   test_mcap.cpp
   test_data_dir.cpp
+  test_python_env.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

@@ -29,7 +29,8 @@ class BehaviorActor {
   /// True when task `task` has behavior parameters.
   bool knows(std::size_t task) const { return known_[task]; }
 
-  /// Performs one step and appends it to `batch` (whose dims must match shape()).
+  /// Performs one step and appends it to `batch` (whose dims must match shape()). When the
+  /// environment throws, the exception passes on and `batch` holds only the steps before it.
   void step(TransitionBatch& batch);
   /// Sets `batch`'s header (actor id, epoch, dims) and clears it starting at next_seq().
   void begin_batch(TransitionBatch& batch) const;

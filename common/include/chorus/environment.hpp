@@ -14,9 +14,16 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Thrown by an environment that cannot go on (a user's Python environment raised, or returned
+/// something of the wrong shape): the actor ends its stream cleanly and reports the message.
+class EnvironmentFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// Shapes of an environment: what a learner needs to know before reading a transition.
 struct EnvShape {
-  std::string name;                       ///< "maze" or "crawler"
+  std::string name;                       ///< "maze", "crawler" or "python"
   std::size_t observation_dim = 0;        ///< doubles per observation
   std::size_t num_states = 0;             ///< > 0: observation is a state index in [0, num_states)
   std::size_t action_dim = 0;             ///< doubles per action (1 for a discrete action index)

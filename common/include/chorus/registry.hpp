@@ -34,6 +34,10 @@ std::string load_env_config(const EnvOptions& options);
 std::unique_ptr<Environment> make_environment(const std::string& env, const std::string& config_text,
                                               std::uint64_t seed);
 
+/// The shapes of environment `env` built from `config_text` (what a learner checks an EnvSpec
+/// against); throws InputError for a malformed configuration.
+EnvShape env_shape(const std::string& env, const std::string& config_text);
+
 /// Builds the policy family every task of environment `env` uses (shared by actor and
 /// learners, so their probabilities agree).
 std::unique_ptr<Policy> make_policy(const std::string& env, const std::string& config_text);
@@ -44,6 +48,10 @@ class Evaluator {
   virtual ~Evaluator() = default;
   /// Metric name as written to curves.csv ("exact_goal_rate", "avg_reward").
   virtual const std::string& metric() const = 0;
+  /// One step of the stream the learner consumes (evaluators that estimate from the stream use
+  /// it; the default ignores it): observation, action, behavior probability, every reward.
+  virtual void observe(const double* /*obs*/, const double* /*action*/, double /*behavior_prob*/,
+                       const double* /*rewards*/) {}
   /// Metric of task `task`'s policy with parameters `theta`.
   virtual double evaluate(std::size_t task, const double* theta) = 0;
   /// The best value any policy can reach for `task`, where it is known (NaN otherwise).
@@ -73,6 +81,9 @@ struct EnvFamily {
   std::unique_ptr<Evaluator> (*make_evaluator)(const std::string& config_text, const Policy& policy,
                                                const EvalOptions& options);
   double default_alpha = 0.01;  ///< the learners' policy step size unless --alpha or a preset sets one
+  /// The shapes from the configuration text without building an environment (a family whose
+  /// environment lives elsewhere, the Python one); null: build one and ask it.
+  EnvShape (*shape)(const std::string& config_text) = nullptr;
 };
 
 /// The environments of this build, one row each (common/src/registry.cpp).

@@ -1,0 +1,42 @@
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "chorus/policy.hpp"
+#include "chorus/registry.hpp"
+
+namespace chorus {
+
+/// The shapes a Python environment's description announces (the EnvSpec's config_text of
+/// chorus.serve_actor, JSON: {"name": ..., "observation": {"discrete": N}, "action":
+/// {"discrete": A}, "tasks": [...]}). Only what the learners have a policy for is accepted:
+/// a Discrete observation (a state index) with Discrete actions (tabular softmax); anything
+/// else throws InputError naming the space and what is supported.
+EnvShape python_env_shape(const std::string& config_text);
+
+/// The learners' metric for an environment they cannot simulate: a weighted importance
+/// sampling estimate of a task's average reward under its current policy π_θ, from the last
+/// `window` steps of the stream, Σ ρ_i r_i / Σ ρ_i with ρ_i = π_θ(a_i|s_i) / b(a_i|s_i).
+/// It corrects the action choices, not the state distribution (the states are the
+/// behavior's): an estimate, named "wis_avg_reward".
+class WisEstimator final : public Evaluator {
+ public:
+  /// Estimates for `policy` (outliving the estimator) over the last `window` (> 0) steps.
+  WisEstimator(const Policy& policy, const EnvShape& shape, std::size_t window);
+  const std::string& metric() const override { return metric_; }
+  void observe(const double* obs, const double* action, double behavior_prob, const double* rewards) override;
+  /// NaN before the first step, or when π_θ gives every step of the window probability 0.
+  double evaluate(std::size_t task, const double* theta) override;
+  /// Steps in the window now.
+  std::size_t size() const { return count_; }
+
+ private:
+  const Policy& policy_;
+  std::size_t obs_dim_, action_dim_, tasks_, window_;
+  std::vector<double> obs_, actions_, log_behavior_, rewards_;  // ring buffers of `window` steps
+  std::size_t next_ = 0, count_ = 0;
+  std::string metric_ = "wis_avg_reward";
+};
+
+}  // namespace chorus

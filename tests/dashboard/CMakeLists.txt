@@ -15,3 +15,9 @@ foreach(test IN ITEMS live browser)
                        RESOURCE_LOCK chorus_dds_processes)
   math(EXPR domain "${domain} + 1")
 endforeach()
+# Over a discovery server (domain 232, port 24232).
+add_test(NAME dashboard.discovery
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_dashboard.py discovery
+          --bin $<TARGET_FILE_DIR:chorus-monitor> --work ${CMAKE_CURRENT_BINARY_DIR}/work/discovery --domain 232)
+set_tests_properties(dashboard.discovery PROPERTIES LABELS integration TIMEOUT 180 SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK chorus_dds_processes)

@@ -7,6 +7,8 @@ Run as: test_dashboard.py TEST --bin DIR --work DIR --domain N [--source DIR]
               shows the curves.csv values; bad flags exit 2
   browser     headless Chromium loads the live page: from its DOM, every learner's curve has
               points and grows; a screenshot is saved (exit 77 without Chromium)
+  discovery   the same system and dashboard as clients of a Fast DDS discovery server: the
+              dashboard shows the learners' curves (exit 77 without fast-discovery-server)
 Waits with deadlines, kills and reaps every process. Exit 0 pass, 1 fail, 77 skipped."""
 import json
 import os
@@ -30,13 +32,15 @@ def fetch(url, timeout=5):
         return response.status, response.headers.get("Content-Type", ""), response.read()
 
 
-def start_system(h):
-    """Actor (40k steps, paced) + learners for TASKS + the dashboard; returns (actor, learners, dash, url)."""
+def start_system(h, *dds_args):
+    """Actor (40k steps, paced) + learners for TASKS + the dashboard, each with `dds_args` (e.g.
+    --profiles FILE); returns (actor, learners, dash, url)."""
     learners = [h.start(t, "chorus-learner", "--task", t, "--out", h.out(t), "--status-period", "0.25",
-                        "--eval-every", 1000, "--preset", "recommended") for t in TASKS]
+                        "--eval-every", 1000, "--preset", "recommended", *dds_args) for t in TASKS]
     actor = h.start("actor", "chorus-actor", "--env", "maze", "--behavior", "switching", "--steps", 40000,
-                    "--rate", 8000, "--wait-learners", len(TASKS), "--status-period", "0.25", "--out", h.out("actor"))
-    dash = h.start("dashboard", "chorus-monitor", "serve", "--port", 0)
+                    "--rate", 8000, "--wait-learners", len(TASKS), "--status-period", "0.25", "--out", h.out("actor"),
+                    *dds_args)
+    dash = h.start("dashboard", "chorus-monitor", "serve", "--port", 0, *dds_args)
     url = wait_for_log(dash, r"serving (http://\S+/)", 30, "the dashboard's address").group(1)
     check("loopback only" in dash.text(), "serve does not say it binds to loopback: " + dash.text())
     return actor, learners, dash, url
@@ -160,5 +164,31 @@ def test_browser(h):
         expect_exit(p, 0, 60)
 
 
+def test_discovery(h):
+    """Over a Fast DDS discovery server (every process, the dashboard too, a client of it, no
+    multicast): the dashboard shows both learners' curves and the actor."""
+    server = shutil.which("fast-discovery-server")
+    if not server:
+        raise Skip("no fast-discovery-server (Debian: fastdds-tools)")
+    from test_distributed import client_profile  # deploy/qos/chorus-discovery-client.xml on our port
+    port = 24000 + h.domain
+    ds = h.start("discovery", server, "-i", 0, "-l", "127.0.0.1", "-p", port, dds=False)
+    wait_for_log(ds, r"Server is running", 20, "the discovery server")
+    actor, learners, dash, url = start_system(h, "--profiles", client_profile(h, port))
+    plain = h.start("plain", "chorus-monitor", "serve", "--port", 0)  # multicast discovery: finds no client
+    plain_url = wait_for_log(plain, r"serving (http://\S+/)", 30, "the plain dashboard's address").group(1)
+    state = wait_for_curves(url, 3, 90)
+    check({l["task"] for l in state["learners"]} == set(TASKS), "learners: %s" % state["learners"])
+    check(state["actors"], "no actor shown")
+    control = json.loads(fetch(plain_url + "api/state")[2])
+    check(not control["learners"] and not control["actors"], "a dashboard outside the discovery server saw the "
+          "system: %s" % json.dumps(control)[:1000])
+    for p in [actor] + learners:
+        expect_exit(p, 0, 60)
+    print("over the discovery server on port %d: learners %s, curve points %s; without it: %d learners" % (
+        port, sorted(l["task"] for l in state["learners"]), {t: len(state["curves"][t]) for t in TASKS},
+        len(control["learners"])))
+
+
 if __name__ == "__main__":
-    sys.exit(main({"live": test_live, "browser": test_browser}))
+    sys.exit(main({"live": test_live, "browser": test_browser, "discovery": test_discovery}))

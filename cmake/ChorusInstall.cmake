@@ -46,6 +46,9 @@ if(CHORUS_WITH_PYTHON)
   # Debian's path for Python 3 modules of every minor version (sys.path of /usr/bin/python3).
   set(CHORUS_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING "where the Python module chorus is installed")
   install(TARGETS chorus_python_core LIBRARY DESTINATION ${CHORUS_INSTALL_PYTHONDIR}/chorus)
+  if(TARGET chorus_python_actor)  # chorus.serve_actor (with the services)
+    install(TARGETS chorus_python_actor LIBRARY DESTINATION ${CHORUS_INSTALL_PYTHONDIR}/chorus)
+  endif()
   install(DIRECTORY ${CMAKE_BINARY_DIR}/python/chorus/ DESTINATION ${CHORUS_INSTALL_PYTHONDIR}/chorus
           FILES_MATCHING PATTERN "*.py")
 endif()

@@ -9,6 +9,7 @@ import inspect
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -224,3 +225,21 @@ def test_unsupported_spaces_and_bad_options_raise_before_anything_starts():
     with pytest.raises(chorus.EnvironmentFailure, match=r"reset\(seed=\d+\) returned 7: expected \(obs, info\)"):
         chorus.serve_actor(BadReset(), domain=DOMAIN)
     assert "wait_learners" in chorus.actor_options() and "env" not in chorus.actor_options()
+
+
+@needs_dds
+def test_ctrl_c_stops_the_actor_cleanly_and_raises_keyboard_interrupt(procs):
+    out = os.path.join(procs.work, "actor")
+    a = actor(procs, DOMAIN, "try:\n    chorus.serve_actor(GridEnv(), domain=%d, steps=0, out=%r)\n"
+                             "except KeyboardInterrupt:\n    print('KeyboardInterrupt raised')\n" % (DOMAIN, out))
+    deadline = time.monotonic() + 60
+    while "actor: step" not in procs.text(a) and time.monotonic() < deadline and a.poll() is None:
+        time.sleep(0.1)
+    assert "actor: step" in procs.text(a), procs.text(a)[-3000:]
+    a.send_signal(signal.SIGINT)
+    assert procs.wait(a, 60) == 0, procs.text(a)[-3000:]
+    said = procs.text(a)
+    assert "KeyboardInterrupt raised" in said and "actor: stopped after" in said, said[-3000:]
+    with open(os.path.join(out, "actor.json")) as f:
+        summary = json.load(f)
+    assert summary["steps"] > 0 and not summary["completed"] and summary["environment_error"] is None, summary

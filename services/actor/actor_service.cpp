@@ -37,6 +37,7 @@ void ActorConfig::validate() const {
   (void)BehaviorSchedule::parse(behavior, switch_every);
   (void)dds::parse_flow_mode(flow);
   dds.validate(dds::kMaxDomainId);
+  dds::check_system_name(dds.system);
 }
 
 std::string ActorConfig::to_json() const { return fields_json(*this).dump(); }
@@ -67,6 +68,7 @@ dds::ParticipantConfig participant_config(const ActorConfig& config) {
   out.domain = config.dds.domain;
   out.profiles_file = config.dds.profiles;
   out.name = "chorus-actor";
+  out.system = config.dds.system;
   return out;
 }
 
@@ -120,6 +122,7 @@ class ActorRun {
   std::int32_t last_policy_ = kInitialPolicy - 1;
   std::string failure_;
   double lag_wait_seconds_ = 0.0;
+  std::uint64_t max_params_lag_ = 0;  ///< largest BehaviorParams::lag() at a batch start
   std::vector<double> window_reward_;
   std::uint64_t window_steps_ = 0;
   std::uint64_t window_start_seq_ = 0;
@@ -258,6 +261,7 @@ dds::ActorStatusMsg ActorRun::publish_status(bool finished) {
   status.blocked_seconds = sender_.blocked_seconds();
   status.params_accepted = params_.accepted();
   status.params_rejected = params_.rejected();
+  status.params_foreign = params_.foreign();
   for (double r : window_reward_)
     status.avg_reward.push_back(window_steps_ ? r / static_cast<double>(window_steps_) : 0.0);
   status.finished = finished;
@@ -289,6 +293,7 @@ int ActorRun::run() {
         wait_for_fresh_params();
       else
         params_.poll(*params_reader_);
+      max_params_lag_ = std::max(max_params_lag_, params_.lag(actor_.next_seq()));
       step_batch();
       send_batch();
       if (status_due.due(Clock::now())) report_status();
@@ -323,8 +328,12 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["max_write_seconds"] = sender_.max_write_seconds();
   j["lag_wait_seconds"] = lag_wait_seconds_;
   j["max_lag"] = config_.max_lag;
+  j["max_params_lag_steps"] = max_params_lag_;
   j["params_accepted"] = params_.accepted();
   j["params_rejected"] = params_.rejected();
+  j["params_foreign"] = params_.foreign();
+  j["params_switches"] = params_.switches();
+  j["params_outranked"] = params_.outranked();
   j["schedule_events"] = params_.events();
   nlohmann::json by_policy = nlohmann::json::object();
   for (const auto& [id, n] : steps_by_policy_) by_policy[policy_name(id, shape_)] = n;

@@ -1,5 +1,7 @@
 #pragma once
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <string>
 
 #include "chorus/dds/observer.hpp"
@@ -10,6 +12,7 @@ namespace chorus::monitor {
 struct CommonOptions {
   int domain = 0;             ///< DDS domain id
   std::string profiles;       ///< Fast DDS XML profiles file (the services' file)
+  std::string system;         ///< --system: that system only (list) / its topics (the others); empty: unnamed
   bool json = false;          ///< machine-readable output
   bool once = false;          ///< one snapshot, then exit
   double duration = -1.0;     ///< seconds to collect before a snapshot (< 0: the command's default)
@@ -60,6 +63,20 @@ void request_stop();
 
 /// Sleeps up to `seconds`, woken at once by request_stop(); false when stopped.
 bool sleep_unless_stopped(double seconds);
+
+/// While it lives, request_stop() also notifies a command's own condition variable `cv`
+/// (under `mutex`), so a wait on it with `g_stop` in its predicate ends at once.
+class StopNotice {
+ public:
+  StopNotice(std::mutex& mutex, std::condition_variable& cv);
+  ~StopNotice();
+  StopNotice(const StopNotice&) = delete;
+  StopNotice& operator=(const StopNotice&) = delete;
+
+ private:
+  std::mutex& mutex_;
+  std::condition_variable& cv_;
+};
 
 /// Closes an observer when it goes out of scope; declare it after what the observer's
 /// callbacks use, so the callbacks stop before that is destroyed.

@@ -1,7 +1,10 @@
+#include <algorithm>
+#include <condition_variable>
 #include <csignal>
 #include <filesystem>
-#include <condition_variable>
 #include <mutex>
+#include <utility>
+#include <vector>
 
 #include "chorus/app/support.hpp"
 #include "chorus/cli_options.hpp"
@@ -18,14 +21,27 @@ std::atomic<bool> g_stop{false};
 namespace {
 std::mutex g_stop_mutex;             ///< guards the wait on g_stop_changed
 std::condition_variable g_stop_changed;  ///< notified by request_stop()
+std::vector<std::pair<std::mutex*, std::condition_variable*>> g_stop_notices;  ///< under g_stop_mutex
 }  // namespace
 
 void request_stop() {
-  {
-    std::lock_guard<std::mutex> lock(g_stop_mutex);
-    g_stop.store(true);
-  }
+  std::lock_guard<std::mutex> lock(g_stop_mutex);
+  g_stop.store(true);
   g_stop_changed.notify_all();
+  for (auto& [mutex, cv] : g_stop_notices) {
+    std::lock_guard<std::mutex> own(*mutex);  // not between the waiter's predicate check and its wait
+    cv->notify_all();
+  }
+}
+
+StopNotice::StopNotice(std::mutex& mutex, std::condition_variable& cv) : mutex_(mutex), cv_(cv) {
+  std::lock_guard<std::mutex> lock(g_stop_mutex);
+  g_stop_notices.emplace_back(&mutex_, &cv_);
+}
+
+StopNotice::~StopNotice() {
+  std::lock_guard<std::mutex> lock(g_stop_mutex);
+  g_stop_notices.erase(std::find(g_stop_notices.begin(), g_stop_notices.end(), std::make_pair(&mutex_, &cv_)));
 }
 
 bool sleep_unless_stopped(double seconds) {
@@ -37,6 +53,7 @@ DomainObserver::Options observer_options(const CommonOptions& common) {
   DomainObserver::Options options;
   options.domain = common.domain;
   options.profiles_file = common.profiles;
+  options.system = common.system;
   return options;
 }
 
@@ -59,6 +76,7 @@ std::string topic_list() {
 void validate(const chorus::monitor::CommonOptions& common) {
   chorus::check_range("--domain", common.domain, 0, chorus::dds::kMaxDomainId);
   chorus::check_profiles_file("--profiles", common.profiles);
+  chorus::dds::check_system_name(common.system);
   if (common.duration != -1.0)  // -1: until stopped
     chorus::check_range("--duration", common.duration, 0.0, 86400.0, chorus::RangeEnds::kOpenLow, "seconds");
 }
@@ -117,6 +135,7 @@ int main(int argc, char** argv) {
     sub->add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
     sub->add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
         ->capture_default_str();
+    sub->add_option("--system", common.system, "that system's topics (list: its participants only)");
     sub->add_flag("--json", common.json, "machine-readable output (JSON)");
     sub->add_flag("--once", common.once, "one snapshot, then exit");
     sub->add_option("--duration", common.duration, duration_help);

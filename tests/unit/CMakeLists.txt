@@ -18,6 +18,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_mcap.cpp
   test_data_dir.cpp
   test_reward_expression.cpp
+  test_python_env.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

@@ -118,10 +118,18 @@ double WisEstimator::evaluate(std::size_t task, const double* theta) {
   return weighted / total;
 }
 
+/// A Python environment's rewards are its own: it publishes no raw signals to express tasks over.
+std::vector<TaskExpression> python_task_expressions(const std::string&) { return {}; }
+
+std::unique_ptr<Evaluator> python_reward_evaluator(const std::string&, const Policy&, const EvalOptions&,
+                                                   RewardExpression) {
+  throw InputError("a Python environment publishes no raw signals: --reward is not supported for it");
+}
+
 /// The Python environment's row of env_families().
 EnvFamily python_family() {
   EnvFamily family{"python", load_python_config, make_python_environment, make_python_policy,
-                   make_python_evaluator, 0.01};
+                   make_python_evaluator, python_task_expressions, python_reward_evaluator, 0.01};
   family.shape = python_env_shape;
   return family;
 }

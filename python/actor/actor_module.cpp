@@ -44,6 +44,8 @@ class PythonEnvironment final : public Environment {
   const EnvShape& shape() const override { return shape_; }
   const std::string& config_text() const override { return config_text_; }
   const double* observation() const override { return &observation_; }
+  /// No raw signals: a Python environment's rewards are its own (no --reward tasks over it).
+  const double* signals() const override { return nullptr; }
   void step(const double* action, double* rewards) override {
     py::gil_scoped_acquire gil;
     const auto index = static_cast<long>(action[0]);

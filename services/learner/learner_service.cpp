@@ -208,8 +208,6 @@ class LearnerRun {
   void take_batches(const std::atomic<bool>& stop);
   void take_spec_updates();
   void take_stream_news();
-  /// Re-announces this learner when the actor has evidently dropped it: see the definition.
-  void rejoin_if_dropped();
   void on_batch(TransitionBatch& batch);
   /// Live with --history: replays the recording until it reaches `live_seq` (the first live
   /// step), re-reading files that are still being written, for at most --history-wait s
@@ -242,9 +240,6 @@ class LearnerRun {
   std::optional<std::uint64_t> end_total_;
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
-  Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
-  Clock::time_point last_rejoin_ = Clock::now();
-  std::uint64_t rejoins_ = 0;  ///< endpoints re-announced by rejoin_if_dropped()
   std::uint64_t actor_steps_ = 0;
   std::string mixed_version_warned_;  ///< the actor version last warned about (versions mix)
   const Clock::time_point run_start_ = Clock::now();
@@ -416,36 +411,13 @@ void LearnerRun::take_stream_news() {
   while (io_->actor_status_reader->take(actor_status, &meta))
     if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
       actor_steps_ = actor_status.steps;
-      last_status_at_ = Clock::now();
-      follower_.heard(last_status_at_);
+      follower_.heard(Clock::now());
       if (actor_status.version != version_id() && actor_status.version != mixed_version_warned_) {
         spdlog::warn("the actor runs chorus {}, this learner {}: versions mix on this domain", actor_status.version,
                      version_id());
         mixed_version_warned_ = actor_status.version;
       }
     }
-}
-
-// After a stall at the lease's edge (SIGSTOP, a frozen VM) discovery can end up one-sided: the
-// actor (or the discovery server) dropped this learner at its lease, while this side never saw
-// the actor go, so nobody re-announces the endpoints and nothing comes again (chaos runs: once
-// in 16 stops; Fast DDS re-sends endpoint data only to peers it saw lost). Hearing nothing from
-// a followed actor (no batch, no status) for longer than the lease shows it: a new status writer
-// makes this participant announce its endpoints again, and the actor matches them. Harmless when
-// the actor is merely stalled; at most every kRetrySeconds.
-void LearnerRun::rejoin_if_dropped() {
-  constexpr double kSilentSeconds = 6.0;  // longer than the participant lease (4 s in deploy/qos)
-  constexpr double kRetrySeconds = 10.0;
-  if (!io_ || !io_->batch_reader || end_total_ || learner_.counters().transitions_seen == 0) return;
-  const double silent = seconds_since(std::max(last_data_at_, last_status_at_));
-  if (silent < kSilentSeconds || seconds_since(last_rejoin_) < kRetrySeconds) return;
-  spdlog::warn("nothing from actor {:016x} for {:.1f} s (at step {}): re-announcing this learner's endpoints, in "
-               "case the actor dropped it",
-               follower_.spec().actor_id, silent, learner_.next_seq());
-  io_->status_writer = io_->participant.learner_status_writer(config_.task);
-  last_rejoin_ = Clock::now();
-  ++rejoins_;
-  publish();
 }
 
 dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
@@ -581,7 +553,6 @@ int LearnerRun::run(const std::atomic<bool>& stop) {
     take_spec_updates();
     take_batches(stop);
     take_stream_news();
-    rejoin_if_dropped();
     if (!config_.checkpoint.empty() && checkpoint_due_.due(Clock::now())) {
       try {
         save_checkpoint_now();
@@ -630,7 +601,6 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["counters"] = learner_.counters();  // chorus/json_io.hpp
   j["reward_total"] = reward_total_;
   j["foreign_batches"] = foreign_batches_;
-  j["rejoins"] = rejoins_;
   j["history"] = history_report_;
   j["theta"] = learner_.theta();
   return j;

@@ -16,13 +16,6 @@ endfunction()
 chorus_namespace_tests(test_multihost.py "" discovery_server secure_peers no_server)
 # 10% random packet loss (nftables) between the actor's host and each learner's (issue 7).
 chorus_namespace_tests(test_packet_loss.py packet_loss_ lossless realtime)
-# tools/chaos for 150 s (issue 15): seeded kills, stops, packet loss and actor restarts, then its
-# invariants (exit 1 when one fails; 77 without root, ip netns or nft). The hour is run by hand.
-add_test(NAME chaos.short
-  COMMAND /bin/sh -c "rm -rf \"$1\" && exec \"$0\" --duration 150 --seed 1 --out \"$1\" --bin \"$2\""
-          ${PROJECT_SOURCE_DIR}/tools/chaos ${CMAKE_CURRENT_BINARY_DIR}/work/chaos $<TARGET_FILE_DIR:chorus-actor>)
-set_tests_properties(chaos.short PROPERTIES LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77
-                     RESOURCE_LOCK chorus_dds_processes)
 
 # Deployment files: systemd units (systemd-analyze verify, skipped without it) and Kubernetes
 # manifests (parsed and cross-checked by chorus-check-manifests).

@@ -132,6 +132,7 @@ class FailingEnvironment final : public Environment {
   const EnvShape& shape() const override { return shape_; }
   const std::string& config_text() const override { return kGrid; }
   const double* observation() const override { return &state_; }
+  const double* signals() const override { return nullptr; }  // a Python environment has none
   void step(const double*, double* rewards) override {
     if (++steps_ == fail_at_) throw EnvironmentFailure("step failed");
     rewards[0] = rewards[1] = 1.0;

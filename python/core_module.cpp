@@ -111,24 +111,14 @@ LearnerOptions resolve(const std::string& env, const std::string& preset, const 
   return resolve_learner_options(env, preset, given);
 }
 
-/// Runs chorus-experiment's in-process runner; returns (rows, summary.json text).
-py::tuple experiment(const EnvOptions& env, const std::vector<std::string>& methods, std::uint64_t steps,
-                     std::uint64_t trials, std::uint64_t eval_every, std::uint64_t eval_steps, std::uint64_t seed,
-                     std::uint64_t switch_every, unsigned jobs, const std::string& preset,
-                     const std::map<std::string, std::string>& settings, const std::string& out_dir,
+/// Runs chorus-experiment's in-process runner with `options` (ExperimentConfig's field keys
+/// and their values as text); returns (rows, summary.json text).
+py::tuple experiment(const std::vector<std::pair<std::string, std::string>>& options, const std::string& preset,
+                     const std::map<std::string, std::string>& settings,
                      const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
   ExperimentConfig config;
-  config.env = env;
-  config.methods = methods;
-  config.steps = steps;
-  config.trials = trials;
-  config.eval_every = eval_every;
-  config.eval.rollout_steps = eval_steps;
-  config.seed = seed;
-  config.switch_every = switch_every;
-  config.jobs = jobs;
-  config.learner = resolve(env.env, preset, settings);
-  config.out_dir = out_dir;
+  assign_fields(config, options);
+  config.learner = resolve(config.env.env, preset, settings);
   config.validate();
   std::vector<CurveRow> rows;
   {
@@ -209,8 +199,15 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("counters", &PyLearner::counters)
       .def_property_readonly("variant", &PyLearner::variant);
 
-  m.def("experiment", &experiment, py::arg("env"), py::arg("methods"), py::arg("steps"), py::arg("trials"),
-        py::arg("eval_every"), py::arg("eval_steps"), py::arg("seed"), py::arg("switch_every"), py::arg("jobs"),
-        py::arg("preset"), py::arg("settings"), py::arg("out_dir"), py::arg("progress"),
-        "chorus-experiment's runner: returns (curve rows, config JSON) and writes out_dir.");
+  m.def("experiment", &experiment, py::arg("options"), py::arg("preset"), py::arg("settings"), py::arg("progress"),
+        "chorus-experiment's runner: returns (curve rows, config JSON) and writes the options' out.");
+  m.def("experiment_fields", [] {
+    std::vector<std::tuple<std::string, std::string, std::string>> out;
+    ExperimentConfig defaults;
+    const nlohmann::json values = fields_json(defaults);
+    ExperimentConfig::each_field(defaults, [&](const Field& field, const auto&) {
+      out.emplace_back(field.key(), field.help, values[field.key()].dump());
+    });
+    return out;
+  }, "(key, help, default as JSON) of every chorus-experiment option, in the command's order.");
 }

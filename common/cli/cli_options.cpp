@@ -39,13 +39,12 @@ void add_env_flags(CLI::App& app, EnvOptions& options) {
 
 void add_field_flag(CLI::App& app, const Field&, LearnerFlags& flags) { add_learner_flags(app, flags); }
 
-std::vector<std::string> split_commas(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ','))
-    if (!item.empty()) out.push_back(item);
-  return out;
+void add_field_flag(CLI::App& app, const Field& field, std::vector<std::string>& list) {
+  const std::string help = field.help + (field.show_default && !list.empty() ? " [" + join_commas(list) + "]" : "");
+  CLI::Option* option =
+      app.add_option_function<std::string>(field.flag, [&list](const std::string& text) { list = split_commas(text); },
+                                            help);
+  if (field.required) option->required();
 }
 
 std::optional<long> parse_whole_integer(const std::string& text) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <sstream>
 
 namespace chorus {
 namespace {
@@ -13,7 +15,74 @@ std::string number_text(double value) {
   return text;
 }
 
+[[noreturn]] void refuse_text(const Field& field, const std::string& text, const std::string& expected) {
+  throw InputError(field.flag + " '" + text + "' is not " + expected);
+}
+
+/// The number all of `text` spells (strtod's syntax), or refuse_text.
+double spelled_number(const Field& field, const std::string& text, const std::string& expected) {
+  std::size_t used = 0;
+  double value = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    refuse_text(field, text, expected);
+  }
+  if (used != text.size()) refuse_text(field, text, expected);
+  return value;
+}
+
+/// An unsigned integer of at most `max` spelled by all of `text`, or refuse_text.
+std::uint64_t unsigned_text(const Field& field, const std::string& text, std::uint64_t max) {
+  const std::string expected = "a whole number in [0, " + std::to_string(max) + "]";
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) refuse_text(field, text, expected);
+  try {
+    const unsigned long long value = std::stoull(text);
+    if (value <= max) return value;
+  } catch (const std::exception&) {
+  }
+  refuse_text(field, text, expected);
+}
+
 }  // namespace
+
+std::vector<std::string> split_commas(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+std::string join_commas(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& item : items) out += (out.empty() ? "" : ",") + item;
+  return out;
+}
+
+void parse_field_text(const Field&, const std::string& text, std::string& value) { value = text; }
+
+void parse_field_text(const Field&, const std::string& text, std::vector<std::string>& value) {
+  value = split_commas(text);
+}
+
+void parse_field_text(const Field& field, const std::string& text, bool& value) {
+  if (text != "true" && text != "false") refuse_text(field, text, "true or false");
+  value = text == "true";
+}
+
+void parse_field_text(const Field& field, const std::string& text, double& value) {
+  value = spelled_number(field, text, "a number");
+}
+
+void parse_field_text(const Field& field, const std::string& text, std::uint64_t& value) {
+  value = unsigned_text(field, text, std::numeric_limits<std::uint64_t>::max());
+}
+
+void parse_field_text(const Field& field, const std::string& text, unsigned& value) {
+  value = static_cast<unsigned>(unsigned_text(field, text, std::numeric_limits<unsigned>::max()));
+}
 
 void check_range(const std::string& flag, double value, double lo, double hi, RangeEnds ends,
                  const std::string& unit) {

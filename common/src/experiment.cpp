@@ -31,12 +31,9 @@ Method Method::parse(const std::string& name, std::uint64_t switch_every, double
 }
 
 void ExperimentConfig::validate() const {
+  check_fields(*this);
   if (methods.empty()) throw InputError("no methods given (expected a list of switching, fixed, onpolicy)");
   for (const auto& m : methods) Method::parse(m, switch_every, lag_weight, lag_signal);
-  for (const auto& [flag, value] : {std::pair<const char*, std::uint64_t>{"--steps", steps}, {"--trials", trials},
-                                     {"--eval-every", eval_every}, {"--switch-every", switch_every}, {"--jobs", jobs},
-                                     {"--eval-steps", eval.rollout_steps}})
-    check_range(flag, static_cast<double>(value), 1, kNoMax);
   if (record_steps > 0 && env.env != "crawler")
     throw InputError("--record-steps is for the crawler (env is '" + env.env + "')");
   learner.validate();
@@ -121,22 +118,8 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
 }
 
 std::string config_json(const ExperimentConfig& config) {
-  nlohmann::json j;
-  j["env"] = config.env.env;
-  j["maze"] = config.env.env == "maze" ? (config.env.maze_file.empty() ? default_maze_path() : config.env.maze_file) : "";
-  if (config.env.env == "crawler") {
-    j["features"] = config.env.features;
-    j["crawler_file"] = config.env.crawler_file;
-    j["eval_steps"] = config.eval.rollout_steps;
-  }
-  j["methods"] = config.methods;
-  j["steps"] = config.steps;
-  j["trials"] = config.trials;
-  j["eval_every"] = config.eval_every;
-  j["seed"] = config.seed;
-  j["switch_every"] = config.switch_every;
-  j["lag_weight"] = config.lag_weight;
-  j["lag_signal"] = config.lag_signal;
+  nlohmann::json j = fields_json(config);
+  if (config.env.env == "maze" && config.env.maze_file.empty()) j["maze"] = default_maze_path();
   j["gamma"] = config.learner.gamma;
   j["alpha"] = config.learner.alpha;
   j["baseline"] = to_string(config.learner.baseline);
@@ -147,9 +130,6 @@ std::string config_json(const ExperimentConfig& config) {
   j["variant"] = config.learner.describe();
   j["preset"] = config.learner.preset;
   j["learner_settings"] = settings_json(config.learner);
-  j["out"] = config.out_dir;
-  j["jobs"] = config.jobs;
-  j["record_steps"] = config.record_steps;
   return j.dump(2);
 }
 

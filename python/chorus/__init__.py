@@ -228,37 +228,62 @@ def _progress_bar(enabled):
     return show
 
 
-def experiment(env="maze", methods=("switching", "fixed", "onpolicy"), steps=100000, trials=10, eval_every=1000,
-               seed=1, preset="paper", maze=None, features="broad", crawler_config=None, eval_steps=2000,
-               switch_every=500, jobs=1, out=None, progress=True, **learner_settings):
+def _option_text(value):
+    """An experiment option's value as the command line spells it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return ",".join(str(v) for v in value)
+    if isinstance(value, float):
+        return repr(value)
+    return os.fspath(value) if isinstance(value, os.PathLike) else str(value)
+
+
+def experiment(preset="paper", progress=True, **options):
     """Runs chorus-experiment in process and returns its results.
 
-    Every chorus-experiment option is a keyword argument (``--eval-every`` is ``eval_every``),
-    and every learner setting too (``critic_step=0.1``). Returns a dict:
-    ``steps`` (evaluation steps), ``curves[method][task]`` (an array trials x evaluations),
-    ``metric``, ``summary`` (summary.json as a dict: config, means, standard deviations and
-    the optimum where known) and ``out`` (the directory holding curves.csv, summary.json and
-    final_params.json; a temporary one unless ``out`` is given). The numbers equal the
-    command's for the same seed, bit for bit.
+    Every chorus-experiment option is a keyword argument (``--eval-every`` is ``eval_every``;
+    a list such as ``methods`` may be a list or a comma-separated string), and every learner
+    setting too (``critic_step=0.1``). Returns a dict: ``steps`` (evaluation steps),
+    ``curves[method][task]`` (an array trials x evaluations), ``metric``, ``summary``
+    (summary.json as a dict: config, means, standard deviations and the optimum where known)
+    and ``out`` (the directory holding curves.csv, summary.json and final_params.json; a
+    temporary one unless ``out`` is given). The numbers equal the command's for the same seed,
+    bit for bit.
     """
-    if isinstance(methods, str):
-        methods = [m for m in methods.split(",") if m]
-    directory = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="chorus-experiment-")
-    rows, _config = _core.experiment(_env_options(env, maze, features, crawler_config), list(methods), int(steps),
-                                     int(trials), int(eval_every), int(eval_steps), int(seed), int(switch_every),
-                                     int(jobs), preset, _settings_text(learner_settings), directory,
-                                     _progress_bar(progress))
+    known = {key for key, _help, _default in _core.experiment_fields()}
+    given, learner_settings = [], {}
+    for key, value in options.items():
+        if key in known:
+            if value is not None:
+                given.append((key, _option_text(value)))
+        else:
+            learner_settings[key] = value
+    setting_names = {name.replace("-", "_") for name in settings()}
+    for key in learner_settings:
+        if key not in setting_names:
+            raise TypeError(f"unknown option {key!r}: neither a chorus-experiment option ({', '.join(sorted(known))})"
+                            f" nor a learner setting ({', '.join(sorted(setting_names))})")
+    if "out" not in options or options["out"] is None:
+        given.append(("out", tempfile.mkdtemp(prefix="chorus-experiment-")))
+    rows, config_text = _core.experiment(given, preset, _settings_text(learner_settings), _progress_bar(progress))
+    config = json.loads(config_text)
+    directory = config["out"]
     with open(os.path.join(directory, "summary.json")) as handle:
         summary = json.load(handle)
     eval_steps_list = sorted({r[2] for r in rows})
     index = {s: i for i, s in enumerate(eval_steps_list)}
     curves = {}
     for method, trial, step, task, _metric, value in rows:
-        table = curves.setdefault(method, {}).setdefault(task, np.full((int(trials), len(eval_steps_list)), np.nan))
+        table = curves.setdefault(method, {}).setdefault(task, np.full((config["trials"], len(eval_steps_list)), np.nan))
         table[trial, index[step]] = value
     metric = rows[0][4] if rows else ""
     return {"steps": np.array(eval_steps_list), "curves": curves, "metric": metric, "summary": summary,
             "out": directory}
+
+
+experiment.__doc__ += "\n    Options (keyword: default — meaning):\n\n" + "\n".join(
+    f"    ``{key}``: {default} — {help_text}" for key, help_text, default in _core.experiment_fields())
 
 
 class EnvironmentFailure(RuntimeError):

@@ -240,6 +240,7 @@ class LearnerRun {
   std::optional<std::uint64_t> end_total_;
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
+  bool stream_data_seen_ = false;  ///< a batch of the followed stream arrived (reset when following another)
   std::uint64_t actor_steps_ = 0;
   std::string mixed_version_warned_;  ///< the actor version last warned about (versions mix)
   const Clock::time_point run_start_ = Clock::now();
@@ -371,7 +372,10 @@ void LearnerRun::take_spec_updates() {
   dds::SampleMeta meta;
   while (io_->spec_reader->take(newer, &meta))
     if (meta.valid_data) follower_.offer(newer, meta.publisher);
-  if (follower_.maybe_switch(Clock::now())) end_total_.reset();
+  if (follower_.maybe_switch(Clock::now())) {
+    end_total_.reset();
+    stream_data_seen_ = false;
+  }
   // A restarted or replacing actor refuses θ bound to the old run: publish for the new one now.
   const dds::EnvSpecMsg& spec = follower_.spec();
   if (published_for_.first != spec.actor_id || published_for_.second != spec.epoch) publish();
@@ -386,6 +390,7 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
       continue;
     }
     last_data_at_ = Clock::now();
+    stream_data_seen_ = true;
     follower_.heard(last_data_at_);
     if (history_) {
       TransitionBatch live;
@@ -530,6 +535,12 @@ const char* LearnerRun::stream_over() const {
   const bool quiet = seconds_since(quiet_since) >= config_.end_grace;
   if (complete || (quiet && served_.flow == dds::FlowMode::kRealtime) || *end_total_ == 0)
     return complete ? kEnded : kEndedIncomplete;
+  // Lossless owes a learner only the steps written after it matched: none arrived, none are owed.
+  if (quiet && !stream_data_seen_) {
+    spdlog::warn("the actor ended its stream at {} before sending this learner a step (it has {}): it joined too late",
+                 *end_total_, learner_.next_seq());
+    return kEndedIncomplete;
+  }
   if (quiet && served_.flow == dds::FlowMode::kLossless && seconds_since(quiet_since) > 30.0) {
     spdlog::warn("lossless stream ended at {} but only {} steps arrived", *end_total_, learner_.next_seq());
     return kEndedIncomplete;

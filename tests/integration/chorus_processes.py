@@ -165,6 +165,14 @@ def read_curves(path):
     return [tuple(line.split(",")) for line in lines[1:]]
 
 
+def print_log_tails(harness, lines=12):
+    """After a failure: the last lines of every process's log (the one that failed is not always the cause)."""
+    for p in harness.processes:
+        tail = p.text().splitlines()[-lines:]
+        print("--- %s (exit %s), last %d lines of %s:" % (p.name, p.code, len(tail), p.log_path))
+        print("\n".join(tail))
+
+
 def main(tests):
     """Runs the test named by argv: TEST --bin DIR --work DIR --domain N."""
     import argparse
@@ -177,7 +185,8 @@ def main(tests):
     args = parser.parse_args()
     start = time.monotonic()
     try:
-        with Harness(args.bin, args.work, args.domain) as harness:
+        harness = Harness(args.bin, args.work, args.domain)
+        with harness:
             harness.source = args.source
             tests[args.test](harness)
     except Skip as e:
@@ -185,6 +194,7 @@ def main(tests):
         return 77
     except TestFailure as e:
         print("FAIL %s (%.1f s): %s" % (args.test, time.monotonic() - start, e))
+        print_log_tails(harness)
         return 1
     print("PASS %s (%.1f s)" % (args.test, time.monotonic() - start))
     return 0

@@ -142,6 +142,24 @@ def test_experiment_refuses_bad_input():
         chorus.experiment(methods="greedy", steps=10, progress=False)
     with pytest.raises(ValueError, match="--step"):
         chorus.experiment(preset="recommended", step="plain", steps=10, progress=False)
+    with pytest.raises(ValueError, match="--steps 'ten' is not a whole number"):
+        chorus.experiment(steps="ten", progress=False)
+    with pytest.raises(ValueError, match=r"--lag-weight 1.5 is out of range \[0, 1\]"):
+        chorus.experiment(lag_weight=1.5, steps=10, progress=False)
+    with pytest.raises(TypeError, match="unknown option 'stepz': neither a chorus-experiment option"):
+        chorus.experiment(stepz=10, progress=False)
+
+
+def test_experiment_takes_every_command_option(tmp_path):
+    """The keyword arguments are the command's options, listed once: the ones the module once
+    missed (lag_weight, lag_signal) reach summary.json, and help() lists every option."""
+    result = chorus.experiment(methods=["switching"], steps=1000, trials=1, eval_every=500, lag_weight=0.5,
+                               lag_signal="policy", out=tmp_path, progress=False)
+    config = result["summary"]["config"]
+    assert (config["lag_weight"], config["lag_signal"], config["methods"]) == (0.5, "policy", ["switching"])
+    text = pydoc.render_doc(chorus.experiment, renderer=pydoc.plaintext)
+    for key in ("eval_every", "lag_signal", "record_steps", "crawler_config"):
+        assert "``%s``" % key in text
 
 
 def test_help_works_and_documents_the_api():

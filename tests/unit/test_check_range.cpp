@@ -136,3 +136,63 @@ TEST_CASE("config fields: a needed flag is required, the JSON key follows the fl
   CHECK(Field("--crawler-config", "").key() == "crawler_config");
   CHECK(Field("--maze", "").as("maze_file").key() == "maze_file");
 }
+
+namespace {
+
+/// Fields of every type assign_fields reads from text.
+struct TextConfig {
+  std::uint64_t every = 5;
+  unsigned jobs = 1;
+  double period = 1.0;
+  std::string name;
+  bool quiet = false;
+  std::vector<std::string> methods{"a", "b"};
+
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    visit(Field("--every", "steps"), c.every);
+    visit(Field("--jobs", "threads"), c.jobs);
+    visit(Field("--period", "seconds"), c.period);
+    visit(Field("--name", "a name"), c.name);
+    visit(Field("--quiet", "no output"), c.quiet);
+    visit(Field("--methods", "a list"), c.methods);
+  }
+};
+
+std::string assign_error(const std::string& key, const std::string& text) {
+  TextConfig config;
+  try {
+    assign_fields(config, {{key, text}});
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("config fields: assigned from text by key, in the order given", "[check_range]") {
+  TextConfig config;
+  assign_fields(config, {{"every", "18446744073709551615"}, {"jobs", "3"}, {"period", "0.1"}, {"name", "x y"},
+                         {"quiet", "true"}, {"methods", "c,,d"}, {"jobs", "4"}});
+  CHECK(config.every == std::numeric_limits<std::uint64_t>::max());
+  CHECK(config.jobs == 4);  // the later one wins
+  CHECK(config.period == 0.1);
+  CHECK(config.name == "x y");
+  CHECK(config.quiet);
+  CHECK(config.methods == std::vector<std::string>{"c", "d"});
+  CHECK(split_commas(join_commas({"p", "q"})) == std::vector<std::string>{"p", "q"});
+}
+
+TEST_CASE("config fields: text that does not spell the field's type is refused, naming it", "[check_range]") {
+  CHECK(assign_error("every", "-1") == "--every '-1' is not a whole number in [0, 18446744073709551615]");
+  CHECK(assign_error("every", "18446744073709551616") ==
+        "--every '18446744073709551616' is not a whole number in [0, 18446744073709551615]");
+  CHECK(assign_error("every", "1.5") == "--every '1.5' is not a whole number in [0, 18446744073709551615]");
+  CHECK(assign_error("jobs", "4294967296") == "--jobs '4294967296' is not a whole number in [0, 4294967295]");
+  CHECK(assign_error("period", "0.1s") == "--period '0.1s' is not a number");
+  CHECK(assign_error("period", "") == "--period '' is not a number");
+  CHECK(assign_error("quiet", "yes") == "--quiet 'yes' is not true or false");
+  CHECK(assign_error("evry", "1") == "unknown option 'evry' (expected one of every, jobs, period, name, quiet, methods)");
+  CHECK(assign_error("name", "").empty());
+}

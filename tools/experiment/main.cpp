@@ -42,51 +42,24 @@ class ProgressLine {
 int main(int argc, char** argv) {
   chorus::ExperimentConfig config;
   chorus::LearnerFlags learner_flags;
-  std::string methods = "switching,fixed,onpolicy";
   bool dump_config = false;
   bool quiet = false;
 
   CLI::App app{"In-process chorus experiment: one behavior actor, one learner per task (paper Figures 3, 5, 6).",
                "chorus-experiment"};
-  chorus::add_env_flags(app, config.env);
-  app.add_option("--methods", methods, "comma-separated: switching, fixed, onpolicy")->capture_default_str();
-  app.add_option("--steps", config.steps, "actor steps per trial")->capture_default_str();
-  app.add_option("--trials", config.trials, "independent trials per method")->capture_default_str();
-  app.add_option("--eval-every", config.eval_every, "evaluate every task's policy every M steps")
-      ->capture_default_str();
-  app.add_option("--eval-steps", config.eval.rollout_steps, "crawler: steps of each evaluation rollout")
-      ->capture_default_str();
-  app.add_option("--seed", config.seed, "base seed (trial k of every method uses streams derived from it)")
-      ->capture_default_str();
-  app.add_option("--switch-every", config.switch_every, "steps per task of the switching behavior")
-      ->capture_default_str();
-  app.add_option("--lag-weight", config.lag_weight,
-                 "share of the switching behavior's slots drawn in proportion to each task's lag (relative "
-                 "learning progress of its own windows), in [0, 1]; 0 is round robin")
-      ->capture_default_str();
-  app.add_option("--lag-signal", config.lag_signal,
-                 "what measures a task's lag for --lag-weight: reward (relative change of its own-window reward "
-                 "rate) or policy (how far its parameters move during its own windows)")
-      ->capture_default_str();
-  app.add_option("--jobs", config.jobs, "trials run in parallel threads")->capture_default_str();
-  app.add_option("--record-steps", config.record_steps,
-                 "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 poses as CSV)")
-      ->capture_default_str();
-  app.add_option("--out", config.out_dir, "output directory (curves.csv, summary.json, final_params.json)")
-      ->capture_default_str();
+  chorus::add_config_flags(app, config);
   chorus::add_learner_flags(app, learner_flags);
   app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");
   app.add_flag("--quiet", quiet, "no progress line");
 
   return chorus::run_cli(app, argc, argv, [&] {
-    config.methods = chorus::split_commas(methods);
     config.learner = learner_flags.resolve(config.env.env);
     config.validate();
     if (dump_config) {
       std::cout << chorus::config_json(config) << '\n';
       return 0;
     }
-    std::cerr << "chorus-experiment: " << config.env.env << ", methods " << methods << ", " << config.trials
+    std::cerr << "chorus-experiment: " << config.env.env << ", methods " << chorus::join_commas(config.methods) << ", " << config.trials
               << " trials x " << config.steps << " steps, learner " << config.learner.describe() << '\n';
     ProgressLine progress;
     chorus::run_experiment(config, [&](std::uint64_t done, std::uint64_t total) {

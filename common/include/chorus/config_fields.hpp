@@ -7,6 +7,9 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+#include <utility>
+#include <vector>
+#include <cstdint>
 
 #include "chorus/environment.hpp"
 #include "chorus/registry.hpp"
@@ -91,6 +94,39 @@ nlohmann::json fields_json(const Config& config) {
   nlohmann::json j = nlohmann::json::object();
   Config::each_field(config, [&j](const Field& field, const auto& value) { j[field.key()] = value; });
   return j;
+}
+
+/// Splits "a,b,,c" into {"a", "b", "c"} (empty items dropped).
+std::vector<std::string> split_commas(const std::string& text);
+/// Joins {"a", "b"} into "a,b" (split_commas' inverse for non-empty items).
+std::string join_commas(const std::vector<std::string>& items);
+
+/// Reads `text` into a field's value: a number spelled whole (an unsigned field refuses a
+/// sign), true/false, a string as is, a list comma-separated. Throws InputError "FLAG 'TEXT'
+/// is not ..." naming what was expected.
+void parse_field_text(const Field& field, const std::string& text, std::string& value);
+void parse_field_text(const Field& field, const std::string& text, std::vector<std::string>& value);
+void parse_field_text(const Field& field, const std::string& text, bool& value);
+void parse_field_text(const Field& field, const std::string& text, double& value);
+void parse_field_text(const Field& field, const std::string& text, std::uint64_t& value);
+void parse_field_text(const Field& field, const std::string& text, unsigned& value);
+
+/// Sets the fields of `config` named by key (Field::key(), e.g. "eval_every") from text, in
+/// the order given (the keyword arguments of the Python module). An unknown key throws
+/// InputError naming it and the known ones.
+template <class Config>
+void assign_fields(Config& config, const std::vector<std::pair<std::string, std::string>>& given) {
+  for (const auto& [key, text] : given) {
+    bool known = false;
+    std::string keys;
+    Config::each_field(config, [&, key = key, text = text](const Field& field, auto& value) {
+      keys += (keys.empty() ? "" : ", ") + field.key();
+      if (field.key() != key) return;
+      parse_field_text(field, text, value);
+      known = true;
+    });
+    if (!known) throw InputError("unknown option '" + key + "' (expected one of " + keys + ")");
+  }
 }
 
 /// The fields of EnvOptions (--env --maze --features --crawler-config).

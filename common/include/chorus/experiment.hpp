@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "chorus/config_fields.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/registry.hpp"
 #include "chorus/schedule.hpp"
@@ -42,6 +43,33 @@ struct ExperimentConfig {
 
   /// Throws InputError naming the first bad value.
   void validate() const;
+
+  /// The options, listed once: chorus-experiment's flags, the range checks, summary.json's
+  /// "config" and chorus.experiment()'s keyword arguments derive from this list. The learner
+  /// settings (--preset and one flag per setting) are resolved into `learner` apart from it.
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    each_env_field(c.env, visit);
+    visit(Field("--methods", "comma-separated: switching, fixed, onpolicy"), c.methods);
+    visit(Field("--steps", "actor steps per trial").at_least(1), c.steps);
+    visit(Field("--trials", "independent trials per method").at_least(1), c.trials);
+    visit(Field("--eval-every", "evaluate every task's policy every M steps").at_least(1), c.eval_every);
+    visit(Field("--eval-steps", "crawler: steps of each evaluation rollout").at_least(1), c.eval.rollout_steps);
+    visit(Field("--seed", "base seed (trial k of every method uses streams derived from it)"), c.seed);
+    visit(Field("--switch-every", "steps per task of the switching behavior").at_least(1), c.switch_every);
+    visit(Field("--lag-weight", "share of the switching behavior's slots drawn in proportion to each task's lag "
+                                "(relative learning progress of its own windows), in [0, 1]; 0 is round robin"),
+          c.lag_weight);
+    visit(Field("--lag-signal", "what measures a task's lag for --lag-weight: reward (relative change of its "
+                                "own-window reward rate) or policy (how far its parameters move during its own "
+                                "windows)"),
+          c.lag_signal);
+    visit(Field("--jobs", "trials run in parallel threads").at_least(1), c.jobs);
+    visit(Field("--record-steps", "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 "
+                                  "poses as CSV)"),
+          c.record_steps);
+    visit(Field("--out", "output directory (curves.csv, summary.json, final_params.json)"), c.out_dir);
+  }
 };
 
 /// One evaluation: a row of curves.csv.

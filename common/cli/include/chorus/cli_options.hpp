@@ -35,9 +35,6 @@ void add_learner_flags(CLI::App& app, LearnerFlags& flags);
 /// Adds --env --maze --features --crawler-config.
 void add_env_flags(CLI::App& app, EnvOptions& options);
 
-/// Splits "a,b,,c" into {"a", "b", "c"} (empty items dropped).
-std::vector<std::string> split_commas(const std::string& text);
-
 /// The integer that all of `text` spells (e.g. "42", "-7"), or nullopt ("", "4x", "1e3",
 /// out of long's range).
 std::optional<long> parse_whole_integer(const std::string& text);
@@ -63,6 +60,9 @@ void add_field_flag(CLI::App& app, const Field& field, T& value) {
   if (field.show_default) option->capture_default_str();
   if (field.required) option->required();
 }
+
+/// A list field: one flag taking a comma-separated list ("a,b,c").
+void add_field_flag(CLI::App& app, const Field& field, std::vector<std::string>& list);
 
 /// The learner settings' field: add_learner_flags (--preset and one flag per setting).
 void add_field_flag(CLI::App& app, const Field& field, LearnerFlags& flags);

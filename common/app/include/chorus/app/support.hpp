@@ -95,7 +95,10 @@ inline int run_until_signalled(const std::function<int()>& run, const std::funct
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);  // inherited by every thread made from here on
   std::signal(SIGPIPE, SIG_IGN);
   std::thread watcher([&stop, stop_signals] {
-    for (int sig = 0; sigwait(&stop_signals, &sig) == 0 && sig != SIGUSR2;) stop();
+    for (int sig = 0; sigwait(&stop_signals, &sig) == 0 && sig != SIGUSR2;) {
+      spdlog::info("{}: stopping", sig == SIGINT ? "SIGINT" : "SIGTERM");  // a lost signal shows as its absence
+      stop();
+    }
   });
   struct EndWatcher {  // also when run() throws (bad input found late): the watcher must end first
     std::thread& thread;

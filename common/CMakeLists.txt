@@ -87,4 +87,4 @@ add_subdirectory(app)
 # Shared command-line flags of the executables (CLI11), kept out of the core.
 add_library(chorus_cli STATIC cli/cli_options.cpp)
 target_include_directories(chorus_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli/include)
-target_link_libraries(chorus_cli PUBLIC chorus_core CLI11::CLI11 PRIVATE chorus_warnings)
+target_link_libraries(chorus_cli PUBLIC chorus_core chorus_app CLI11::CLI11 PRIVATE chorus_warnings)

@@ -1,29 +1,11 @@
-#include <iostream>
-
 #include "actor_service.hpp"
-#include "chorus/cli_options.hpp"
 #include "chorus/dds/bus.hpp"
-#include "chorus/app/support.hpp"
+#include "chorus/service_main.hpp"
 
 int main(int argc, char** argv) {
   chorus::ActorConfig config;
   config.dds.profiles = chorus::dds::default_profiles_file();
-  bool dump_config = false;
-  std::string log_level = "info";
-
   CLI::App app{"chorus behavior actor: steps the environment and publishes its transitions over DDS.", "chorus-actor"};
-  chorus::add_config_flags(app, config);
-  app.add_option("--log-level", log_level, "trace | debug | info | warn | error")->capture_default_str();
-  app.add_flag("--dump-config", dump_config, "print the resolved configuration as JSON and exit");
-
-  return chorus::run_cli(app, argc, argv, [&] {
-    chorus::app::configure_logging(log_level, "actor");
-    chorus::ActorService service(config);
-    if (dump_config) {
-      std::cout << config.to_json() << '\n';
-      return 0;
-    }
-    chorus::app::prepare_output_dir("--out", config.out);  // fails now, not at the end
-    return chorus::app::run_until_signalled(service);
-  });
+  return chorus::run_service_main<chorus::ActorService>(app, argc, argv, config,
+                                                        [](const chorus::ActorConfig&) { return std::string("actor"); });
 }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -154,16 +155,17 @@ std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Rea
 /// The learner's DDS endpoints, made before the EnvSpec wait so that they match meanwhile;
 /// the transition reader joins once the learner is ready (LearnerRun::start).
 struct LearnerEndpoints {
-  LearnerEndpoints(dds::Participant& on, dds::Notifier& wake, const std::string& task, std::int32_t strength)
-      : participant(on),
+  LearnerEndpoints(const dds::ParticipantConfig& config, dds::Notifier& wake, const std::string& task,
+                   std::int32_t strength)
+      : participant(config),
         notifier(wake),
-        spec_reader(on.env_spec_reader(&wake)),
-        eos_reader(on.end_of_stream_reader(&wake)),
-        actor_status_reader(on.actor_status_reader(nullptr)),
-        params_writer(on.params_writer(task, strength)),
-        status_writer(on.learner_status_writer(task)) {}
+        spec_reader(participant.env_spec_reader(&wake)),
+        eos_reader(participant.end_of_stream_reader(&wake)),
+        actor_status_reader(participant.actor_status_reader(nullptr)),
+        params_writer(participant.params_writer(task, strength)),
+        status_writer(participant.learner_status_writer(task)) {}
 
-  dds::Participant& participant;
+  dds::Participant participant;  ///< owned: a learner the actor lost for good starts a new one
   dds::Notifier& notifier;
   std::unique_ptr<dds::Reader<dds::EnvSpecMsg>> spec_reader;
   std::unique_ptr<dds::Reader<dds::EndOfStreamMsg>> eos_reader;
@@ -190,6 +192,9 @@ class LearnerRun {
   /// Resumes from `resumed` (if any) and writes the first checkpoint; returns an exit code
   /// on failure (bad or unwritable checkpoint), none when ready.
   std::optional<int> start(const std::optional<LearnerCheckpoint>& resumed);
+  /// How to replace the endpoints (and their participant) when the actor has evidently lost
+  /// this learner: returns the new ones, the old ones gone.
+  void on_reconnect(std::function<LearnerEndpoints*()> reconnect) { reconnect_ = std::move(reconnect); }
   /// Learns until the stream ends or `stop`; then publishes and writes the outputs. Exit code.
   int run(const std::atomic<bool>& stop);
   /// Learns `history` from where the learner stands (the recorded steps before the live ones).
@@ -208,6 +213,9 @@ class LearnerRun {
   void take_batches(const std::atomic<bool>& stop);
   void take_spec_updates();
   void take_stream_news();
+  /// A new participant when the followed actor has been silent far longer than the lease: see
+  /// the definition.
+  void rejoin_if_dropped();
   void on_batch(TransitionBatch& batch);
   /// Live with --history: replays the recording until it reaches `live_seq` (the first live
   /// step), re-reading files that are still being written, for at most --history-wait s
@@ -240,6 +248,10 @@ class LearnerRun {
   std::optional<std::uint64_t> end_total_;
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
+  Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
+  Clock::time_point last_rejoin_ = Clock::now();
+  std::uint64_t rejoins_ = 0;  ///< new participants started by rejoin_if_dropped()
+  std::function<LearnerEndpoints*()> reconnect_;
   std::uint64_t actor_steps_ = 0;
   std::string mixed_version_warned_;  ///< the actor version last warned about (versions mix)
   const Clock::time_point run_start_ = Clock::now();
@@ -411,13 +423,35 @@ void LearnerRun::take_stream_news() {
   while (io_->actor_status_reader->take(actor_status, &meta))
     if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
       actor_steps_ = actor_status.steps;
-      follower_.heard(Clock::now());
+      last_status_at_ = Clock::now();
+      follower_.heard(last_status_at_);
       if (actor_status.version != version_id() && actor_status.version != mixed_version_warned_) {
         spdlog::warn("the actor runs chorus {}, this learner {}: versions mix on this domain", actor_status.version,
                      version_id());
         mixed_version_warned_ = actor_status.version;
       }
     }
+}
+
+// Discovery can end up one-sided: the discovery server (or the actor) dropped this learner at
+// its lease (a stop of about the lease, a loss burst), while this side never saw them go, so
+// nothing is re-announced and no step comes again (tools/chaos: twice in 231 faults). A new
+// status writer did not help; a new participant has a new GUID prefix, which every peer
+// discovers afresh. Judged by silence: no batch and no ActorStatus for kSilentSeconds.
+void LearnerRun::rejoin_if_dropped() {
+  constexpr double kSilentSeconds = 12.0;  // three participant leases (4 s in deploy/qos)
+  constexpr double kRetrySeconds = 20.0;
+  if (!io_ || !reconnect_ || end_total_ || learner_.counters().transitions_seen == 0) return;
+  const double silent = seconds_since(std::max(last_data_at_, last_status_at_));
+  if (silent < kSilentSeconds || seconds_since(last_rejoin_) < kRetrySeconds) return;
+  spdlog::warn("nothing from actor {:016x} for {:.1f} s (at step {}): joining again with a new participant, in case "
+               "it dropped this learner",
+               follower_.spec().actor_id, silent, learner_.next_seq());
+  io_ = reconnect_();
+  io_->batch_reader = io_->participant.transition_reader(served_.flow, &io_->notifier, &follower_.spec());
+  last_rejoin_ = Clock::now();
+  ++rejoins_;
+  publish();
 }
 
 dds::LearnerStatusMsg LearnerRun::publish_status(bool finished) {
@@ -553,6 +587,7 @@ int LearnerRun::run(const std::atomic<bool>& stop) {
     take_spec_updates();
     take_batches(stop);
     take_stream_news();
+    rejoin_if_dropped();
     if (!config_.checkpoint.empty() && checkpoint_due_.due(Clock::now())) {
       try {
         save_checkpoint_now();
@@ -601,6 +636,7 @@ nlohmann::json LearnerRun::summary(const char* finished_by) const {
   j["counters"] = learner_.counters();  // chorus/json_io.hpp
   j["reward_total"] = reward_total_;
   j["foreign_batches"] = foreign_batches_;
+  j["rejoins"] = rejoins_;
   j["history"] = history_report_;
   j["theta"] = learner_.theta();
   return j;
@@ -688,10 +724,9 @@ int LearnerService::Run() {
   participant_config.name = "chorus-learner-" + config_.task;
   participant_config.system = config_.dds.system;
   participant_config.data_sharing = config_.dds.data_sharing_allowed();
-  dds::Participant participant(participant_config);
-  LearnerEndpoints io(participant, notifier_, config_.task, config_.ownership_strength);
+  auto io = std::make_unique<LearnerEndpoints>(participant_config, notifier_, config_.task, config_.ownership_strength);
 
-  const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io.spec_reader, notifier_, stop_);
+  const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io->spec_reader, notifier_, stop_);
   if (!first) {
     if (stop_.load()) return 0;
     spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",
@@ -710,7 +745,12 @@ int LearnerService::Run() {
     spdlog::error("cannot serve the EnvSpec of actor {:016x}: {}", spec.actor_id, e.what());
     return kExitBadInput;
   }
-  LearnerRun run(config_, learner_id, &io, *first, std::move(*served));
+  LearnerRun run(config_, learner_id, io.get(), *first, std::move(*served));
+  run.on_reconnect([&] {
+    io.reset();  // the old participant leaves (the actor may still list it)
+    io = std::make_unique<LearnerEndpoints>(participant_config, notifier_, config_.task, config_.ownership_strength);
+    return io.get();
+  });
   if (const std::optional<int> failed = run.start(resumed)) return *failed;
   if (history) {
     run.learn_history(*history);

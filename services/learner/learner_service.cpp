@@ -250,7 +250,7 @@ class LearnerRun {
   Clock::time_point last_data_at_ = Clock::now();
   bool stream_data_seen_ = false;  ///< a batch of the followed stream arrived (reset when following another)
   Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
-  Clock::time_point last_rejoin_ = Clock::now();
+  Clock::time_point last_rejoin_{};  ///< the last rejoin_if_dropped() (none yet: the epoch)
   std::uint64_t rejoins_ = 0;  ///< new participants started by rejoin_if_dropped()
   std::function<LearnerEndpoints*()> reconnect_;
   std::uint64_t actor_steps_ = 0;

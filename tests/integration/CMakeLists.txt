@@ -51,9 +51,9 @@ chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHO
 # Systems on one domain and hot-standby learners (issue 15): fixed domains 224..229.
 chorus_process_tests(test_distributed.py 224 two_systems_unnamed two_systems_named hot_standby)
 
-# Claims that had no test (issue 15's gap list): fixed domains 30..41.
+# Claims that had no test (issue 15's gap list): fixed domains 30..43.
 chorus_process_tests(test_gaps.py 30 lease_rejoin max_lag_bound onpolicy_over_dds crawler_equivalence
-  checkpoint_refusals monitor_read_only)
+  checkpoint_refusals monitor_read_only silent_actor_rejoin)
 
 # Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 193 by default).
 math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")

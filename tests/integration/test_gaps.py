@@ -245,6 +245,31 @@ def blocked_seconds(actor_process):
     return float(found[-1])
 
 
+def test_silent_actor_rejoin(h):
+    """A learner that hears nothing from its actor for 12 s joins again with a new participant
+    (the answer to the one-sided discovery state a discovery server can leave: docs/reliability.md).
+    Here the silence is an actor stopped for 14 s in realtime flow: the learner rejoins once,
+    and after SIGCONT the actor's steps reach it through the new participant and the actor
+    follows its parameters again. Control: the number of rejoins is counted, and it is 1."""
+    goal0 = learner(h, "goal0")
+    a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 2000, "--wait-learners", 1, "--flow", "realtime")
+    wait_for_log(goal0, r"learner goal0: step [1-9]\d{3,} ", 60, "goal0 learning")
+    a.signal(signal.SIGSTOP)
+    wait_for_log(goal0, r"joining again with a new participant", 40, "the learner's rejoin after 12 s of silence")
+    paused_at = int(re.findall(r"learner goal0: step (\d+) ", goal0.text())[-1])
+    a.signal(signal.SIGCONT)
+    wait_for_log(goal0, r"learner goal0: step (?!%d )\d+ [1-9]" % paused_at, 30, "steps through the new participant")
+    wait_for_count(a, r"task goal0 joined the schedule", 2, 30, "the actor following the rejoined learner")
+    a.signal(signal.SIGINT)
+    expect_exit(a, 0, 30)
+    expect_exit(goal0, 0, EXIT_TIMEOUT)
+    final = finals(h, ["goal0"])["goal0"]
+    check(final["rejoins"] == 1, "rejoins %s, expected 1" % final["rejoins"])
+    check(final["steps"] > paused_at + 2000, "the learner ended at step %d, paused at %d" % (final["steps"], paused_at))
+    print("silent for 12 s at step %d: rejoined once with a new participant, learned on to step %d" % (
+        paused_at, final["steps"]))
+
+
 TESTS = {
     "lease_rejoin": test_lease_rejoin,
     "max_lag_bound": test_max_lag_bound,
@@ -252,6 +277,7 @@ TESTS = {
     "crawler_equivalence": test_crawler_equivalence,
     "checkpoint_refusals": test_checkpoint_refusals,
     "monitor_read_only": test_monitor_read_only,
+    "silent_actor_rejoin": test_silent_actor_rejoin,
 }
 
 if __name__ == "__main__":

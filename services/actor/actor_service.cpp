@@ -228,7 +228,11 @@ void ActorRun::step_batch() {
   actor_.begin_batch(batch_);
   for (std::uint32_t i = 0; i < config_.batch && !done(); ++i) {
     if (config_.rate > 0) {
-      next_step_time_ += std::chrono::duration_cast<Clock::duration>(step_interval);
+      // A robot does not make up for a stall (a blocked write, SIGSTOP) with a burst: at most
+      // kPacingDebt of lateness is caught up, so short scheduling delays keep the mean rate.
+      constexpr auto kPacingDebt = std::chrono::milliseconds(50);
+      next_step_time_ = std::max(next_step_time_ + std::chrono::duration_cast<Clock::duration>(step_interval),
+                                 Clock::now() - kPacingDebt);
       std::this_thread::sleep_until(next_step_time_);
     }
     actor_.step(batch_);

@@ -45,7 +45,9 @@ struct ActorConfig {
     DdsFlags::each_field(c.dds, visit);
     visit(Field("--seed", "run seed (reproduces trial 0 of chorus-experiment --seed)"), c.seed);
     visit(Field("--wait-learners", "start once N learners are matched and have published"), c.wait_learners);
-    visit(Field("--rate", "steps per second, paced like a robot (0 = full speed)").at_least(0), c.rate);
+    visit(Field("--rate", "steps per second, paced like a robot: a stall is not made up by a burst (0 = full speed)")
+              .at_least(0),
+          c.rate);
     visit(Field("--max-lag", "lossless: wait while a task's parameters are older than N steps (0 = off)"),
           c.max_lag);
     visit(Field("--gamma", "discount announced to learners (their default), [0, 1)")

@@ -8,9 +8,10 @@ import re
 import signal
 import subprocess
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from chorus_processes import (Process, check, expect_exit, load_json, main, read_curves, wait_for_count,  # noqa: E402
+from chorus_processes import (Process, TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_count,  # noqa: E402
                               wait_for_log, wait_for_step)
 from test_distributed import EXIT_TIMEOUT, actor, learned, learner, udp_only  # noqa: E402
 
@@ -245,27 +246,47 @@ def blocked_seconds(actor_process):
     return float(found[-1])
 
 
+def wait_for_learner_step(process, step, timeout):
+    """Waits until the learner's status lines report at least `step`; returns the step seen."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        steps = [int(m) for m in re.findall(r"learner \S+: step (\d+) ", process.text())]
+        if steps and steps[-1] >= step:
+            return steps[-1]
+        check(process.poll() is None, "%s exited (%s) before step %d" % (process.name, process.code, step))
+        time.sleep(0.1)
+    raise TestFailure("%s did not reach step %d within %.0f s" % (process.name, step, timeout))
+
+
 def test_silent_actor_rejoin(h):
     """A learner that hears nothing from its actor for 12 s joins again with a new participant
     (the answer to the one-sided discovery state a discovery server can leave: docs/reliability.md).
     Here the silence is an actor stopped for 14 s in realtime flow: the learner rejoins once,
     and after SIGCONT the actor's steps reach it through the new participant and the actor
-    follows its parameters again. Control: the number of rejoins is counted, and it is 1."""
+    follows its parameters again; the actor, paced by --rate, does not make up the stop with a
+    burst. Control: the number of rejoins is counted, and it is 1."""
     goal0 = learner(h, "goal0")
     a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 2000, "--wait-learners", 1, "--flow", "realtime")
     wait_for_log(goal0, r"learner goal0: step [1-9]\d{3,} ", 60, "goal0 learning")
     a.signal(signal.SIGSTOP)
     wait_for_log(goal0, r"joining again with a new participant", 40, "the learner's rejoin after 12 s of silence")
     paused_at = int(re.findall(r"learner goal0: step (\d+) ", goal0.text())[-1])
+    actor_lines = len(re.findall(r"actor: step \d+ ", a.text()))
+    actor_before = wait_for_step(a, 0, 10)
     a.signal(signal.SIGCONT)
-    wait_for_log(goal0, r"learner goal0: step (?!%d )\d+ [1-9]" % paused_at, 30, "steps through the new participant")
+    after = wait_for_count(a, r"actor: step (\d+) ", actor_lines + 1, 10, "an actor status line after SIGCONT")
+    resumed_at = int(after[actor_lines].group(1))
+    # --rate paces like a robot: the stop (12 s, 24 000 steps at 2000/s) is not made up by a burst.
+    check(resumed_at < actor_before + 4000, "the actor burst from step %d to %d after the stop" % (
+        actor_before, resumed_at))
+    wait_for_learner_step(goal0, paused_at + 4000, 30)
     wait_for_count(a, r"task goal0 joined the schedule", 2, 30, "the actor following the rejoined learner")
     a.signal(signal.SIGINT)
     expect_exit(a, 0, 30)
     expect_exit(goal0, 0, EXIT_TIMEOUT)
     final = finals(h, ["goal0"])["goal0"]
     check(final["rejoins"] == 1, "rejoins %s, expected 1" % final["rejoins"])
-    check(final["steps"] > paused_at + 2000, "the learner ended at step %d, paused at %d" % (final["steps"], paused_at))
+    check(final["steps"] > paused_at + 4000, "the learner ended at step %d, paused at %d" % (final["steps"], paused_at))
     print("silent for 12 s at step %d: rejoined once with a new participant, learned on to step %d" % (
         paused_at, final["steps"]))
 

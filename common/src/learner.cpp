@@ -17,6 +17,7 @@ void LearnerOptions::validate() const {
   check_range("--actor-lambda", actor_lambda, 0.0, 1.0);
   check_range("--actor-rms", actor_rms, 0.0, 1.0, RangeEnds::kOpenHigh, "(0 = off)");
   check_range("--actor-rms-eps", actor_rms_eps, 0.0, kNoMax, RangeEnds::kOpenLow);
+  check_range("--alpha-decay", alpha_decay, 0.0, kNoMax, RangeEnds::kClosed, "(0 = off)");
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
@@ -37,6 +38,7 @@ std::string LearnerOptions::describe() const {
       out << "off";
     if (actor_rms > 0) out << " actor_rms=" << actor_rms << " actor_rms_eps=" << actor_rms_eps;
     if (actor_rms > 0 && actor_rms_moment != RmsMoment::kPlain) out << " actor_rms_moment=" << to_string(actor_rms_moment);
+    if (alpha_decay > 0) out << " alpha_decay=" << alpha_decay;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -328,12 +330,12 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
                    std::int32_t behavior_policy) {
   if (options_.mode == LearnerMode::kOnPolicy) {
     if (behavior_policy != static_cast<std::int32_t>(task_)) {
-      ++counters_.steps_skipped_other;
       own_stream_broken_ = true;
       if (critic_ && pending_.active) {  // obs is still the successor of our last step
         policy_.value_features(obs, features_);
-        close_pending();
+        close_pending();  // before counting this step, as on the trained path (α_t's t)
       }
+      ++counters_.steps_skipped_other;
       return;
     }
     if (own_stream_broken_) {
@@ -496,7 +498,7 @@ void Learner::close_pending() {
   critic_->update(pending_.features, pending_.rho, delta);
   const SparseGradient& e = pending_.eligibility;
   const double rho = pending_.rho;
-  const double step = options_.alpha * delta;
+  const double step = actor_step_size() * delta;
   double* __restrict theta = theta_.data();
   if (!actor_rms_.empty()) {
     rms_step(delta);
@@ -509,12 +511,18 @@ void Learner::close_pending() {
   trace_step(actor_trace_, theta, rho * options_.actor_lambda, rho, e, step);  // z_θ and θ += αδ z_θ
 }
 
+double Learner::actor_step_size() const {
+  if (options_.alpha_decay <= 0.0) return options_.alpha;
+  const double t = static_cast<double>(counters_.steps_trained + counters_.steps_skipped_other);
+  return options_.alpha / (1.0 + t / options_.alpha_decay);
+}
+
 void Learner::rms_step(double delta) {
   const SparseGradient& e = pending_.eligibility;
   const double rho = pending_.rho;
   const double decay = options_.actor_rms;
   const double eps = options_.actor_rms_eps;
-  const double alpha = options_.alpha;
+  const double alpha = actor_step_size();
   // v_i ← keep · v_i + add · g²: plain keep = d, add = 1 − d; weighted keep = 1 − (1 − d) ρ̄, written
   // d + (1 − d)(1 − ρ̄) so that ρ̄ = 1 (the on-policy learner's own steps) is plain bit for bit.
   const bool weighted = options_.actor_rms_moment == RmsMoment::kWeighted;

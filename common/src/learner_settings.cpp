@@ -59,6 +59,9 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "critic: RMSProp decay d of the per-parameter actor step, [0, 1) (0 = off)"),
       CHORUS_NUMBER_SETTING("actor-rms-eps", actor_rms_eps, AppliesTo::kCritic,
                             "critic: epsilon of the RMSProp actor step, > 0 (1e-8)"),
+      CHORUS_NUMBER_SETTING("alpha-decay", alpha_decay, AppliesTo::kCritic,
+                            "critic: the actor step size decays as alpha / (1 + t / tau), t = stream steps seen; "
+                            "tau >= 0 (0 = off)"),
       {"actor-rms-moment",
        "critic: mean square of the RMSProp actor step: plain (every step counts) | weighted (each step counts by "
        "its importance weight; needs (1 - actor-rms) * truncate <= 1) (plain)",

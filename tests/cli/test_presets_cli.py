@@ -60,6 +60,8 @@ class Presets(unittest.TestCase):
             (["--preset", "recommended", "--critic-lambda", "-0.1"], ["--critic-lambda -0.1 is out of range [0, 1]"]),
             (["--preset", "recommended", "--actor-lambda", "2"], ["--actor-lambda 2 is out of range [0, 1]"]),
             (["--preset", "recommended", "--rate-ratio", "0"], ["--rate-ratio 0 is out of range (0, 1]"]),
+            (["--preset", "recommended", "--alpha-decay", "-5"], ["--alpha-decay -5 is out of range [0, inf)"]),
+            (["--alpha-decay", "20000"], ["--alpha-decay", "reinforce"]),
             (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
             (["--estimator", "sarsa"], ["sarsa", "reinforce or critic"]),
             (["--preset", "recommended", "--actor-rms-moment", "square"], ["--actor-rms-moment", "plain or weighted"]),

@@ -84,6 +84,7 @@ struct DenseActorCritic {
   bool pending = false, broken = false;
   std::vector<double> pending_e, pending_x;
   double pending_rho = 0.0, pending_r = 0.0;
+  std::uint64_t steps = 0;  // step() calls before the current one: t of α_t = α / (1 + t / τ)
 
   DenseActorCritic(const Policy& p, LearnerOptions o, std::size_t k)
       : policy(p), options(o), task(k), critic(p.num_value_features(), o.critic), theta(p.initial_params()),
@@ -106,20 +107,23 @@ struct DenseActorCritic {
     // v differs by a factor d, and θ by ~1e-3 from then on (seen at α 0.01 over 6000 steps).
     for (std::size_t i = 0; i < theta.size(); ++i)
       z_theta[i] = (pending_rho * options.actor_lambda) * z_theta[i] + pending_rho * pending_e[i];
+    const double alpha =
+        options.alpha_decay > 0 ? options.alpha / (1.0 + static_cast<double>(steps) / options.alpha_decay)
+                                : options.alpha;
     for (std::size_t i = 0; i < theta.size(); ++i) {
       const double g = d * z_theta[i];
       if (options.actor_rms == 0.0) {
-        theta[i] += options.alpha * g;
+        theta[i] += alpha * g;
       } else if (g != 0.0 && options.actor_rms_moment == RmsMoment::kPlain) {
         // RMSProp: v ← D v + (1 − D) g², θ += α g / (√v + ε)
         rms[i] = options.actor_rms * rms[i] + (1.0 - options.actor_rms) * g * g;
-        theta[i] += options.alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
+        theta[i] += alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
       } else if (g != 0.0) {
         // Importance-weighted mean square of the target's gradient u = g / ρ̄, weight ρ̄:
         // v ← (1 − (1 − D) ρ̄) v + (1 − D) ρ̄ u², θ += α g / (√v + ε)
         const double w = (1.0 - options.actor_rms) * pending_rho, u = g / pending_rho;
         rms[i] = (1.0 - w) * rms[i] + w * u * u;
-        theta[i] += options.alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
+        theta[i] += alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
       }
     }
   }
@@ -134,6 +138,7 @@ struct DenseActorCritic {
       if (who != static_cast<int>(task)) {
         close(x);
         broken = true;
+        ++steps;
         return;
       }
       if (broken) reset();
@@ -151,6 +156,7 @@ struct DenseActorCritic {
       e = numeric_eligibility(policy, theta, obs, action);
     }
     close(x);
+    ++steps;
     pending = true;
     pending_e = e;
     pending_x = x;
@@ -177,6 +183,12 @@ LearnerOptions with_rms(LearnerOptions o, double decay, RmsMoment moment = RmsMo
   o.actor_rms = decay;
   o.actor_rms_eps = 0.01;
   o.actor_rms_moment = moment;
+  return o;
+}
+
+/// `o` with the actor step size decaying as α / (1 + t / τ), τ = `tau` (--alpha-decay).
+LearnerOptions with_decay(LearnerOptions o, double tau) {
+  o.alpha_decay = tau;
   return o;
 }
 
@@ -291,6 +303,7 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
       {"lambda 0, truncate 1", critic_options(0.02, 1.0, 0.0, 0.0)},
       {"lambda 0, no truncation, small steps", no_truncation},
       {"critic and actor traces", critic_options(0.02, 1.0, 0.6, 0.8)},
+      {"critic and actor traces, decaying alpha", with_decay(critic_options(0.05, 1.0, 0.6, 0.8), 1000.0)},
   };
   for (const Variant& v : variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -310,6 +323,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
       {"weighted RMSProp actor step", with_rms(critic_options(0.02, 1.0, 0.0, 0.0), 0.9, RmsMoment::kWeighted)},
       {"weighted RMSProp actor step with traces",
        with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99, RmsMoment::kWeighted)},
+      {"RMSProp actor step with traces and a decaying alpha",
+       with_decay(with_rms(critic_options(0.02, 1.0, 0.6, 0.8), 0.99), 1500.0)},
   };
   for (const Variant& v : rms_variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -351,7 +366,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
     for (const auto& options : {critic_options(0.05, 1.0, 0.0, 0.0), critic_options(0.05, 2.0, 0.5, 0.7),
                                 with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99),
                                 with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99),
-                                with_rms(critic_options(0.001, 1.5, 0.8, 0.5), 0.99, RmsMoment::kWeighted)})
+                                with_rms(critic_options(0.001, 1.5, 0.8, 0.5), 0.99, RmsMoment::kWeighted),
+                                with_decay(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0)})
       check_against_dense(policy, options, 0, stream, 1e-6);
   }
 }
@@ -558,6 +574,9 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(message("paper", {{"estimator", "critic"}, {"critic-step", "0.2"}}) == "accepted");
   CHECK(message("recommended", {{"critic-lambda", "2"}}).find("--critic-lambda") != std::string::npos);
   CHECK(message("recommended", {{"alpha", "fast"}}).find("not a number") != std::string::npos);
+  CHECK(message("recommended", {{"alpha-decay", "-1"}}).find("--alpha-decay") != std::string::npos);
+  CHECK(message("paper", {{"alpha-decay", "1000"}}).find("--alpha-decay") != std::string::npos);
+  CHECK(resolve_learner_options("crawler", "recommended", {{"alpha-decay", "20000"}}).alpha_decay == 20000.0);
   // The weighted RMSProp moment needs truncation with (1 − d) c ≤ 1 when the RMSProp step is on.
   CHECK(message("recommended", {{"actor-rms-moment", "weighted"}}) == "accepted");  // unused on the maze
   CHECK(message("recommended", {{"actor-rms", "0.99"}, {"actor-rms-moment", "weighted"}}) == "accepted");

@@ -61,6 +61,9 @@ struct LearnerOptions {
   /// shrink v nor get normalized up to full size; it needs truncation with (1 − d) c ≤ 1.
   /// Unused while actor_rms = 0.
   RmsMoment actor_rms_moment = RmsMoment::kPlain;
+  /// kCritic: τ > 0 decays the actor's step size with the stream steps t this learner has
+  /// processed (trained or, on-policy, skipped): α_t = α / (1 + t / τ). 0 = off (α_t = α).
+  double alpha_decay = 0.0;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -230,6 +233,7 @@ class Learner {
   void train_critic(const double* obs, double rho, double reward);
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
   void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
+  double actor_step_size() const;  // α_t: α, or α / (1 + t / τ) with alpha_decay τ > 0
   void restore_critic(const LearnerState& state);
   void count_trained(double rho, double reward);
   void materialize_theta();

@@ -1,9 +1,13 @@
 #!/usr/bin/python3
-"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves and tools/curves-table."""
+"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves, tools/curves-table and tools/policy-overlap."""
 import argparse
 import csv
+import importlib.machinery
+import importlib.util
 import json
+import math
 import os
+import random
 import shutil
 import subprocess
 import sys
@@ -148,12 +152,62 @@ class ExperimentCli(unittest.TestCase):
         run(os.path.join(ARGS.source, "tools", "render-crawler"), poses, "-o", png, expect=0)
         with open(png, "rb") as handle:
             self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
+        overlap = run(os.path.join(ARGS.source, "tools", "policy-overlap"), os.path.join(out, "final_params.json"),
+                      expect=0).stdout
+        rows = [line.split("|") for line in overlap.splitlines()[2:]]
+        self.assertEqual(len(rows), 3 * 2)  # every method's two trials
+        for row in rows:
+            self.assertTrue(0.0 <= float(row[5]) <= 1.0, row)
         for extra, needle in ((["--env", "crawler", "--features", "fine"], "fine"),
                               (["--env", "maze", "--record-steps", "5"], "record-steps")):
             with self.subTest(extra=extra):
                 args = ["--steps", 10, "--trials", 1, "--eval-every", 10, "--eval-steps", 5, "--out", out] + extra
                 proc = run(self.exe, *args, expect=2)
                 self.assertIn(needle, proc.stderr)
+
+
+def load_tool(name):
+    path = os.path.join(ARGS.source, "tools", name)
+    loader = importlib.machinery.SourceFileLoader(name.replace("-", "_"), path)
+    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(loader.name, loader))
+    loader.exec_module(module)
+    return module
+
+
+class PolicyOverlap(unittest.TestCase):
+    def test_closed_form_overlap_equals_a_numeric_integral(self):
+        tool = load_tool("policy-overlap")
+        rng = random.Random(3)
+        for _ in range(60):
+            m1, m2 = rng.random(), rng.random()
+            s1 = 10 ** rng.uniform(-2.5, 0)
+            s2 = s1 if rng.random() < 0.2 else 10 ** rng.uniform(-2.5, 0)
+            lo, hi = min(m1 - 12 * s1, m2 - 12 * s2), max(m1 + 12 * s1, m2 + 12 * s2)
+            n = 40000
+            h = (hi - lo) / n
+            density = lambda x, m, s: math.exp(-0.5 * ((x - m) / s) ** 2) / (s * math.sqrt(2 * math.pi))
+            numeric = sum(min(density(lo + (k + 0.5) * h, m1, s1), density(lo + (k + 0.5) * h, m2, s2))
+                          for k in range(n)) * h
+            self.assertAlmostEqual(tool.gaussian_overlap(m1, s1, m2, s2), numeric, delta=1e-4,
+                                   msg=f"{m1} {s1} {m2} {s2}")
+        self.assertAlmostEqual(tool.gaussian_overlap(0.3, 0.1, 0.3, 0.1), 1.0, places=12)
+        self.assertLess(tool.gaussian_overlap(0.1, 0.01, 0.9, 0.01), 1e-12)  # the negative control
+
+    def test_identical_policies_overlap_fully_and_bad_input_exits_2(self):
+        work = os.path.join(ARGS.work, "policy_overlap")
+        os.makedirs(work, exist_ok=True)
+        theta = [0.0] * 258
+        theta[5], theta[128 + 5], theta[256], theta[257] = 1.0, -1.0, -2.0, -3.0
+        path = os.path.join(work, "final_params.json")
+        with open(path, "w") as handle:
+            json.dump({"chorus_version": "x", "onpolicy": {"0": [{"task": 0, "theta": theta},
+                                                                 {"task": 1, "theta": theta}]}}, handle)
+        table = run(os.path.join(ARGS.source, "tools", "policy-overlap"), path, expect=0).stdout
+        self.assertIn("| onpolicy | 0 | 0.119 / 0.047 | 0.119 / 0.047 | 1.0000 | 1 |", table)
+        with open(path, "w") as handle:  # broad features: 14 parameters
+            json.dump({"onpolicy": {"0": [{"task": 0, "theta": [0.0] * 14}, {"task": 1, "theta": [0.0] * 14}]}}, handle)
+        proc = run(os.path.join(ARGS.source, "tools", "policy-overlap"), path, expect=2)
+        self.assertIn("14 parameters", proc.stderr)
 
 
 if __name__ == "__main__":

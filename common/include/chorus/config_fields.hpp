@@ -47,6 +47,7 @@ struct Field {
   bool show_default = true;          ///< --help shows the default value
   bool required = false;             ///< the flag must be given
   std::string json_key;              ///< empty: the flag without "--", '-' read as '_'
+  bool comma_list = false;           ///< a list flag also splits "a,b,c" into items
 
   /// A field with its flag and help.
   Field(std::string flag_name, std::string help_text) : flag(std::move(flag_name)), help(std::move(help_text)) {}
@@ -65,6 +66,11 @@ struct Field {
   /// The flag must be given.
   Field&& needed() && {
     required = true;
+    return std::move(*this);
+  }
+  /// A list flag whose value may be comma-separated ("--methods a,b").
+  Field&& commas() && {
+    comma_list = true;
     return std::move(*this);
   }
   /// The JSON key is `key`, not the flag's name.

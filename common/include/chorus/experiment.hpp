@@ -50,7 +50,7 @@ struct ExperimentConfig {
   template <class Self, class Visit>
   static void each_field(Self& c, Visit&& visit) {
     each_env_field(c.env, visit);
-    visit(Field("--methods", "comma-separated: switching, fixed, onpolicy"), c.methods);
+    visit(Field("--methods", "comma-separated: switching, fixed, onpolicy").commas(), c.methods);
     visit(Field("--steps", "actor steps per trial").at_least(1), c.steps);
     visit(Field("--trials", "independent trials per method").at_least(1), c.trials);
     visit(Field("--eval-every", "evaluate every task's policy every M steps").at_least(1), c.eval_every);

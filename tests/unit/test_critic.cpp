@@ -421,7 +421,8 @@ TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[
   const MazeLayout layout = MazeLayout::parse(text, "maze");
   const TabularSoftmaxPolicy policy(layout.num_states(), 4);
   const TransitionBatch stream = maze_stream(3000, 51, "switching");
-  for (const LearnerOptions& options : {critic_options(0.02, 1.0, 0.4, 0.6), with_rms(critic_options(0.01, 1.0, 0.4, 0.6), 0.99)}) {
+  for (const LearnerOptions& options : {critic_options(0.02, 1.0, 0.4, 0.6), with_rms(critic_options(0.01, 1.0, 0.4, 0.6), 0.99),
+                                        with_decay(with_rms(critic_options(0.02, 1.0, 0.4, 0.6), 0.99), 500.0)}) {
   INFO(options.describe());
   Learner whole(policy, 1, 4, options), first(policy, 1, 4, options);
   auto feed = [&](Learner& l, std::size_t begin, std::size_t end) {

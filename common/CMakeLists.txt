@@ -5,6 +5,7 @@ set(CHORUS_CORE_SOURCES
   src/checkpoint.cpp
   src/config_fields.cpp
   src/experiment.cpp
+  src/fleet.cpp
   src/critic.cpp
   src/data_dir.cpp
   src/learner.cpp

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "chorus/config_fields.hpp"
+#include "chorus/demand.hpp"
 #include "chorus/environment.hpp"
 
 namespace chorus {
@@ -58,6 +59,11 @@ void DifferentialCritic::update(const SparseGradient& x, double rho, double delt
 }
 
 void DifferentialCritic::reset_trace() { std::fill(state_.trace.begin(), state_.trace.end(), 0.0); }
+
+void DifferentialCritic::swap_trace(std::vector<double>& other) {
+  CHORUS_DEMAND(other.size() == state_.trace.size(), "a swapped-in critic trace has the critic's length");
+  state_.trace.swap(other);
+}
 
 void DifferentialCritic::restore(const CriticState& state) {
   if (state.weights.size() != state_.weights.size() || state.trace.size() != state_.trace.size())

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "chorus/config_fields.hpp"
+#include "chorus/demand.hpp"
 #include "chorus/environment.hpp"
 
 namespace chorus {
@@ -258,6 +259,40 @@ void Learner::restore_critic(const LearnerState& state) {
                  pending_.features);
   pending_.rho = state.pending_rho;
   pending_.reward = state.pending_reward;
+}
+
+StreamTraces Learner::fresh_stream() const {
+  StreamTraces out;
+  out.trace.assign(trace_.size(), 0.0);
+  out.update.assign(update_.size(), 0.0);
+  if (critic_) {
+    out.critic_trace.assign(critic_->state().trace.size(), 0.0);
+    out.actor_trace.assign(actor_trace_.size(), 0.0);
+    out.pending.eligibility.reserve(policy_.max_eligibility_nonzeros());
+    out.pending.features.reserve(policy_.max_value_features());
+  }
+  return out;
+}
+
+void Learner::swap_stream(StreamTraces& other) {
+  CHORUS_DEMAND(other.trace.size() == trace_.size() && other.update.size() == update_.size() &&
+                    other.actor_trace.size() == actor_trace_.size(),
+                "swapped-in stream traces were made by fresh_stream() of this learner");
+  materialize_theta();  // θ's pending steps run along this stream's Δθ̄
+  trace_.swap(other.trace);
+  std::swap(trace_scale_, other.trace_scale);
+  update_.swap(other.update);
+  std::swap(update_scale_, other.update_scale);
+  std::swap(update_norm_, other.update_norm);
+  std::swap(likelihood_ratio_, other.likelihood_ratio);
+  std::swap(own_stream_broken_, other.own_stream_broken);
+  std::swap(have_stream_, other.have_stream);
+  std::swap(actor_id_, other.actor_id);
+  std::swap(epoch_, other.epoch);
+  std::swap(next_seq_, other.next_seq);
+  if (critic_) critic_->swap_trace(other.critic_trace);
+  actor_trace_.swap(other.actor_trace);
+  std::swap(pending_, other.pending);
 }
 
 void Learner::restore(const LearnerState& state) {

@@ -14,6 +14,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_optimal.cpp
   test_checkpoint.cpp
   test_learner_paths.cpp
+  test_fleet.cpp
   test_critic.cpp
   test_mcap.cpp
   test_data_dir.cpp

@@ -7,6 +7,7 @@
 #include "chorus/checkpoint.hpp"
 #include "chorus/maze.hpp"
 #include "chorus/registry.hpp"
+#include "stream_test_support.hpp"
 
 using namespace chorus;
 
@@ -28,14 +29,9 @@ TransitionBatch maze_stream(std::size_t steps, std::uint64_t seed) {
   return batch;
 }
 
-TransitionBatch slice(const TransitionBatch& all, std::size_t begin, std::size_t end) {
-  TransitionBatch out = all;
-  out.clear(all.first_seq + begin);
-  append_steps(out, all, begin, end);
-  return out;
-}
-
 }  // namespace
+
+using test::slice;
 
 TEST_CASE("a learner resumed from a checkpoint continues bit for bit", "[checkpoint]") {
   const MazeLayout layout = MazeLayout::load(default_maze_path());

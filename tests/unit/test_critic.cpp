@@ -20,6 +20,7 @@
 #include "chorus/maze.hpp"
 #include "chorus/registry.hpp"
 #include "policy_test_support.hpp"
+#include "stream_test_support.hpp"
 
 using namespace chorus;
 
@@ -180,19 +181,7 @@ LearnerOptions with_rms(LearnerOptions o, double decay, RmsMoment moment = RmsMo
   return o;
 }
 
-/// `steps` maze transitions of behavior `schedule`, environment seed `seed`, actions `seed + 1`.
-TransitionBatch maze_stream(int steps, std::uint64_t seed, const char* schedule) {
-  const std::string text = load_env_config({});
-  const auto policy = make_policy("maze", text);
-  BehaviorActor actor(make_environment("maze", text, seed), *policy, BehaviorSchedule::parse(schedule, 50), seed + 1);
-  std::vector<std::vector<double>> thetas;
-  for (std::size_t k = 0; k < 4; ++k) thetas.push_back(test::random_theta(policy->num_params(), seed + 10 + k, 1.0));
-  for (std::size_t k = 0; k < 4; ++k) actor.set_params(k, thetas[k].data(), 1);
-  TransitionBatch stream;
-  actor.begin_batch(stream);
-  for (int i = 0; i < steps; ++i) actor.step(stream);
-  return stream;
-}
+using test::maze_stream;
 
 /// Feeds the same stream to a Learner and a DenseActorCritic and checks they agree.
 void check_against_dense(const Policy& policy, const LearnerOptions& options, std::size_t task,

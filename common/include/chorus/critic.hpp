@@ -45,6 +45,8 @@ class DifferentialCritic {
   void update(const SparseGradient& x, double rho, double delta);
   /// Sets the trace z to zero (w and r̄ are kept).
   void reset_trace();
+  /// Exchanges the trace z with `other` (same length: all of z, or empty while λ = 0).
+  void swap_trace(std::vector<double>& other);
 
   /// The average-reward estimate r̄.
   double reward_rate() const { return state_.reward_rate; }

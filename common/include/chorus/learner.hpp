@@ -144,6 +144,26 @@ struct PendingStep {
   double reward = 0.0;         ///< r_j of the step
 };
 
+/// The per-stream part of a Learner's state: what belongs to one actor's Markov chain, not to
+/// the task (docs/fleet.md). θ, the baseline, the critic's w and r̄ and the RMSProp mean squares
+/// are the task's and stay in the Learner. FleetLearner parks one of these per idle stream.
+struct StreamTraces {
+  std::vector<double> trace;            ///< ē / trace_scale
+  double trace_scale = 1.0;
+  std::vector<double> update;           ///< Δθ̄ / update_scale
+  double update_scale = 1.0;
+  double update_norm = 0.0;             ///< |update|₁
+  double likelihood_ratio = 0.0;        ///< L
+  bool own_stream_broken = false;       ///< on-policy: another policy acted since our last step
+  bool have_stream = false;             ///< false: the next batch starts the stream (no reset)
+  std::uint64_t actor_id = 0;
+  std::uint32_t epoch = 0;
+  std::uint64_t next_seq = 0;           ///< the stream's next expected sequence number
+  std::vector<double> critic_trace;     ///< kCritic: the critic's z
+  std::vector<double> actor_trace;      ///< kCritic: z_θ
+  PendingStep pending;                  ///< kCritic: the stream's step waiting for its s′
+};
+
 /// The learner of the paper's Figure 1 for one task j, per step t with π'_t from the stream:
 ///   ρ = π_j(a|s) / π'_t,  e = ∂ ln π_j(a|s) / ∂θ,
 ///   L = (1 + γL) ρ,  ē = L e + γ ρ ē,  Δθ = (r_j − b) ē,  Δθ̄ = Δθ + γ Δθ̄,
@@ -223,6 +243,13 @@ class Learner {
   LearnerState state() const;
   /// Resumes from `state`; throws InputError when its vector sizes do not fit this policy.
   void restore(const LearnerState& state);
+
+  /// Traces of a stream not begun: zero, sized for this learner (capacity reserved, so
+  /// swapping them in allocates nothing later).
+  StreamTraces fresh_stream() const;
+  /// Exchanges the learner's per-stream state with `other` (θ's pending steps along the old
+  /// Δθ̄ are applied first). The shared state (θ, baseline, critic w and r̄, counters) stays.
+  void swap_stream(StreamTraces& other);
 
  private:
   void train(const double* obs, const double* action, double behavior_prob, double reward);

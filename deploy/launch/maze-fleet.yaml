@@ -1,0 +1,33 @@
+# A fleet (docs/fleet.md): three maze actors (robots), each its own process with its own actor id,
+# seed and schedule, at a robot's pace (--rate), and one learner per goal task, all in one named
+# system. The learners' per-stream traces are FleetLearner's (docs/fleet.md); a learner of this
+# build still follows one actor of the system (chorus-learner's ActorFollower).
+# Run: build/bin/chorus-launch deploy/launch/maze-fleet.yaml [--set steps=N] [--system NAME]
+# Variables (override with --set NAME=VALUE): domain, system, profiles, out, steps, seed, rate,
+# flow, preset, log_level; built in: bin, source, name.
+name: maze-fleet
+vars:
+  system: fleet
+  steps: "200000"   # per actor
+  seed: "1"         # actor R uses seed ${seed}${R}
+  rate: "2000"      # steps per second per actor: a robot's pace
+  flow: realtime    # lossless would make every actor wait for the slowest learner
+  preset: recommended
+  eval_every: "1000"
+  publish_every: "100"
+  log_level: info
+stop_timeout: 15
+processes:
+  - name: "${task}"          # one learner per goal task
+    for_each: {task: [goal0, goal1, goal2, goal3]}
+    command: chorus-learner
+    args: [--task, "${task}", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}",
+           --eval-every, "${eval_every}", --preset, "${preset}", --publish-every, "${publish_every}",
+           --out, "${out}/${task}", --log-level, "${log_level}"]
+  - name: "robot${robot}"    # three actors: ids 1, 2, 3
+    for_each: {robot: ["1", "2", "3"]}
+    command: chorus-actor
+    args: [--env, maze, --actor-id, "${robot}", --behavior, switching, --flow, "${flow}", --steps, "${steps}",
+           --seed, "${seed}${robot}", --rate, "${rate}", --wait-learners, "4", --domain, "${domain}",
+           --system, "${system}", --profiles, "${profiles}", --out, "${out}/robot${robot}",
+           --log-level, "${log_level}"]

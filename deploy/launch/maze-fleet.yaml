@@ -4,7 +4,7 @@
 # build still follows one actor of the system (chorus-learner's ActorFollower).
 # Run: build/bin/chorus-launch deploy/launch/maze-fleet.yaml [--set steps=N] [--system NAME]
 # Variables (override with --set NAME=VALUE): domain, system, profiles, out, steps, seed, rate,
-# flow, preset, log_level; built in: bin, source, name.
+# flow, preset, wait_learners, log_level; built in: bin, source, name.
 name: maze-fleet
 vars:
   system: fleet
@@ -13,6 +13,9 @@ vars:
   rate: "2000"      # steps per second per actor: a robot's pace
   flow: realtime    # lossless would make every actor wait for the slowest learner
   preset: recommended
+  # An actor counts only the parameters of learners bound to it (its own actor id and epoch),
+  # and a learner of this build binds to one actor: waiting for 4 would hold two actors forever.
+  wait_learners: "0"
   eval_every: "1000"
   publish_every: "100"
   log_level: info
@@ -28,6 +31,6 @@ processes:
     for_each: {robot: ["1", "2", "3"]}
     command: chorus-actor
     args: [--env, maze, --actor-id, "${robot}", --behavior, switching, --flow, "${flow}", --steps, "${steps}",
-           --seed, "${seed}${robot}", --rate, "${rate}", --wait-learners, "4", --domain, "${domain}",
+           --seed, "${seed}${robot}", --rate, "${rate}", --wait-learners, "${wait_learners}", --domain, "${domain}",
            --system, "${system}", --profiles, "${profiles}", --out, "${out}/robot${robot}",
            --log-level, "${log_level}"]

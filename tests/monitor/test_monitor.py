@@ -321,6 +321,49 @@ def test_tshark(h):
     print("capture %s: %d RTPS submessages tagged with a chorus topic" % (capture, len(done.stdout.splitlines())))
 
 
+def test_fleet(h):
+    """deploy/launch/maze-fleet.yaml (three actors, ids 1, 2, 3, and four learners in one system):
+    status shows every actor with its rate and current policy, under ids that stay distinct, and
+    the fleet line: actors alive, their rate in all, which actor each learner follows."""
+    system = "fleetmon"
+    launch = h.start("launch", [os.path.join(h.bin, "chorus-launch"),
+                                os.path.join(h.source, "deploy", "launch", "maze-fleet.yaml"),
+                                "--domain", str(h.domain), "--system", system, "--out", os.path.join(h.work, "out"),
+                                "--set", "steps=0", "--set", "rate=400"])
+    ids = ["%016x" % robot for robot in (1, 2, 3)]
+    tasks = ["goal0", "goal1", "goal2", "goal3"]
+
+    def snapshot():
+        h.check_running()
+        s = h.monitor_json("status", "--once", "--json", "--duration", "2.5", "--system", system)
+        alive = sorted(a["actor_id"] for a in s["actors"] if a["state"] == "alive" and a["steps_per_second"] > 0)
+        learning = sorted(l["task"] for l in s["learners"] if l["state"] == "alive" and l["transitions_seen"] > 0)
+        return s if alive == ids and learning == tasks else None
+    try:
+        status = poll("status with three actors running and four learners learning", 90, snapshot)
+        for a in status["actors"]:
+            check(a["current_policy"] in ["initial"] + tasks, "actor %s policy %r" % (a["actor_id"], a["current_policy"]))
+        fleet = status["fleet"]
+        check(fleet["actors_alive"] == 3, "fleet: %s" % fleet)
+        rates = sum(a["steps_per_second"] for a in status["actors"])
+        check(abs(fleet["steps_per_second"] - rates) <= 1e-6 * max(1.0, rates), "fleet rate %s, actors' %s" % (fleet, rates))
+        by_actor = {task: actor for actor, followers in fleet["learners_by_actor"].items() for task in followers}
+        follows = {l["task"]: l["actor_id"] for l in status["learners"]}
+        check(by_actor == follows and set(follows.values()) <= set(ids),
+              "learners by actor %s, learners follow %s" % (fleet["learners_by_actor"], follows))
+        text = h.monitor("status", "--once", "--duration", "2.5", "--system", system)
+        rows = [line for line in text.splitlines() if line.split()[:1] and line.split()[0] in ids]
+        check(len(rows) == 3, "three actor rows under their full ids expected:\n" + text)
+        check("fleet: 3 actors alive" in text, "no fleet line:\n" + text)
+        print(text)
+    finally:
+        launch.send_signal(signal.SIGINT)
+        try:
+            launch.wait(timeout=40)
+        except subprocess.TimeoutExpired:
+            raise TestFailure("chorus-launch did not stop within 40 s of SIGINT")
+
+
 def test_bad_arguments(h):
     """Bad arguments: a clear message naming the value, exit code 2; --help exits 0."""
     monitor = os.path.join(h.bin, "chorus-monitor")
@@ -344,7 +387,7 @@ def test_bad_arguments(h):
 
 
 TESTS = {"status_json": test_status_json, "learner_gone": test_learner_gone, "statistics": test_statistics,
-         "tshark": test_tshark, "bad_arguments": test_bad_arguments}
+         "tshark": test_tshark, "bad_arguments": test_bad_arguments, "fleet": test_fleet}
 
 
 def main():

@@ -171,6 +171,7 @@ class StatusModel {
       }
       out["learners"].push_back(row);
     }
+    out["fleet"] = fleet_summary(out);
     out["versions"] = versions_seen(out);
     if (options_.transport) out["transport"] = transport_snapshot(now);
     return out;
@@ -185,6 +186,21 @@ class StatusModel {
     Clock::time_point received;
     double source_time = 0.0;
   };
+
+  /// The actors not gone, their summed rate, and per actor the tasks of the learners bound to it.
+  static nlohmann::json fleet_summary(const nlohmann::json& out) {
+    nlohmann::json fleet = {{"actors_alive", 0}, {"steps_per_second", 0.0}, {"learners_by_actor", nlohmann::json::object()}};
+    for (const auto& a : out["actors"]) {
+      if (a["state"] == "gone") continue;
+      fleet["actors_alive"] = fleet["actors_alive"].get<int>() + 1;
+      fleet["steps_per_second"] = fleet["steps_per_second"].get<double>() + a.value("steps_per_second", 0.0);
+      fleet["learners_by_actor"][a["actor_id"].get<std::string>()] = nlohmann::json::array();
+    }
+    for (const auto& l : out["learners"])
+      if (l["state"] != "gone" && fleet["learners_by_actor"].contains(l["actor_id"].get<std::string>()))
+        fleet["learners_by_actor"][l["actor_id"].get<std::string>()].push_back(l.value("task", "?"));
+    return fleet;
+  }
 
   /// {version_id: [who, ...]} over the actors and learners not gone (a build without the field: "unknown").
   static nlohmann::json versions_seen(const nlohmann::json& out) {
@@ -314,12 +330,40 @@ std::string version_warning(const nlohmann::json& versions) {
   return text;
 }
 
+/// Actor ids as the tables show them: the first 8 hex digits, or all 16 when two actors share
+/// their first 8 (small ids given with --actor-id, as in a fleet).
+std::map<std::string, std::string> actor_labels(const nlohmann::json& actors) {
+  std::map<std::string, std::string> labels;
+  std::set<std::string> prefixes;
+  bool collide = false;
+  for (const auto& a : actors) collide |= !prefixes.insert(a["actor_id"].get<std::string>().substr(0, 8)).second;
+  for (const auto& a : actors) {
+    const std::string id = a["actor_id"].get<std::string>();
+    labels[id] = collide ? id : id.substr(0, 8);
+  }
+  return labels;
+}
+
+/// With more than one actor: how many are alive, their rate in all, and which learners follow which.
+std::string fleet_text(const nlohmann::json& fleet, const std::map<std::string, std::string>& labels) {
+  std::string text = "fleet: " + std::to_string(fleet["actors_alive"].get<int>()) + " actors alive, " +
+                     fmt_si(fleet["steps_per_second"].get<double>()) + " steps/s in all; learners by actor:";
+  for (const auto& [id, tasks] : fleet["learners_by_actor"].items()) {
+    std::string names;
+    for (const auto& t : tasks) names += (names.empty() ? "" : ", ") + t.get<std::string>();
+    const auto label = labels.find(id);
+    text += " " + (label == labels.end() ? id : label->second) + " (" + (names.empty() ? "none" : names) + ")";
+  }
+  return text + "\n";
+}
+
 std::string render(const nlohmann::json& s, int domain, const StatusOptions& options) {
   std::string text;
+  const std::map<std::string, std::string> labels = actor_labels(s["actors"]);
   Table actors({"ACTOR", "STATE", "ENV", "STEPS", "STEPS/S", "BEHAVIOR", "NOW", "FLOW", "LEARNERS", "BLOCKED",
                 "FAILED", "AGE", "VERSION"});
   for (const auto& a : s["actors"]) {
-    actors.add({a["actor_id"].get<std::string>().substr(0, 8), a["state"].get<std::string>(), fmt_json(a["env_name"]),
+    actors.add({labels.at(a["actor_id"].get<std::string>()), a["state"].get<std::string>(), fmt_json(a["env_name"]),
                 count_text(a, "steps"), fmt_si(a.value("steps_per_second", 0.0)), fmt_json(a["behavior"]),
                 a["current_policy"].get<std::string>(), fmt_json(a["flow"]), count_text(a, "matched_learners"),
                 fmt(a.value("blocked_seconds", 0.0)) + "s", count_text(a, "write_failures"),
@@ -345,6 +389,7 @@ std::string render(const nlohmann::json& s, int domain, const StatusOptions& opt
   text += header;
   text += version_warning(s["versions"]);
   text += actors.empty() ? "no actor status yet\n" : actors.render();
+  if (s["actors"].size() > 1) text += fleet_text(s["fleet"], labels);
   text += "\n";
   text += learners.empty() ? "no learner status yet\n" : learners.render();
   for (const auto& l : s["learners"])

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "chorus/fleet.hpp"
@@ -208,9 +209,11 @@ TEST_CASE("a fleet learner fed two interleaved streams equals one plain learner 
           "[fleet]") {
   const auto policy = make_policy("maze", maze_text());
   const std::vector<TransitionBatch> batches = interleaved_batches(6000);
-  for (const char* preset : {"paper", "recommended"}) {
+  for (const char* preset : {"paper", "recommended", "recommended onpolicy"}) {
     INFO("preset " << preset);
-    const LearnerOptions options = resolve_learner_options("maze", preset, {});
+    const bool onpolicy = std::string(preset) == "recommended onpolicy";
+    LearnerOptions options = resolve_learner_options("maze", onpolicy ? "recommended" : preset, {});
+    if (onpolicy) options.mode = LearnerMode::kOnPolicy;  // per-stream hand-overs (stream 9 switches)
     FleetLearner fleet(*policy, 2, 4, options, 8);
     PerStreamLearners reference{*policy, options, {}, nullptr};
     for (const TransitionBatch& batch : batches) {
@@ -228,7 +231,12 @@ TEST_CASE("a fleet learner fed two interleaved streams equals one plain learner 
       CHECK(info.counters.steps_trained == own.counters().steps_trained);
       CHECK(info.counters.gaps == 0);
     }
-    CHECK(fleet.learner().counters().steps_trained == 12000);
+    if (onpolicy) {
+      CHECK(fleet.learner().counters().steps_skipped_other > 0);
+      CHECK(fleet.learner().counters().trace_resets > 0);
+    } else {
+      CHECK(fleet.learner().counters().steps_trained == 12000);
+    }
   }
 }
 

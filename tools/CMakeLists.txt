@@ -1,4 +1,5 @@
 add_subdirectory(experiment)
+add_subdirectory(fleet-sim)
 add_subdirectory(bench)
 if(CHORUS_WITH_DDS)
   add_subdirectory(launch)

@@ -25,3 +25,9 @@ add_test(NAME cli.presets
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_presets_cli.py
                  --bin $<TARGET_FILE_DIR:chorus-experiment> --work ${CMAKE_CURRENT_BINARY_DIR}/presets_cli)
 set_tests_properties(cli.presets PROPERTIES LABELS cli TIMEOUT 120)
+
+# chorus-fleet-sim (issue 19): bad input (exit 2), the T90 table's form, --mixed.
+add_test(NAME cli.fleet_sim
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_fleet_sim_cli.py
+                 --bin $<TARGET_FILE_DIR:chorus-fleet-sim>)
+set_tests_properties(cli.fleet_sim PROPERTIES LABELS cli TIMEOUT 120)

@@ -19,15 +19,33 @@ namespace {
 
 using chorus::FleetLearner;
 
+/// chorus-fleet-sim's options, listed once (flags and range checks derive from each_field).
 struct SimOptions {
-  std::string actors = "1,3";            // the fleet sizes K to compare
+  std::string actors = "1,3";
   std::uint64_t steps_per_actor = 40000;
-  std::uint64_t batch = 100;             // steps per actor between two learner updates
-  std::uint64_t eval_every = 1000;       // in total steps, at the end of the round that reaches it
+  std::uint64_t batch = 100;
+  std::uint64_t eval_every = 1000;
   std::uint64_t switch_every = 500;
   std::uint64_t trials = 3;
   std::uint64_t seed = 1;
-  bool mixed = false;                    // negative control: one trace set for all actors
+  bool mixed = false;
+
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    visit(chorus::Field("--actors", "comma-separated fleet sizes K to compare, each in [1, 64]"), c.actors);
+    visit(chorus::Field("--steps", "steps per actor").at_least(1), c.steps_per_actor);
+    visit(chorus::Field("--batch", "steps of one actor between learner updates").at_least(1), c.batch);
+    visit(chorus::Field("--eval-every", "evaluate every task every N total steps (at the end of the round "
+                                        "reaching it)").at_least(1),
+          c.eval_every);
+    visit(chorus::Field("--switch-every", "steps per task of each actor's switching behavior").at_least(1),
+          c.switch_every);
+    visit(chorus::Field("--trials", "independent trials per K (the curve is their mean)").at_least(1), c.trials);
+    visit(chorus::Field("--seed", "base seed"), c.seed);
+    visit(chorus::Field("--mixed", "negative control: every actor's batches as one stream, one trace set (the "
+                                   "Learner alone)"),
+          c.mixed);
+  }
 };
 
 /// The mean over trials of every task's metric / optimum at each evaluation, for one K.
@@ -99,10 +117,7 @@ int run(const SimOptions& o, const chorus::LearnerOptions& learner) {
     if (!k || *k < 1 || *k > 64) throw chorus::InputError("--actors '" + item + "' is not a fleet size in [1, 64]");
     sizes.push_back(static_cast<std::size_t>(*k));
   }
-  chorus::check_range("--batch", static_cast<double>(o.batch), 1, chorus::kNoMax);
-  chorus::check_range("--eval-every", static_cast<double>(o.eval_every), 1, chorus::kNoMax);
-  chorus::check_range("--trials", static_cast<double>(o.trials), 1, chorus::kNoMax);
-  chorus::check_range("--switch-every", static_cast<double>(o.switch_every), 1, chorus::kNoMax);
+  chorus::check_fields(o);
   std::printf("maze, %s%s, %llu trials, seed %llu, %llu steps per actor, batches of %llu\n", learner.describe().c_str(),
               o.mixed ? ", mixed (one trace set)" : ", per-stream traces",
               static_cast<unsigned long long>(o.trials), static_cast<unsigned long long>(o.seed),
@@ -126,17 +141,7 @@ int main(int argc, char** argv) {
   chorus::LearnerFlags learner_flags;
   CLI::App app{"In-process fleet: K maze actors feeding one FleetLearner per task; T90 for each K.",
                "chorus-fleet-sim"};
-  app.add_option("--actors", o.actors, "comma-separated fleet sizes K to compare, each in [1, 64]")
-      ->capture_default_str();
-  app.add_option("--steps", o.steps_per_actor, "steps per actor")->capture_default_str();
-  app.add_option("--batch", o.batch, "steps of one actor between learner updates, >= 1")->capture_default_str();
-  app.add_option("--eval-every", o.eval_every, "evaluate every task every N total steps, >= 1")->capture_default_str();
-  app.add_option("--switch-every", o.switch_every, "steps per task of each actor's switching behavior")
-      ->capture_default_str();
-  app.add_option("--trials", o.trials, "independent trials per K (the curve is their mean)")->capture_default_str();
-  app.add_option("--seed", o.seed, "base seed")->capture_default_str();
-  app.add_flag("--mixed", o.mixed,
-               "negative control: every actor's batches as one stream, one trace set (the Learner alone)");
+  chorus::add_config_flags(app, o);
   chorus::add_learner_flags(app, learner_flags);
   return chorus::run_cli(app, argc, argv, [&] { return run(o, learner_flags.resolve("maze")); });
 }

@@ -40,10 +40,9 @@ void add_env_flags(CLI::App& app, EnvOptions& options) {
 void add_field_flag(CLI::App& app, const Field&, LearnerFlags& flags) { add_learner_flags(app, flags); }
 
 void add_field_flag(CLI::App& app, const Field& field, std::vector<std::string>& list) {
-  const std::string help = field.help + (field.show_default && !list.empty() ? " [" + join_commas(list) + "]" : "");
-  CLI::Option* option =
-      app.add_option_function<std::string>(field.flag, [&list](const std::string& text) { list = split_commas(text); },
-                                            help);
+  CLI::Option* option = app.add_option(field.flag, list, field.help);
+  if (field.comma_list) option->delimiter(',');
+  if (field.show_default) option->capture_default_str();
   if (field.required) option->required();
 }
 

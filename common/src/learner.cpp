@@ -285,7 +285,7 @@ void Learner::restore(const LearnerState& state) {
 
 BatchProblem Learner::check(const TransitionBatch& batch, const EnvShape& shape) {
   const BatchProblem problem = validate_batch(batch, shape);
-  if (problem != BatchProblem::kOk) ++counters_.bad_batches;
+  if (problem != BatchProblem::kOk) count_refused();
   return problem;
 }
 

@@ -220,6 +220,33 @@ MazeLayout MazeLayout::load(const std::string& path) {
   return parse(text.str(), path);
 }
 
+std::string open_maze_text(std::size_t tasks) {
+  if (tasks < 1 || tasks > kMaxOpenMazeTasks)
+    throw InputError("an open maze of " + std::to_string(tasks) + " goal tasks (expected 1.." +
+                     std::to_string(kMaxOpenMazeTasks) + ")");
+  std::size_t side = 4;
+  while (side * side < tasks) ++side;
+  std::ostringstream text;
+  for (std::size_t r = 0; r <= side; ++r) {
+    const bool outer = r == 0 || r == side;
+    text << '+';
+    for (std::size_t c = 0; c < side; ++c) text << (outer ? "---" : "   ") << '+';
+    text << '\n';
+    if (r == side) break;
+    text << '|';
+    for (std::size_t c = 0; c < side; ++c) {
+      std::string number = std::to_string(r * side + c);
+      number.resize(kCellWidth - 1, ' ');
+      text << number << (c + 1 == side ? '|' : ' ');
+    }
+    text << '\n';
+  }
+  text << "# " << side << " x " << side << " = " << side * side << " states, " << tasks
+       << " tasks (open_maze_text).\n";
+  for (std::size_t k = 0; k < tasks; ++k) text << "goal " << k << ' ' << k << " N\n";
+  return text.str();
+}
+
 MazeEnvironment::MazeEnvironment(MazeLayout layout, std::uint64_t seed) : layout_(std::move(layout)), rng_(seed) {
   shape_.name = "maze";
   shape_.observation_dim = 1;

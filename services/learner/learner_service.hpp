@@ -13,9 +13,17 @@ namespace chorus {
 /// Exit code of chorus-learner when no actor appeared within --wait-timeout.
 constexpr int kExitNoActor = 3;
 
-/// Configuration of chorus-learner (one task learner consuming an actor's stream).
+/// One task of a learner process: its name and where its files go (LearnerConfig::task_files).
+struct TaskFiles {
+  std::string task;        ///< the task's name
+  std::string checkpoint;  ///< its checkpoint file (empty: none)
+  std::string out;         ///< its directory of curves.csv and final_params.json (empty: none)
+};
+
+/// Configuration of chorus-learner (task learners consuming one actor's stream).
 struct LearnerConfig {
-  std::string task;                    ///< reward channel of the EnvSpec to learn (or the --reward task's name)
+  std::string task;                    ///< reward channel(s) of the EnvSpec to learn, comma-separated (or the --reward task's name)
+  std::string tasks_from;              ///< if set: a file naming the tasks, one per line (instead of --task)
   std::string reward;                  ///< if set: the task's reward, an expression over the stream's raw signals
   std::string mode = "offpolicy";      ///< "offpolicy" | "onpolicy"
   LearnerFlags learner;                ///< the core learner options as flags
@@ -37,14 +45,28 @@ struct LearnerConfig {
 
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;
+  /// The tasks of --task or --tasks-from, in order; throws InputError for none, both flags, an
+  /// unreadable file, a duplicate or a name that cannot be a DDS partition.
+  std::vector<std::string> tasks() const;
+  /// Each task with its files: one task keeps --checkpoint and --out as given; several take
+  /// --out/TASK/ and a --checkpoint pattern with {task} (required then). Throws InputError.
+  std::vector<TaskFiles> task_files() const;
+  /// The tasks for names and logs: "goal0", or "goal0+3" for goal0 and three more.
+  std::string label() const;
   /// The configuration as JSON text (gamma_given is not in it: the learner settings show it).
   std::string to_json() const;
 
   /// The fields, once (flags, ranges and JSON derive from it): visit(Field, value&) each.
   template <class Self, class Visit>
   static void each_field(Self& c, Visit&& visit) {
-    visit(Field("--task", "task to learn: a reward channel name of the actor's EnvSpec").no_default().needed(),
+    visit(Field("--task",
+                "task(s) to learn: reward channel names of the actor's EnvSpec, comma-separated (one process, one "
+                "transition reader, one learner per task)")
+              .no_default(),
           c.task);
+    visit(Field("--tasks-from", "a file naming the tasks to learn, one per line ('#' comments), instead of --task")
+              .no_default(),
+          c.tasks_from);
     visit(Field("--reward",
                 "a task the actor never had: its reward as an expression over the EnvSpec's raw signals "
                 "(muParser syntax, e.g. '100 * (state == 3 && action == 0)')")
@@ -57,7 +79,8 @@ struct LearnerConfig {
     visit(Field("--eval-every", "evaluate the policy every M actor steps").at_least(1), c.eval_every);
     visit(Field("--eval-steps", "crawler: steps of each evaluation rollout; python: stream steps the estimate weights")
               .at_least(1), c.eval_steps);
-    visit(Field("--out", "directory for curves.csv and final_params.json").no_default(), c.out);
+    visit(Field("--out", "directory for curves.csv and final_params.json (several tasks: DIR/TASK/)").no_default(),
+          c.out);
     visit(Field("--wait-timeout", "seconds to wait for an actor (exit 3 after)")
               .in(0.0, 86400.0, RangeEnds::kOpenLow, "seconds"),
           c.wait_timeout);
@@ -67,7 +90,8 @@ struct LearnerConfig {
           c.end_grace);
     visit(Field("--actor-id", "follow only this actor (0 = the first one seen)").no_default(), c.actor_id);
     visit(Field("--checkpoint",
-                "learner checkpoint: resumed from when it exists, written every --checkpoint-every s and at exit")
+                "learner checkpoint: resumed from when it exists, written every --checkpoint-every s and at exit "
+                "(several tasks: a pattern with {task}, e.g. ckpt/{task}.ckpt)")
               .no_default(),
           c.checkpoint);
     visit(Field("--checkpoint-every", "seconds between checkpoints, > 0").in(0.0, 1e9, RangeEnds::kOpenLow,
@@ -87,10 +111,11 @@ struct LearnerConfig {
   }
 };
 
-/// The learner process: reads the EnvSpec, builds its own policy and evaluator copy, learns
-/// task `task` from the TransitionBatch stream with the core Learner (the same class as the
-/// in-process runner), publishes PolicyParams and LearnerStatus, and at the end of the
-/// stream (or on Stop()) writes its outputs and publishes its final parameters.
+/// The learner process: reads the EnvSpec, builds its own policy and evaluator copy per task,
+/// learns each task from the one TransitionBatch stream with the core Learner (the same class
+/// as the in-process runner), publishes each task's PolicyParams and LearnerStatus in its
+/// partition, and at the end of the stream (or on Stop()) writes the outputs and publishes the
+/// final parameters.
 class LearnerService {
  public:
   /// Keeps a copy of `config` (validated).

@@ -1,4 +1,5 @@
-"""Smoke test of chorus-bench's distributed cases (transport with and without data sharing, latency, replay;
+"""Smoke test of chorus-bench's distributed cases (transport with and without data sharing, latency, replay,
+task_scaling with 1 and 4 tasks;
 with --with-crawler the crawler and its raw-Bullet reference) with tiny sizes: the run exits 0 and its JSON
 holds the documented keys with positive, finite values, and the data-sharing run's learner maps the actor's
 data-sharing segment. No timing checks."""
@@ -30,16 +31,19 @@ def main():
     for flags, named in ((["--cases", "transport,warp"], "warp"),
                          (["--transport-learners", "1,x"], "x"),
                          (["--transport-batches", "0"], "0"),
-                         (["--transport-data-sharing", "off,on"], "on")):
+                         (["--transport-data-sharing", "off,on"], "on"),
+                         (["--cases", "task_scaling", "--task-scaling-tasks", "4,0"], "0"),
+                         (["--cases", "task_scaling", "--task-scaling-tasks", "962"], "962")):
         run = subprocess.run([args.bench] + flags, capture_output=True, text=True, timeout=60)
         if run.returncode != 2 or named not in run.stderr:
             problems.append("%s: exit %d (expected 2), stderr %r" % (flags, run.returncode, run.stderr[-300:]))
 
-    cases = "transport,latency,replay" + (",crawler" if args.with_crawler else "")
+    cases = "transport,latency,replay,task_scaling" + (",crawler" if args.with_crawler else "")
     # Two transport runs (N = 2, batch 16, data sharing off then auto) and two latency runs: 4 domains.
     argv = [args.bench, "--cases", cases, "--steps", "100000", "--transport-learners", "2",
             "--transport-batches", "16", "--transport-data-sharing", "off,auto", "--crawler-steps", "200",
             "--warmup", "0.5", "--seconds", "1", "--latency-samples", "40", "--latency-interval-ms", "5",
+            "--task-scaling-tasks", "1,4", "--task-scaling-steps", "3000",
             "--domain-base", str(args.domain_base), "--work", os.path.join(args.work, "logs"), "--json", out]
     run = subprocess.run(argv, capture_output=True, text=True, timeout=240)
     print(run.stdout)
@@ -77,6 +81,21 @@ def main():
             problems.append("replay: %s = %r is not a positive finite number" % (key, result.get(key)))
     if result.get("replay_same_theta") is not True:
         problems.append("replay: learning from the file and from memory ended with different theta")
+    scaling = result.get("task_scaling")
+    if not isinstance(scaling, list) or [r.get("tasks") for r in scaling] != [1, 4]:
+        problems.append("task_scaling: expected rows for 1 and 4 tasks, got %r" % (scaling,))
+    else:
+        for row in scaling:
+            for key in ("updates_per_s_total", "single_learner_updates_per_s", "ratio"):
+                if not positive(row.get(key)):
+                    problems.append("task_scaling T=%s: %s = %r is not a positive finite number" %
+                                    (row["tasks"], key, row.get(key)))
+            if positive(row.get("ratio")) and abs(row["ratio"] - row["updates_per_s_total"] /
+                                                  row["single_learner_updates_per_s"]) > 1e-9 * row["ratio"]:
+                problems.append("task_scaling T=%s: ratio is not total / single" % row["tasks"])
+            maze = os.path.join(args.work, "logs", "tasks-%d.maze" % row["tasks"])
+            if not os.path.exists(maze) or open(maze).read().count("\ngoal ") != row["tasks"]:
+                problems.append("task_scaling: %s missing or without %d goal lines" % (maze, row["tasks"]))
     for key in ("latency_shm_ms", "latency_udp_ms"):
         entry = result.get(key)
         if not isinstance(entry, dict):

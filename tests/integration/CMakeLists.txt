@@ -51,6 +51,9 @@ chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHO
 # Systems on one domain and hot-standby learners (issue 15): fixed domains 224..229.
 chorus_process_tests(test_distributed.py 224 two_systems_unnamed two_systems_named hot_standby)
 
+# Many tasks in one learner process (issue 17): fixed domains 80..81.
+chorus_process_tests(test_distributed.py 80 multi_task)
+
 # Claims that had no test (issue 15's gap list): fixed domains 30..41.
 chorus_process_tests(test_gaps.py 30 lease_rejoin max_lag_bound onpolicy_over_dds crawler_equivalence
   checkpoint_refusals monitor_read_only)

@@ -4,6 +4,7 @@ import json
 import math
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -148,6 +149,85 @@ def finish_and_compare(h, systems, learner_flags):
                 name, len(rows), len(want_rows)))
             print("%s (seed %d): %d parameters and %d curve rows identical" % (name, system["seed"], len(got_theta),
                                                                               len(rows)))
+
+
+MULTI_TASKS = ["goal0", "goal1", "goal2", "goal3"]
+
+
+def monitor_status(h, domain):
+    """chorus-monitor status --once --json on `domain`, parsed (None when it fails)."""
+    run = subprocess.run([os.path.join(h.bin_dir, "chorus-monitor"), "status", "--once", "--json", "--duration", "2.5",
+                          "--domain", str(domain)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         timeout=60)
+    return json.loads(run.stdout) if run.returncode == 0 else None
+
+
+def test_multi_task(h):
+    """One learner process with 4 tasks (--tasks-from) behind one transition reader + a fixed
+    lossless actor on this domain; 4 single-task learners + an actor of the same seed on the next
+    domain. Every task's θ and curve are bit for bit the single learner's; chorus-monitor status
+    lists the 4 tasks of the one process; each task has its own checkpoint and --out/TASK/."""
+    tasks_file = os.path.join(h.work, "tasks.txt")
+    with open(tasks_file, "w") as f:
+        f.write("# the maze's four tasks\ngoal0\ngoal1  # a comment after a name\n\ngoal2\ngoal3\n")
+    ckpt = os.path.join(h.work, "ckpt")
+    shutil.rmtree(ckpt, ignore_errors=True)  # an earlier run's checkpoints would be resumed from
+    os.makedirs(ckpt)
+    common = ["--status-period", "0.5", "--eval-every", 1000]
+    multi = h.start("multi", "chorus-learner", "--tasks-from", tasks_file, "--out", h.out("multi"),
+                    "--checkpoint", os.path.join(ckpt, "{task}.ckpt"), *common)
+    singles = [h.start(t, "chorus-learner", "--task", t, "--out", h.out(t), "--domain", h.domain + 1, *common,
+                       dds=False) for t in MULTI_TASKS]
+    fixed = ["--status-period", "0.25", "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps",
+             EQUIVALENCE_STEPS, "--seed", 11, "--max-lag", 300]
+    # Paced so that the monitor sees the multi-task learner at work; the fixed stream is the same at any pace.
+    a = h.start("actor", "chorus-actor", "--out", h.out("actor"), "--wait-learners", 1, "--rate", 2500, *fixed)
+    b = h.start("actor-singles", "chorus-actor", "--out", h.out("actor-singles"), "--wait-learners", 4,
+                "--domain", h.domain + 1, *fixed, dds=False)
+
+    def four_learners():
+        status = monitor_status(h, h.domain)
+        rows = [r for r in (status or {}).get("learners", []) if r.get("state") == "alive"]
+        ok = (sorted(r["task"] for r in rows) == MULTI_TASKS and len({r["learner_id"] for r in rows}) == 1
+              and all(r["participant"].startswith("chorus-learner-goal0+3") for r in rows))
+        return rows if ok else None
+    wait_for_log(a, r"learners matched after", 60, "the actor stepping")
+    listing = monitor_list(h)
+    readers = {t["name"]: t["reader_count"] for t in listing["topics"]}.get("chorus/transitions")
+    check(readers == 1, "the 4-task learner has %r transition readers (expected 1)" % readers)
+    deadline = time.monotonic() + 60
+    rows = None
+    while rows is None and time.monotonic() < deadline and a.poll() is None:
+        rows = four_learners()
+    check(rows is not None, "chorus-monitor status never listed the 4 tasks of the one learner process")
+    for p in [a, b, multi] + singles:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    for t in MULTI_TASKS:
+        got = load_json(os.path.join(h.out("multi"), t, "final_params.json"))
+        want = load_json(os.path.join(h.out(t), "final_params.json"))
+        check(got["task"] == t and got["finished_by"] == "end_of_stream" and got["steps"] == EQUIVALENCE_STEPS,
+              "multi %s: task %s, finished by %s at %s steps" % (t, got["task"], got["finished_by"], got["steps"]))
+        differing = [i for i, (x, y) in enumerate(zip(got["theta"], want["theta"])) if x.hex() != y.hex()]
+        check(len(got["theta"]) == len(want["theta"]) and not differing,
+              "multi %s: %d of %d parameters differ from the single learner's" % (t, len(differing), len(got["theta"])))
+        rows_multi = read_curves(os.path.join(h.out("multi"), t, "curves.csv"))
+        check(rows_multi == read_curves(os.path.join(h.out(t), "curves.csv")) and len(rows_multi) > 2,
+              "multi %s: curves differ from the single learner's" % t)
+        saved = read_checkpoint(os.path.join(ckpt, t + ".ckpt"))
+        check(saved["task"] == t and saved["next_seq"] == EQUIVALENCE_STEPS,
+              "checkpoint of %s: task %s at step %s" % (t, saved["task"], saved["next_seq"]))
+        print("%s: %d parameters and %d curve rows identical to the single learner's" % (
+            t, len(got["theta"]), len(rows_multi)))
+    # A task the actor lacks among several: exit 2 naming it, listing the actor's tasks.
+    idle = h.start("idle-actor", "chorus-actor", "--steps", 0, "--rate", 1000, "--status-period", "0.25")
+    wrong = h.start("wrong", "chorus-learner", "--task", "goal0,goal9", "--wait-timeout", 30)
+    expect_exit(wrong, 2, 40)
+    check("goal9" in wrong.text() and "goal0, goal1, goal2, goal3" in wrong.text(),
+          "unknown task among several: message does not name it:\n" + wrong.text()[-1000:])
+    idle.signal(signal.SIGINT)
+    expect_exit(idle, 0, 30)
+    print("monitor: 4 tasks of one process (%s), 1 transition reader; unknown task among several exits 2" %
+          rows[0]["participant"])
 
 
 def test_two_systems_unnamed(h):
@@ -465,6 +545,13 @@ def test_bad_arguments(h):
         ("chorus-learner", ["--task", "goal0", "--eval-every", "0"], "--eval-every 0"),
         ("chorus-learner", ["--task", "goal0", "--profiles", "/nonexistent.xml"], "/nonexistent.xml"),
         ("chorus-learner", [], "--task"),
+        ("chorus-learner", ["--task", "goal0,goal1,goal0"], "task 'goal0' is named twice"),
+        ("chorus-learner", ["--task", ",,"], "names no task"),
+        ("chorus-learner", ["--tasks-from", "/dev/null"], "--tasks-from /dev/null names no task"),
+        ("chorus-learner", ["--tasks-from", "/nonexistent.txt"], "/nonexistent.txt"),
+        ("chorus-learner", ["--task", "goal0", "--tasks-from", "/dev/null"], "not both"),
+        ("chorus-learner", ["--task", "goal0,goal1", "--checkpoint", "/tmp/one.ckpt"], "{task}"),
+        ("chorus-learner", ["--task", "new0,new1", "--reward", "state == 3"], "--reward with 2 tasks"),
         ("chorus-launch", ["/nonexistent.yaml"], "/nonexistent.yaml"),
     ]
     for i, (exe, args, needle) in enumerate(cases):
@@ -730,6 +817,7 @@ TESTS = {
     "launch_discovery_server": test_launch_discovery_server,
     "checkpoint_restart": test_checkpoint_restart,
     "two_systems_unnamed": test_two_systems_unnamed,
+    "multi_task": test_multi_task,
     "two_systems_named": test_two_systems_named,
     "hot_standby": test_hot_standby,
 }

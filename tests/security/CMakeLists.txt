@@ -23,6 +23,9 @@ foreach(test IN LISTS CHORUS_SECURITY_TESTS)
   math(EXPR domain "${domain} + 2")
 endforeach()
 
+# Several tasks in one learner process under one identity (issue 17): domain 82.
+chorus_security_test(multi_task 82)
+
 # chorus-monitor serve under DDS-Security with the monitor identity (domain 232: inside the
 # default --domains of make-identities).
 if(TARGET chorus-monitor)

@@ -411,8 +411,42 @@ def test_identities(s):
               code, fatal[:90], said, s.h.domain, code_domain, rates, wrong_code, names))
 
 
+def test_multi_task(s):
+    """One learner process of two tasks under one identity covering both (learner-mix:learner:
+    goal0,goal2): both tasks' parameters reach the secure actor from their partitions and both
+    learn. The same process asked for a task its identity lacks (goal1) exits 2 at start,
+    naming the task and the one-identity rule."""
+    s.make(s.dir, "learner-mix:learner:goal0,goal2")
+    mix = s.profile("learner-mix")
+    wrong = s.h.start("multi-wrong", "chorus-learner", "--task", "goal0,goal1", "--wait-timeout", 1, "--profiles", mix,
+                      "--domain", s.h.domain, dds=False)
+    code = wrong.wait(30)
+    text = re.sub(r"\x1b\[[0-9;]*m", "", wrong.text())
+    check(code == 2 and "task goal1" in text and "DDS-Security refused it" in text and "one identity" in text,
+          "goal0,goal1 with the goal0,goal2 identity: exit %s (expected 2):\n%s" % (code, text[-2000:]))
+    multi = s.h.start("multi", "chorus-learner", "--task", "goal0,goal2", "--out", s.h.out("multi"),
+                      "--status-period", 0.5, "--profiles", mix, "--domain", s.h.domain, dds=False)
+    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 60000, "--seed", 5, "--wait-learners", 1)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    expect_exit(multi, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(s.h.out("actor"), "actor.json"))
+    joined = sorted({e["task"] for e in summary["schedule_events"] if e["event"] == "joined"})
+    check(joined == ["goal0", "goal2"], "tasks joined the secure actor's schedule: %s (expected goal0, goal2)" % joined)
+    rates = []
+    for t in ("goal0", "goal2"):
+        final = load_json(os.path.join(s.h.out("multi"), t, "final_params.json"))
+        check(final["steps"] == 60000 and final["finished_by"] == "end_of_stream",
+              "%s: %s steps, finished by %s" % (t, final["steps"], final["finished_by"]))
+        rows = read_curves(os.path.join(s.h.out("multi"), t, "curves.csv"))
+        first, last = float(rows[0][5]), float(rows[-1][5])
+        check(last >= 2.0 * first and last >= first + 10.0, "%s did not learn: %.2f -> %.2f" % (t, first, last))
+        rates.append("%s %.2f -> %.2f" % (t, first, last))
+    print("one identity for goal0,goal2: goal1 refused (exit 2); both joined and learned: %s" % "; ".join(rates))
+
+
 TESTS = {"identities": test_identities, "learn": test_learn, "monitor": test_monitor, "dashboard": test_dashboard,
-         "encrypted": test_encrypted, "no_identity": test_no_identity, "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task}
+         "encrypted": test_encrypted, "no_identity": test_no_identity, "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task,
+         "multi_task": test_multi_task}
 
 
 def main():

@@ -397,3 +397,28 @@ TEST_CASE("exact_goal_rate: uniform policy and greedy policies", "[maze]") {
       if (j != k) CHECK(exact_goal_rate(layout, mdp, softmax_table(policy, theta.data()), j) < 1e-9);
   }
 }
+
+TEST_CASE("open_maze_text: the parser reads T goal tasks on an open square grid", "[maze]") {
+  for (const std::size_t tasks : {1, 4, 16, 17, 64, 256, 961}) {
+    const MazeLayout maze = MazeLayout::parse(open_maze_text(tasks), "open");
+    std::size_t side = 4;
+    while (side * side < tasks) ++side;
+    CHECK(maze.rows == side);
+    CHECK(maze.cols == side);
+    REQUIRE(maze.num_tasks == tasks);
+    REQUIRE(maze.goals.size() == tasks);
+    std::size_t inner_walls = 0, outer_walls = 0;
+    for (std::size_t s = 0; s < maze.num_states(); ++s)
+      for (std::size_t a = 0; a < 4; ++a) {
+        const bool edge = (a == kNorth && s < side) || (a == kSouth && s >= side * (side - 1)) ||
+                          (a == kWest && s % side == 0) || (a == kEast && s % side == side - 1);
+        if (maze.wall[s][a]) (edge ? outer_walls : inner_walls) += 1;
+        else CHECK_FALSE(edge);
+      }
+    CHECK(inner_walls == 0);
+    CHECK(outer_walls == 4 * side);
+    for (std::size_t k = 0; k < tasks; ++k) CHECK(maze.goal_task(k, kNorth) == static_cast<int>(k));
+  }
+  CHECK_THROWS_WITH(open_maze_text(0), Catch::Contains("0 goal tasks") && Catch::Contains("1..961"));
+  CHECK_THROWS_WITH(open_maze_text(962), Catch::Contains("962 goal tasks"));
+}

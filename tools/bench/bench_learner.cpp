@@ -68,18 +68,6 @@ void print_learner(const char* label, const LearnerBenchResult& r) {
     std::printf("the unguarded reference became non-finite\n");
 }
 
-/// Best updates/s of chorus::Learner with `options` over `stream`.
-double learner_updates_per_s(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
-                             int repeats) {
-  const double seconds = best_seconds(repeats, [&] {
-    Learner learner(policy, 0, stream.num_rewards, options);
-    for (std::size_t i = 0; i < stream.size(); ++i)
-      learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
-                   stream.behavior_policy[i]);
-  });
-  return static_cast<double>(stream.size()) / seconds;
-}
-
 /// One environment's learner figures: paper estimator vs reference, and the critic estimator.
 void learner_case(const char* key, const char* label, const Policy& policy, const TransitionBatch& stream,
                   const std::string& env, int repeats, nlohmann::json& out) {
@@ -101,6 +89,17 @@ void learner_case(const char* key, const char* label, const Policy& policy, cons
 }
 
 }  // namespace
+
+double learner_updates_per_s(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
+                             int repeats) {
+  const double seconds = best_seconds(repeats, [&] {
+    Learner learner(policy, 0, stream.num_rewards, options);
+    for (std::size_t i = 0; i < stream.size(); ++i)
+      learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                   stream.behavior_policy[i]);
+  });
+  return static_cast<double>(stream.size()) / seconds;
+}
 
 nlohmann::json run_learner_cases(std::size_t steps, std::size_t crawler_steps, int repeats) {
   nlohmann::json out = nlohmann::json::object();

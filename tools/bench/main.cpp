@@ -18,9 +18,11 @@
 
 #include "bench_latency.hpp"
 #include "bench_replay.hpp"
+#include "bench_tasks.hpp"
 #include "bench_transport.hpp"
 #include "child_process.hpp"
 #include "chorus/dds/bus.hpp"
+#include "chorus/maze.hpp"
 #endif
 #ifdef CHORUS_HAVE_BULLET
 #include <chrono>
@@ -37,6 +39,7 @@ std::vector<std::string> supported_cases() {
   cases.push_back("transport");
   cases.push_back("latency");
   cases.push_back("replay");
+  cases.push_back("task_scaling");
 #endif
 #ifdef CHORUS_HAVE_BULLET
   cases.push_back("crawler");
@@ -79,6 +82,16 @@ void print_tables(const nlohmann::json& out) {
                   r["load_average"].get<double>());
     }
   }
+  if (out.contains("task_scaling")) {
+    std::printf("\n| tasks | updates/s total | per task | single learner updates/s | ratio | load |\n"
+                "|---|---|---|---|---|---|\n");
+    for (const auto& r : out["task_scaling"])
+      std::printf("| %d | %.0f | %.0f | %.0f | %.2f | %.2f |\n", r["tasks"].get<int>(),
+                  r["updates_per_s_total"].get<double>(),
+                  r["updates_per_s_total"].get<double>() / r["tasks"].get<double>(),
+                  r["single_learner_updates_per_s"].get<double>(), r["ratio"].get<double>(),
+                  r["load_average"].get<double>());
+  }
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;
@@ -110,6 +123,9 @@ struct BenchFlags {
   std::string transport_data_sharing = "off,auto";
   chorus::bench::LatencyOptions latency;
   std::string latency_probe;
+  std::string task_scaling_tasks = "1,4,16,64,256";
+  std::size_t task_scaling_steps = 20000;
+  std::size_t task_scaling_batch = 64;
 #endif
 };
 
@@ -168,7 +184,16 @@ void add_process_flags(CLI::App& app, BenchFlags& f) {
       ->capture_default_str();
   app.add_option("--udp-profiles", f.udp_profiles, "Fast DDS profiles of the UDP loopback latency")
       ->capture_default_str();
-  app.add_option("--work", processes.work_dir, "directory for the child processes' logs")->capture_default_str();
+  app.add_option("--work", processes.work_dir, "directory for the child processes' logs (task_scaling: its mazes)")
+      ->capture_default_str();
+  app.add_option("--task-scaling-tasks", f.task_scaling_tasks, "task_scaling: goal task counts T, 1..961")
+      ->capture_default_str();
+  app.add_option("--task-scaling-steps", f.task_scaling_steps, "task_scaling: stream steps fed to the T learners")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{2}, std::size_t{100000000}));
+  app.add_option("--task-scaling-batch", f.task_scaling_batch, "task_scaling: steps per batch")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000}));
 }
 #endif
 
@@ -260,6 +285,7 @@ class DomainIds {
 struct ProcessPlan {
   std::vector<long> learner_counts, batch_sizes;
   std::vector<bool> data_sharing;  ///< per (N, batch): the runs, false = --data-sharing off
+  std::vector<long> task_counts;   ///< task_scaling: T
 };
 
 /// Parses --transport-data-sharing: a comma-separated list of "off" and "auto".
@@ -281,6 +307,9 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
     plan.batch_sizes = parse_list("--transport-batches", f.transport_batches, 1, 100000);
     plan.data_sharing = parse_data_sharing(f.transport_data_sharing);
   }
+  if (wanted(selected, "task_scaling"))
+    plan.task_counts = parse_list("--task-scaling-tasks", f.task_scaling_tasks, 1,
+                                  static_cast<long>(chorus::kMaxOpenMazeTasks));
   if (!wanted(selected, "transport") && !wanted(selected, "latency")) return plan;
   const chorus::bench::ProcessBenchOptions& processes = f.processes;
   const long runs =
@@ -433,6 +462,9 @@ int run_cases(const BenchFlags& f, const std::vector<std::string>& selected, nlo
       if (name == "transport") bench_transport(f, plan, domains, out);
       if (name == "latency") bench_latency(f, domains, out);
       if (name == "replay") out.update(chorus::bench::run_replay_case(f.steps, f.repeats, f.processes.work_dir));
+      if (name == "task_scaling")
+        out["task_scaling"] = chorus::bench::run_task_scaling(plan.task_counts, f.task_scaling_steps,
+                                                              f.task_scaling_batch, f.repeats, f.processes.work_dir);
 #endif
     }
 #ifdef CHORUS_BENCH_WITH_DDS

@@ -215,6 +215,9 @@ class Learner {
   const LearnerOptions& options() const { return options_; }
   /// Counters since construction.
   const LearnerCounters& counters() const { return counters_; }
+  /// Counts a batch refused by a validation done once for several learners of one stream
+  /// (what check() counts when it refuses one).
+  void count_refused() { ++counters_.bad_batches; }
   /// Sequence number the learner expects next (0 before any batch).
   std::uint64_t next_seq() const { return next_seq_; }
   /// Returns the importance-weight window since the previous call and starts a new one.

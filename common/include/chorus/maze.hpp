@@ -98,6 +98,14 @@ TabularMdp maze_expression_mdp(const MazeLayout& layout, RewardExpression& rewar
 double exact_goal_rate(const MazeLayout& layout, const TabularMdp& mdp, const std::vector<double>& pi,
                        std::size_t task);
 
+/// Most goal tasks open_maze_text() makes: one per state, and a state number has 3 digits.
+constexpr std::size_t kMaxOpenMazeTasks = 31 * 31;
+
+/// The `.maze` text of an open square maze (outer walls only) with `tasks` goal tasks, for
+/// scaling measurements: side max(4, ceil(sqrt(tasks))) cells, task k's one goal event at state k
+/// going north. Throws InputError unless 1 <= tasks <= kMaxOpenMazeTasks.
+std::string open_maze_text(std::size_t tasks);
+
 /// The highest goal rate of `task` any policy reaches (goals per 1000 steps), from the optimal
 /// average reward of the maze MDP. (Not just shortest paths: another task's goal event is a
 /// teleport to a random state, which an optimal policy may use as a shortcut.)

@@ -1,0 +1,321 @@
+#include "task_learner.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "chorus/app/support.hpp"
+#include "chorus/app/timing.hpp"
+#include "chorus/json_io.hpp"
+#include "chorus/learner_settings.hpp"
+#include "chorus/random.hpp"
+#include "chorus/version.hpp"
+
+namespace chorus {
+namespace {
+
+using app::Clock;
+using app::join;
+using app::seconds_since;
+
+/// The --reward expression over the stream's signals; throws InputError when the task name is
+/// one of the stream's channels, the stream has no signals or the expression does not parse.
+RewardExpression reward_of(const LearnerConfig& config, const std::string& task, const EnvShape& shape) {
+  if (shape.task_index(task) >= 0)
+    throw InputError("--task " + task + " is one of the stream's reward channels; a --reward task needs a new name");
+  if (shape.signal_names.empty())
+    throw InputError("--reward: the stream carries no raw signals (an actor or recording of a build before them); "
+                     "a task the actor never had cannot be learned from it");
+  return RewardExpression(config.reward, shape.signal_names);
+}
+
+CadenceHooks cadence_hooks(Learner& learner, Evaluator& evaluator, const TransitionBatch& batch,
+                           const BatchProblem& problem, std::function<void(std::uint64_t)> evaluate,
+                           std::function<void()> publish) {
+  CadenceHooks hooks;
+  hooks.learn = [&learner, &evaluator, &batch, &problem](std::size_t offset, std::size_t count) {
+    if (problem != BatchProblem::kOk) return;
+    learner.consume_steps(batch, offset, offset + count);
+    for (std::size_t i = offset; i < offset + count; ++i)  // a stream estimate's steps (others ignore them)
+      evaluator.observe(batch.observation(i), batch.action(i), batch.behavior_prob[i], batch.reward(i));
+  };
+  hooks.position = [&learner] { return learner.next_seq(); };
+  hooks.evaluate = std::move(evaluate);
+  hooks.publish = std::move(publish);
+  return hooks;
+}
+
+}  // namespace
+
+ServedSpec serve(const LearnerConfig& config, const std::string& task, const dds::EnvSpecMsg& spec) {
+  const EnvShape& shape = spec.shape;
+  ServedSpec served;
+  served.shape = shape;
+  const int task_index = shape.task_index(task);
+  if (!config.reward.empty()) {
+    served.reward = reward_of(config, task, shape);
+    served.task = shape.reward_names.size();
+    served.shape.reward_names.push_back(task);
+  } else if (task_index < 0) {
+    throw InputError("task '" + task + "' is not one of its reward channels (expected one of: " +
+                     join(shape.reward_names) + "; a new task needs --reward EXPR)");
+  } else {
+    served.task = static_cast<std::size_t>(task_index);
+  }
+  const EnvShape own = env_shape(shape.name, spec.config_text);
+  if (own.observation_dim != shape.observation_dim || own.action_dim != shape.action_dim ||
+      own.num_actions != shape.num_actions || own.num_states != shape.num_states ||
+      own.reward_names != shape.reward_names)
+    throw InputError("the environment built from its configuration has other shapes than announced");
+  served.policy = make_policy(shape.name, spec.config_text);
+  EvalOptions eval;
+  eval.rollout_steps = config.eval_steps;
+  eval.seed = stream_seed(spec.seed, 0, Stream::kEvaluation);
+  served.evaluator = served.reward ? make_reward_evaluator(shape.name, spec.config_text, *served.policy, eval,
+                                                           reward_of(config, task, shape))
+                                   : make_evaluator(shape.name, spec.config_text, *served.policy, eval);
+  served.flow = dds::parse_flow_mode(spec.flow);
+  served.options = config.learner.resolve(shape.name);
+  if (!config.gamma_given) served.options.gamma = spec.gamma;
+  served.options.mode = parse_learner_mode(config.mode);
+  served.options.validate();
+  return served;
+}
+
+TaskLearner::TaskLearner(const LearnerConfig& config, TaskFiles files, std::uint64_t learner_id,
+                         const SharedStream& shared, ServedSpec served, const TransitionBatch& batch,
+                         const BatchProblem& problem, TaskWriters* writers, bool tagged)
+    : config_(config),
+      files_(std::move(files)),
+      learner_id_(learner_id),
+      shared_(shared),
+      served_(std::move(served)),
+      shape_(served_.shape),
+      method_(served_.options.mode == LearnerMode::kOnPolicy ? "onpolicy" : shared.follower.spec().behavior),
+      tagged_(tagged),
+      learner_(*served_.policy, served_.task, shape_.reward_names.size(), served_.options),
+      cadence_(config.eval_every, config.publish_every,
+               cadence_hooks(
+                   learner_, *served_.evaluator, batch, problem, [this](std::uint64_t step) { evaluate(step); },
+                   [this] { publish(); })),
+      writers_(writers),
+      logged_(learner_.counters()) {}
+
+std::optional<int> TaskLearner::start(const std::optional<LearnerCheckpoint>& resumed) {
+  // A checkpoint resumes θ, traces, stream position and parameter version; the Learner itself
+  // resets the trace when the stream moved on meanwhile (new epoch or a sequence gap).
+  if (resumed) {
+    try {
+      learner_.restore(resumed->state);
+    } catch (const InputError& e) {
+      spdlog::error("{}: {}", files_.checkpoint, e.what());
+      return kExitBadInput;
+    }
+    version_ = resumed->param_version;
+    spdlog::info("resumed from {}: parameter version {}, {} steps trained, next step {}", files_.checkpoint, version_,
+                 learner_.counters().steps_trained, learner_.next_seq());
+    logged_ = learner_.counters();
+  }
+  if (!files_.checkpoint.empty()) {
+    try {
+      save_checkpoint_now();  // now, so an unwritable path fails at start, not after an hour of learning
+    } catch (const std::exception& e) {
+      spdlog::error("cannot write the checkpoint: {}", e.what());
+      return kExitBadInput;
+    }
+  }
+  spdlog::info("learning task {} (channel {}), {}, method {}", files_.task, served_.task, served_.options.describe(),
+               method_);
+  if (!files_.out.empty()) {
+    std::filesystem::create_directories(files_.out);
+    curves_ = std::make_unique<CurveWriter>(files_.out + "/curves.csv");
+  }
+  return std::nullopt;
+}
+
+void TaskLearner::save_checkpoint_now() {
+  save_checkpoint(files_.checkpoint, {files_.task, served_.options.describe(), version_, learner_.state()});
+}
+
+void TaskLearner::save_checkpoint_logged(bool final) {
+  if (files_.checkpoint.empty()) return;
+  try {
+    save_checkpoint_now();
+  } catch (const std::exception& e) {
+    if (final) spdlog::error("{}final checkpoint failed: {}", tag(), e.what());
+    else spdlog::warn("{}checkpoint failed (learning goes on): {}", tag(), e.what());
+  }
+}
+
+void TaskLearner::publish() {
+  dds::PolicyParamsMsg msg;
+  msg.task = files_.task;
+  // Bound to the followed actor's current run: its actor accepts only parameters trained on it.
+  msg.actor_id = shared_.follower.spec().actor_id;
+  msg.epoch = shared_.follower.spec().epoch;
+  published_for_ = {msg.actor_id, msg.epoch};
+  msg.version = ++version_;
+  msg.learner_id = learner_id_;
+  msg.steps_trained = learner_.counters().steps_trained;
+  msg.stream_seq = learner_.next_seq();
+  msg.publish_every = config_.publish_every;
+  msg.ownership_strength = config_.ownership_strength;
+  msg.theta = learner_.theta();
+  if (writers_ && !writers_->params->write(msg))
+    spdlog::warn("{}could not publish parameters version {}", tag(), version_);
+}
+
+void TaskLearner::publish_if_stale() {
+  // A restarted or replacing actor refuses θ bound to the old run: publish for the new one now.
+  const dds::EnvSpecMsg& spec = shared_.follower.spec();
+  if (published_for_.first != spec.actor_id || published_for_.second != spec.epoch) publish();
+}
+
+void TaskLearner::evaluate(std::uint64_t step) {
+  last_metric_ = served_.evaluator->evaluate(served_.task, learner_.theta().data());
+  if (curves_) {
+    curves_->write({method_, 0, step, files_.task, served_.evaluator->metric(), last_metric_});
+    curves_->flush();
+  }
+}
+
+dds::LearnerStatusMsg TaskLearner::publish_status(bool finished) {
+  WeightWindow window = learner_.take_window();
+  reward_total_ += window.sum_reward;
+  const LearnerCounters& c = learner_.counters();
+  const double elapsed = seconds_since(status_window_start_);
+  const dds::EnvSpecMsg& spec = shared_.follower.spec();
+  dds::LearnerStatusMsg status;
+  status.task = files_.task;
+  status.learner_id = learner_id_;
+  status.mode = to_string(served_.options.mode);
+  status.variant = served_.options.describe();
+  status.actor_id = spec.actor_id;
+  status.epoch = cadence_.started() ? cadence_.stream().epoch : spec.epoch;
+  status.next_seq = learner_.next_seq();
+  status.lag_steps = shared_.actor_steps > learner_.next_seq() ? shared_.actor_steps - learner_.next_seq() : 0;
+  status.steps_per_second = elapsed > 0 ? static_cast<double>(c.transitions_seen - status_window_seq_) / elapsed : 0;
+  status.transitions_seen = c.transitions_seen;
+  status.steps_trained = c.steps_trained;
+  status.trace_resets = c.trace_resets;
+  status.gaps = c.gaps;
+  status.steps_missed = c.steps_missed;
+  status.bad_batches = c.bad_batches;
+  status.mean_rho = window.mean_rho();
+  status.max_rho = window.max_rho;
+  status.effective_sample_size = window.effective_sample_size();
+  status.avg_reward = window.mean_reward();
+  status.params_version = version_;
+  status.metric = served_.evaluator->metric();
+  status.metric_value = last_metric_;
+  status.finished = finished;
+  status.version = version_id();
+  if (writers_) writers_->status->write(status);
+  status_window_start_ = Clock::now();
+  status_window_seq_ = c.transitions_seen;
+  return status;
+}
+
+void TaskLearner::report_status() {
+  const dds::LearnerStatusMsg status = publish_status(false);
+  const LearnerCounters& c = learner_.counters();
+  spdlog::info("{}step {} {:.0f} steps/s {} {:.4g} rho mean {:.3g} max {:.3g} ess {:.0f} resets {} gaps {} v{}", tag(),
+               status.next_seq, status.steps_per_second, status.metric, last_metric_, status.mean_rho, status.max_rho,
+               status.effective_sample_size, c.trace_resets, c.gaps, version_);
+  if (c.gaps > logged_.gaps)
+    spdlog::warn("{}{} sequence gaps ({} steps missed) since the last report; trace reset", tag(),
+                 c.gaps - logged_.gaps, c.steps_missed - logged_.steps_missed);
+  if (c.bad_batches > logged_.bad_batches)
+    spdlog::warn("{}{} malformed batches refused since the last report", tag(), c.bad_batches - logged_.bad_batches);
+  logged_ = c;
+}
+
+nlohmann::json TaskLearner::summary(const char* finished_by) const {
+  const dds::EnvSpecMsg& spec = shared_.follower.spec();
+  const StreamId stream = cadence_.started() ? cadence_.stream() : StreamId{spec.actor_id, spec.epoch};
+  nlohmann::json j;
+  j["chorus_version"] = version_json();
+  j["task"] = files_.task;
+  j["task_index"] = served_.task;
+  j["reward"] = config_.reward.empty() ? nlohmann::json(nullptr) : nlohmann::json(config_.reward);
+  j["learner_id"] = learner_id_;
+  j["actor_id"] = stream.actor_id;
+  j["epoch"] = stream.epoch;
+  j["env"] = shape_.name;
+  j["method"] = method_;
+  j["behavior"] = spec.behavior;
+  j["flow"] = spec.flow;
+  j["seed"] = spec.seed;
+  j["variant"] = served_.options.describe();
+  j["preset"] = served_.options.preset;
+  j["learner_settings"] = settings_json(served_.options);
+  j["gamma"] = served_.options.gamma;
+  j["alpha"] = served_.options.alpha;
+  j["finished_by"] = finished_by;
+  j["steps"] = learner_.next_seq();
+  j["end_of_stream_steps"] = shared_.end_total ? nlohmann::json(*shared_.end_total) : nlohmann::json(nullptr);
+  j["seconds"] = seconds_since(shared_.run_start);
+  j["version"] = version_;
+  j["metric"] = served_.evaluator->metric();
+  j["final_metric"] = std::isfinite(last_metric_) ? nlohmann::json(last_metric_) : nlohmann::json(nullptr);
+  j["counters"] = learner_.counters();  // chorus/json_io.hpp
+  j["reward_total"] = reward_total_;
+  j["foreign_batches"] = shared_.foreign_batches;
+  j["rejoins"] = shared_.rejoins;
+  j["history"] = shared_.history_report;
+  j["theta"] = learner_.theta();
+  return j;
+}
+
+void TaskLearner::finish_stream() {
+  cadence_.finish();  // the final evaluation, unless the last one was at the last step
+  publish();
+  publish_status(true);
+  save_checkpoint_logged(true);
+}
+
+void TaskLearner::wait_acknowledged(Clock::time_point deadline) {
+  const auto left = std::max(deadline - Clock::now(), Clock::duration::zero());
+  if (writers_ &&
+      !writers_->params->wait_for_acknowledgments(std::chrono::duration_cast<std::chrono::milliseconds>(left)))
+    spdlog::debug("{}final parameters not acknowledged by every reader", tag());
+}
+
+void TaskLearner::write_outputs(const char* finished_by) {
+  const LearnerCounters& c = learner_.counters();
+  spdlog::info("{}{}: {} steps seen, {} trained, {} resets, {} gaps ({} steps missed), {} bad batches, {} {:.6g}",
+               tag(), finished_by, c.transitions_seen, c.steps_trained, c.trace_resets, c.gaps, c.steps_missed,
+               c.bad_batches, served_.evaluator->metric(), last_metric_);
+  if (files_.out.empty()) return;
+  const std::string path = files_.out + "/final_params.json";
+  std::ofstream(path) << summary(finished_by).dump(2) << '\n';
+  spdlog::info("wrote {} and {}/curves.csv", path, files_.out);
+}
+
+void TaskFeed::on_batch() {
+  // Validated once for every task; each cadence then has the steps learned in place, stopping at
+  // each boundary. A --reward task's channel is computed from the signals first (a batch without
+  // them is refused). Several tasks never have --reward (LearnerConfig::validate).
+  ServedSpec& first = tasks_.front()->served();
+  if (first.reward && !append_reward_channel(batch_, *first.reward)) {
+    problem_ = BatchProblem::kBadSignals;
+  } else {
+    problem_ = validate_batch(batch_, first.shape);
+    if (problem_ != BatchProblem::kOk)
+      for (const auto& task : tasks_) task->learner().count_refused();
+  }
+  if (problem_ != BatchProblem::kOk)
+    spdlog::debug("refused batch at step {}: {}", batch_.first_seq, to_string(problem_));
+  for (const auto& task : tasks_) task->feed(StreamId{batch_.actor_id, batch_.epoch}, batch_.first_seq, batch_.size());
+}
+
+std::uint64_t TaskFeed::next_seq() const {
+  std::uint64_t lowest = std::numeric_limits<std::uint64_t>::max();
+  for (const auto& task : tasks_) lowest = std::min(lowest, task->learner().next_seq());
+  return tasks_.empty() ? 0 : lowest;
+}
+
+}  // namespace chorus

@@ -248,6 +248,7 @@ class LearnerRun {
   dds::FlowMode flow_;
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
+  bool stream_data_seen_ = false;  ///< a batch of the followed stream arrived (reset when following another)
   Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
   Clock::time_point last_rejoin_ = Clock::now();
   std::function<LearnerEndpoints*()> reconnect_;
@@ -294,7 +295,10 @@ void LearnerRun::take_spec_updates() {
   dds::SampleMeta meta;
   while (io_->spec_reader->take(newer, &meta))
     if (meta.valid_data) follower.offer(newer, meta.publisher);
-  if (follower.maybe_switch(Clock::now())) shared_.end_total.reset();
+  if (follower.maybe_switch(Clock::now())) {
+    shared_.end_total.reset();
+    stream_data_seen_ = false;
+  }
   for (const auto& task : feed_.tasks()) task->publish_if_stale();
 }
 
@@ -308,6 +312,7 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
       continue;
     }
     last_data_at_ = Clock::now();
+    stream_data_seen_ = true;
     shared_.follower.heard(last_data_at_);
     if (history_) {
       TransitionBatch live;
@@ -435,6 +440,12 @@ const char* LearnerRun::stream_over() const {
   const bool quiet = seconds_since(quiet_since) >= config_.end_grace;
   if (complete || (quiet && flow_ == dds::FlowMode::kRealtime) || end_total == 0)
     return complete ? kEnded : kEndedIncomplete;
+  // Lossless owes a learner only the steps written after it matched: none arrived, none are owed.
+  if (quiet && !stream_data_seen_) {
+    spdlog::warn("the actor ended its stream at {} before sending this learner a step (it has {}): it joined too late",
+                 end_total, feed_.next_seq());
+    return kEndedIncomplete;
+  }
   if (quiet && flow_ == dds::FlowMode::kLossless && seconds_since(quiet_since) > 30.0) {
     spdlog::warn("lossless stream ended at {} but only {} steps arrived", end_total, feed_.next_seq());
     return kEndedIncomplete;

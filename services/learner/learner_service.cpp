@@ -249,6 +249,7 @@ class LearnerRun {
   Clock::time_point end_seen_at_ = Clock::now();
   Clock::time_point last_data_at_ = Clock::now();
   bool stream_data_seen_ = false;  ///< a batch of the followed stream arrived (reset when following another)
+  bool backlog_ = false;           ///< take_batches left batches in the reader (at a deadline)
   Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
   Clock::time_point last_rejoin_ = Clock::now();
   std::function<LearnerEndpoints*()> reconnect_;
@@ -303,6 +304,11 @@ void LearnerRun::take_spec_updates() {
 }
 
 void LearnerRun::take_batches(const std::atomic<bool>& stop) {
+  // Behind the actor (many tasks, a lossless stream) the reader never runs dry: leave at the
+  // next deadline, so that status, checkpoints and the stream's news keep their pace; the
+  // batches wait in the reader, in order.
+  const Clock::time_point leave_at = Clock::now() + std::max(wait_budget(), std::chrono::milliseconds(10));
+  backlog_ = false;
   dds::SampleMeta meta;
   TransitionBatch& batch = feed_.batch();
   while (!stop.load() && io_->batch_reader->take(batch, &meta)) {
@@ -321,6 +327,10 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
       std::swap(live, batch);
     }
     feed_.on_batch();
+    if (Clock::now() >= leave_at) {
+      backlog_ = true;
+      return;
+    }
   }
 }
 
@@ -465,7 +475,7 @@ std::chrono::milliseconds LearnerRun::wait_budget() const {
 int LearnerRun::run(const std::atomic<bool>& stop) {
   const char* finished_by = kStopped;
   while (!stop.load()) {
-    io_->notifier.wait_for(wait_budget());
+    io_->notifier.wait_for(backlog_ ? std::chrono::milliseconds(0) : wait_budget());
     take_spec_updates();
     take_batches(stop);
     take_stream_news();

@@ -91,14 +91,15 @@ void learner_case(const char* key, const char* label, const Policy& policy, cons
 }  // namespace
 
 double learner_updates_per_s(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
-                             int repeats) {
+                             int repeats, std::size_t passes) {
   const double seconds = best_seconds(repeats, [&] {
     Learner learner(policy, 0, stream.num_rewards, options);
-    for (std::size_t i = 0; i < stream.size(); ++i)
-      learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
-                   stream.behavior_policy[i]);
+    for (std::size_t pass = 0; pass < passes; ++pass)
+      for (std::size_t i = 0; i < stream.size(); ++i)
+        learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                     stream.behavior_policy[i]);
   });
-  return static_cast<double>(stream.size()) / seconds;
+  return static_cast<double>(stream.size() * passes) / seconds;
 }
 
 nlohmann::json run_learner_cases(std::size_t steps, std::size_t crawler_steps, int repeats) {

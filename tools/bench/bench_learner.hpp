@@ -22,9 +22,10 @@ struct LearnerBenchResult {
 TransitionBatch record_stream(const std::string& env, const std::string& config_text, const Policy& policy,
                               std::size_t steps, std::uint64_t seed);
 
-/// Best updates/s of chorus::Learner (task 0) with `options` over `stream`, of `repeats` runs.
+/// Best updates/s of chorus::Learner (task 0) with `options` over `stream`, `passes` times in
+/// a row per run (a run as long as another one it is compared with), of `repeats` runs.
 double learner_updates_per_s(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,
-                             int repeats);
+                             int repeats, std::size_t passes = 1);
 
 /// Times chorus::Learner and the reference update over `stream`, alternating, `repeats` each.
 LearnerBenchResult bench_learner(const Policy& policy, const TransitionBatch& stream, const LearnerOptions& options,

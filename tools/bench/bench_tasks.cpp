@@ -89,8 +89,10 @@ TaskScalingResult scale(std::size_t tasks, std::size_t steps, std::size_t batch,
   double best = 1e300;
   for (int i = 0; i < repeats; ++i) {  // alternating with the single learner, under the same load
     best = std::min(best, time_feed(config, spec, batches, tasks));
+    // As many updates as the T learners make (T passes), so that both runs last as long and
+    // meet the same preemptions on a shared machine.
     r.single_learner_updates_per_s =
-        std::max(r.single_learner_updates_per_s, learner_updates_per_s(*policy, stream, options, 1));
+        std::max(r.single_learner_updates_per_s, learner_updates_per_s(*policy, stream, options, 1, tasks));
   }
   r.updates_per_s_total = static_cast<double>(r.steps * tasks) / best;
   r.ratio = r.updates_per_s_total / r.single_learner_updates_per_s;

@@ -21,8 +21,8 @@ struct TaskScalingResult {
 /// processes), a fixed-behavior stream of `steps` steps in batches of `batch`, fed in one thread
 /// through the learner process's loop core without DDS (one TaskFeed: one validation per
 /// batch, T TaskLearners with their cadences; no evaluation after the first batch, parameters
-/// built at the default --publish-every and not sent), against chorus::Learner alone on the
-/// same stream; best of `repeats` each. Prints one line per T; returns the rows as JSON.
+/// built at the default --publish-every and not sent), against chorus::Learner alone making
+/// as many updates (T passes over the stream); alternating, best of `repeats` each. Prints one line per T; returns the rows as JSON.
 nlohmann::json run_task_scaling(const std::vector<long>& task_counts, std::size_t steps, std::size_t batch,
                                 int repeats, const std::string& maze_dir);
 

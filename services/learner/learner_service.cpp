@@ -251,7 +251,7 @@ class LearnerRun {
   bool stream_data_seen_ = false;  ///< a batch of the followed stream arrived (reset when following another)
   bool backlog_ = false;           ///< take_batches left batches in the reader (at a deadline)
   Clock::time_point last_status_at_ = Clock::now();  ///< the followed actor's last ActorStatus
-  Clock::time_point last_rejoin_ = Clock::now();
+  Clock::time_point last_rejoin_{};  ///< the last rejoin_if_dropped() (none yet: the epoch)
   std::function<LearnerEndpoints*()> reconnect_;
   std::string mixed_version_warned_;  ///< the actor version last warned about (versions mix)
   app::PeriodicDeadline status_due_;

@@ -61,7 +61,8 @@ void add_field_flag(CLI::App& app, const Field& field, T& value) {
   if (field.required) option->required();
 }
 
-/// A list field: one flag taking a comma-separated list ("a,b,c").
+/// A list field: a flag taking one or more values (each also split at commas when the field
+/// says commas()).
 void add_field_flag(CLI::App& app, const Field& field, std::vector<std::string>& list);
 
 /// The learner settings' field: add_learner_flags (--preset and one flag per setting).

@@ -5,8 +5,10 @@
 int main(int argc, char** argv) {
   chorus::LearnerConfig config;
   config.dds.profiles = chorus::dds::default_profiles_file();
-  CLI::App app{"chorus task learner: learns one task from an actor's transition stream over DDS.", "chorus-learner"};
+  CLI::App app{"chorus task learner: learns one task, or several behind one reader, from an actor's transition "
+               "stream over DDS.",
+               "chorus-learner"};
   return chorus::run_service_main<chorus::LearnerService>(
-      app, argc, argv, config, [](const chorus::LearnerConfig& c) { return "learner " + c.task; },
+      app, argc, argv, config, [](const chorus::LearnerConfig& c) { return "learner " + c.label(); },
       [&config](const CLI::App& parsed) { config.gamma_given = parsed.count("--gamma") > 0; });
 }

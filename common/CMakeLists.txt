@@ -11,6 +11,7 @@ set(CHORUS_CORE_SOURCES
   src/learner_settings.cpp
   src/maze.cpp
   src/policy.cpp
+  src/linear_policy.cpp
   src/registry.cpp
   src/reward_expression.cpp
   src/schedule.cpp

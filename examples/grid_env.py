@@ -54,13 +54,13 @@ class GridEnv:
         return self._cell, rewards, False, False, {}
 
 
-def main(argv):
-    """Serves GridEnv; the arguments are chorus-actor flags (--domain 0 --steps 100000 ...)."""
+def serve_from_argv(env, argv, script):
+    """Serves `env`; `argv` are chorus-actor flags (--domain 0 --steps 100000 ...)."""
     if len(argv) % 2 or not all(a.startswith("--") for a in argv[::2]):
-        sys.exit("usage: grid_env.py [--FLAG VALUE]... (chorus-actor flags, e.g. --domain 0 --steps 100000)")
+        sys.exit("usage: %s [--FLAG VALUE]... (chorus-actor flags, e.g. --domain 0 --steps 100000)" % script)
     options = {flag[2:].replace("-", "_"): value for flag, value in zip(argv[::2], argv[1::2])}
-    chorus.serve_actor(GridEnv(), **options)
+    chorus.serve_actor(env, **options)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    serve_from_argv(GridEnv(), sys.argv[1:], "grid_env.py")

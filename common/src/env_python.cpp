@@ -6,22 +6,40 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "chorus/linear_policy.hpp"
 #include "chorus/python_env.hpp"
 #include "chorus/tabular.hpp"
 
 namespace chorus {
 namespace {
 
-constexpr std::size_t kMaxPythonActions = 64;  // the tabular policy's bound
+constexpr std::size_t kMaxPythonActions = 64;  // the softmax policies' bound
+constexpr std::size_t kMaxBoxDim = 4096;       // a Box observation's length, at most
+
+const char* const kSupported =
+    "chorus learners support Discrete actions with a Discrete observation (a state index: tabular softmax "
+    "policy) or a Box observation of shape (D,) (a feature vector: linear softmax policy)";
+
+const nlohmann::json& space_of(const nlohmann::json& description, const char* space) {
+  const auto it = description.find(space);
+  if (it == description.end() || !it->is_object() || (!it->contains("discrete") && !it->contains("box")))
+    throw InputError(std::string(space) + "_space " + (it == description.end() ? std::string("missing") : it->dump()) +
+                     ": " + kSupported);
+  return *it;
+}
+
+/// The length D of a Box observation {"box": [D]}.
+std::size_t box_length(const nlohmann::json& box) {
+  const nlohmann::json& dims = box.at("box");
+  if (!dims.is_array() || dims.size() != 1 || !dims[0].is_number_unsigned() || dims[0].get<std::size_t>() == 0 ||
+      dims[0].get<std::size_t>() > kMaxBoxDim)
+    throw InputError("observation_space Box of shape " + dims.dump() + ": expected a flat vector, shape (D,) with D in [1, " +
+                     std::to_string(kMaxBoxDim) + "]");
+  return dims[0].get<std::size_t>();
+}
 
 std::size_t discrete_size(const nlohmann::json& description, const char* space) {
-  const auto it = description.find(space);
-  const std::string shown = it == description.end() ? std::string("missing") : it->dump();
-  if (it == description.end() || !it->is_object() || !it->contains("discrete"))
-    throw InputError(std::string(space) + "_space " + shown +
-                     ": chorus learners support a Discrete observation (a state index) with Discrete actions "
-                     "(tabular softmax policy); other spaces are not supported");
-  const nlohmann::json& n = it->at("discrete");
+  const nlohmann::json& n = space_of(description, space).at("discrete");
   if (!n.is_number_unsigned() || n.get<std::size_t>() == 0)
     throw InputError(std::string(space) + "_space Discrete(" + n.dump() + "): the size must be an integer >= 1");
   return n.get<std::size_t>();
@@ -39,6 +57,7 @@ std::unique_ptr<Environment> make_python_environment(const std::string& config_t
 
 std::unique_ptr<Policy> make_python_policy(const std::string& config_text) {
   const EnvShape shape = python_env_shape(config_text);
+  if (shape.num_states == 0) return std::make_unique<LinearSoftmaxPolicy>(shape.observation_dim, shape.num_actions);
   return std::make_unique<TabularSoftmaxPolicy>(shape.num_states, shape.num_actions);
 }
 
@@ -60,10 +79,21 @@ EnvShape python_env_shape(const std::string& config_text) {
   if (!d.is_object()) throw InputError("Python environment description " + d.dump() + " is not a JSON object");
   EnvShape shape;
   shape.name = "python";
-  shape.observation_dim = 1;
-  shape.num_states = discrete_size(d, "observation");
+  const nlohmann::json& action = space_of(d, "action");
+  if (!action.contains("discrete"))
+    throw InputError("action_space Box " + action.at("box").dump() +
+                     ": continuous actions need a Gaussian policy over the environment's features, which chorus "
+                     "learners have for the crawler only; give the environment Discrete actions (e.g. a few "
+                     "discretized pushes). " + kSupported);
   shape.action_dim = 1;
   shape.num_actions = discrete_size(d, "action");
+  if (space_of(d, "observation").contains("discrete")) {
+    shape.observation_dim = 1;
+    shape.num_states = discrete_size(d, "observation");
+  } else {
+    shape.observation_dim = box_length(d.at("observation"));
+    shape.num_states = 0;
+  }
   if (shape.num_actions > kMaxPythonActions)
     throw InputError("action_space Discrete(" + std::to_string(shape.num_actions) + "): at most " +
                      std::to_string(kMaxPythonActions) + " actions");

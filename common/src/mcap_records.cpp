@@ -2,7 +2,9 @@
 #include <lz4frame.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <array>
+#include <memory>
 
 #include "chorus/environment.hpp"
 #include "chorus/mcap.hpp"
@@ -66,24 +68,34 @@ std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) {
   return ~c;
 }
 
+std::size_t compress_into(Compression compression, const unsigned char* data, std::size_t size, int zstd_level,
+                          std::vector<unsigned char>& buffer) {
+  if (compression == Compression::kZstd) {
+    // One context per thread, kept: no allocation per chunk once warm.
+    thread_local std::unique_ptr<ZSTD_CCtx, std::size_t (*)(ZSTD_CCtx*)> context(ZSTD_createCCtx(), ZSTD_freeCCtx);
+    if (!context) throw McapError("zstd compression failed: no context");
+    if (buffer.size() < ZSTD_compressBound(size)) buffer.resize(ZSTD_compressBound(size));
+    const std::size_t n = ZSTD_compressCCtx(context.get(), buffer.data(), buffer.size(), data, size, zstd_level);
+    if (ZSTD_isError(n)) throw McapError(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
+    return n;
+  }
+  if (compression == Compression::kLz4) {
+    LZ4F_preferences_t prefs{};
+    prefs.frameInfo.contentSize = size;
+    if (buffer.size() < LZ4F_compressFrameBound(size, &prefs)) buffer.resize(LZ4F_compressFrameBound(size, &prefs));
+    const std::size_t n = LZ4F_compressFrame(buffer.data(), buffer.size(), data, size, &prefs);
+    if (LZ4F_isError(n)) throw McapError(std::string("lz4 compression failed: ") + LZ4F_getErrorName(n));
+    return n;
+  }
+  if (buffer.size() < size) buffer.resize(size);
+  std::copy_n(data, size, buffer.begin());
+  return size;
+}
+
 std::vector<unsigned char> compress(Compression compression, const unsigned char* data, std::size_t size,
                                     int zstd_level) {
   std::vector<unsigned char> out;
-  if (compression == Compression::kZstd) {
-    out.resize(ZSTD_compressBound(size));
-    const std::size_t n = ZSTD_compress(out.data(), out.size(), data, size, zstd_level);
-    if (ZSTD_isError(n)) throw McapError(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
-    out.resize(n);
-  } else if (compression == Compression::kLz4) {
-    LZ4F_preferences_t prefs{};
-    prefs.frameInfo.contentSize = size;
-    out.resize(LZ4F_compressFrameBound(size, &prefs));
-    const std::size_t n = LZ4F_compressFrame(out.data(), out.size(), data, size, &prefs);
-    if (LZ4F_isError(n)) throw McapError(std::string("lz4 compression failed: ") + LZ4F_getErrorName(n));
-    out.resize(n);
-  } else {
-    out.assign(data, data + size);
-  }
+  out.resize(compress_into(compression, data, size, zstd_level, out));
   return out;
 }
 

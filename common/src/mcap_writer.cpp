@@ -23,12 +23,13 @@ std::vector<unsigned char> record(std::uint8_t opcode, const std::vector<unsigne
 Writer::Writer(const std::string& path, const WriterOptions& options) : path_(path), options_(options) {
   file_ = std::fopen(path.c_str(), "wb");
   if (!file_) throw McapError(path + ": cannot create (" + std::strerror(errno) + ")");
-  put(std::vector<unsigned char>(kMagic, kMagic + 8));
+  put(kMagic, 8);
   std::vector<unsigned char> header;
   Out out(header);
   out.str(options.profile);
   out.str(options.library);
   put(record(kHeader, header));
+  if (options_.background) thread_ = std::thread([this] { background_loop(); });
 }
 
 Writer::~Writer() {
@@ -36,16 +37,17 @@ Writer::~Writer() {
     close();
   } catch (const std::exception&) {
   }
+  stop_background();
   if (file_) std::fclose(file_);
 }
 
-void Writer::put(const std::vector<unsigned char>& bytes) {
-  if (bytes.empty()) return;
-  if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size())
-    throw McapError(path_ + ": write failed at offset " + std::to_string(file_offset_) + " (" +
+void Writer::put(const void* data, std::size_t size) {
+  if (size == 0) return;
+  if (std::fwrite(data, 1, size, file_) != size)
+    throw McapError(path_ + ": write failed at offset " + std::to_string(file_offset_.load()) + " (" +
                     std::strerror(errno) + ")");
-  file_offset_ += bytes.size();
-  data_crc_ = crc32(bytes.data(), bytes.size(), data_crc_);
+  file_offset_ += size;
+  data_crc_ = crc32(data, size, data_crc_);
 }
 
 std::uint16_t Writer::add_schema(const std::string& name, const std::string& encoding, const std::string& data) {
@@ -71,14 +73,15 @@ void Writer::write(std::uint16_t channel_id, std::uint64_t log_time, std::uint64
                    std::size_t size) {
   if (closed_) throw McapError(path_ + ": write after close");
   if (channel_id >= channels_.size()) throw McapError(path_ + ": unknown channel " + std::to_string(channel_id));
-  if (chunk_.empty()) {
-    chunk_start_time_ = log_time;
-    chunk_end_time_ = log_time;
+  std::vector<unsigned char>& chunk = open_.records;
+  if (chunk.empty()) {
+    open_.start_time = log_time;
+    open_.end_time = log_time;
   }
-  chunk_start_time_ = std::min(chunk_start_time_, log_time);
-  chunk_end_time_ = std::max(chunk_end_time_, log_time);
-  chunk_message_index_[channel_id].emplace_back(log_time, chunk_.size());
-  Out out(chunk_);
+  open_.start_time = std::min(open_.start_time, log_time);
+  open_.end_time = std::max(open_.end_time, log_time);
+  open_.message_index[channel_id].emplace_back(log_time, chunk.size());
+  Out out(chunk);
   out.u8(kMessage);
   out.u64(2 + 4 + 8 + 8 + size);
   out.u16(channel_id);
@@ -91,33 +94,97 @@ void Writer::write(std::uint16_t channel_id, std::uint64_t log_time, std::uint64
   statistics_.message_end_time = std::max(statistics_.message_end_time, log_time);
   ++statistics_.message_count;
   ++statistics_.channel_message_counts[channel_id];
-  if (chunk_.size() >= options_.chunk_size) flush();
+  if (chunk.size() >= options_.chunk_size) close_chunk();
 }
 
-void Writer::write_chunk() {
+void Writer::close_chunk() {
+  if (open_.records.empty()) return;
+  if (!options_.background) {
+    write_chunk(open_);
+    return;
+  }
+  std::unique_lock<std::mutex> lock(mutex_);
+  changed_.wait(lock, [this] { return queue_.size() < 2 || error_; });
+  if (error_) std::rethrow_exception(error_);
+  queue_.push_back(std::move(open_));
+  open_ = ClosedChunk{};
+  if (!spare_.empty()) {
+    open_.records = std::move(spare_.back());
+    spare_.pop_back();
+  }
+  changed_.notify_all();
+}
+
+void Writer::background_loop() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    changed_.wait(lock, [this] { return stopping_ || !queue_.empty(); });
+    if (queue_.empty()) return;  // stopping, and nothing left
+    ClosedChunk chunk = std::move(queue_.front());
+    queue_.pop_front();
+    busy_ = true;
+    lock.unlock();
+    std::exception_ptr error;
+    try {
+      if (!error_) write_chunk(chunk);  // after a failure the rest is dropped: the file is broken
+    } catch (const std::exception&) {
+      error = std::current_exception();
+    }
+    lock.lock();
+    if (error) error_ = error;
+    busy_ = false;
+    spare_.push_back(std::move(chunk.records));
+    changed_.notify_all();
+  }
+}
+
+void Writer::drain() {
+  if (!options_.background) return;
+  std::unique_lock<std::mutex> lock(mutex_);
+  changed_.wait(lock, [this] { return (queue_.empty() && !busy_) || error_; });
+  if (error_) std::rethrow_exception(error_);
+}
+
+void Writer::stop_background() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  changed_.notify_all();
+  thread_.join();
+}
+
+void Writer::write_chunk(ClosedChunk& chunk) {
+  const std::vector<unsigned char>& records = chunk.records;
   ChunkIndex index;
-  index.message_start_time = chunk_start_time_;
-  index.message_end_time = chunk_end_time_;
+  index.message_start_time = chunk.start_time;
+  index.message_end_time = chunk.end_time;
   index.chunk_start_offset = file_offset_;
   index.compression = spec_name(options_.compression);
-  index.uncompressed_size = chunk_.size();
-  const std::vector<unsigned char> compressed =
-      compress(options_.compression, chunk_.data(), chunk_.size(), options_.zstd_level);
-  index.compressed_size = compressed.size();
-  std::vector<unsigned char> content;
-  content.reserve(compressed.size() + 64);
-  Out out(content);
-  out.u64(chunk_start_time_);
-  out.u64(chunk_end_time_);
-  out.u64(chunk_.size());
-  out.u32(crc32(chunk_.data(), chunk_.size()));
+  index.uncompressed_size = records.size();
+  const unsigned char* body = records.data();
+  std::size_t body_size = records.size();
+  if (options_.compression != Compression::kNone) {
+    body_size = compress_into(options_.compression, records.data(), records.size(), options_.zstd_level, compressed_);
+    body = compressed_.data();
+  }
+  index.compressed_size = body_size;
+  std::vector<unsigned char> head;  // the chunk record up to its compressed records
+  Out out(head);
+  out.u8(kChunk);
+  out.u64(8 + 8 + 8 + 4 + 4 + index.compression.size() + 8 + body_size);
+  out.u64(chunk.start_time);
+  out.u64(chunk.end_time);
+  out.u64(records.size());
+  out.u32(crc32(records.data(), records.size()));
   out.str(index.compression);
-  out.u64(compressed.size());
-  out.raw(compressed.data(), compressed.size());
-  put(record(kChunk, content));
+  out.u64(body_size);
+  put(head);
+  put(body, body_size);
   index.chunk_length = file_offset_ - index.chunk_start_offset;
   const std::uint64_t indexes_start = file_offset_;
-  for (const auto& [channel, entries] : chunk_message_index_) {
+  for (const auto& [channel, entries] : chunk.message_index) {
     std::vector<unsigned char> mi;
     Out m(mi);
     m.u16(channel);
@@ -134,15 +201,19 @@ void Writer::write_chunk() {
   compressed_total_ += index.compressed_size;
   chunk_indexes_.push_back(index);
   ++statistics_.chunk_count;
-  chunk_.clear();
-  chunk_message_index_.clear();
+  chunk.records.clear();
+  chunk.message_index.clear();
+  if (std::fflush(file_) != 0)
+    throw McapError(path_ + ": write failed at offset " + std::to_string(file_offset_.load()) + " (" +
+                    std::strerror(errno) + ")");
 }
 
 void Writer::flush() {
   if (closed_) return;
-  if (!chunk_.empty()) write_chunk();
+  close_chunk();
+  drain();
   if (std::fflush(file_) != 0)
-    throw McapError(path_ + ": write failed at offset " + std::to_string(file_offset_) + " (" +
+    throw McapError(path_ + ": write failed at offset " + std::to_string(file_offset_.load()) + " (" +
                     std::strerror(errno) + ")");
 }
 
@@ -197,8 +268,9 @@ void Writer::close() {
   Out(data_end).u32(data_crc_);
   put(record(kDataEnd, data_end));
   write_summary();
-  put(std::vector<unsigned char>(kMagic, kMagic + 8));
+  put(kMagic, 8);
   closed_ = true;
+  stop_background();
   const bool flushed = std::fflush(file_) == 0 && ::fsync(::fileno(file_)) == 0;
   const int close_result = std::fclose(file_);
   file_ = nullptr;

@@ -6,6 +6,17 @@
 
 namespace chorus {
 
+std::size_t draw_categorical(const double* probs, std::size_t n, double u) {
+  std::size_t chosen = n - 1;
+  while (chosen > 0 && probs[chosen] == 0.0) --chosen;
+  double cumulative = 0.0;
+  for (std::size_t a = 0; a < n; ++a) {
+    cumulative += probs[a];
+    if (u < cumulative) return a;
+  }
+  return chosen;
+}
+
 void Policy::param_support(const double*, std::vector<std::uint32_t>& indices) const {
   indices.resize(num_params());
   for (std::size_t i = 0; i < indices.size(); ++i) indices[i] = static_cast<std::uint32_t>(i);
@@ -38,19 +49,7 @@ double TabularSoftmaxPolicy::sample(const double* theta, const double* obs, Rng&
   const double total = shifted_exponentials(row, probs, max_theta);
   const double inv = 1.0 / total;
   for (std::size_t a = 0; a < num_actions_; ++a) probs[a] *= inv;
-  const double u = rng.uniform();
-  double cumulative = 0.0;
-  // If rounding leaves u above the last partial sum, take the last action that has
-  // probability (never one whose probability underflowed to 0).
-  std::size_t chosen = num_actions_ - 1;
-  while (chosen > 0 && probs[chosen] == 0.0) --chosen;
-  for (std::size_t a = 0; a < num_actions_; ++a) {
-    cumulative += probs[a];
-    if (u < cumulative) {
-      chosen = a;
-      break;
-    }
-  }
+  const std::size_t chosen = draw_categorical(probs, num_actions_, rng.uniform());
   action[0] = static_cast<double>(chosen);
   return row[chosen] - max_theta - std::log(total);  // ln P, stable (the same sum as the draw)
 }

@@ -30,7 +30,10 @@ class PythonEnvironment final : public Environment {
  public:
   /// Describes `env` with `config_text` (python_env_shape) and resets it with `seed`.
   PythonEnvironment(py::object env, std::string config_text, std::uint64_t seed)
-      : env_(std::move(env)), config_text_(std::move(config_text)), shape_(python_env_shape(config_text_)) {
+      : env_(std::move(env)),
+        config_text_(std::move(config_text)),
+        shape_(python_env_shape(config_text_)),
+        observation_(shape_.observation_dim, 0.0) {
     py::gil_scoped_acquire gil;
     reset("reset(seed=" + std::to_string(seed) + ")", py::int_(seed));
   }
@@ -43,7 +46,7 @@ class PythonEnvironment final : public Environment {
 
   const EnvShape& shape() const override { return shape_; }
   const std::string& config_text() const override { return config_text_; }
-  const double* observation() const override { return &observation_; }
+  const double* observation() const override { return observation_.data(); }
   /// No raw signals: a Python environment's rewards are its own (no --reward tasks over it).
   const double* signals() const override { return nullptr; }
   void step(const double* action, double* rewards) override {
@@ -91,33 +94,45 @@ class PythonEnvironment final : public Environment {
     set_observation(call, result.cast<py::tuple>()[0]);
   }
   void set_observation(const std::string& call, const py::handle& obs) {
+    if (shape_.num_states == 0) return set_box_observation(call, obs);
     const std::string expected = ": expected an integer state in [0, " + std::to_string(shape_.num_states) +
                                  ") (observation_space Discrete(" + std::to_string(shape_.num_states) + "))";
     if (py::isinstance<py::bool_>(obs) || PyIndex_Check(obs.ptr()) == 0) fail(call, "returned observation " + shown(obs) + expected);
     const long state = py::reinterpret_borrow<py::object>(obs).cast<long>();
     if (state < 0 || static_cast<std::size_t>(state) >= shape_.num_states)
       fail(call, "returned observation " + std::to_string(state) + expected);
-    observation_ = static_cast<double>(state);
+    observation_[0] = static_cast<double>(state);
   }
-  void set_rewards(const std::string& call, const py::handle& value, double* rewards) const {
-    const std::size_t tasks = shape_.reward_names.size();
-    const std::string expected = ": expected " + std::to_string(tasks) + " finite numbers, one per task of task_names";
+  void set_box_observation(const std::string& call, const py::handle& obs) {
+    const std::size_t dim = shape_.observation_dim;
+    const std::string expected = ": expected " + std::to_string(dim) + " finite numbers (observation_space Box of shape (" +
+                                 std::to_string(dim) + ",))";
+    if (!finite_numbers(obs, dim, observation_.data())) fail(call, "returned observation " + shown(obs) + expected);
+  }
+  /// Copies `value` into `out` when it is `n` finite numbers (a flat sequence or array; a
+  /// scalar for n = 1); false otherwise.
+  static bool finite_numbers(const py::handle& value, std::size_t n, double* out) {
     py::array_t<double> array;
     try {
       array = py::array_t<double, py::array::forcecast>::ensure(value);
     } catch (py::error_already_set&) {}
-    if (!array || array.ndim() > 1 || static_cast<std::size_t>(array.size()) != tasks)
-      fail(call, "returned rewards " + shown(value) + expected);
-    for (std::size_t k = 0; k < tasks; ++k) {
-      rewards[k] = array.data()[k];
-      if (!std::isfinite(rewards[k])) fail(call, "returned rewards " + shown(value) + expected);
+    if (!array || array.ndim() > 1 || static_cast<std::size_t>(array.size()) != n) return false;
+    for (std::size_t k = 0; k < n; ++k) {
+      out[k] = array.data()[k];
+      if (!std::isfinite(out[k])) return false;
     }
+    return true;
+  }
+  void set_rewards(const std::string& call, const py::handle& value, double* rewards) const {
+    const std::size_t tasks = shape_.reward_names.size();
+    const std::string expected = ": expected " + std::to_string(tasks) + " finite numbers, one per task of task_names";
+    if (!finite_numbers(value, tasks, rewards)) fail(call, "returned rewards " + shown(value) + expected);
   }
 
   py::object env_;
   std::string config_text_;
   EnvShape shape_;
-  double observation_ = 0.0;
+  std::vector<double> observation_;  ///< observation_dim values: the state index, or the Box vector
 };
 
 /// ActorConfig from flag arguments ("--domain", "232", ...), parsed by the actor's own flags.

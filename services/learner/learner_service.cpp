@@ -471,6 +471,7 @@ void LearnerRun::report_status() {
 }
 
 void LearnerRun::learn_history(dds::RecordedStream& history) {
+  history.set_decode_signals(served_.reward.has_value());  // only a --reward task reads them
   const dds::HistoryReport report = history.replay(learner_.next_seq(), batch_, [this](const TransitionBatch&) {
     on_batch(batch_);  // the replay decodes into batch_ and hands it out
     if (status_due_.due(Clock::now())) report_status();

@@ -14,9 +14,9 @@ namespace {
 using namespace chorus;
 int failures = 0;
 
-void expect(bool ok, const char* what) {
+void expect(bool ok, const std::string& what) {
   if (!ok) {
-    std::fprintf(stderr, "FAIL: %s\n", what);
+    std::fprintf(stderr, "FAIL: %s\n", what.c_str());
     ++failures;
   }
 }
@@ -82,6 +82,35 @@ void older_builds_decode(TransitionBatch batch) {
   expect(refused, "a batch cut inside its rewards is refused");
 }
 
+/// decode_without_signals: every field but the raw signals as decode() gives it, the signals
+/// skipped (for `steps` steps of `batch`: odd counts shift the CDR alignment of what follows).
+void signals_skipped(const TransitionBatch& full, std::size_t steps) {
+  TransitionBatch batch = full;
+  const auto cut = [steps](auto& v, std::size_t per_step) { v.resize(steps * per_step); };
+  cut(batch.observations, batch.observation_dim);
+  cut(batch.actions, batch.action_dim);
+  cut(batch.behavior_prob, 1);
+  cut(batch.behavior_policy, 1);
+  cut(batch.param_version, 1);
+  cut(batch.rewards, batch.num_rewards);
+  cut(batch.signals, batch.num_signals);
+  const dds::CdrBytes bytes = dds::encode(batch);
+  TransitionBatch lean;
+  dds::decode_without_signals(bytes.data(), bytes.size(), lean);
+  expect(lean.signals.empty() && lean.num_signals == 0, "decode_without_signals leaves the signals out");
+  expect(lean.actor_id == batch.actor_id && lean.first_seq == batch.first_seq && lean.size() == steps &&
+             same_bits(lean.observations, batch.observations) && same_bits(lean.actions, batch.actions) &&
+             same_bits(lean.behavior_prob, batch.behavior_prob) && same_bits(lean.rewards, batch.rewards) &&
+             lean.behavior_policy == batch.behavior_policy && lean.param_version == batch.param_version,
+         "decode_without_signals: every other field bit for bit (" + std::to_string(steps) + " steps)");
+  dds::CdrBytes older = dds::encode(TransitionBatch(lean));
+  older.resize(older.size() - 4);  // an older build's batch: no signals field at all
+  TransitionBatch from_older;
+  dds::decode_without_signals(older.data(), older.size(), from_older);
+  expect(from_older.size() == steps && same_bits(from_older.rewards, batch.rewards),
+         "decode_without_signals reads an older build's batch");
+}
+
 // Distinct non-default values, by field type; `k` is the field's position in its list.
 void fill(std::string& v, int k) { v = "value-" + std::to_string(k) + std::string(300, 'x'); }  // > 255 chars
 void fill(std::uint64_t& v, int k) { v = 0xfedcba9876543210ULL + static_cast<std::uint64_t>(k); }
@@ -94,6 +123,7 @@ void fill(std::vector<double>& v, int k) {
   for (int i = 0; i < 97; ++i) v.push_back((i - 48) * 0.013 + k + std::numeric_limits<double>::denorm_min() * i);
 }
 void fill(std::vector<std::string>& v, int k) { v = {"goal0", "task-" + std::to_string(k), ""}; }
+void fill(std::vector<std::uint64_t>& v, int k) { v = {0, 1ULL << 63, static_cast<std::uint64_t>(k) + 12345}; }
 
 bool same(const std::vector<double>& a, const std::vector<double>& b) { return same_bits(a, b); }
 bool same(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -177,6 +207,7 @@ int main() {
   expect(b.behavior_policy == batch.behavior_policy && b.param_version == batch.param_version, "batch integers");
   expect(b.num_signals == 2 && same_bits(b.signals, batch.signals), "batch signals bit for bit");
   older_builds_decode(batch);
+  for (std::size_t steps : {std::size_t{1}, std::size_t{3}, batch.size()}) signals_skipped(batch, steps);
 
   dds::EnvSpecMsg spec;
   spec.actor_id = 42;
@@ -225,6 +256,9 @@ int main() {
   });
   check_flat<dds::ActorStatusMsg>("ActorStatus", [](auto& x, auto& y, auto visit) {
     CHORUS_ACTOR_STATUS_FIELDS(VISIT)
+  });
+  check_flat<dds::RecorderStatusMsg>("RecorderStatus", [](auto& x, auto& y, auto visit) {
+    CHORUS_RECORDER_STATUS_FIELDS(VISIT)
   });
 
   if (failures == 0) std::printf("every wire type round-trips through CDR unchanged\n");

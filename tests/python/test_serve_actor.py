@@ -75,14 +75,14 @@ def procs(request):
     p.kill()
 
 
-def learners(procs, domain, *extra):
+def learners(procs, domain, *extra, tasks=TASKS):
     return [procs.start(t, [LEARNER, "--task", t, "--domain", domain, "--out", os.path.join(procs.work, t),
-                            "--wait-timeout", 60, "--status-period", 0.5, *extra]) for t in TASKS]
+                            "--wait-timeout", 60, "--status-period", 0.5, *extra]) for t in tasks]
 
 
-def actor(procs, domain, code):
-    """A Python actor process running `code` after `from grid_env import GridEnv`."""
-    script = "import sys; sys.path.insert(0, %r)\nimport chorus\nfrom grid_env import GridEnv\n%s" % (EXAMPLES, code)
+def actor(procs, domain, code, env="from grid_env import GridEnv"):
+    """A Python actor process running `code` after `env` (an import from examples/)."""
+    script = "import sys; sys.path.insert(0, %r)\nimport chorus\n%s\n%s" % (EXAMPLES, env, code)
     return procs.start("actor", [sys.executable, "-c", script])
 
 
@@ -97,22 +97,18 @@ def finished(procs, task):
         return json.load(f)
 
 
-@needs_dds
-def test_grid_env_is_learned_by_cpp_learners_over_dds(procs):
-    window = 5000
-    ls = learners(procs, DOMAIN, "--eval-every", 5000, "--eval-steps", window)
-    a = actor(procs, DOMAIN, "chorus.serve_actor(GridEnv(), domain=%d, behavior='switching', steps=120000, "
-                             "wait_learners=2, seed=3, out=%r)" % (DOMAIN, os.path.join(procs.work, "actor")))
+def check_learned(procs, ls, a, tasks, steps, window):
+    """The actor served `steps` steps and ended; each task's WIS estimate rose clearly."""
     assert procs.wait(a, 300) == 0, procs.text(a)[-3000:]
     for p in ls:
         assert procs.wait(p, 60) == 0, procs.text(p)[-3000:]
     with open(os.path.join(procs.work, "actor", "actor.json")) as f:
         summary = json.load(f)
-    assert summary["completed"] and summary["steps"] == 120000 and summary["env"] == "python"
+    assert summary["completed"] and summary["steps"] == steps and summary["env"] == "python"
     assert summary["environment_error"] is None
-    for task in TASKS:
+    for task in tasks:
         final = finished(procs, task)
-        assert final["finished_by"] == "end_of_stream" and final["steps"] == 120000, final
+        assert final["finished_by"] == "end_of_stream" and final["steps"] == steps, final
         assert final["metric"] == "wis_avg_reward", final
         rows = [r for r in curve(procs, task) if r[3] == task]
         assert {r[4] for r in rows} == {"wis_avg_reward"}
@@ -123,6 +119,28 @@ def test_grid_env_is_learned_by_cpp_learners_over_dds(procs):
         margin = 6.0 * math.sqrt(last * (1.0 - last) / window)
         print("%s: wis_avg_reward %.4f -> %.4f (margin %.4f)" % (task, first, last, margin))
         assert last > first + margin and last > 2.0 * first, (task, first, last, margin)
+
+
+@needs_dds
+def test_grid_env_is_learned_by_cpp_learners_over_dds(procs):
+    window = 5000
+    ls = learners(procs, DOMAIN, "--eval-every", 5000, "--eval-steps", window)
+    a = actor(procs, DOMAIN, "chorus.serve_actor(GridEnv(), domain=%d, behavior='switching', steps=120000, "
+                             "wait_learners=2, seed=3, out=%r)" % (DOMAIN, os.path.join(procs.work, "actor")))
+    check_learned(procs, ls, a, TASKS, 120000, window)
+
+
+@needs_dds
+def test_a_box_observation_is_learned_with_the_linear_softmax_policy(procs):
+    """examples/point_mass_env.py: a continuous state (Box(2)) with discrete pushes."""
+    window, tasks = 5000, ["right", "centre"]
+    ls = learners(procs, DOMAIN, "--eval-every", 5000, "--eval-steps", window, tasks=tasks)
+    a = actor(procs, DOMAIN, "chorus.serve_actor(PointMassEnv(), domain=%d, behavior='switching', steps=120000, "
+                             "wait_learners=2, seed=3, out=%r)" % (DOMAIN, os.path.join(procs.work, "actor")),
+              env="from point_mass_env import PointMassEnv")
+    check_learned(procs, ls, a, tasks, 120000, window)
+    for task in tasks:
+        assert len(finished(procs, task)["theta"]) == 3 * (2 + 1)  # 3 actions x (x, v, bias)
 
 
 class Failing:
@@ -192,7 +210,7 @@ def test_a_result_of_the_wrong_shape_or_type_is_named(how, expected):
 def test_unsupported_spaces_and_bad_options_raise_before_anything_starts():
     class Env:
         observation_space = chorus.Box(0.0, 1.0, (3,))
-        action_space = chorus.Discrete(2)
+        action_space = chorus.Box(0.0, 1.0, (2,))
 
         def reset(self, seed=None):
             return [0.5, 0.5, 0.5], {}
@@ -202,7 +220,11 @@ def test_unsupported_spaces_and_bad_options_raise_before_anything_starts():
 
     if not HAVE_ACTOR:
         pytest.skip("chorus._actor missing")
-    with pytest.raises(ValueError, match=r"observation_space \{\"box\":\[3\]\}.*not supported"):
+    with pytest.raises(ValueError, match=r"action_space Box \[2\]: continuous actions need a Gaussian policy"):
+        chorus.serve_actor(Env(), domain=DOMAIN)
+    Env.action_space = chorus.Discrete(2)
+    Env.observation_space = chorus.Box(0.0, 1.0, (3, 2))
+    with pytest.raises(ValueError, match=r"observation_space Box of shape \[3,2\]: expected a flat vector"):
         chorus.serve_actor(Env(), domain=DOMAIN)
     with pytest.raises(TypeError, match="no reset"):
         chorus.serve_actor(object())

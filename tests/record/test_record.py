@@ -133,8 +133,33 @@ def test_record_realtime(h):
     print("realtime: recorded %d of %d steps, %d gaps, %d files" % (recorded, steps, gaps, len(files)))
 
 
+def check_recorders_in_monitor(h, outs):
+    """`chorus-monitor status --json` lists each running recorder (outs: its --out -> compression) with
+    what it has written: files, bytes, messages per channel, transitions recorded and their rate."""
+    run = subprocess.run([os.path.join(h.bin_dir, "chorus-monitor"), "status", "--once", "--json", "--duration", "3",
+                          "--domain", str(h.domain)], capture_output=True, text=True, timeout=60)
+    check(run.returncode == 0, "chorus-monitor status exit %d: %s" % (run.returncode, run.stderr))
+    rows = {os.path.dirname(r["file"]): r for r in json.loads(run.stdout)["recorders"]}
+    check(sorted(rows) == sorted(outs), "recorders in chorus-monitor status: %s, expected %s" % (sorted(rows), sorted(outs)))
+    for out, compression in outs.items():
+        r = rows[out]
+        per_channel = dict(zip(r["channel_names"], r["channel_messages"]))
+        check(r["state"] == "alive" and r["recorder_state"] == "recording" and r["compression"] == compression,
+              "recorder of %s: %s" % (out, json.dumps(r)))
+        check(r["files"] >= 1 and r["bytes_written"] > 0 and r["steps"] >= 10000 and r["steps_per_second"] > 0 and
+              r["next_seq"] >= r["steps"] and r["actor_id"] != "0000000000000000",
+              "recorder of %s: figures %s" % (out, json.dumps(r)))
+        check(per_channel["chorus/env_spec"] >= 1 and per_channel["chorus/transitions"] >= 10000 // 256 and
+              sum(r["channel_messages"]) == r["messages"], "recorder of %s: messages per channel %s of %d"
+              % (out, per_channel, r["messages"]))
+    print("chorus-monitor status: %s" % "; ".join("%s %d steps %.0f steps/s %d B compression %.1fx lag %d" % (
+        r["compression"], r["steps"], r["steps_per_second"], r["bytes_written"], r["compression_ratio"], r["lag_steps"])
+        for r in rows.values()))
+
+
 def test_record_signals(h):
-    """SIGINT finishes a complete file; kill -9 leaves one readable up to its last chunk."""
+    """SIGINT finishes a complete file; kill -9 leaves one readable up to its last chunk; while
+    they record, chorus-monitor status lists both recorders."""
     require_independent_reader(h)
     clean_out, killed_out = h.out("record-sigint"), h.out("record-kill9")
     clean = recorder(h, "record-sigint", clean_out, "--compression", "lz4", "--flush-every", 0.2)
@@ -142,6 +167,7 @@ def test_record_signals(h):
     a = actor(h, "--behavior", "fixed", "--flow", "realtime", "--batch", 256, "--steps", 0, "--rate", 20000)
     for r in (clean, killed):
         wait_for_log(r, r"recorded (\d{5,}) steps", 60, r.name + " recording 10000+ steps")
+    check_recorders_in_monitor(h, {clean_out: "lz4", killed_out: "zstd"})
     killed.popen.send_signal(signal.SIGKILL)
     killed.wait(10)
     clean.signal(signal.SIGINT)

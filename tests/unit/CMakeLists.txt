@@ -19,6 +19,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_data_dir.cpp
   test_reward_expression.cpp
   test_python_env.cpp
+  test_linear_policy.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

@@ -40,10 +40,13 @@ std::uint64_t u64_at(const std::vector<unsigned char>& b, std::size_t at) {
 
 /// Writes `count` messages of 100 bytes (message i filled with i % 251) alternately on two
 /// channels, with small chunks so that the file has several.
-void write_sample(const std::string& path, Compression compression, int count) {
+/// `background`: WriterOptions::background; `flush_midway`: flush() after half of them.
+void write_sample(const std::string& path, Compression compression, int count, bool background = false,
+                  bool flush_midway = false) {
   WriterOptions options;
   options.compression = compression;
   options.chunk_size = 1000;
+  options.background = background;
   Writer writer(path, options);
   const auto schema = writer.add_schema("chorus::wire::A", "omgidl", "struct A { long x; };");
   writer.add_channel(schema, "a", "cdr");
@@ -52,11 +55,24 @@ void write_sample(const std::string& path, Compression compression, int count) {
     std::vector<unsigned char> payload(100, static_cast<unsigned char>(i % 251));
     writer.write(static_cast<std::uint16_t>(i % 2), 1000 + static_cast<std::uint64_t>(i), 7, payload.data(),
                  payload.size());
+    if (flush_midway && i == count / 2) writer.flush();  // a chunk closed early, as --flush-every does
   }
   writer.close();
 }
 
 }  // namespace
+
+TEST_CASE("mcap writer's background thread writes the same bytes as the calling thread", "[mcap]") {
+  for (Compression c : {Compression::kZstd, Compression::kLz4, Compression::kNone}) {
+    const std::string inline_path = temp_path("inline.mcap"), background_path = temp_path("background.mcap");
+    write_sample(inline_path, c, 500, false, true);
+    write_sample(background_path, c, 500, true, true);
+    const auto bytes = file_bytes(inline_path);
+    CHECK(bytes.size() > 20000);  // several chunks: 500 messages of 100 bytes, chunks of 1000
+    CHECK(file_bytes(background_path) == bytes);
+    CHECK(read_file(background_path, [](const Channel&, const MessageView&) {}).messages == 500);
+  }
+}
 
 TEST_CASE("mcap crc32 is the IEEE CRC-32 and continues across calls", "[mcap]") {
   const std::string text = "123456789";

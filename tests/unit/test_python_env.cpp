@@ -69,8 +69,21 @@ TEST_CASE("python env: the description gives the shapes and refuses what no poli
   CHECK(shape.num_actions == 3);
   CHECK(shape.reward_names == std::vector<std::string>{"a", "b"});
   CHECK(env_shape("python", kGrid).num_states == 6);
-  CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"box": [3]}, "action": {"discrete": 2}, "tasks": ["a"]})"),
-                    Catch::Contains("observation_space {\"box\":[3]}") && Catch::Contains("not supported"));
+  // A Box observation (feature vector) with Discrete actions: the linear softmax policy.
+  const std::string box = R"({"observation": {"box": [3]}, "action": {"discrete": 2}, "tasks": ["a"]})";
+  const EnvShape features = python_env_shape(box);
+  CHECK(features.num_states == 0);
+  CHECK(features.observation_dim == 3);
+  CHECK(features.num_actions == 2);
+  CHECK(make_policy("python", box)->num_params() == 2 * (3 + 1));
+  CHECK(make_policy("python", kGrid)->num_params() == 6 * 3);
+  CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"box": [3]}, "action": {"box": [2]}, "tasks": ["a"]})"),
+                    Catch::Contains("action_space Box [2]") && Catch::Contains("Gaussian policy") &&
+                        Catch::Contains("Discrete actions"));
+  CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"box": [2, 2]}, "action": {"discrete": 2}, "tasks": ["a"]})"),
+                    Catch::Contains("Box of shape [2,2]") && Catch::Contains("shape (D,)"));
+  CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"ring": 3}, "action": {"discrete": 2}, "tasks": ["a"]})"),
+                    Catch::Contains("observation_space {\"ring\":3}") && Catch::Contains("Box observation"));
   CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"discrete": 4}, "action": {"discrete": 65}, "tasks": ["a"]})"),
                     Catch::Contains("at most 64 actions"));
   CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"discrete": 4}, "action": {"discrete": 2}, "tasks": ["a", "a"]})"),

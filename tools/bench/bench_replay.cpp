@@ -81,16 +81,19 @@ nlohmann::json run_replay_case(std::size_t steps, int repeats, const std::string
   const std::string path = work_dir + "/replay-bench.mcap";
   const auto [uncompressed, compressed] = write_recording(path, spec, batches);
   const LearnerOptions options = resolve_learner_options("maze", "paper", {});
-  double from_file = 1e300, from_memory = 1e300;
-  std::vector<double> theta_file, theta_memory;
+  double from_file = 1e300, from_file_signals = 1e300, from_memory = 1e300;
+  std::vector<double> theta_file, theta_file_signals, theta_memory;
+  const auto replay = [&](bool signals, std::vector<double>& theta) {
+    Learner learner(*policy, 0, spec.shape.reward_names.size(), options);
+    dds::RecordedStream recording({path});
+    recording.set_decode_signals(signals);
+    TransitionBatch buffer;
+    recording.replay(0, buffer, [&](const TransitionBatch& batch) { learner.consume(batch, spec.shape); });
+    theta = learner.theta();
+  };
   for (int r = 0; r < repeats; ++r) {
-    from_file = std::min(from_file, seconds_of([&] {
-      Learner learner(*policy, 0, spec.shape.reward_names.size(), options);
-      dds::RecordedStream recording({path});
-      TransitionBatch buffer;
-      recording.replay(0, buffer, [&](const TransitionBatch& batch) { learner.consume(batch, spec.shape); });
-      theta_file = learner.theta();
-    }));
+    from_file = std::min(from_file, seconds_of([&] { replay(false, theta_file); }));
+    from_file_signals = std::min(from_file_signals, seconds_of([&] { replay(true, theta_file_signals); }));
     from_memory = std::min(from_memory, seconds_of([&] {
       Learner learner(*policy, 0, spec.shape.reward_names.size(), options);
       for (const TransitionBatch& batch : batches) learner.consume(batch, spec.shape);
@@ -98,17 +101,22 @@ nlohmann::json run_replay_case(std::size_t steps, int repeats, const std::string
     }));
   }
   const double file_rate = static_cast<double>(steps) / from_file;
+  const double signals_rate = static_cast<double>(steps) / from_file_signals;
   const double memory_rate = static_cast<double>(steps) / from_memory;
   const double bytes_per_step = static_cast<double>(std::filesystem::file_size(path)) / static_cast<double>(steps);
-  std::printf("replay (maze, paper preset, %zu steps, batch %zu): from the MCAP file %.2f M steps/s, from memory "
-              "%.2f M steps/s, ratio %.2f; %.2f B/step on disk, zstd %.1fx; same theta: %s\n",
-              steps, kBatchSteps, file_rate / 1e6, memory_rate / 1e6, file_rate / memory_rate, bytes_per_step,
-              static_cast<double>(uncompressed) / static_cast<double>(compressed),
-              theta_file == theta_memory ? "yes" : "NO");
+  std::printf("replay (maze, paper preset, %zu steps, batch %zu): from the MCAP file %.2f M steps/s (signals "
+              "skipped; decoded too: %.2f M steps/s), from memory %.2f M steps/s, ratio %.2f (%.2f); %.2f B/step on "
+              "disk, zstd %.1fx; same theta: %s\n",
+              steps, kBatchSteps, file_rate / 1e6, signals_rate / 1e6, memory_rate / 1e6, file_rate / memory_rate,
+              signals_rate / memory_rate, bytes_per_step, static_cast<double>(uncompressed) / static_cast<double>(compressed),
+              theta_file == theta_memory && theta_file_signals == theta_memory ? "yes" : "NO");
   std::filesystem::remove(path);
-  return {{"replay_file_steps_per_s", file_rate},       {"replay_memory_steps_per_s", memory_rate},
-          {"replay_file_to_memory_ratio", file_rate / memory_rate}, {"replay_bytes_per_step", bytes_per_step},
-          {"replay_same_theta", theta_file == theta_memory}};
+  return {{"replay_file_steps_per_s", file_rate},
+          {"replay_file_with_signals_steps_per_s", signals_rate},
+          {"replay_memory_steps_per_s", memory_rate},
+          {"replay_file_to_memory_ratio", file_rate / memory_rate},
+          {"replay_bytes_per_step", bytes_per_step},
+          {"replay_same_theta", theta_file == theta_memory && theta_file_signals == theta_memory}};
 }
 
 }  // namespace chorus::bench

@@ -113,23 +113,33 @@ namespace {
 struct TransportTeam {
   std::vector<std::unique_ptr<ChildProcess>> learners;
   std::unique_ptr<ChildProcess> actor;
+  std::unique_ptr<ChildProcess> recorder;  ///< chorus-record, when the run has one
 
   ~TransportTeam() {
     if (actor) actor->signal(SIGINT);
     for (auto& child : learners) child->signal(SIGINT);
+    if (recorder) recorder->signal(SIGINT);
   }
   /// Throws (with its log tail) when one of them exited.
   void require_running(const char* during) const {
     bench::require_running(*actor, during);
     for (const auto& child : learners) bench::require_running(*child, during);
+    if (recorder) bench::require_running(*recorder, during);
   }
 };
 
 /// Starts `learners` learner processes and a lossless, fixed-behavior actor writing batches of
 /// `batch` steps on `domain`; logs go to `dir`.
 void start_team(TransportTeam& team, const ProcessBenchOptions& options, int learners, std::uint32_t batch,
-                int domain, bool data_sharing, const std::string& dir) {
+                int domain, bool data_sharing, const std::string& dir, const std::vector<std::string>& recorder_args) {
   const std::string domain_text = std::to_string(domain);
+  if (!recorder_args.empty()) {
+    std::vector<std::string> argv{options.bin_dir + "/chorus-record", "--domain", domain_text, "--profiles",
+                                  options.profiles, "--out", dir + "/rec", "--status-period", "0.2",
+                                  "--log-level", "warn"};
+    argv.insert(argv.end(), recorder_args.begin(), recorder_args.end());
+    team.recorder = std::make_unique<ChildProcess>("recorder", argv, dir + "/recorder.log");
+  }
   const std::string sharing = data_sharing ? "auto" : "off";
   // Evaluation and publication would happen at multiples of these step counts: never within a
   // run (the learner evaluates once on its first batch and once at the end, before and after
@@ -151,7 +161,7 @@ void start_team(TransportTeam& team, const ProcessBenchOptions& options, int lea
       "actor",
       std::vector<std::string>{options.bin_dir + "/chorus-actor", "--behavior", "fixed", "--flow", "lossless",
                                "--batch", std::to_string(batch), "--steps", "0", "--wait-learners",
-                               std::to_string(learners), "--domain", domain_text, "--profiles", options.profiles,
+                               std::to_string(learners + (team.recorder ? 1 : 0)), "--domain", domain_text, "--profiles", options.profiles,
                                "--status-period", "0.2", "--data-sharing", sharing, "--log-level", "warn"},
       dir + "/actor.log");
 }
@@ -163,7 +173,8 @@ class StatusSamples {
   StatusSamples(dds::Participant& participant, const ChildProcess& actor)
       : actor_(actor),
         actor_status_(participant.actor_status_reader(&notifier_)),
-        learner_status_(participant.learner_status_reader(&notifier_)) {}
+        learner_status_(participant.learner_status_reader(&notifier_)),
+        recorder_status_(participant.recorder_status_reader(&notifier_)) {}
 
   /// Waits up to 20 ms for status samples and records them.
   void collect() {
@@ -181,6 +192,11 @@ class StatusSamples {
     dds::LearnerStatusMsg l;
     while (learner_status_->take(l, &meta))
       if (meta.valid_data) learner_points[l.learner_id].push_back({seconds_since(start_), l.transitions_seen, 0, 0});
+    while (recorder_status_->take(recorder_last, &meta))
+      if (meta.valid_data) {
+        recorder_points.push_back({seconds_since(start_), recorder_last.steps, 0, 0});
+        recorder_max_lag = std::max(recorder_max_lag, recorder_last.lag_steps);
+      }
   }
   /// Seconds since the run started.
   double elapsed() const { return seconds_since(start_); }
@@ -188,6 +204,9 @@ class StatusSamples {
   double first_step_at = -1;  ///< when the actor was first seen stepping (-1: not yet)
   std::vector<Point> actor_points;
   std::map<std::uint64_t, std::vector<Point>> learner_points;
+  std::vector<Point> recorder_points;     ///< the recorder's transitions on disk
+  dds::RecorderStatusMsg recorder_last;   ///< its latest status
+  std::uint64_t recorder_max_lag = 0;     ///< the largest lag behind the actor it reported
 
  private:
   const ChildProcess& actor_;
@@ -195,6 +214,7 @@ class StatusSamples {
   dds::Notifier notifier_;
   std::unique_ptr<dds::Reader<dds::ActorStatusMsg>> actor_status_;
   std::unique_ptr<dds::Reader<dds::LearnerStatusMsg>> learner_status_;
+  std::unique_ptr<dds::Reader<dds::RecorderStatusMsg>> recorder_status_;
 };
 
 /// The actor ends its stream (SIGINT) and the learners finish it; whatever still runs after a
@@ -208,6 +228,10 @@ void finish_team(TransportTeam& team) {
       child->stop(5.0);
     }
   if (!team.actor->wait(10.0)) team.actor->stop(5.0);
+  if (team.recorder) {
+    team.recorder->signal(SIGINT);  // it finishes its file (summary, fsync)
+    if (!team.recorder->wait(20.0)) team.recorder->stop(5.0);
+  }
 }
 
 /// The figures of the window [from, to] of `samples` into `result`.
@@ -224,13 +248,22 @@ void measure_window(const StatusSamples& samples, double from, double to, Transp
   if (static_cast<int>(samples.learner_points.size()) < result.learners)
     throw std::runtime_error("transport: status of only " + std::to_string(samples.learner_points.size()) + " of " +
                              std::to_string(result.learners) + " learners received");
-  result.transitions_per_s_per_learner = std::numeric_limits<double>::infinity();
+  result.transitions_per_s_per_learner = samples.learner_points.empty() ? 0 : std::numeric_limits<double>::infinity();
   for (const auto& [id, points] : samples.learner_points) {
     const auto lw = window(points, from, to);
     if (!lw.first) throw std::runtime_error("transport: fewer than two status samples of a learner in the window");
     result.transitions_per_s_per_learner = std::min(result.transitions_per_s_per_learner, rate(lw));
     result.fastest_learner_transitions_per_s = std::max(result.fastest_learner_transitions_per_s, rate(lw));
   }
+  if (result.recorder_args.empty()) return;
+  const auto rw = window(samples.recorder_points, from, to);
+  if (!rw.first) throw std::runtime_error("transport: fewer than two recorder status samples in the window");
+  result.recorder_steps_per_s = rate(rw);
+  const dds::RecorderStatusMsg& last = samples.recorder_last;
+  result.recorder_bytes_per_step =
+      last.steps > 0 ? static_cast<double>(last.bytes_written) / static_cast<double>(last.steps) : 0.0;
+  result.recorder_compression_ratio = last.compression_ratio;
+  result.recorder_lag_steps = samples.recorder_max_lag;
 }
 
 }  // namespace
@@ -251,20 +284,22 @@ std::uint64_t data_sharing_mapped_bytes(int pid) {
 }
 
 TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain,
-                              bool data_sharing) {
+                              bool data_sharing, const std::vector<std::string>& recorder_args) {
   TransportResult result;
+  result.recorder_args = recorder_args;
   result.learners = learners;
   result.batch = batch;
   result.domain = domain;
   result.data_sharing = data_sharing;
   result.load_average = load_average_1min();
-  const std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch) +
-                          (data_sharing ? "-ds" : "");
+  std::string dir = options.work_dir + "/transport-n" + std::to_string(learners) + "-b" + std::to_string(batch) +
+                    (data_sharing ? "-ds" : "");
+  for (const std::string& arg : recorder_args) dir += (arg.rfind("--", 0) == 0 ? "-" + arg.substr(2) : "-" + arg);
   std::filesystem::create_directories(dir);
   // The benchmark's own participant only reads the ~5 Hz status topics.
   const auto participant = bench_participant(options.profiles, domain);
   TransportTeam team;
-  start_team(team, options, learners, batch, domain, data_sharing, dir);
+  start_team(team, options, learners, batch, domain, data_sharing, dir, recorder_args);
   StatusSamples samples(*participant, *team.actor);
   // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
   while (samples.first_step_at < 0) {
@@ -286,7 +321,9 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
       result.learner_shared_bytes = data_sharing_mapped_bytes(team.learners.front()->pid());
   }
   finish_team(team);
+  samples.collect();  // the recorder's last status, as it finished
   measure_window(samples, from, to, result);
+  std::filesystem::remove_all(dir + "/rec");  // the recording itself is not kept (its figures are)
   return result;
 }
 

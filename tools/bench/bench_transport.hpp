@@ -43,6 +43,14 @@ struct TransportResult {
   double window_s = 0;
   double load_average = 0;                   ///< 1-minute load average at the start
   std::string error;                         ///< non-empty: the run failed (why); no figures then
+  /// With a recorder (run_transport's `recorder_args`): its flags, the transitions/s it put on
+  /// disk in the window, at its last status sample B/step on disk and the compression ratio,
+  /// and the largest lag behind the actor's reported steps it reported.
+  std::vector<std::string> recorder_args;
+  double recorder_steps_per_s = 0;
+  double recorder_bytes_per_step = 0;
+  double recorder_compression_ratio = 0;
+  std::uint64_t recorder_lag_steps = 0;
 };
 
 /// The benchmark's own participant ("chorus-bench") on `domain` with profiles file `profiles`.
@@ -58,10 +66,12 @@ double inprocess_transitions_per_s(int learners, std::uint32_t batch, double war
 /// chorus-learner processes (tasks round robin; evaluation and publication at most once at
 /// start and once at the end; all with --data-sharing auto when `data_sharing`, else off) on
 /// domain `domain`, waits for discovery within the deadline, measures the steady-state window
-/// from their status topics and /proc, then stops them. Throws std::runtime_error (with a log
-/// tail) when a process fails or a deadline passes.
+/// from their status topics and /proc, then stops them. With `recorder_args` (not empty) a
+/// chorus-record with those flags records the stream too, as one more lossless reader the actor
+/// waits for (`learners` may then be 0: the recorder alone). Throws std::runtime_error (with a
+/// log tail) when a process fails or a deadline passes.
 TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain,
-                              bool data_sharing);
+                              bool data_sharing, const std::vector<std::string>& recorder_args = {});
 
 /// Bytes of the Fast DDS data-sharing segments process `pid` has mapped (/proc/PID/maps lines
 /// of /dev/shm/fast_datasharing_*); 0 when none or the process is gone.

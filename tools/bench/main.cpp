@@ -17,6 +17,7 @@
 #include <filesystem>
 
 #include "bench_latency.hpp"
+#include "bench_record.hpp"
 #include "bench_replay.hpp"
 #include "bench_transport.hpp"
 #include "child_process.hpp"
@@ -37,6 +38,7 @@ std::vector<std::string> supported_cases() {
   cases.push_back("transport");
   cases.push_back("latency");
   cases.push_back("replay");
+  cases.push_back("record");
 #endif
 #ifdef CHORUS_HAVE_BULLET
   cases.push_back("crawler");
@@ -79,6 +81,22 @@ void print_tables(const nlohmann::json& out) {
                   r["load_average"].get<double>());
     }
   }
+  if (out.contains("record")) {
+    std::printf("\n| learners | recorder | actor steps/s | ratio | recorder transitions/s | B/step | compression | "
+                "largest lag (steps) | load |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (const auto& r : out["record"]) {
+      const std::string recorder = r["recorder"].get<std::string>().empty() ? "none" : r["recorder"].get<std::string>();
+      if (r.contains("error")) {
+        std::printf("| %d | %s | failed | | | | | | |\n", r["learners"].get<int>(), recorder.c_str());
+        continue;
+      }
+      std::printf("| %d | %s | %.0f | %.2f | %.0f | %.2f | %.1fx | %llu | %.2f |\n", r["learners"].get<int>(),
+                  recorder.c_str(), r["actor_steps_per_s"].get<double>(), r["actor_ratio_to_no_recorder"].get<double>(),
+                  r["recorder_transitions_per_s"].get<double>(), r["recorder_bytes_per_step"].get<double>(),
+                  r["recorder_compression_ratio"].get<double>(), r["recorder_max_lag_steps"].get<unsigned long long>(),
+                  r["load_average"].get<double>());
+    }
+  }
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;
@@ -110,6 +128,8 @@ struct BenchFlags {
   std::string transport_data_sharing = "off,auto";
   chorus::bench::LatencyOptions latency;
   std::string latency_probe;
+  int record_learners = 4;
+  std::uint32_t record_batch = 256;
 #endif
 };
 
@@ -148,6 +168,12 @@ void add_process_flags(CLI::App& app, BenchFlags& f) {
   app.add_option("--seconds", processes.seconds, "transport: seconds of the measured window (also in process)")
       ->capture_default_str()
       ->check(CLI::Range(0.2, 3600.0));
+  app.add_option("--record-learners", f.record_learners, "record: learner processes beside the recorder")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  app.add_option("--record-batch", f.record_batch, "record: steps per TransitionBatch sample")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   app.add_option("--latency-samples", f.latency.samples, "latency: parameter versions published per transport")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
@@ -281,11 +307,12 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
     plan.batch_sizes = parse_list("--transport-batches", f.transport_batches, 1, 100000);
     plan.data_sharing = parse_data_sharing(f.transport_data_sharing);
   }
-  if (!wanted(selected, "transport") && !wanted(selected, "latency")) return plan;
+  if (!wanted(selected, "transport") && !wanted(selected, "latency") && !wanted(selected, "record")) return plan;
   const chorus::bench::ProcessBenchOptions& processes = f.processes;
   const long runs =
       static_cast<long>(plan.learner_counts.size() * plan.batch_sizes.size() * plan.data_sharing.size()) +
-      (wanted(selected, "latency") ? 2 : 0);
+      (wanted(selected, "latency") ? 2 : 0) +
+      (wanted(selected, "record") ? static_cast<long>(chorus::bench::record_runs(f.record_learners).size()) : 0);
   if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
     throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
                              " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
@@ -294,7 +321,7 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
     throw chorus::InputError("--profiles '" + processes.profiles + "' is not a readable file");
   if (wanted(selected, "latency") && !std::filesystem::is_regular_file(f.udp_profiles))
     throw chorus::InputError("--udp-profiles '" + f.udp_profiles + "' is not a readable file");
-  for (const char* exe : {"chorus-actor", "chorus-learner"})
+  for (const char* exe : {"chorus-actor", "chorus-learner", "chorus-record"})
     if (::access((processes.bin_dir + "/" + exe).c_str(), X_OK) != 0)
       throw chorus::InputError("--bin '" + processes.bin_dir + "' has no executable " + exe);
   return plan;
@@ -433,6 +460,9 @@ int run_cases(const BenchFlags& f, const std::vector<std::string>& selected, nlo
       if (name == "transport") bench_transport(f, plan, domains, out);
       if (name == "latency") bench_latency(f, domains, out);
       if (name == "replay") out.update(chorus::bench::run_replay_case(f.steps, f.repeats, f.processes.work_dir));
+      if (name == "record")
+        out.update(chorus::bench::run_record_case(f.processes, f.record_learners, f.record_batch,
+                                                  [&domains] { return domains.take(); }));
 #endif
     }
 #ifdef CHORUS_BENCH_WITH_DDS

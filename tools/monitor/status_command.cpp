@@ -91,6 +91,17 @@ class StatusModel {
     }
   }
 
+  void on_recorder(const nlohmann::json& data, const SampleMeta& meta) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (meta.valid_data) {
+      const std::string key = hex_id(data["recorder_id"].get<std::uint64_t>());
+      instance_key_[meta.instance] = key;
+      update(recorders_[key], data, meta);
+    } else if (auto it = instance_key_.find(meta.instance); it != instance_key_.end()) {
+      recorders_[it->second].instance_state = meta.instance_state;
+    }
+  }
+
   void on_params(const nlohmann::json& data, const SampleMeta& meta) {
     if (!meta.valid_data) return;
     std::lock_guard<std::mutex> lock(mutex_);
@@ -171,6 +182,20 @@ class StatusModel {
       }
       out["learners"].push_back(row);
     }
+    out["recorders"] = nlohmann::json::array();
+    for (const auto& [key, t] : recorders_) {
+      const auto l = liveness_of(t, observer_, options_.lease, now);
+      nlohmann::json row = t.last;
+      row["recorder_id"] = key;
+      row["actor_id"] = hex_id(t.last.value("actor_id", std::uint64_t{0}));
+      row["recorder_state"] = t.last.value("state", "?");  // the recorder's own word; "state": liveness
+      row["state"] = l.state;
+      row["gone_reason"] = l.reason;
+      row["age_s"] = l.age;
+      row["participant"] = participant_label(t.participant_guid);
+      row["status_samples"] = t.samples;
+      out["recorders"].push_back(row);
+    }
     out["versions"] = versions_seen(out);
     if (options_.transport) out["transport"] = transport_snapshot(now);
     return out;
@@ -186,13 +211,15 @@ class StatusModel {
     double source_time = 0.0;
   };
 
-  /// {version_id: [who, ...]} over the actors and learners not gone (a build without the field: "unknown").
+  /// {version_id: [who, ...]} over the actors, learners and recorders not gone (a build without the field: "unknown").
   static nlohmann::json versions_seen(const nlohmann::json& out) {
     nlohmann::json versions = nlohmann::json::object();
     for (const auto& a : out["actors"])
       if (a["state"] != "gone") versions[a.value("version", "unknown")].push_back("actor " + a["actor_id"].get<std::string>().substr(0, 8));
     for (const auto& l : out["learners"])
       if (l["state"] != "gone") versions[l.value("version", "unknown")].push_back(l.value("task", "?"));
+    for (const auto& r : out["recorders"])
+      if (r["state"] != "gone") versions[r.value("version", "unknown")].push_back("recorder " + r["recorder_id"].get<std::string>().substr(0, 8));
     return versions;
   }
 
@@ -282,6 +309,7 @@ class StatusModel {
   std::map<std::string, std::string> instance_key_;
   std::map<std::string, Tracked> learners_;
   std::map<std::string, Tracked> actors_;
+  std::map<std::string, Tracked> recorders_;
   std::map<std::string, ParamsSeen> params_;
   std::map<std::string, std::vector<std::string>> reward_names_;
   std::uint64_t statistics_samples_ = 0;
@@ -312,6 +340,27 @@ std::string version_warning(const nlohmann::json& versions) {
   }
   text.back() = '\n';
   return text;
+}
+
+/// The recorders' table (none: no text, a domain without a recorder is the usual case).
+std::string render_recorders(const nlohmann::json& recorders) {
+  Table table({"RECORDER", "STATE", "RECORDING", "FILES", "BYTES", "STEPS", "STEPS/S", "LAG", "GAPS", "COMPRESSION",
+               "MESSAGES", "AGE", "VERSION"});
+  std::string gone;
+  for (const auto& r : recorders) {
+    std::string messages;  // per channel, the topic without its "chorus/" prefix
+    const auto names = r.value("channel_names", std::vector<std::string>{});
+    const auto counts = r.value("channel_messages", std::vector<std::uint64_t>{});
+    for (std::size_t i = 0; i < names.size() && i < counts.size(); ++i)
+      messages += (messages.empty() ? "" : " ") + names[i].substr(names[i].find('/') + 1) + ":" + std::to_string(counts[i]);
+    table.add({r["recorder_id"].get<std::string>().substr(0, 8), r["state"].get<std::string>(),
+               r.value("recorder_state", "?"), count_text(r, "files"), fmt_si(r.value("bytes_written", 0.0)) + "B",
+               count_text(r, "steps"), fmt_si(r.value("steps_per_second", 0.0)), count_text(r, "lag_steps"),
+               count_text(r, "gaps"), r.value("compression", "?") + " " + fmt(r.value("compression_ratio", 0.0)) + "x",
+               messages, fmt_age(r["age_s"].get<double>()), r.value("version", "unknown")});
+    if (r["state"] == "gone") gone += "  recorder " + r["recorder_id"].get<std::string>() + ": " + r["gone_reason"].get<std::string>() + "\n";
+  }
+  return table.empty() ? "" : "\n" + table.render() + gone;
 }
 
 std::string render(const nlohmann::json& s, int domain, const StatusOptions& options) {
@@ -347,6 +396,7 @@ std::string render(const nlohmann::json& s, int domain, const StatusOptions& opt
   text += actors.empty() ? "no actor status yet\n" : actors.render();
   text += "\n";
   text += learners.empty() ? "no learner status yet\n" : learners.render();
+  text += render_recorders(s["recorders"]);
   for (const auto& l : s["learners"])
     if (l["state"] == "gone") text += "  " + l["task"].get<std::string>() + ": " + l["gone_reason"].get<std::string>() + "\n";
   for (const auto& a : s["actors"])
@@ -392,6 +442,8 @@ int run_status(const CommonOptions& common, const StatusOptions& options) {
   observer.subscribe(t::kLearnerStatus, true,
                      [&](const nlohmann::json& d, const SampleMeta& m) { model.on_learner(d, m); });
   observer.subscribe(t::kParams, true, [&](const nlohmann::json& d, const SampleMeta& m) { model.on_params(d, m); });
+  observer.subscribe(t::kRecorderStatus, true,
+                     [&](const nlohmann::json& d, const SampleMeta& m) { model.on_recorder(d, m); });
   if (options.transport)
     observer.subscribe_statistics(transport_statistics_topics(), [&](const StatisticsSample& s) { model.on_statistics(s); });
 

@@ -6,10 +6,12 @@
 #include <cstdio>
 #include <optional>
 
+#include "chorus/app/support.hpp"
 #include "chorus/app/timing.hpp"
 #include "chorus/dds/raw_capture.hpp"
 #include "chorus/dds/wire_codec.hpp"
 #include "chorus/environment.hpp"
+#include "chorus/version.hpp"
 #include "recording.hpp"
 
 namespace chorus::record {
@@ -43,12 +45,17 @@ struct Session {
   StreamTracker tracker;
   dds::RawSample sample;
   std::optional<dds::FlowMode> flow;
+  std::string flow_name;             ///< the EnvSpec's flow, for the status
+  std::uint64_t actor_steps = 0;     ///< the followed actor's last reported step count
+  const std::uint64_t recorder_id = app::derive_process_id();
+  std::uint64_t window_steps = 0;    ///< tracker.steps() at the previous status sample
+  Clock::time_point window_start = Clock::now();
   bool transitions_matched = false;
   Clock::time_point start = Clock::now();
   Clock::time_point last_transition = Clock::now();
 };
 
-const std::size_t kEnvSpec = 0, kTransitions = 1, kEndOfStream = 2;
+const std::size_t kEnvSpec = 0, kTransitions = 1, kEndOfStream = 2, kActorStatus = 5;
 
 /// Writes every waiting sample of every subscribed topic; returns the number written.
 std::size_t drain(Session& s) {
@@ -63,10 +70,15 @@ std::size_t drain(Session& s) {
         s.last_transition = Clock::now();
       } else if (topic == kEndOfStream) {
         if (auto end = peek_end_of_stream(p.data(), p.size())) s.tracker.on_end(*end);
+      } else if (topic == kActorStatus) {
+        dds::ActorStatusMsg status;
+        dds::decode(p, status);
+        if (status.actor_id == s.tracker.actor_id()) s.actor_steps = status.steps;
       } else if (topic == kEnvSpec && !s.flow) {
         dds::EnvSpecMsg spec;
         dds::decode(p, spec);
         s.flow = dds::parse_flow_mode(spec.flow);
+        s.flow_name = spec.flow;
         s.capture.subscribe(kTransitions, *s.flow, &s.notifier);
         spdlog::info("recording chorus/transitions of actor {:x} ({} flow, env {}) into {}", spec.actor_id,
                      spec.flow, spec.shape.name, s.sink.files().back());
@@ -79,9 +91,7 @@ std::size_t drain(Session& s) {
 void print_status(const Session& s, const char* what) {
   const double elapsed = std::max(seconds_since(s.start), 1e-9);
   const double steps = static_cast<double>(s.tracker.steps());
-  const double ratio = s.sink.compressed_bytes() ? static_cast<double>(s.sink.uncompressed_bytes()) /
-                                                       static_cast<double>(s.sink.compressed_bytes())
-                                                 : 0.0;
+  const double ratio = s.sink.compression_ratio();
   std::fprintf(stderr,
                "chorus-record: %s %llu steps (next seq %llu%s), %.3f M steps/s, %llu messages, %zu file(s), "
                "%.2f MB, %.2f B/step, compression %.2fx, %llu gaps (%llu steps missed)\n",
@@ -92,6 +102,36 @@ void print_status(const Session& s, const char* what) {
                static_cast<double>(s.sink.bytes()) / 1e6, steps > 0 ? static_cast<double>(s.sink.bytes()) / steps : 0.0,
                ratio, static_cast<unsigned long long>(s.tracker.gaps()),
                static_cast<unsigned long long>(s.tracker.steps_missed()));
+}
+
+/// Publishes the recorder's status sample (state: waiting, recording, finished or failed).
+void publish_status(Session& s, const RecorderConfig& config, const std::string& state) {
+  dds::RecorderStatusMsg m;
+  m.recorder_id = s.recorder_id;
+  m.state = state;
+  m.actor_id = s.tracker.actor_id();
+  m.epoch = s.tracker.epoch();
+  m.flow = s.flow_name;
+  m.compression = config.compression;
+  m.files = static_cast<std::uint32_t>(s.sink.files().size());
+  m.file = s.sink.files().back();
+  m.bytes_written = s.sink.bytes();
+  m.messages = s.sink.messages();
+  for (const auto& topic : dds::captured_topics()) m.channel_names.push_back(topic.name);
+  m.channel_messages = s.sink.topic_messages();
+  m.steps = s.tracker.steps();
+  m.next_seq = s.tracker.next_seq();
+  const double window = seconds_since(s.window_start);
+  m.steps_per_second = window > 0 ? static_cast<double>(m.steps - s.window_steps) / window : 0.0;
+  s.window_steps = m.steps;
+  s.window_start = Clock::now();
+  m.lag_steps = s.actor_steps > m.next_seq ? s.actor_steps - m.next_seq : 0;
+  m.gaps = s.tracker.gaps();
+  m.steps_missed = s.tracker.steps_missed();
+  m.compression_ratio = s.sink.compression_ratio();
+  m.finished = state == "finished" || state == "failed";
+  m.version = version_id();
+  if (!s.capture.publish_status(m)) spdlog::warn("the recorder status sample was refused by the middleware");
 }
 
 }  // namespace
@@ -114,6 +154,8 @@ int Recorder::Run() {
   options.dir = config_.out;
   options.writer.compression = mcap::parse_compression(config_.compression);
   options.writer.chunk_size = static_cast<std::size_t>(config_.chunk_kb) * 1024;
+  options.writer.zstd_level = config_.zstd_level;
+  options.writer.background = !config_.inline_writes;
   options.writer.library = "chorus-record";
   options.split_bytes = static_cast<std::uint64_t>(config_.split_size_mb * 1e6);
   options.split_seconds = config_.split_seconds;
@@ -142,6 +184,7 @@ int Recorder::Run() {
       }
       if (seconds_since(last_status) >= config_.status_period) {
         print_status(s, "recorded");
+        publish_status(s, config_, s.flow ? "recording" : "waiting");
         last_status = Clock::now();
       }
       if (!config_.until_end) continue;
@@ -156,9 +199,11 @@ int Recorder::Run() {
     s.sink.close();
   } catch (const mcap::McapError& e) {
     spdlog::error("recording failed: {}", e.what());
+    publish_status(s, config_, "failed");
     return 1;
   }
   print_status(s, s.tracker.complete() ? "done: end of stream," : "stopped:");
+  publish_status(s, config_, "finished");
   for (std::size_t t = 0; t < 6; ++t) spdlog::debug("topic {} matched {}", t, s.capture.matched(t));
   for (const std::string& file : s.sink.files()) std::fprintf(stderr, "chorus-record: wrote %s\n", file.c_str());
   return code;

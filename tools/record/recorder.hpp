@@ -20,9 +20,11 @@ struct RecorderConfig {
   double split_size_mb = 0;        ///< 0: no split by size
   double split_seconds = 0;        ///< 0: no split by duration
   std::uint32_t chunk_kb = 4096;   ///< uncompressed chunk size
+  int zstd_level = 1;              ///< zstd compression level (negative: zstd's fast levels)
+  bool inline_writes = false;      ///< compress and write chunks in the DDS loop's thread (no writer thread)
   bool until_end = false;          ///< exit 0 once the actor's EndOfStream and every step before it are on disk
   double wait_timeout = 0;         ///< seconds to wait for an actor's EnvSpec (0: forever; else exit 3)
-  double status_period = 1.0;      ///< seconds between status lines on stderr
+  double status_period = 1.0;      ///< seconds between status lines on stderr and status samples (chorus/recorder_status)
   double flush_seconds = 1.0;      ///< a chunk is closed at least this often (bounds a kill -9's loss)
   double end_grace = 2.0;          ///< realtime + --until-end: seconds without data after the end of stream
 
@@ -40,6 +42,13 @@ struct RecorderConfig {
     visit(Field("--split-seconds", "start a new file after this many seconds (0: never)"), c.split_seconds);
     visit(Field("--chunk-size", "uncompressed chunk size in KB").in(1, 1 << 20, RangeEnds::kClosed, "KB"),
           c.chunk_kb);
+    visit(Field("--zstd-level", "zstd compression level (1 fastest of the normal levels; negative: faster)")
+              .in(-7, 19, RangeEnds::kClosed, ""),
+          c.zstd_level);
+    visit(Field("--inline-writes", "compress and write chunks in the thread that takes the samples (default: a "
+                                   "writer thread of its own)")
+              .no_default(),
+          c.inline_writes);
     visit(Field("--until-end", "exit 0 once the actor's EndOfStream and every transition before it are on disk")
               .no_default(),
           c.until_end);
@@ -47,7 +56,7 @@ struct RecorderConfig {
     visit(Field("--system", "record this system's topics (empty: the unnamed system)"), c.system);
     visit(Field("--wait-timeout", "seconds to wait for an actor, exit 3 after (0: forever)").at_least(0),
           c.wait_timeout);
-    visit(Field("--status-period", "seconds between status lines on stderr")
+    visit(Field("--status-period", "seconds between status lines on stderr and status samples")
               .in(0, 3600, RangeEnds::kOpenLow, "seconds"),
           c.status_period);
     visit(Field("--flush-every", "close the open chunk at least every S seconds")

@@ -20,7 +20,8 @@ std::string utc_stamp() {
 }  // namespace
 
 RecordingSink::RecordingSink(SinkOptions options, std::vector<TopicSpec> topics)
-    : options_(std::move(options)), topics_(std::move(topics)), stem_("chorus-" + utc_stamp()), latched_(topics_.size()) {
+    : options_(std::move(options)), topics_(std::move(topics)), stem_("chorus-" + utc_stamp()), latched_(topics_.size()),
+      topic_messages_(topics_.size(), 0) {
   open_next();
 }
 
@@ -65,6 +66,7 @@ void RecordingSink::write(std::size_t topic, std::uint64_t log_time_ns, std::uin
   if (split_due()) open_next();
   writer_->write(channels_.at(topic), log_time_ns, publish_time_ns, payload.data(), payload.size());
   ++messages_;
+  ++topic_messages_[topic];
   if (topics_[topic].latched) latched_[topic] = {true, log_time_ns, publish_time_ns, payload};
 }
 
@@ -75,6 +77,10 @@ void RecordingSink::close() { writer_->close(); }
 std::uint64_t RecordingSink::bytes() const { return closed_bytes_ + writer_->bytes_written(); }
 std::uint64_t RecordingSink::uncompressed_bytes() const {
   return closed_uncompressed_ + writer_->uncompressed_chunk_bytes();
+}
+double RecordingSink::compression_ratio() const {
+  const std::uint64_t compressed = compressed_bytes();
+  return compressed ? static_cast<double>(uncompressed_bytes()) / static_cast<double>(compressed) : 0.0;
 }
 std::uint64_t RecordingSink::compressed_bytes() const { return closed_compressed_ + writer_->compressed_chunk_bytes(); }
 

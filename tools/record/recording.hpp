@@ -56,6 +56,10 @@ class RecordingSink {
   std::uint64_t bytes() const;
   /// Messages written so far.
   std::uint64_t messages() const { return messages_; }
+  /// Messages written so far per topic (index into the topics given).
+  const std::vector<std::uint64_t>& topic_messages() const { return topic_messages_; }
+  /// Uncompressed / compressed chunk bytes (0 before the first closed chunk).
+  double compression_ratio() const;
   /// Uncompressed / compressed chunk bytes so far (closed chunks of every file).
   std::uint64_t uncompressed_bytes() const;
   /// See uncompressed_bytes().
@@ -79,6 +83,7 @@ class RecordingSink {
   };
   std::vector<Latched> latched_;
   std::uint64_t messages_ = 0;
+  std::vector<std::uint64_t> topic_messages_;
   std::uint64_t closed_bytes_ = 0, closed_uncompressed_ = 0, closed_compressed_ = 0;
 };
 
@@ -99,6 +104,8 @@ class StreamTracker {
   std::uint64_t gaps() const { return gaps_; }          ///< sequence gaps seen
   std::uint64_t steps_missed() const { return steps_missed_; }
   std::uint64_t total_steps() const { return end_ ? end_->total_steps : 0; }  ///< from the end of stream
+  std::uint64_t actor_id() const { return actor_id_; }  ///< the actor followed (0 before its first sample)
+  std::uint32_t epoch() const { return epoch_; }         ///< its epoch
 
  private:
   bool follows(std::uint64_t actor_id, std::uint32_t epoch);

@@ -150,6 +150,12 @@ struct WireOf<ActorStatusMsg> {
   using PubSub = wire::ActorStatusPubSubType;
   static constexpr const char* topic = topics::kActorStatus;
 };
+template <>
+struct WireOf<RecorderStatusMsg> {
+  using Wire = wire::RecorderStatus;
+  using PubSub = wire::RecorderStatusPubSubType;
+  static constexpr const char* topic = topics::kRecorderStatus;
+};
 
 /// TransitionBatch for data sharing: the chorus_wire (de)serialization under the same type name,
 /// declared bounded, with the maximum size of the bounded variant derived from the IDL
@@ -536,6 +542,7 @@ Participant::Participant(const ParticipantConfig& config) : config_(config), imp
   impl_->add_topic<PolicyParamsMsg>();
   impl_->add_topic<LearnerStatusMsg>();
   impl_->add_topic<ActorStatusMsg>();
+  impl_->add_topic<RecorderStatusMsg>();
 }
 
 Participant::~Participant() {
@@ -615,6 +622,14 @@ std::unique_ptr<Reader<ActorStatusMsg>> Participant::actor_status_reader(Notifie
   return std::unique_ptr<Reader<ActorStatusMsg>>(
       new Reader<ActorStatusMsg>(impl_->reader<ActorStatusMsg>("chorus.status.reader", notifier)));
 }
+std::unique_ptr<Writer<RecorderStatusMsg>> Participant::recorder_status_writer() {
+  return std::unique_ptr<Writer<RecorderStatusMsg>>(
+      new Writer<RecorderStatusMsg>(impl_->writer<RecorderStatusMsg>("chorus.status.writer")));
+}
+std::unique_ptr<Reader<RecorderStatusMsg>> Participant::recorder_status_reader(Notifier* notifier) {
+  return std::unique_ptr<Reader<RecorderStatusMsg>>(
+      new Reader<RecorderStatusMsg>(impl_->reader<RecorderStatusMsg>("chorus.status.reader", notifier)));
+}
 
 template class Writer<EnvSpecMsg>;
 template class Writer<TransitionBatch>;
@@ -622,11 +637,13 @@ template class Writer<EndOfStreamMsg>;
 template class Writer<PolicyParamsMsg>;
 template class Writer<LearnerStatusMsg>;
 template class Writer<ActorStatusMsg>;
+template class Writer<RecorderStatusMsg>;
 template class Reader<EnvSpecMsg>;
 template class Reader<TransitionBatch>;
 template class Reader<EndOfStreamMsg>;
 template class Reader<PolicyParamsMsg>;
 template class Reader<LearnerStatusMsg>;
 template class Reader<ActorStatusMsg>;
+template class Reader<RecorderStatusMsg>;
 
 }  // namespace chorus::dds

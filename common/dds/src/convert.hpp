@@ -20,5 +20,7 @@ void to_wire(const LearnerStatusMsg& in, wire::LearnerStatus& out);
 void from_wire(const wire::LearnerStatus& in, LearnerStatusMsg& out);
 void to_wire(const ActorStatusMsg& in, wire::ActorStatus& out);
 void from_wire(const wire::ActorStatus& in, ActorStatusMsg& out);
+void to_wire(const RecorderStatusMsg& in, wire::RecorderStatus& out);
+void from_wire(const wire::RecorderStatus& in, RecorderStatusMsg& out);
 
 }  // namespace chorus::dds

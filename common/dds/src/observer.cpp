@@ -111,7 +111,7 @@ const char* reader_profile(const std::string& topic) {
   namespace t = chorus::dds::topics;
   if (topic == t::kTransitions) return "chorus.transitions.realtime.reader";
   if (topic == t::kParams) return "chorus.params.reader";
-  if (topic == t::kLearnerStatus || topic == t::kActorStatus) return "chorus.status.reader";
+  if (topic == t::kLearnerStatus || topic == t::kActorStatus || topic == t::kRecorderStatus) return "chorus.status.reader";
   return "chorus.latched.reader";
 }
 
@@ -247,7 +247,8 @@ class PhysicalDataSubscription final : public SubscriptionBase {
 const std::vector<std::string>& chorus_topic_names() {
   namespace t = chorus::dds::topics;
   static const std::vector<std::string> names = {t::kEnvSpec, t::kTransitions, t::kEndOfStream,
-                                                 t::kParams, t::kLearnerStatus, t::kActorStatus};
+                                                 t::kParams, t::kLearnerStatus, t::kActorStatus,
+                                                 t::kRecorderStatus};
   return names;
 }
 
@@ -536,6 +537,8 @@ void DomainObserver::subscribe(const std::string& topic, bool with_json, SampleC
     impl_->subscribe_chorus<w::LearnerStatusPubSubType, w::LearnerStatus>(topic, with_json, std::move(callback));
   else if (topic == t::kActorStatus)
     impl_->subscribe_chorus<w::ActorStatusPubSubType, w::ActorStatus>(topic, with_json, std::move(callback));
+  else if (topic == t::kRecorderStatus)
+    impl_->subscribe_chorus<w::RecorderStatusPubSubType, w::RecorderStatus>(topic, with_json, std::move(callback));
   else
     throw std::runtime_error("not a chorus topic: " + topic);
 }

@@ -2,6 +2,8 @@
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
@@ -14,6 +16,7 @@
 
 #include "chorus/environment.hpp"
 #include "chorusPubSubTypes.h"
+#include "convert.hpp"
 #include "participant_factory.hpp"
 
 namespace chorus::dds {
@@ -132,6 +135,8 @@ struct RawCapture::Impl {
   std::vector<Endpoint> endpoints = std::vector<Endpoint>(captured_topics().size());
   fdds::SampleInfo info;
   std::string system;  ///< ParticipantConfig::system: whose partitions are captured
+  fdds::DataWriter* status_writer = nullptr;  ///< chorus/recorder_status, made by publish_status()
+  wire::RecorderStatus status_sample;
 };
 
 RawCapture::RawCapture(const ParticipantConfig& config) : impl_(std::make_unique<Impl>()) {
@@ -184,6 +189,26 @@ bool RawCapture::take(std::size_t topic, RawSample& out) {
 int RawCapture::matched(std::size_t topic) const {
   const auto& endpoint = impl_->endpoints.at(topic);
   return endpoint.listener ? endpoint.listener->matched.load() : 0;
+}
+
+bool RawCapture::publish_status(const RecorderStatusMsg& status) {
+  if (!impl_->status_writer) {
+    fdds::TypeSupport type(new wire::RecorderStatusPubSubType());
+    if (type.register_type(impl_->participant) != ReturnCode_t::RETCODE_OK)
+      throw DdsError(std::string("cannot register the type of topic ") + topics::kRecorderStatus);
+    fdds::Topic* topic = impl_->participant->create_topic(topics::kRecorderStatus, type.get_type_name(),
+                                                          fdds::TOPIC_QOS_DEFAULT);
+    fdds::PublisherQos qos = fdds::PUBLISHER_QOS_DEFAULT;
+    const std::string partition = system_partition(impl_->system);
+    if (!partition.empty()) qos.partition().push_back(partition.c_str());
+    fdds::Publisher* publisher = topic ? impl_->participant->create_publisher(qos) : nullptr;
+    if (publisher) impl_->status_writer = publisher->create_datawriter_with_profile(topic, "chorus.status.writer");
+    if (!impl_->status_writer)
+      throw DdsError(std::string("cannot create a writer of ") + topics::kRecorderStatus +
+                     " with profile 'chorus.status.writer' (is it in the profiles file, and do the permissions allow it?)");
+  }
+  to_wire(status, impl_->status_sample);
+  return impl_->status_writer->write(&impl_->status_sample);
 }
 
 }  // namespace chorus::dds

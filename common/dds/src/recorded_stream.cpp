@@ -23,21 +23,26 @@ std::string where(const std::string& file, const mcap::MessageView& message) {
   return file + ": the message in the chunk at offset " + std::to_string(message.chunk_offset);
 }
 
-/// The wire codec on a message's bytes (a batch without copying them first).
+/// The wire codec on a message's bytes (the batches are decoded in place by replay()).
 template <typename Message>
 void decode_view(const mcap::MessageView& message, Message& out) {
   decode(payload(message), out);
 }
-void decode_view(const mcap::MessageView& message, TransitionBatch& out) { decode(message.data, message.size, out); }
+
+/// Runs `decode`; throws InputError naming the file and chunk of `message` when it throws.
+template <typename Decode>
+void decode_checked(const std::string& file, const mcap::MessageView& message, const char* what, Decode&& decode) {
+  try {
+    decode();
+  } catch (const std::exception& e) {
+    throw InputError(where(file, message) + " is not a " + what + " (" + e.what() + ")");
+  }
+}
 
 /// Decodes `message` into `out`; throws InputError naming the file and chunk when it does not decode.
 template <typename Message>
 void decode_into(const std::string& file, const mcap::MessageView& message, const char* what, Message& out) {
-  try {
-    decode_view(message, out);
-  } catch (const std::exception& e) {
-    throw InputError(where(file, message) + " is not a " + what + " (" + e.what() + ")");
-  }
+  decode_checked(file, message, what, [&] { decode_view(message, out); });
 }
 
 /// decode_into() a new message.
@@ -121,7 +126,10 @@ HistoryReport RecordedStream::replay(std::uint64_t from_seq, TransitionBatch& ba
           ++report.skipped_batches;
           return;
         }
-        decode_into(file, message, "chorus TransitionBatch", batch);
+        decode_checked(file, message, "chorus TransitionBatch", [&] {
+          if (with_signals_) decode(message.data, message.size, batch);
+          else decode_without_signals(message.data, message.size, batch);
+        });
         if (batch.actor_id != spec_.actor_id || batch.epoch != spec_.epoch) {
           ++report.other_batches;
         } else if (batch.first_seq + batch.size() > from_seq) {

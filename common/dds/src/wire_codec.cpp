@@ -2,8 +2,10 @@
 
 #include <fastdds/rtps/common/SerializedPayload.h>
 
+#include <cstdint>
 #include <cstring>
 
+#include "chorus/dds/cdr_peek.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorusPubSubTypes.h"
 #include "chorus_boundedPubSubTypes.h"
@@ -28,14 +30,23 @@ CdrBytes encode_as(const Msg& msg) {
 constexpr std::size_t kOlderTail = 8;
 
 /// Deserializes through buffers kept per thread (a replay decodes millions of samples: their
-/// capacity is reused rather than allocated again for each).
+/// capacity is reused rather than allocated again for each). With `cut` < size only the bytes
+/// before `cut` are read, followed by an empty sequence (4 zero bytes): `cut` is where the
+/// last field, a sequence, begins (batch_signals_offset), which is then read as empty.
 template <class PubSub, class Wire, class Msg>
-void decode_as(const unsigned char* data, std::size_t size, Msg& out, bool older_tail = false) {
+void decode_as(const unsigned char* data, std::size_t size, Msg& out, bool older_tail = false,
+               std::size_t cut = SIZE_MAX) {
   thread_local PubSub type;
   thread_local eprosima::fastrtps::rtps::SerializedPayload_t payload;
   thread_local Wire wire;
   if (payload.max_size < size + kOlderTail) payload.reserve(static_cast<std::uint32_t>(size + kOlderTail));
-  if (size > 0) std::memcpy(payload.data, data, size);
+  if (cut < size) {
+    std::memcpy(payload.data, data, cut);
+    std::memset(payload.data + cut, 0, 4);
+    size = cut + 4;
+  } else if (size > 0) {
+    std::memcpy(payload.data, data, size);
+  }
   payload.length = static_cast<std::uint32_t>(size);
   payload.pos = 0;
   if (!type.deserialize(&payload, &wire)) {
@@ -70,12 +81,19 @@ CdrBytes encode(const LearnerStatusMsg& msg) {
   return encode_as<wire::LearnerStatusPubSubType, wire::LearnerStatus>(msg);
 }
 CdrBytes encode(const ActorStatusMsg& msg) { return encode_as<wire::ActorStatusPubSubType, wire::ActorStatus>(msg); }
+CdrBytes encode(const RecorderStatusMsg& msg) {
+  return encode_as<wire::RecorderStatusPubSubType, wire::RecorderStatus>(msg);
+}
 
 void decode(const CdrBytes& bytes, EnvSpecMsg& out) {
   decode_as<wire::EnvSpecPubSubType, wire::EnvSpec>(bytes, out, true);
 }
 void decode(const unsigned char* data, std::size_t size, TransitionBatch& out) {
   decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(data, size, out, true);
+}
+void decode_without_signals(const unsigned char* data, std::size_t size, TransitionBatch& out) {
+  const std::optional<std::size_t> signals = batch_signals_offset(data, size);
+  decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(data, size, out, true, signals ? *signals : SIZE_MAX);
 }
 void decode(const CdrBytes& bytes, TransitionBatch& out) {
   decode_as<wire::TransitionBatchPubSubType, wire::TransitionBatch>(bytes, out, true);
@@ -91,6 +109,9 @@ void decode(const CdrBytes& bytes, LearnerStatusMsg& out) {
 }
 void decode(const CdrBytes& bytes, ActorStatusMsg& out) {
   decode_as<wire::ActorStatusPubSubType, wire::ActorStatus>(bytes, out);
+}
+void decode(const CdrBytes& bytes, RecorderStatusMsg& out) {
+  decode_as<wire::RecorderStatusPubSubType, wire::RecorderStatus>(bytes, out);
 }
 
 }  // namespace chorus::dds

@@ -57,5 +57,6 @@ nlohmann::json to_json(const chorus::wire::EndOfStream& s) { return via_twin<dds
 nlohmann::json to_json(const chorus::wire::PolicyParams& s) { return via_twin<dds::PolicyParamsMsg>(s); }
 nlohmann::json to_json(const chorus::wire::LearnerStatus& s) { return via_twin<dds::LearnerStatusMsg>(s); }
 nlohmann::json to_json(const chorus::wire::ActorStatus& s) { return via_twin<dds::ActorStatusMsg>(s); }
+nlohmann::json to_json(const chorus::wire::RecorderStatus& s) { return via_twin<dds::RecorderStatusMsg>(s); }
 
 }  // namespace chorus::monitor

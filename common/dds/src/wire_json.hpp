@@ -17,5 +17,7 @@ nlohmann::json to_json(const chorus::wire::PolicyParams& sample);
 nlohmann::json to_json(const chorus::wire::LearnerStatus& sample);
 /// The wire sample as JSON (see above).
 nlohmann::json to_json(const chorus::wire::ActorStatus& sample);
+/// The wire sample as JSON (see above).
+nlohmann::json to_json(const chorus::wire::RecorderStatus& sample);
 
 }  // namespace chorus::monitor

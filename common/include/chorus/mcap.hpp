@@ -3,12 +3,18 @@
 // lz4 or none), message indexes, chunk indexes, a summary section with summary offsets and
 // CRCs; and a reader that verifies CRCs, decompresses chunks, iterates messages in file order,
 // and reports a truncated file up to its last complete chunk. No DDS here: messages are bytes.
+#include <atomic>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdio>
+#include <deque>
+#include <exception>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace chorus::mcap {
@@ -53,6 +59,10 @@ std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc = 0);
 /// `size` bytes compressed with `compression` (zstd or lz4 frame; kNone copies).
 std::vector<unsigned char> compress(Compression compression, const unsigned char* data, std::size_t size,
                                     int zstd_level = 1);
+/// compress() into `buffer` (grown when too small, never shrunk: reused, nothing allocated once
+/// warm); returns the compressed size (the bytes [0, size) of `buffer`).
+std::size_t compress_into(Compression compression, const unsigned char* data, std::size_t size, int zstd_level,
+                          std::vector<unsigned char>& buffer);
 /// Inverse of compress(); throws McapError when the bytes do not decompress to exactly
 /// `uncompressed_size` bytes.
 std::vector<unsigned char> decompress(Compression compression, const unsigned char* data, std::size_t size,
@@ -116,6 +126,10 @@ struct WriterOptions {
   Compression compression = Compression::kZstd;
   std::size_t chunk_size = 4u << 20;  ///< uncompressed bytes after which a chunk is closed
   int zstd_level = 1;                 ///< zstd compression level (1 = fastest)
+  /// Compress, CRC and write closed chunks on a thread of the writer's own, so that the caller
+  /// (chorus-record's DDS loop) goes on appending messages meanwhile; at most two closed
+  /// chunks wait for it (then write() waits). false: in the calling thread.
+  bool background = false;
   std::string profile;                ///< header profile ("" = none)
   std::string library = "chorus";     ///< header library
 };
@@ -124,7 +138,8 @@ struct WriterOptions {
 /// truncated file still describes its messages) and again to the summary. Every closed chunk
 /// is followed by its message indexes and handed to the OS at once (fflush), so after a kill -9
 /// the file holds every complete chunk. close() writes the data end, summary, summary offsets
-/// and footer, and fsyncs.
+/// and footer, and fsyncs. With WriterOptions::background a write failure of a closed chunk
+/// is thrown by the next write(), flush() or close().
 class Writer {
  public:
   /// Creates `path` (truncating it) and writes the magic and the header; throws McapError.
@@ -148,10 +163,11 @@ class Writer {
   /// Finishes the file (see the class comment); idempotent. Throws McapError.
   void close();
 
-  /// Bytes in the file so far (closed chunks and records), plus the open chunk uncompressed.
-  std::uint64_t bytes_written() const { return file_offset_; }
+  /// Bytes in the file so far (closed chunks and records; not the open chunk, nor closed
+  /// chunks still waiting for the background thread).
+  std::uint64_t bytes_written() const { return file_offset_.load(); }
   /// Uncompressed bytes of the open chunk.
-  std::size_t open_chunk_bytes() const { return chunk_.size(); }
+  std::size_t open_chunk_bytes() const { return open_.records.size(); }
   /// Messages written so far (open chunk included).
   std::uint64_t message_count() const { return statistics_.message_count; }
   /// Sum of the chunk records' uncompressed sizes so far (closed chunks).
@@ -162,27 +178,44 @@ class Writer {
   const std::string& path() const { return path_; }
 
  private:
-  void put(const std::vector<unsigned char>& bytes);
-  void write_chunk();
+  /// A closed chunk: its uncompressed records, message indexes and time range.
+  struct ClosedChunk {
+    std::vector<unsigned char> records;
+    std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> message_index;
+    std::uint64_t start_time = 0, end_time = 0;
+  };
+  void put(const void* data, std::size_t size);
+  void put(const std::vector<unsigned char>& bytes) { put(bytes.data(), bytes.size()); }
+  void close_chunk();
+  void write_chunk(ClosedChunk& chunk);
+  void background_loop();
+  void drain();
+  void stop_background();
   void write_summary();
 
   std::string path_;
   WriterOptions options_;
   std::FILE* file_ = nullptr;
-  std::uint64_t file_offset_ = 0;
+  std::atomic<std::uint64_t> file_offset_{0};
   std::uint32_t data_crc_ = 0;
   std::vector<Schema> schemas_;
   std::vector<Channel> channels_;
   std::vector<std::uint32_t> next_sequence_;
-  std::vector<unsigned char> chunk_;
-  std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_message_index_;
-  std::uint64_t chunk_start_time_ = 0;
-  std::uint64_t chunk_end_time_ = 0;
+  ClosedChunk open_;                       ///< the open chunk
+  std::vector<unsigned char> compressed_;  ///< compression output, reused (the writing thread's)
   std::vector<ChunkIndex> chunk_indexes_;
   Statistics statistics_;
-  std::uint64_t uncompressed_total_ = 0;
-  std::uint64_t compressed_total_ = 0;
+  std::atomic<std::uint64_t> uncompressed_total_{0};
+  std::atomic<std::uint64_t> compressed_total_{0};
   bool closed_ = false;
+  // WriterOptions::background: closed chunks queued for background_loop(), spare buffers.
+  std::thread thread_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<ClosedChunk> queue_;
+  std::vector<std::vector<unsigned char>> spare_;
+  bool busy_ = false, stopping_ = false;
+  std::exception_ptr error_;
 };
 
 /// The summary section of a finished file, as read through its footer.

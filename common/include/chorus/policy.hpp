@@ -30,6 +30,11 @@ struct SparseGradient {
   }
 };
 
+/// The action of a categorical draw: the first a with u < probs[0] + ... + probs[a], for `u`
+/// uniform in [0, 1). If rounding leaves u above the last partial sum, the last action that
+/// has probability (never one whose probability underflowed to 0).
+std::size_t draw_categorical(const double* probs, std::size_t n, double u);
+
 /// A parameterized stochastic policy π(a | s; θ). Parameters live outside the policy (one
 /// Policy object serves every task's θ), so a policy is stateless and thread-compatible.
 class Policy {

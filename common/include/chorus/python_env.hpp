@@ -9,10 +9,11 @@
 namespace chorus {
 
 /// The shapes a Python environment's description announces (the EnvSpec's config_text of
-/// chorus.serve_actor, JSON: {"name": ..., "observation": {"discrete": N}, "action":
-/// {"discrete": A}, "tasks": [...]}). Only what the learners have a policy for is accepted:
-/// a Discrete observation (a state index) with Discrete actions (tabular softmax); anything
-/// else throws InputError naming the space and what is supported.
+/// chorus.serve_actor, JSON: {"name": ..., "observation": {"discrete": N} or {"box": [D]},
+/// "action": {"discrete": A}, "tasks": [...]}). Only what the learners have a policy for is
+/// accepted: Discrete actions with a Discrete observation (a state index: tabular softmax) or
+/// a Box observation of shape (D,) (a feature vector: LinearSoftmaxPolicy); anything else
+/// (a Box action space among them) throws InputError naming the space and what is supported.
 EnvShape python_env_shape(const std::string& config_text);
 
 /// The learners' metric for an environment they cannot simulate: a weighted importance

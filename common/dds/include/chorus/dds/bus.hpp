@@ -42,6 +42,7 @@ constexpr const char* kEndOfStream = "chorus/end_of_stream";
 constexpr const char* kParams = "chorus/params";
 constexpr const char* kLearnerStatus = "chorus/learner_status";
 constexpr const char* kActorStatus = "chorus/actor_status";
+constexpr const char* kRecorderStatus = "chorus/recorder_status";
 }  // namespace topics
 
 /// DDS partitions: the one place that names them. The learner of task T publishes chorus/params
@@ -248,6 +249,10 @@ class Participant {
   std::unique_ptr<Writer<ActorStatusMsg>> actor_status_writer();
   /// Actor status reader.
   std::unique_ptr<Reader<ActorStatusMsg>> actor_status_reader(Notifier* notifier);
+  /// Recorder status (chorus-record), keyed by recorder id.
+  std::unique_ptr<Writer<RecorderStatusMsg>> recorder_status_writer();
+  /// Recorder status reader.
+  std::unique_ptr<Reader<RecorderStatusMsg>> recorder_status_reader(Notifier* notifier);
 
   /// The configuration in force.
   const ParticipantConfig& config() const { return config_; }

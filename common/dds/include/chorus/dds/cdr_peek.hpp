@@ -4,6 +4,7 @@
 // learner already has). Header-only and without Fast DDS: DDS-free tools include it too.
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <optional>
 
 namespace chorus::dds {
@@ -23,6 +24,17 @@ class CdrPeek {
   std::uint64_t u64() { return read(8); }
   /// The next unsigned long (aligned to 4).
   std::uint32_t u32() { return static_cast<std::uint32_t>(read(4)); }
+  /// Skips a sequence of `element_size`-byte elements: its length, then the elements aligned
+  /// to their size (no alignment when it is empty); returns the length.
+  std::uint32_t skip_sequence(std::size_t element_size) {
+    const std::uint32_t n = u32();
+    if (n == 0) return n;
+    pos_ = (pos_ + element_size - 1) / element_size * element_size + n * element_size;
+    if (4 + pos_ > size_) ok_ = false;
+    return n;
+  }
+  /// Offset in the payload (header included) of the next field of alignment `n`.
+  std::size_t offset(std::size_t n) const { return 4 + (pos_ + n - 1) / n * n; }
 
  private:
   std::uint64_t read(std::size_t n) {
@@ -69,6 +81,21 @@ inline std::optional<BatchHeader> peek_batch(const unsigned char* data, std::siz
   if (!in.ok() || observation_dim == 0) return std::nullopt;
   h.steps = observations / observation_dim;
   return h;
+}
+
+/// Offset in the payload of a serialized TransitionBatch's last field, the raw signals (where
+/// its sequence length is); nullopt when the bytes end before it (an older build's batch, or
+/// not CDR).
+inline std::optional<std::size_t> batch_signals_offset(const unsigned char* data, std::size_t size) {
+  CdrPeek in(data, size);
+  in.u64();  // actor_id
+  in.u32();  // epoch
+  in.u64();  // first_seq
+  for (int i = 0; i < 3; ++i) in.u32();  // observation_dim, action_dim, num_rewards
+  for (std::size_t element : {8, 8, 8, 4, 4, 8}) in.skip_sequence(element);  // observations .. rewards
+  const std::size_t at = in.offset(4);
+  if (!in.ok() || at + 4 > size) return std::nullopt;
+  return at;
 }
 
 /// The fields of a serialized EndOfStream; nullopt when the bytes do not hold one.

@@ -14,6 +14,8 @@ nlohmann::json fields_json(const PolicyParamsMsg& msg);
 nlohmann::json fields_json(const LearnerStatusMsg& msg);
 /// See fields_json(const EndOfStreamMsg&).
 nlohmann::json fields_json(const ActorStatusMsg& msg);
+/// See fields_json(const EndOfStreamMsg&).
+nlohmann::json fields_json(const RecorderStatusMsg& msg);
 
 /// A number as JSON: null when not finite.
 nlohmann::json json_number(double value);

@@ -168,4 +168,54 @@ struct ActorStatusMsg {
   FIELD(version)
 
 
+/// Core twin of wire::RecorderStatus (about 1 Hz per chorus-record).
+struct RecorderStatusMsg {
+  std::uint64_t recorder_id = 0;
+  std::string state;                ///< "waiting", "recording", "finished" or "failed"
+  std::uint64_t actor_id = 0;       ///< the actor followed (0 before its first sample)
+  std::uint32_t epoch = 0;
+  std::string flow;                 ///< the followed actor's flow mode ("" before its EnvSpec)
+  std::string compression;
+  std::uint32_t files = 0;          ///< files started so far
+  std::string file;                 ///< the file being written
+  std::uint64_t bytes_written = 0;  ///< bytes of every file so far
+  std::uint64_t messages = 0;       ///< messages written, every channel
+  std::vector<std::string> channel_names;
+  std::vector<std::uint64_t> channel_messages;  ///< per channel_names
+  std::uint64_t steps = 0;          ///< transitions on disk
+  std::uint64_t next_seq = 0;       ///< one past the last transition recorded
+  double steps_per_second = 0.0;    ///< last status window
+  std::uint64_t lag_steps = 0;      ///< the actor's last reported step count minus next_seq
+  std::uint64_t gaps = 0;
+  std::uint64_t steps_missed = 0;
+  double compression_ratio = 0.0;   ///< uncompressed / compressed chunk bytes (0 before a chunk)
+  bool finished = false;
+  std::string version;              ///< the sender's build, version_id()
+};
+/// Every field of RecorderStatusMsg, once, as FIELD(name): the wire conversion and the JSON views derive
+/// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
+#define CHORUS_RECORDER_STATUS_FIELDS(FIELD) \
+  FIELD(recorder_id) \
+  FIELD(state) \
+  FIELD(actor_id) \
+  FIELD(epoch) \
+  FIELD(flow) \
+  FIELD(compression) \
+  FIELD(files) \
+  FIELD(file) \
+  FIELD(bytes_written) \
+  FIELD(messages) \
+  FIELD(channel_names) \
+  FIELD(channel_messages) \
+  FIELD(steps) \
+  FIELD(next_seq) \
+  FIELD(steps_per_second) \
+  FIELD(lag_steps) \
+  FIELD(gaps) \
+  FIELD(steps_missed) \
+  FIELD(compression_ratio) \
+  FIELD(finished) \
+  FIELD(version)
+
+
 }  // namespace chorus::dds

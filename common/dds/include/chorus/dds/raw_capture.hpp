@@ -46,6 +46,9 @@ class RawCapture {
   bool take(std::size_t topic, RawSample& out);
   /// Matched writers of `topic` (0 when not subscribed).
   int matched(std::size_t topic) const;
+  /// Publishes the recorder's status on chorus/recorder_status (the writer is made on the
+  /// first call, in the system's partition); false when the middleware refused the sample.
+  bool publish_status(const RecorderStatusMsg& status);
 
  private:
   struct Impl;

@@ -44,6 +44,9 @@ class RecordedStream {
   const EnvSpecMsg& spec() const { return spec_; }
   /// The EndOfStream's total, when a file holds the stream's end.
   std::optional<std::uint64_t> end_total() const { return end_total_; }
+  /// false: replay() hands out the batches without their raw signals, skipped undecoded
+  /// (decode_without_signals: a learner without --reward); true (the default): with them.
+  void set_decode_signals(bool decode) { with_signals_ = decode; }
 
   /// Replays every file, decoding each batch into `buffer` and handing those that end after
   /// `from_seq` to `sink` (`buffer` is what the sink gets, so no batch is copied); a batch that
@@ -59,6 +62,7 @@ class RecordedStream {
   std::vector<std::string> files_;
   EnvSpecMsg spec_;
   std::optional<std::uint64_t> end_total_;
+  bool with_signals_ = true;
 };
 
 }  // namespace chorus::dds

@@ -29,6 +29,8 @@ CdrBytes encode(const PolicyParamsMsg& msg);
 CdrBytes encode(const LearnerStatusMsg& msg);
 /// See encode(const EnvSpecMsg&).
 CdrBytes encode(const ActorStatusMsg& msg);
+/// See encode(const EnvSpecMsg&).
+CdrBytes encode(const RecorderStatusMsg& msg);
 
 /// Deserializes `bytes` into the wire type and converts it to `out`; throws DdsError when
 /// they do not decode. An EnvSpec or TransitionBatch of an older build, which ends before the
@@ -40,11 +42,17 @@ void decode(const CdrBytes& bytes, TransitionBatch& out);
 void decode(const CdrBytes& bytes, EndOfStreamMsg& out);
 /// decode(const CdrBytes&, TransitionBatch&) of `size` bytes at `data` (no copy into a CdrBytes).
 void decode(const unsigned char* data, std::size_t size, TransitionBatch& out);
+/// decode(data, size, out) without the raw signals, which are skipped on their CDR offset
+/// rather than decoded (a learner without --reward has no use for them): `out.signals` is
+/// empty and `out.num_signals` 0. Every other field as decode() gives it.
+void decode_without_signals(const unsigned char* data, std::size_t size, TransitionBatch& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).
 void decode(const CdrBytes& bytes, PolicyParamsMsg& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).
 void decode(const CdrBytes& bytes, LearnerStatusMsg& out);
 /// See decode(const CdrBytes&, EnvSpecMsg&).
 void decode(const CdrBytes& bytes, ActorStatusMsg& out);
+/// See decode(const CdrBytes&, EnvSpecMsg&).
+void decode(const CdrBytes& bytes, RecorderStatusMsg& out);
 
 }  // namespace chorus::dds

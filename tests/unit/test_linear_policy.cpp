@@ -41,7 +41,7 @@ std::vector<double> random_obs(Rng& rng, std::size_t dim) {
 
 }  // namespace
 
-TEST_CASE("linear softmax: probabilities equal the dense softmax of theta . (obs, 1)", "[linear_policy]") {
+TEST_CASE("linear softmax: probabilities equal the dense softmax of theta . x with x = obs and a bias 1", "[linear_policy]") {
   const LinearSoftmaxPolicy policy(3, 4);
   CHECK(policy.num_params() == 16);
   Rng rng(5);
@@ -106,7 +106,7 @@ TEST_CASE("linear softmax: draws follow the probabilities and return their log",
   }
 }
 
-TEST_CASE("linear softmax: critic features are (obs, 1); bad sizes are refused", "[linear_policy]") {
+TEST_CASE("linear softmax: critic features are obs and a bias 1, and bad sizes are refused", "[linear_policy]") {
   const LinearSoftmaxPolicy policy(2, 2);
   SparseGradient f;
   f.reserve(policy.max_value_features());

@@ -10,7 +10,7 @@ namespace chorus::bench {
 
 std::vector<RecordRun> record_runs(int learners) {
   std::vector<RecordRun> runs{{learners, {}}};
-  for (const int n : {learners, 0})
+  for (const int n : {learners, 1})
     for (const char* compression : {"zstd", "lz4"}) {
       runs.push_back({n, {"--compression", compression}});
       runs.push_back({n, {"--compression", compression, "--inline-writes"}});
@@ -42,7 +42,8 @@ nlohmann::json record_json(const TransportResult& r, double base_actor_rate) {
 
 nlohmann::json run_record_case(const ProcessBenchOptions& options, int learners, std::uint32_t batch,
                                const std::function<int()>& next_domain) {
-  std::printf("record: maze, --behavior fixed --flow lossless --batch %u, %d learners (and 0: the recorder alone), "
+  std::printf("record: maze, --behavior fixed --flow lossless --batch %u, %d learners (and 1: the "
+              "recorder nearly alone; the actor starts once a learner has published parameters), "
               "%.1f s warm-up + %.1f s window\n",
               batch, learners, options.warmup_s, options.seconds);
   nlohmann::json rows = nlohmann::json::array();

@@ -8,8 +8,9 @@ namespace chorus::bench {
 
 /// chorus-bench's "record" case: a lossless fixed-behavior maze actor (batch `batch`) with
 /// `learners` learner processes, without and with a chorus-record (zstd and lz4, each with
-/// its writer thread and with --inline-writes), and the recorder alone as the actor's only
-/// reader (its own sustained rate to disk). Each run takes the domain `next_domain()` gives.
+/// its writer thread and with --inline-writes), and the same beside one learner only (the
+/// recorder's own sustained rate to disk when it is the slowest reader; the actor needs a
+/// learner's parameters to start, so the recorder cannot be its only reader). Each run takes the domain `next_domain()` gives.
 /// Prints one line per run and returns the rows as JSON ("record": [...]); a failed run is a
 /// row with its error, and the other runs go on.
 nlohmann::json run_record_case(const ProcessBenchOptions& options, int learners, std::uint32_t batch,

@@ -68,7 +68,7 @@ double inprocess_transitions_per_s(int learners, std::uint32_t batch, double war
 /// domain `domain`, waits for discovery within the deadline, measures the steady-state window
 /// from their status topics and /proc, then stops them. With `recorder_args` (not empty) a
 /// chorus-record with those flags records the stream too, as one more lossless reader the actor
-/// waits for (`learners` may then be 0: the recorder alone). Throws std::runtime_error (with a
+/// waits for. Throws std::runtime_error (with a
 /// log tail) when a process fails or a deadline passes.
 TransportResult run_transport(const ProcessBenchOptions& options, int learners, std::uint32_t batch, int domain,
                               bool data_sharing, const std::vector<std::string>& recorder_args = {});

@@ -388,6 +388,7 @@ void LearnerRun::report_status() {
 }
 
 void LearnerRun::learn_history(dds::RecordedStream& history) {
+  history.set_decode_signals(!config_.reward.empty());  // only a --reward task reads them
   // From the first step some task lacks: the others skip what they learned already.
   const dds::HistoryReport report = history.replay(feed_.next_seq(), feed_.batch(), [this](const TransitionBatch&) {
     feed_.on_batch();  // the replay decodes into the feed's batch and hands it out

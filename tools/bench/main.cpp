@@ -17,6 +17,7 @@
 #include <filesystem>
 
 #include "bench_latency.hpp"
+#include "bench_record.hpp"
 #include "bench_replay.hpp"
 #include "bench_tasks.hpp"
 #include "bench_transport.hpp"
@@ -40,6 +41,7 @@ std::vector<std::string> supported_cases() {
   cases.push_back("latency");
   cases.push_back("replay");
   cases.push_back("task_scaling");
+  cases.push_back("record");
 #endif
 #ifdef CHORUS_HAVE_BULLET
   cases.push_back("crawler");
@@ -92,6 +94,22 @@ void print_tables(const nlohmann::json& out) {
                   r["single_learner_updates_per_s"].get<double>(), r["ratio"].get<double>(),
                   r["load_average"].get<double>());
   }
+  if (out.contains("record")) {
+    std::printf("\n| learners | recorder | actor steps/s | ratio | recorder transitions/s | B/step | compression | "
+                "largest lag (steps) | load |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (const auto& r : out["record"]) {
+      const std::string recorder = r["recorder"].get<std::string>().empty() ? "none" : r["recorder"].get<std::string>();
+      if (r.contains("error")) {
+        std::printf("| %d | %s | failed | | | | | | |\n", r["learners"].get<int>(), recorder.c_str());
+        continue;
+      }
+      std::printf("| %d | %s | %.0f | %.2f | %.0f | %.2f | %.1fx | %llu | %.2f |\n", r["learners"].get<int>(),
+                  recorder.c_str(), r["actor_steps_per_s"].get<double>(), r["actor_ratio_to_no_recorder"].get<double>(),
+                  r["recorder_transitions_per_s"].get<double>(), r["recorder_bytes_per_step"].get<double>(),
+                  r["recorder_compression_ratio"].get<double>(), r["recorder_max_lag_steps"].get<unsigned long long>(),
+                  r["load_average"].get<double>());
+    }
+  }
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;
@@ -126,6 +144,8 @@ struct BenchFlags {
   std::string task_scaling_tasks = "1,4,16,64,256";
   std::size_t task_scaling_steps = 20000;
   std::size_t task_scaling_batch = 64;
+  int record_learners = 4;
+  std::uint32_t record_batch = 256;
 #endif
 };
 
@@ -164,6 +184,12 @@ void add_process_flags(CLI::App& app, BenchFlags& f) {
   app.add_option("--seconds", processes.seconds, "transport: seconds of the measured window (also in process)")
       ->capture_default_str()
       ->check(CLI::Range(0.2, 3600.0));
+  app.add_option("--record-learners", f.record_learners, "record: learner processes beside the recorder")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  app.add_option("--record-batch", f.record_batch, "record: steps per TransitionBatch sample")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   app.add_option("--latency-samples", f.latency.samples, "latency: parameter versions published per transport")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
@@ -310,11 +336,12 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
   if (wanted(selected, "task_scaling"))
     plan.task_counts = parse_list("--task-scaling-tasks", f.task_scaling_tasks, 1,
                                   static_cast<long>(chorus::kMaxOpenMazeTasks));
-  if (!wanted(selected, "transport") && !wanted(selected, "latency")) return plan;
+  if (!wanted(selected, "transport") && !wanted(selected, "latency") && !wanted(selected, "record")) return plan;
   const chorus::bench::ProcessBenchOptions& processes = f.processes;
   const long runs =
       static_cast<long>(plan.learner_counts.size() * plan.batch_sizes.size() * plan.data_sharing.size()) +
-      (wanted(selected, "latency") ? 2 : 0);
+      (wanted(selected, "latency") ? 2 : 0) +
+      (wanted(selected, "record") ? static_cast<long>(chorus::bench::record_runs(f.record_learners).size()) : 0);
   if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
     throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
                              " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
@@ -323,7 +350,7 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
     throw chorus::InputError("--profiles '" + processes.profiles + "' is not a readable file");
   if (wanted(selected, "latency") && !std::filesystem::is_regular_file(f.udp_profiles))
     throw chorus::InputError("--udp-profiles '" + f.udp_profiles + "' is not a readable file");
-  for (const char* exe : {"chorus-actor", "chorus-learner"})
+  for (const char* exe : {"chorus-actor", "chorus-learner", "chorus-record"})
     if (::access((processes.bin_dir + "/" + exe).c_str(), X_OK) != 0)
       throw chorus::InputError("--bin '" + processes.bin_dir + "' has no executable " + exe);
   return plan;
@@ -465,6 +492,9 @@ int run_cases(const BenchFlags& f, const std::vector<std::string>& selected, nlo
       if (name == "task_scaling")
         out["task_scaling"] = chorus::bench::run_task_scaling(plan.task_counts, f.task_scaling_steps,
                                                               f.task_scaling_batch, f.repeats, f.processes.work_dir);
+      if (name == "record")
+        out.update(chorus::bench::run_record_case(f.processes, f.record_learners, f.record_batch,
+                                                  [&domains] { return domains.take(); }));
 #endif
     }
 #ifdef CHORUS_BENCH_WITH_DDS

@@ -105,14 +105,14 @@ def start_fixed_system(h, prefix, seed, learner_flags, *common, actor=True):
     return system
 
 
-def start_fixed_actor(h, system):
-    """Starts the actor of a system of start_fixed_system."""
+def start_fixed_actor(h, system, *extra):
+    """Starts the actor of a system of start_fixed_system (`extra`: more actor flags)."""
     prefix = system["prefix"]
     # --max-lag below the learners' --publish-every: the actor must not wait for θ it cannot get.
     system["actor"] = h.start(prefix + "actor", "chorus-actor", "--out", h.out(prefix + "actor"), "--status-period",
                               "0.25", "--behavior", "fixed", "--flow", "lossless", "--batch", 64, "--steps",
                               EQUIVALENCE_STEPS, "--seed", system["seed"], "--wait-learners", len(EQUIVALENCE_TASKS),
-                              "--max-lag", 300, *system["common"])
+                              "--max-lag", 300, *system["common"], *extra)
 
 
 def finish_and_compare(h, systems, learner_flags):
@@ -233,8 +233,12 @@ def test_multi_task(h):
 def test_two_systems_unnamed(h):
     """Two complete unnamed systems on one domain, each learner bound to its actor (--actor-id):
     each learns bit for bit what it learns alone, and each actor ignores the other's learners."""
-    systems = [start_fixed_system(h, "s%d-" % k, seed, [], "--actor-id", actor_id)
+    systems = [start_fixed_system(h, "s%d-" % k, seed, [], "--actor-id", actor_id, actor=False)
                for k, (seed, actor_id) in enumerate([(11, 101), (12, 102)])]
+    # Paced (2 s each; the fixed stream is the same at any pace) so that the two streams overlap:
+    # at full speed one actor could finish before the other writes, and nothing would be shown.
+    for system in systems:
+        start_fixed_actor(h, system, "--rate", 15000)
     finish_and_compare(h, systems, [])
     for system in systems:
         summary = load_json(os.path.join(h.out(system["prefix"] + "actor"), "actor.json"))

@@ -262,8 +262,8 @@ def test_silent_actor_rejoin(h):
     """A learner that hears nothing from its actor for 12 s joins again with a new participant
     (the answer to the one-sided discovery state a discovery server can leave: docs/reliability.md).
     Here the silence is an actor stopped for 14 s in realtime flow: the learner rejoins once,
-    and after SIGCONT the actor's steps reach it through the new participant and the actor
-    follows its parameters again; the actor, paced by --rate, does not make up the stop with a
+    and after SIGCONT the actor's steps reach it through the new participant and goal0 is
+    in the actor's schedule again; the actor, paced by --rate, does not make up the stop with a
     burst. Control: the number of rejoins is counted, and it is 1."""
     goal0 = learner(h, "goal0")
     a = actor(h, "--behavior", "switching", "--steps", 0, "--rate", 2000, "--wait-learners", 1, "--flow", "realtime")
@@ -280,7 +280,12 @@ def test_silent_actor_rejoin(h):
     check(resumed_at < actor_before + 4000, "the actor burst from step %d to %d after the stop" % (
         actor_before, resumed_at))
     wait_for_learner_step(goal0, paused_at + 4000, 30)
-    wait_for_count(a, r"task goal0 joined the schedule", 2, 30, "the actor following the rejoined learner")
+    # The actor acts with goal0's policy again (it may or may not have seen the old participant
+    # leave first: "left the schedule" then "joined", or neither).
+    lines, deadline = len(re.findall(r"actor: step \d+ ", a.text())), time.monotonic() + 15
+    while "1" not in re.findall(r"actor: step \d+ .* tasks (\d+) ", a.text())[lines:]:
+        check(time.monotonic() < deadline, "goal0 is not in the actor's schedule within 15 s of the rejoin")
+        time.sleep(0.1)
     a.signal(signal.SIGINT)
     expect_exit(a, 0, 30)
     expect_exit(goal0, 0, EXIT_TIMEOUT)

@@ -129,18 +129,21 @@ def wait_for_count(process, pattern, count, timeout, what):
         time.sleep(0.05)
 
 
-def wait_for_step(actor, step, timeout):
-    """Waits until the actor's status log reports at least `step` steps; returns the step seen."""
+def wait_for_step(actor, step, timeout, who=r"actor"):
+    """Waits until the status log of `actor` (or of the process whose log lines say `who`, a
+    regex such as r"learner goal0") reports at least `step` steps; returns the step seen."""
     deadline = time.monotonic() + timeout
-    regex = re.compile(r"actor: step (\d+) ")
+    regex = re.compile(who + r": step (\d+) ")
     while time.monotonic() < deadline:
         steps = [int(m.group(1)) for m in regex.finditer(actor.text())]
         if steps and steps[-1] >= step:
             return steps[-1]
         if actor.poll() is not None:
-            raise TestFailure("actor exited (%s) before step %d; log tail:\n%s" % (actor.code, step, actor.text()[-3000:]))
+            raise TestFailure("%s exited (%s) before step %d; log tail:\n%s" % (actor.name, actor.code, step,
+                                                                               actor.text()[-3000:]))
         time.sleep(0.05)
-    raise TestFailure("actor did not reach step %d within %.0f s; log tail:\n%s" % (step, timeout, actor.text()[-3000:]))
+    raise TestFailure("%s did not reach step %d within %.0f s; log tail:\n%s" % (actor.name, step, timeout,
+                                                                               actor.text()[-3000:]))
 
 
 def expect_exit(process, code, timeout):

@@ -11,7 +11,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from chorus_processes import (Process, TestFailure, check, expect_exit, load_json, main, read_curves, wait_for_count,  # noqa: E402
+from chorus_processes import (Process, check, expect_exit, load_json, main, read_curves, wait_for_count,  # noqa: E402
                               wait_for_log, wait_for_step)
 from test_distributed import EXIT_TIMEOUT, actor, learned, learner, udp_only  # noqa: E402
 
@@ -246,18 +246,6 @@ def blocked_seconds(actor_process):
     return float(found[-1])
 
 
-def wait_for_learner_step(process, step, timeout):
-    """Waits until the learner's status lines report at least `step`; returns the step seen."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        steps = [int(m) for m in re.findall(r"learner \S+: step (\d+) ", process.text())]
-        if steps and steps[-1] >= step:
-            return steps[-1]
-        check(process.poll() is None, "%s exited (%s) before step %d" % (process.name, process.code, step))
-        time.sleep(0.1)
-    raise TestFailure("%s did not reach step %d within %.0f s" % (process.name, step, timeout))
-
-
 def test_silent_actor_rejoin(h):
     """A learner that hears nothing from its actor for 12 s joins again with a new participant
     (the answer to the one-sided discovery state a discovery server can leave: docs/reliability.md).
@@ -279,7 +267,7 @@ def test_silent_actor_rejoin(h):
     # --rate paces like a robot: the stop (12 s, 24 000 steps at 2000/s) is not made up by a burst.
     check(resumed_at < actor_before + 4000, "the actor burst from step %d to %d after the stop" % (
         actor_before, resumed_at))
-    wait_for_learner_step(goal0, paused_at + 4000, 30)
+    wait_for_step(goal0, paused_at + 4000, 30, who=r"learner goal0")
     # The actor acts with goal0's policy again (it may or may not have seen the old participant
     # leave first: "left the schedule" then "joined", or neither).
     lines, deadline = len(re.findall(r"actor: step \d+ ", a.text())), time.monotonic() + 15

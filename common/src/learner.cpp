@@ -19,6 +19,8 @@ void LearnerOptions::validate() const {
   check_range("--actor-rms", actor_rms, 0.0, 1.0, RangeEnds::kOpenHigh, "(0 = off)");
   check_range("--actor-rms-eps", actor_rms_eps, 0.0, kNoMax, RangeEnds::kOpenLow);
   check_range("--alpha-decay", alpha_decay, 0.0, kNoMax, RangeEnds::kClosed, "(0 = off)");
+  check_range("--sigma-alpha-scale", sigma_alpha_scale, 0.0, 1.0, RangeEnds::kOpenLow);
+  check_range("--sigma-rms-eps", sigma_rms_eps, 0.0, kNoMax, RangeEnds::kClosed, "(0 = --actor-rms-eps)");
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
@@ -40,6 +42,8 @@ std::string LearnerOptions::describe() const {
     if (actor_rms > 0) out << " actor_rms=" << actor_rms << " actor_rms_eps=" << actor_rms_eps;
     if (actor_rms > 0 && actor_rms_moment != RmsMoment::kPlain) out << " actor_rms_moment=" << to_string(actor_rms_moment);
     if (alpha_decay > 0) out << " alpha_decay=" << alpha_decay;
+    if (sigma_alpha_scale != 1.0) out << " sigma_alpha_scale=" << sigma_alpha_scale;
+    if (actor_rms > 0 && sigma_rms_eps > 0) out << " sigma_rms_eps=" << sigma_rms_eps;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -88,7 +92,8 @@ const char* to_string(StepRule rule) { return rule == StepRule::kNormalized ? "n
 const char* to_string(BaselineKind kind) { return kind == BaselineKind::kConstant ? "constant" : "average"; }
 
 Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards, LearnerOptions options)
-    : policy_(policy), tabular_(dynamic_cast<const TabularSoftmaxPolicy*>(&policy)), task_(task), num_rewards_(num_rewards), options_(options) {
+    : policy_(policy), tabular_(dynamic_cast<const TabularSoftmaxPolicy*>(&policy)), task_(task), num_rewards_(num_rewards), options_(options),
+      sigma_begin_(policy.state_independent_begin()) {
   options_.validate();
   if (task >= num_rewards)
     throw InputError("task index " + std::to_string(task) + " is out of range (expected < " +
@@ -539,11 +544,19 @@ void Learner::close_pending() {
     rms_step(delta);
     return;
   }
+  const double sigma_step = step * options_.sigma_alpha_scale;
   if (actor_trace_.empty()) {  // λ_θ = 0: z_θ = ρ̄ e, at e's non-zeros only
-    for (std::size_t j = 0; j < e.count; ++j) theta[e.index[j]] += step * rho * e.value[j];
+    for (std::size_t j = 0; j < e.count; ++j)
+      theta[e.index[j]] += (e.index[j] < sigma_begin_ ? step : sigma_step) * rho * e.value[j];
     return;
   }
   trace_step(actor_trace_, theta, rho * options_.actor_lambda, rho, e, step);  // z_θ and θ += αδ z_θ
+  if (options_.sigma_alpha_scale != 1.0) scale_sigma_step(step);
+}
+
+void Learner::scale_sigma_step(double step) {
+  const double extra = (options_.sigma_alpha_scale - 1.0) * step;
+  for (std::size_t i = sigma_begin_; i < theta_.size(); ++i) theta_[i] += extra * actor_trace_[i];
 }
 
 double Learner::actor_step_size() const {
@@ -558,6 +571,8 @@ void Learner::rms_step(double delta) {
   const double decay = options_.actor_rms;
   const double eps = options_.actor_rms_eps;
   const double alpha = actor_step_size();
+  const double sigma_eps = options_.sigma_rms_eps > 0.0 ? options_.sigma_rms_eps : eps;
+  const double sigma_alpha = alpha * options_.sigma_alpha_scale;
   // v_i ← keep · v_i + add · g²: plain keep = d, add = 1 − d; weighted keep = 1 − (1 − d) ρ̄, written
   // d + (1 − d)(1 − ρ̄) so that ρ̄ = 1 (the on-policy learner's own steps) is plain bit for bit.
   const bool weighted = options_.actor_rms_moment == RmsMoment::kWeighted;
@@ -568,7 +583,10 @@ void Learner::rms_step(double delta) {
   const auto apply = [&](std::size_t i, double g) {
     if (g == 0.0) return;
     v[i] = keep * v[i] + add * g * g;
-    theta[i] += alpha * g / (std::sqrt(v[i]) + eps);
+    if (i < sigma_begin_)
+      theta[i] += alpha * g / (std::sqrt(v[i]) + eps);
+    else
+      theta[i] += sigma_alpha * g / (std::sqrt(v[i]) + sigma_eps);
   };
   if (actor_trace_.empty()) {  // λ_θ = 0: z_θ = ρ̄ e
     for (std::size_t j = 0; j < e.count; ++j) apply(e.index[j], delta * rho * e.value[j]);

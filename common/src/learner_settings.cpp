@@ -62,6 +62,12 @@ const std::vector<LearnerSetting>& learner_settings() {
       CHORUS_NUMBER_SETTING("alpha-decay", alpha_decay, AppliesTo::kCritic,
                             "critic: the actor step size decays as alpha / (1 + t / tau), t = stream steps seen; "
                             "tau >= 0 (0 = off)"),
+      CHORUS_NUMBER_SETTING("sigma-alpha-scale", sigma_alpha_scale, AppliesTo::kCritic,
+                            "critic: the actor step size of the policy's state-independent parameters (the "
+                            "crawler's sigma) is this times alpha, (0, 1] (1)"),
+      CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kCritic,
+                            "critic: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
+                            "--actor-rms-eps)"),
       {"actor-rms-moment",
        "critic: mean square of the RMSProp actor step: plain (every step counts) | weighted (each step counts by "
        "its importance weight; needs (1 - actor-rms) * truncate <= 1) (plain)",

@@ -113,18 +113,23 @@ struct DenseActorCritic {
                                 : options.alpha;
     for (std::size_t i = 0; i < theta.size(); ++i) {
       const double g = d * z_theta[i];
+      // The state-independent tail (the Gaussian's σ) steps at s α with its own ε.
+      const bool sigma = i >= policy.state_independent_begin();
+      const double a = sigma ? alpha * options.sigma_alpha_scale : alpha;
+      const double eps =
+          sigma && options.sigma_rms_eps > 0 ? options.sigma_rms_eps : options.actor_rms_eps;
       if (options.actor_rms == 0.0) {
-        theta[i] += alpha * g;
+        theta[i] += a * g;
       } else if (g != 0.0 && options.actor_rms_moment == RmsMoment::kPlain) {
         // RMSProp: v ← D v + (1 − D) g², θ += α g / (√v + ε)
         rms[i] = options.actor_rms * rms[i] + (1.0 - options.actor_rms) * g * g;
-        theta[i] += alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
+        theta[i] += a * g / (std::sqrt(rms[i]) + eps);
       } else if (g != 0.0) {
         // Importance-weighted mean square of the target's gradient u = g / ρ̄, weight ρ̄:
         // v ← (1 − (1 − D) ρ̄) v + (1 − D) ρ̄ u², θ += α g / (√v + ε)
         const double w = (1.0 - options.actor_rms) * pending_rho, u = g / pending_rho;
         rms[i] = (1.0 - w) * rms[i] + w * u * u;
-        theta[i] += alpha * g / (std::sqrt(rms[i]) + options.actor_rms_eps);
+        theta[i] += a * g / (std::sqrt(rms[i]) + eps);
       }
     }
   }
@@ -190,6 +195,14 @@ LearnerOptions with_rms(LearnerOptions o, double decay, RmsMoment moment = RmsMo
 /// `o` with the actor step size decaying as α / (1 + t / τ), τ = `tau` (--alpha-decay).
 LearnerOptions with_decay(LearnerOptions o, double tau) {
   o.alpha_decay = tau;
+  return o;
+}
+
+/// `o` with the σ treatment: step size `scale` · α and RMSProp ε `eps` (0: --actor-rms-eps) on
+/// the policy's state-independent parameters (--sigma-alpha-scale, --sigma-rms-eps).
+LearnerOptions with_sigma(LearnerOptions o, double scale, double eps) {
+  o.sigma_alpha_scale = scale;
+  o.sigma_rms_eps = eps;
   return o;
 }
 
@@ -356,8 +369,32 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
                                 with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99),
                                 with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99),
                                 with_rms(critic_options(0.001, 1.5, 0.8, 0.5), 0.99, RmsMoment::kWeighted),
-                                with_decay(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0)})
+                                with_decay(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0),
+                                with_sigma(critic_options(0.05, 1.0, 0.0, 0.0), 0.3, 0.0),
+                                with_sigma(critic_options(0.05, 2.0, 0.5, 0.7), 0.3, 0.0),
+                                with_sigma(with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99), 0.5, 0.05),
+                                with_sigma(with_rms(critic_options(0.001, 1.5, 0.8, 0.5), 0.99), 1.0, 0.1),
+                                with_sigma(with_decay(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0),
+                                           0.25, 0.05)})
       check_against_dense(policy, options, 0, stream, 1e-6);
+
+    // The σ treatment moves the σ parameters (the tail from state_independent_begin()) and,
+    // through them, the rest; without it the tail is where it was (a negative control).
+    REQUIRE(policy.state_independent_begin() == policy.sigma_param(0));
+    const auto run = [&](const LearnerOptions& options) {
+      Learner learner(policy, 0, 2, options);
+      for (std::size_t i = 0; i < stream.size(); ++i)
+        learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                     stream.behavior_policy[i]);
+      return learner.theta();
+    };
+    const LearnerOptions base = with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99);
+    const std::vector<double> plain = run(base), scaled = run(with_sigma(base, 0.5, 0.0)),
+                              eps = run(with_sigma(base, 1.0, 0.1)), same = run(with_sigma(base, 1.0, 0.0));
+    CHECK(same == plain);
+    for (const std::vector<double>* other : {&scaled, &eps})
+      for (std::size_t d = 0; d < kCrawlerActionDim; ++d)
+        CHECK(std::abs((*other)[policy.sigma_param(d)] - plain[policy.sigma_param(d)]) > 1e-4);
   }
 }
 
@@ -577,4 +614,12 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(message("recommended", {{"actor-rms-moment", "square"}}).find("expected plain or weighted") !=
         std::string::npos);
   CHECK(message("paper", {{"actor-rms-moment", "plain"}}).find("--actor-rms-moment") != std::string::npos);
+  // The σ treatment: a step-size factor in (0, 1] and an ε >= 0, critic only.
+  CHECK(message("recommended", {{"sigma-alpha-scale", "0.5"}, {"sigma-rms-eps", "1e-3"}}) == "accepted");
+  for (const char* bad : {"0", "1.5", "-1"})
+    CHECK(message("recommended", {{"sigma-alpha-scale", bad}}).find("--sigma-alpha-scale") != std::string::npos);
+  CHECK(message("recommended", {{"sigma-alpha-scale", "0"}}).find("(0, 1]") != std::string::npos);
+  CHECK(message("recommended", {{"sigma-rms-eps", "-1e-3"}}).find("--sigma-rms-eps") != std::string::npos);
+  CHECK(message("paper", {{"sigma-alpha-scale", "0.5"}}).find("--sigma-alpha-scale") != std::string::npos);
+  CHECK(TabularSoftmaxPolicy(3, 4).state_independent_begin() == 12);  // the maze has no such tail
 }

@@ -86,6 +86,8 @@ class GaussianPolicy final : public Policy {
   std::size_t num_value_features() const override { return features_.dim(); }
   std::size_t max_value_features() const override { return features_.max_active(); }
   void value_features(const double* obs, SparseGradient& features) const override;
+  /// The two σ parameters θ_σi (at 2 K) are read for every observation.
+  std::size_t state_independent_begin() const override { return sigma_param(0); }
 
   /// Writes μ (kCrawlerActionDim doubles) and σ of `obs` under `theta`.
   void mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const;

@@ -64,6 +64,12 @@ struct LearnerOptions {
   /// kCritic: τ > 0 decays the actor's step size with the stream steps t this learner has
   /// processed (trained or, on-policy, skipped): α_t = α / (1 + t / τ). 0 = off (α_t = α).
   double alpha_decay = 0.0;
+  /// kCritic: the actor step size of the policy's state-independent parameters
+  /// (Policy::state_independent_begin(), the crawler's σ, which every step touches) is this
+  /// times α_t, in (0, 1]. 1 = as every other parameter.
+  double sigma_alpha_scale = 1.0;
+  /// kCritic with actor_rms > 0: ε of the RMSProp step for those parameters, > 0; 0 = actor_rms_eps.
+  double sigma_rms_eps = 0.0;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -182,7 +188,8 @@ struct StreamTraces {
 ///   z_θ ← ρ̄ (λ_θ z_θ + ∂ ln π(a_t|s_t)/∂θ),  θ ← θ + α δ z_θ
 /// (or, with actor_rms = d > 0, per entry with g = δ z_θ,i ≠ 0: v_i ← d v_i + (1 − d) g², or
 /// with RmsMoment::kWeighted v_i ← (1 − (1 − d) ρ̄) v_i + (1 − d) g² / ρ̄, then
-/// θ_i += α g / (√v_i + ε); entries with g = 0 keep θ_i and v_i).
+/// θ_i += α g / (√v_i + ε); entries with g = 0 keep θ_i and v_i). On the policy's
+/// state-independent tail (the crawler's σ) α is sigma_alpha_scale · α and ε sigma_rms_eps.
 /// A trace reset (gap, new epoch, on-policy hand-over) also drops the waiting step.
 class Learner {
  public:
@@ -264,6 +271,7 @@ class Learner {
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
   void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
   double actor_step_size() const;  // α_t: α, or α / (1 + t / τ) with alpha_decay τ > 0
+  void scale_sigma_step(double step);  // θ_i += (s − 1) step z_θ,i on the σ tail: its step is s α_t δ z_θ
   void restore_critic(const LearnerState& state);
   void count_trained(double rho, double reward);
   void materialize_theta();
@@ -304,6 +312,7 @@ class Learner {
   std::optional<DifferentialCritic> critic_;
   std::vector<double> actor_trace_;
   std::vector<double> actor_rms_;  // RMSProp mean squares v_i (kCritic with actor_rms > 0)
+  std::size_t sigma_begin_;         // policy_.state_independent_begin(): the σ tail of θ
   PendingStep pending_;
   SparseGradient features_;
 };

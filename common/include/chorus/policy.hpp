@@ -71,6 +71,10 @@ class Policy {
   /// Writes the critic features x(obs) into `features` (overwritten; reserve
   /// max_value_features() first). The default has none.
   virtual void value_features(const double* /*obs*/, SparseGradient& features) const { features.count = 0; }
+  /// First index of θ's state-independent tail: entries [this, num_params()) are read for every
+  /// observation (the Gaussian policy's σ parameters), so every step's eligibility touches them.
+  /// num_params() (the default) when there are none.
+  virtual std::size_t state_independent_begin() const { return num_params(); }
 };
 
 /// Tabular softmax policy (paper §4.1): P(a_i | s) = exp θ_i(s) / Σ_k exp θ_k(s), with

@@ -28,3 +28,11 @@ foreach(test systemd k8s)
             --work ${CMAKE_CURRENT_BINARY_DIR}/work/deploy-${test} --source ${PROJECT_SOURCE_DIR})
   set_tests_properties(deploy.${test} PROPERTIES LABELS integration TIMEOUT 60 SKIP_RETURN_CODE 77)
 endforeach()
+
+# The fault-injection soak, short: 150 s of seeded faults (kills, stops, loss bursts, actor
+# restarts) and every invariant of tools/chaos after them (issue 15; the hour is run by hand).
+set(CHORUS_CHAOS_SHORT_OUT ${CMAKE_CURRENT_BINARY_DIR}/work/chaos-short)
+add_test(NAME faults.chaos_short
+  COMMAND sh -c "rm -rf '${CHORUS_CHAOS_SHORT_OUT}' && exec '${PROJECT_SOURCE_DIR}/tools/chaos' --duration 150 --seed 1 --domain 44 --bin '$<TARGET_FILE_DIR:chorus-actor>' --out '${CHORUS_CHAOS_SHORT_OUT}'")
+set_tests_properties(faults.chaos_short PROPERTIES LABELS integration TIMEOUT 900 SKIP_RETURN_CODE 77
+                     RESOURCE_LOCK chorus_dds_processes)

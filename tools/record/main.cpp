@@ -8,7 +8,7 @@
 
 int main(int argc, char** argv) {
   chorus::record::RecorderConfig config;
-  config.profiles = chorus::dds::default_profiles_file();
+  config.dds.profiles = chorus::dds::default_profiles_file();
   std::string log_level = "info";
   CLI::App app{"chorus recorder: writes the actor's DDS streams (transitions, EnvSpec, EndOfStream, params, "
                "statuses) to MCAP files, each sample's CDR payload as sent.",

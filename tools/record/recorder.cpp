@@ -36,7 +36,7 @@ std::vector<TopicSpec> topic_specs() {
 /// The loop's state: capture, files, stream progress and the figures of the status line.
 struct Session {
   Session(const RecorderConfig& config, SinkOptions sink_options, dds::Notifier& wake)
-      : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record", config.system}),
+      : capture(dds::ParticipantConfig{config.dds.domain, config.dds.profiles, "chorus.participant", "chorus-record", config.dds.system}),
         sink(std::move(sink_options), topic_specs()),
         notifier(wake) {}
   dds::RawCapture capture;
@@ -137,9 +137,9 @@ void publish_status(Session& s, const RecorderConfig& config, const std::string&
 }  // namespace
 
 void RecorderConfig::validate() const {
-  check_range("--domain", domain, 0, dds::kMaxDomainId);
+  dds.validate(dds::kMaxDomainId);
   mcap::parse_compression(compression);
-  dds::check_system_name(system);
+  dds::check_system_name(dds.system);
   if (split_size_mb != 0) check_range("--split-size", split_size_mb, 1, 1e6, RangeEnds::kClosed, "MB (or 0: no split)");
   if (split_seconds != 0)
     check_range("--split-seconds", split_seconds, 1, 1e7, RangeEnds::kClosed, "seconds (or 0: no split)");
@@ -162,7 +162,7 @@ int Recorder::Run() {
   Session s(config_, options, notifier_);
   for (std::size_t topic : {std::size_t{0}, std::size_t{2}, std::size_t{3}, std::size_t{4}, std::size_t{5}})
     s.capture.subscribe(topic, dds::FlowMode::kRealtime, &s.notifier);
-  spdlog::info("waiting for an actor on domain {} (writing {})", config_.domain, s.sink.files().back());
+  spdlog::info("waiting for an actor on domain {} (writing {})", config_.dds.domain, s.sink.files().back());
   Clock::time_point last_status = Clock::now(), last_flush = Clock::now();
   int code = 0;
   try {
@@ -174,7 +174,7 @@ int Recorder::Run() {
         spdlog::info("matched the actor's transition writer");
       }
       if (!s.flow && config_.wait_timeout > 0 && seconds_since(s.start) > config_.wait_timeout) {
-        spdlog::error("no actor (EnvSpec) on domain {} within --wait-timeout {} s", config_.domain, config_.wait_timeout);
+        spdlog::error("no actor (EnvSpec) on domain {} within --wait-timeout {} s", config_.dds.domain, config_.wait_timeout);
         code = 3;
         break;
       }
@@ -182,7 +182,7 @@ int Recorder::Run() {
         s.sink.flush();
         last_flush = Clock::now();
       }
-      if (seconds_since(last_status) >= config_.status_period) {
+      if (seconds_since(last_status) >= config_.dds.status_period) {
         print_status(s, "recorded");
         publish_status(s, config_, s.flow ? "recording" : "waiting");
         last_status = Clock::now();

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "chorus/cli_options.hpp"
 #include "chorus/config_fields.hpp"
 #include "chorus/dds/bus.hpp"
 
@@ -12,9 +13,7 @@ namespace chorus::record {
 
 /// What chorus-record was asked to do (its flags).
 struct RecorderConfig {
-  int domain = 0;
-  std::string profiles;            ///< Fast DDS XML profiles file
-  std::string system;              ///< --system: the system whose topics are recorded; empty: unnamed
+  DdsFlags dds;                    ///< --domain, --profiles, --status-period, --system (of the recorded system)
   std::string out;                 ///< output directory
   std::string compression = "zstd";
   double split_size_mb = 0;        ///< 0: no split by size
@@ -24,7 +23,6 @@ struct RecorderConfig {
   bool inline_writes = false;      ///< compress and write chunks in the DDS loop's thread (no writer thread)
   bool until_end = false;          ///< exit 0 once the actor's EndOfStream and every step before it are on disk
   double wait_timeout = 0;         ///< seconds to wait for an actor's EnvSpec (0: forever; else exit 3)
-  double status_period = 1.0;      ///< seconds between status lines on stderr and status samples (chorus/recorder_status)
   double flush_seconds = 1.0;      ///< a chunk is closed at least this often (bounds a kill -9's loss)
   double end_grace = 2.0;          ///< realtime + --until-end: seconds without data after the end of stream
 
@@ -35,7 +33,7 @@ struct RecorderConfig {
   /// split sizes also take 0 (no split), checked in validate().
   template <class Self, class Visit>
   static void each_field(Self& c, Visit&& visit) {
-    visit(Field("--domain", "DDS domain id, 0..232"), c.domain);
+    DdsFlags::each_link_field(c.dds, visit);
     visit(Field("--out", "directory of the MCAP files (created)").no_default().needed(), c.out);
     visit(Field("--compression", "chunk compression: zstd | lz4 | none"), c.compression);
     visit(Field("--split-size", "start a new file past this many MB (0: never)"), c.split_size_mb);
@@ -52,13 +50,8 @@ struct RecorderConfig {
     visit(Field("--until-end", "exit 0 once the actor's EndOfStream and every transition before it are on disk")
               .no_default(),
           c.until_end);
-    visit(Field("--profiles", "Fast DDS XML profiles file"), c.profiles);
-    visit(Field("--system", "record this system's topics (empty: the unnamed system)"), c.system);
     visit(Field("--wait-timeout", "seconds to wait for an actor, exit 3 after (0: forever)").at_least(0),
           c.wait_timeout);
-    visit(Field("--status-period", "seconds between status lines on stderr and status samples")
-              .in(0, 3600, RangeEnds::kOpenLow, "seconds"),
-          c.status_period);
     visit(Field("--flush-every", "close the open chunk at least every S seconds")
               .in(0, 3600, RangeEnds::kOpenLow, "seconds"),
           c.flush_seconds);

@@ -91,9 +91,9 @@ struct DdsFlags {
   /// True for --data-sharing auto (dds::ParticipantConfig::data_sharing).
   bool data_sharing_allowed() const { return data_sharing != "off"; }
 
-  /// The fields, once: visit(Field, value&) each.
+  /// The fields every DDS process takes (the services and chorus-record): visit(Field, value&) each.
   template <class Self, class Visit>
-  static void each_field(Self& self, Visit&& visit) {
+  static void each_link_field(Self& self, Visit&& visit) {
     visit(Field("--domain", "DDS domain id, 0..232"), self.domain);
     visit(Field("--profiles", "Fast DDS XML profiles file"), self.profiles);
     visit(Field("--status-period", "seconds between status samples and log lines")
@@ -103,6 +103,12 @@ struct DdsFlags {
                 "system name: every topic in the system's own DDS partitions, so unrelated systems on one domain "
                 "never match (empty: the unnamed system)"),
           self.system);
+  }
+
+  /// The fields, once: each_link_field's, then --data-sharing (the services' transition stream).
+  template <class Self, class Visit>
+  static void each_field(Self& self, Visit&& visit) {
+    each_link_field(self, visit);
     visit(Field("--data-sharing",
                 "off | auto (Fast DDS data sharing of transition batches that fit the bounded type, same host; "
                 "docs/performance.md)"),

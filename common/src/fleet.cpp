@@ -104,6 +104,12 @@ bool FleetLearner::drop(std::uint64_t actor_id) {
   return true;
 }
 
+std::optional<std::uint64_t> FleetLearner::next_seq_of(std::uint64_t actor_id) const {
+  const auto found = table_.find(actor_id);
+  if (found == table_.end()) return std::nullopt;
+  return found->second.info.next_seq;
+}
+
 std::vector<StreamInfo> FleetLearner::streams() const {
   std::vector<StreamInfo> out;
   out.reserve(table_.size());

@@ -1,7 +1,7 @@
 # A fleet (docs/fleet.md): three maze actors (robots), each its own process with its own actor id,
 # seed and schedule, at a robot's pace (--rate), and one learner per goal task, all in one named
-# system. The learners' per-stream traces are FleetLearner's (docs/fleet.md); a learner of this
-# build still follows one actor of the system (chorus-learner's ActorFollower).
+# system. Each learner learns every actor of the system, each actor's stream with its own traces
+# (FleetLearner, docs/fleet.md), and publishes θ to every actor.
 # Run: build/bin/chorus-launch deploy/launch/maze-fleet.yaml [--set steps=N] [--system NAME]
 # Variables (override with --set NAME=VALUE): domain, system, profiles, out, steps, seed, rate,
 # flow, preset, wait_learners, log_level; built in: bin, source, name.
@@ -13,9 +13,8 @@ vars:
   rate: "2000"      # steps per second per actor: a robot's pace
   flow: realtime    # lossless would make every actor wait for the slowest learner
   preset: recommended
-  # An actor counts only the parameters of learners bound to it (its own actor id and epoch),
-  # and a learner of this build binds to one actor: waiting for 4 would hold two actors forever.
-  wait_learners: "0"
+  # Each actor waits for the four learners' first parameters (every learner publishes to every actor).
+  wait_learners: "4"
   eval_every: "1000"
   publish_every: "100"
   log_level: info

@@ -191,7 +191,8 @@ void BehaviorParams::refuse_foreign(const dds::PolicyParamsMsg& msg, const dds::
   if (foreign_logged_.insert(meta.publisher).second)
     spdlog::info(
         "ignoring parameters of task '{}' from learner {:016x}: bound to actor {:016x} epoch {}, this is actor "
-        "{:016x} epoch {} (another system, or a learner not yet following this run; logged once per learner)",
+        "{:016x} epoch {} (another system, a sample for another actor of this fleet, or a learner not yet following "
+        "this run; logged once per learner)",
         msg.task, msg.learner_id, msg.actor_id, msg.epoch, actor_.actor_id(), actor_.epoch());
 }
 

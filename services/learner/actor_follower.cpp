@@ -14,9 +14,9 @@ ActorFollower::ActorFollower(dds::EnvSpecMsg spec, std::uint64_t publisher, std:
       silence_seconds_(silence_seconds),
       last_heard_(now) {}
 
-bool ActorFollower::compatible(const dds::EnvSpecMsg& other) const {
-  return other.shape.name == spec_.shape.name && other.config_text == spec_.config_text &&
-         other.shape.reward_names == spec_.shape.reward_names && other.flow == spec_.flow;
+bool same_stream_kind(const dds::EnvSpecMsg& a, const dds::EnvSpecMsg& b) {
+  return a.shape.name == b.shape.name && a.config_text == b.config_text && a.shape.reward_names == b.shape.reward_names &&
+         a.flow == b.flow;
 }
 
 ActorFollower::Offer ActorFollower::offer(const dds::EnvSpecMsg& spec, std::uint64_t publisher) {
@@ -30,7 +30,7 @@ ActorFollower::Offer ActorFollower::offer(const dds::EnvSpecMsg& spec, std::uint
     gone_ = false;
     return Offer::kSameActor;
   }
-  if (!compatible(spec)) {
+  if (!same_stream_kind(spec, spec_)) {
     spdlog::warn("ignoring actor {:016x}: its environment, tasks or flow differ from actor {:016x}'s", spec.actor_id,
                  spec_.actor_id);
     return Offer::kIncompatible;

@@ -7,6 +7,10 @@
 
 namespace chorus {
 
+/// True when the streams of `a` and `b` are of one kind: the same environment (and
+/// configuration), tasks and flow mode, so that one learner may learn both.
+bool same_stream_kind(const dds::EnvSpecMsg& a, const dds::EnvSpecMsg& b);
+
 /// Which actor a learner follows, and when it moves on to a replacement. Fed what the EnvSpec
 /// reader took (samples with their writer, lost writers) and when the followed actor was last
 /// heard from; knows nothing of DDS itself.
@@ -49,8 +53,6 @@ class ActorFollower {
   const std::optional<dds::EnvSpecMsg>& candidate() const { return candidate_; }
 
  private:
-  bool compatible(const dds::EnvSpecMsg& other) const;
-
   dds::EnvSpecMsg spec_;
   std::uint64_t publisher_;
   std::uint64_t only_actor_;

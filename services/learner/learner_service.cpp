@@ -108,6 +108,10 @@ void LearnerConfig::validate() const {
   dds::check_system_name(dds.system);
   if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
   if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
+  if (!history.empty() && !offline && fleet())
+    throw InputError("--history with --system " + dds.system +
+                     " and no --actor-id: a recording is one actor's stream, and a fleet's learner learns every actor "
+                     "of its system (give --actor-id ID to learn one actor's recording and then its live stream)");
 }
 
 std::string LearnerConfig::to_json() const { return fields_json(*this).dump(); }
@@ -238,6 +242,12 @@ class LearnerRun {
   void report_status();
   /// finished_by when the stream is over, null while it goes on.
   const char* stream_over() const;
+  /// A fleet's stream_over(): when every member ended and its steps arrived (or cannot arrive).
+  const char* fleet_over() const;
+  /// A fleet's EnvSpecs: members join, restart, and leave (their streams dropped).
+  void take_fleet_specs();
+  /// How far every task got in `actor_id`'s stream (0: no stream of it).
+  std::uint64_t stream_reached(std::uint64_t actor_id) const;
   void finish(const char* finished_by);
 
   const LearnerConfig& config_;
@@ -271,6 +281,7 @@ LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, Le
       checkpoint_due_(config.checkpoint_every,
                       shared_.run_start + std::chrono::duration_cast<Clock::duration>(
                                               std::chrono::duration<double>(config.checkpoint_every))) {
+  if (io && config.fleet()) shared_.fleet.emplace(first.spec, first.publisher, Clock::now());
   for (std::size_t i = 0; i < files.size(); ++i)
     feed_.add(std::make_unique<TaskLearner>(config, files[i], learner_id, shared_, std::move(served[i]), feed_.batch(),
                                             feed_.problem(), io ? &io->writers[i] : nullptr, files.size() > 1));
@@ -289,7 +300,20 @@ std::optional<int> LearnerRun::start(const std::vector<std::optional<LearnerChec
   return std::nullopt;
 }
 
+void LearnerRun::take_fleet_specs() {
+  FleetMembers& fleet = *shared_.fleet;
+  for (std::uint64_t lost : io_->spec_reader->take_lost_publishers())
+    if (const std::optional<std::uint64_t> gone = fleet.lost(lost))
+      for (const auto& task : feed_.tasks()) task->drop_stream(*gone);
+  dds::EnvSpecMsg newer;
+  dds::SampleMeta meta;
+  while (io_->spec_reader->take(newer, &meta))
+    if (meta.valid_data) fleet.offer(newer, meta.publisher, Clock::now());
+  for (const auto& task : feed_.tasks()) task->publish_if_stale();  // a new member gets θ at once
+}
+
 void LearnerRun::take_spec_updates() {
+  if (shared_.fleet) return take_fleet_specs();
   ActorFollower& follower = shared_.follower;
   for (std::uint64_t lost : io_->spec_reader->take_lost_publishers()) follower.lost(lost);
   dds::EnvSpecMsg newer;
@@ -313,7 +337,9 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
   TransitionBatch& batch = feed_.batch();
   while (!stop.load() && io_->batch_reader->take(batch, &meta)) {
     if (!meta.valid_data) continue;
-    if (batch.actor_id != shared_.follower.spec().actor_id) {
+    const bool ours = shared_.fleet ? shared_.fleet->heard(batch.actor_id, Clock::now())
+                                    : batch.actor_id == shared_.follower.spec().actor_id;
+    if (!ours) {
       ++shared_.foreign_batches;
       continue;
     }
@@ -327,6 +353,9 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
       std::swap(live, batch);
     }
     feed_.on_batch();
+    if (shared_.fleet)  // the order the streams were learned in (tests replay it in process)
+      spdlog::debug("fleet batch: actor {} epoch {} seq {} size {}", batch.actor_id, batch.epoch, batch.first_seq,
+                    batch.size());
     if (Clock::now() >= leave_at) {
       backlog_ = true;
       return;
@@ -339,14 +368,18 @@ void LearnerRun::take_stream_news() {
   dds::EndOfStreamMsg eos;
   const dds::EnvSpecMsg& spec = shared_.follower.spec();
   while (io_->eos_reader->take(eos, &meta))
-    if (meta.valid_data && eos.actor_id == spec.actor_id && eos.epoch == spec.epoch && !shared_.end_total) {
+    if (meta.valid_data && shared_.fleet) shared_.fleet->ended(eos, Clock::now());
+    else if (meta.valid_data && eos.actor_id == spec.actor_id && eos.epoch == spec.epoch && !shared_.end_total) {
       shared_.end_total = eos.total_steps;
       end_seen_at_ = Clock::now();
       spdlog::info("actor announced the end of its stream at {} steps", eos.total_steps);
     }
   dds::ActorStatusMsg actor_status;
   while (io_->actor_status_reader->take(actor_status, &meta))
-    if (meta.valid_data && actor_status.actor_id == spec.actor_id) {
+    if (meta.valid_data && shared_.fleet && shared_.fleet->members().count(actor_status.actor_id)) {
+      shared_.fleet->status(actor_status.actor_id, actor_status.steps);
+      last_status_at_ = Clock::now();
+    } else if (meta.valid_data && !shared_.fleet && actor_status.actor_id == spec.actor_id) {
       shared_.actor_steps = actor_status.steps;
       last_status_at_ = Clock::now();
       shared_.follower.heard(last_status_at_);
@@ -368,6 +401,7 @@ void LearnerRun::rejoin_if_dropped() {
   constexpr double kRetrySeconds = 20.0;
   if (!io_ || !reconnect_ || shared_.end_total || feed_.tasks().front()->learner().counters().transitions_seen == 0)
     return;
+  if (shared_.fleet && shared_.fleet->members().empty()) return;  // every actor gone: nobody to rejoin
   const double silent = seconds_since(std::max(last_data_at_, last_status_at_));
   if (silent < kSilentSeconds || seconds_since(last_rejoin_) < kRetrySeconds) return;
   spdlog::warn("nothing from actor {:016x} for {:.1f} s (at step {}): joining again with a new participant, in case "
@@ -443,7 +477,31 @@ int LearnerRun::run_offline(dds::RecordedStream& history) {
   return code;
 }
 
+std::uint64_t LearnerRun::stream_reached(std::uint64_t actor_id) const {
+  std::uint64_t lowest = std::numeric_limits<std::uint64_t>::max();
+  for (const auto& task : feed_.tasks()) lowest = std::min(lowest, task->stream_next_seq(actor_id).value_or(0));
+  return lowest;
+}
+
+const char* LearnerRun::fleet_over() const {
+  const auto& members = shared_.fleet->members();
+  if (members.empty()) return nullptr;  // every actor gone without its end: a new one may come
+  bool complete = true;
+  for (const auto& [actor_id, m] : members) {
+    if (!m.end_total) return nullptr;
+    if (*m.end_total == 0 || stream_reached(actor_id) >= *m.end_total) continue;
+    complete = false;
+    // Realtime owes nothing after the grace; lossless owes the steps written after it matched
+    // (none when none arrived), for at most 30 s of silence.
+    const double quiet = seconds_since(m.quiet_since);
+    if (quiet < config_.end_grace) return nullptr;
+    if (flow_ == dds::FlowMode::kLossless && m.data_seen && quiet <= 30.0) return nullptr;
+  }
+  return complete ? kEnded : kEndedIncomplete;
+}
+
 const char* LearnerRun::stream_over() const {
+  if (shared_.fleet) return fleet_over();
   if (!shared_.end_total) return nullptr;
   const std::uint64_t end_total = *shared_.end_total;
   const bool complete = feed_.next_seq() >= end_total;
@@ -469,7 +527,11 @@ std::chrono::milliseconds LearnerRun::wait_budget() const {
   Clock::time_point until = status_due_.next();
   if (!config_.checkpoint.empty()) until = std::min(until, checkpoint_due_.next());
   // The end-grace and silent-actor rules are judged by the clock alone: look again soon.
-  if (shared_.end_total || shared_.follower.candidate()) until = std::min(until, now + std::chrono::milliseconds(100));
+  bool fleet_ending = false;
+  if (shared_.fleet)
+    for (const auto& member : shared_.fleet->members()) fleet_ending |= member.second.end_total.has_value();
+  if (shared_.end_total || shared_.follower.candidate() || fleet_ending)
+    until = std::min(until, now + std::chrono::milliseconds(100));
   return std::chrono::duration_cast<std::chrono::milliseconds>(std::max(until - now, Clock::duration::zero()));
 }
 
@@ -587,8 +649,9 @@ int LearnerService::Run() {
     return kExitNoActor;
   }
   const dds::EnvSpecMsg& spec = first->spec;
-  spdlog::info("following actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}", spec.actor_id,
-               spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior, spec.flow, spec.seed);
+  spdlog::info("{} actor {:016x} epoch {}: {} with tasks [{}], behavior {}, flow {}, seed {}",
+               config_.fleet() ? "a fleet (system " + config_.dds.system + "): every actor like" : std::string("following"),
+               spec.actor_id, spec.epoch, spec.shape.name, join(spec.shape.reward_names), spec.behavior, spec.flow, spec.seed);
   std::vector<ServedSpec> served;
   std::optional<dds::RecordedStream> history;
   try {

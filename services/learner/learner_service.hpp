@@ -53,6 +53,9 @@ struct LearnerConfig {
   std::vector<TaskFiles> task_files() const;
   /// The tasks for names and logs: "goal0", or "goal0+3" for goal0 and three more.
   std::string label() const;
+  /// True when the learner learns a fleet: every actor of its named system (--system without
+  /// --actor-id; docs/fleet.md). Otherwise it follows one actor.
+  bool fleet() const { return !dds.system.empty() && actor_id == 0; }
   /// The configuration as JSON text (gamma_given is not in it: the learner settings show it).
   std::string to_json() const;
 

@@ -32,17 +32,26 @@ RewardExpression reward_of(const LearnerConfig& config, const std::string& task,
   return RewardExpression(config.reward, shape.signal_names);
 }
 
-CadenceHooks cadence_hooks(Learner& learner, Evaluator& evaluator, const TransitionBatch& batch,
-                           const BatchProblem& problem, std::function<void(std::uint64_t)> evaluate,
+/// Streams a fleet's learner keeps at most (a member's stream is dropped at its lease before that).
+constexpr std::size_t kMaxFleetStreams = 64;
+
+/// Where a learner's cadence stands: the followed actor's step count, or in a fleet the steps
+/// received from every actor (counters().transitions_seen, which a checkpoint keeps).
+std::uint64_t cadence_position(const Learner& learner, bool fleet) {
+  return fleet ? learner.counters().transitions_seen : learner.next_seq();
+}
+
+CadenceHooks cadence_hooks(FleetLearner& fleet, Evaluator& evaluator, const TransitionBatch& batch,
+                           const BatchProblem& problem, bool in_fleet, std::function<void(std::uint64_t)> evaluate,
                            std::function<void()> publish) {
   CadenceHooks hooks;
-  hooks.learn = [&learner, &evaluator, &batch, &problem](std::size_t offset, std::size_t count) {
+  hooks.learn = [&fleet, &evaluator, &batch, &problem](std::size_t offset, std::size_t count) {
     if (problem != BatchProblem::kOk) return;
-    learner.consume_steps(batch, offset, offset + count);
+    fleet.consume_steps(batch, offset, offset + count);
     for (std::size_t i = offset; i < offset + count; ++i)  // a stream estimate's steps (others ignore them)
       evaluator.observe(batch.observation(i), batch.action(i), batch.behavior_prob[i], batch.reward(i));
   };
-  hooks.position = [&learner] { return learner.next_seq(); };
+  hooks.position = [&fleet, in_fleet] { return cadence_position(fleet.learner(), in_fleet); };
   hooks.evaluate = std::move(evaluate);
   hooks.publish = std::move(publish);
   return hooks;
@@ -96,11 +105,13 @@ TaskLearner::TaskLearner(const LearnerConfig& config, TaskFiles files, std::uint
       shape_(served_.shape),
       method_(served_.options.mode == LearnerMode::kOnPolicy ? "onpolicy" : shared.follower.spec().behavior),
       tagged_(tagged),
-      learner_(*served_.policy, served_.task, shape_.reward_names.size(), served_.options),
+      fleet_(*served_.policy, served_.task, shape_.reward_names.size(), served_.options,
+             shared.fleet ? kMaxFleetStreams : 1),
+      learner_(fleet_.learner()),
       cadence_(config.eval_every, config.publish_every,
                cadence_hooks(
-                   learner_, *served_.evaluator, batch, problem, [this](std::uint64_t step) { evaluate(step); },
-                   [this] { publish(); })),
+                   fleet_, *served_.evaluator, batch, problem, shared.fleet.has_value(),
+                   [this](std::uint64_t step) { evaluate(step); }, [this] { publish(); })),
       writers_(writers),
       logged_(learner_.counters()) {}
 
@@ -150,17 +161,33 @@ void TaskLearner::save_checkpoint_logged(bool final) {
   }
 }
 
+void TaskLearner::feed(StreamId stream, std::uint64_t first_seq, std::size_t size) {
+  if (shared_.fleet) cadence_.feed(StreamId{}, cadence_position(learner_, true), size);
+  else cadence_.feed(stream, first_seq, size);
+}
+
 void TaskLearner::publish() {
+  ++version_;
+  if (!shared_.fleet) {
+    publish_for(shared_.follower.spec().actor_id, shared_.follower.spec().epoch, learner_.next_seq());
+    return;
+  }
+  for (const auto& [actor_id, member] : shared_.fleet->members())
+    if (!member.writer_lost) publish_for(actor_id, member.epoch, fleet_.next_seq_of(actor_id).value_or(0));
+}
+
+void TaskLearner::publish_for(std::uint64_t actor_id, std::uint32_t epoch, std::uint64_t stream_seq) {
   dds::PolicyParamsMsg msg;
   msg.task = files_.task;
-  // Bound to the followed actor's current run: its actor accepts only parameters trained on it.
-  msg.actor_id = shared_.follower.spec().actor_id;
-  msg.epoch = shared_.follower.spec().epoch;
-  published_for_ = {msg.actor_id, msg.epoch};
-  msg.version = ++version_;
+  // Bound to the actor's current run: an actor accepts only parameters trained on its run. In a
+  // fleet every member's run is trained on, and each gets its own sample (its own instance).
+  msg.actor_id = actor_id;
+  msg.epoch = epoch;
+  published_for_[actor_id] = epoch;
+  msg.version = version_;
   msg.learner_id = learner_id_;
   msg.steps_trained = learner_.counters().steps_trained;
-  msg.stream_seq = learner_.next_seq();
+  msg.stream_seq = stream_seq;
   msg.publish_every = config_.publish_every;
   msg.ownership_strength = config_.ownership_strength;
   msg.theta = learner_.theta();
@@ -169,9 +196,23 @@ void TaskLearner::publish() {
 }
 
 void TaskLearner::publish_if_stale() {
-  // A restarted or replacing actor refuses θ bound to the old run: publish for the new one now.
-  const dds::EnvSpecMsg& spec = shared_.follower.spec();
-  if (published_for_.first != spec.actor_id || published_for_.second != spec.epoch) publish();
+  // A restarted, replacing or joining actor refuses θ bound to another run: publish for it now.
+  auto stale = [this](std::uint64_t actor_id, std::uint32_t epoch) {
+    const auto found = published_for_.find(actor_id);
+    return found == published_for_.end() || found->second != epoch;
+  };
+  if (!shared_.fleet) {
+    const dds::EnvSpecMsg& spec = shared_.follower.spec();
+    if (stale(spec.actor_id, spec.epoch)) {
+      published_for_.clear();
+      publish();
+    }
+    return;
+  }
+  bool any = false;
+  for (const auto& [actor_id, member] : shared_.fleet->members())
+    any |= !member.writer_lost && stale(actor_id, member.epoch);
+  if (any) publish();
 }
 
 void TaskLearner::evaluate(std::uint64_t step) {
@@ -197,6 +238,7 @@ dds::LearnerStatusMsg TaskLearner::publish_status(bool finished) {
   status.epoch = cadence_.started() ? cadence_.stream().epoch : spec.epoch;
   status.next_seq = learner_.next_seq();
   status.lag_steps = shared_.actor_steps > learner_.next_seq() ? shared_.actor_steps - learner_.next_seq() : 0;
+  fill_streams(status);
   status.steps_per_second = elapsed > 0 ? static_cast<double>(c.transitions_seen - status_window_seq_) / elapsed : 0;
   status.transitions_seen = c.transitions_seen;
   status.steps_trained = c.steps_trained;
@@ -217,6 +259,19 @@ dds::LearnerStatusMsg TaskLearner::publish_status(bool finished) {
   status_window_start_ = Clock::now();
   status_window_seq_ = c.transitions_seen;
   return status;
+}
+
+void TaskLearner::fill_streams(dds::LearnerStatusMsg& status) const {
+  if (!shared_.fleet) return;
+  status.next_seq = cadence_position(learner_, true);  // the curves' step column: steps of every actor
+  status.lag_steps = 0;
+  for (const StreamInfo& s : fleet_.streams()) {
+    status.stream_actors.push_back(s.id.actor_id);
+    status.stream_transitions.push_back(s.counters.transitions_seen);
+    const auto member = shared_.fleet->members().find(s.id.actor_id);
+    if (member != shared_.fleet->members().end() && member->second.status_steps > s.next_seq)
+      status.lag_steps += member->second.status_steps - s.next_seq;
+  }
 }
 
 void TaskLearner::report_status() {
@@ -255,7 +310,7 @@ nlohmann::json TaskLearner::summary(const char* finished_by) const {
   j["gamma"] = served_.options.gamma;
   j["alpha"] = served_.options.alpha;
   j["finished_by"] = finished_by;
-  j["steps"] = learner_.next_seq();
+  j["steps"] = cadence_position(learner_, shared_.fleet.has_value());
   j["end_of_stream_steps"] = shared_.end_total ? nlohmann::json(*shared_.end_total) : nlohmann::json(nullptr);
   j["seconds"] = seconds_since(shared_.run_start);
   j["version"] = version_;
@@ -267,6 +322,14 @@ nlohmann::json TaskLearner::summary(const char* finished_by) const {
   j["rejoins"] = shared_.rejoins;
   j["history"] = shared_.history_report;
   j["theta"] = learner_.theta();
+  if (shared_.fleet) {
+    nlohmann::json streams = nlohmann::json::array();
+    for (const StreamInfo& info : fleet_.streams())
+      streams.push_back({{"actor_id", info.id.actor_id}, {"epoch", info.id.epoch}, {"next_seq", info.next_seq},
+                         {"counters", info.counters}});
+    j["fleet"] = {{"system", config_.dds.system}, {"streams", streams},
+                  {"departures", shared_.fleet->departures()}, {"evictions", fleet_.evictions()}};
+  }
   return j;
 }
 

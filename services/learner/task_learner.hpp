@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -9,10 +10,12 @@
 #include <vector>
 
 #include "actor_follower.hpp"
+#include "fleet_members.hpp"
 #include "chorus/cadence.hpp"
 #include "chorus/checkpoint.hpp"
 #include "chorus/dds/bus.hpp"
 #include "chorus/experiment.hpp"
+#include "chorus/fleet.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/registry.hpp"
 #include "chorus/reward_expression.hpp"
@@ -52,6 +55,7 @@ struct SharedStream {
   std::optional<std::uint64_t> end_total;  ///< its EndOfStream's step count, once announced
   std::uint64_t foreign_batches = 0;       ///< batches of other actors, ignored
   std::uint64_t rejoins = 0;               ///< new participants started against a one-sided discovery
+  std::optional<FleetMembers> fleet;       ///< a fleet (named system, no --actor-id): every actor of it
   nlohmann::json history_report;           ///< the summary's "history"
   const std::chrono::steady_clock::time_point run_start = std::chrono::steady_clock::now();
 };
@@ -70,12 +74,18 @@ class TaskLearner {
   /// Resumes from `resumed` (if any), writes the first checkpoint and opens curves.csv;
   /// returns an exit code on failure (bad or unwritable checkpoint), none when ready.
   std::optional<int> start(const std::optional<LearnerCheckpoint>& resumed);
-  /// Feeds the feed's batch (stream `stream` from `first_seq`, `size` steps) through the cadence.
-  void feed(StreamId stream, std::uint64_t first_seq, std::size_t size) { cadence_.feed(stream, first_seq, size); }
-  /// Publishes θ, bound to the followed actor's current run.
+  /// Feeds the feed's batch (stream `stream` from `first_seq`, `size` steps) through the cadence;
+  /// a fleet's cadence runs along the steps received from all its actors.
+  void feed(StreamId stream, std::uint64_t first_seq, std::size_t size);
+  /// Publishes θ, bound to the followed actor's current run; in a fleet, one sample per member
+  /// (PolicyParams is keyed by task and actor), each bound to that actor's current run.
   void publish();
-  /// Publishes again when the followed actor or its epoch changed since the last publication.
+  /// Publishes again for an actor (or epoch) not published for since it appeared.
   void publish_if_stale();
+  /// A fleet member is gone: its stream (its traces) is dropped; θ stays.
+  void drop_stream(std::uint64_t actor_id) { fleet_.drop(actor_id); }
+  /// How far `actor_id`'s stream got (none: no stream of it).
+  std::optional<std::uint64_t> stream_next_seq(std::uint64_t actor_id) const { return fleet_.next_seq_of(actor_id); }
   /// The writers after a new participant (null: none).
   void rebind(TaskWriters* writers) { writers_ = writers; }
   /// Writes the checkpoint now (throws std::runtime_error when it cannot).
@@ -95,14 +105,16 @@ class TaskLearner {
   const std::string& task() const { return files_.task; }
   /// What it serves (the feed reads its shape and reward expression).
   ServedSpec& served() { return served_; }
+  /// Its Learner (θ and everything shared by the streams).
+  Learner& learner() { return fleet_.learner(); }
   /// Its Learner.
-  Learner& learner() { return learner_; }
-  /// Its Learner.
-  const Learner& learner() const { return learner_; }
+  const Learner& learner() const { return fleet_.learner(); }
 
  private:
   void evaluate(std::uint64_t step);
   dds::LearnerStatusMsg publish_status(bool finished);
+  void publish_for(std::uint64_t actor_id, std::uint32_t epoch, std::uint64_t stream_seq);
+  void fill_streams(dds::LearnerStatusMsg& status) const;
   nlohmann::json summary(const char* finished_by) const;
   std::string tag() const { return tagged_ ? files_.task + ": " : std::string(); }
 
@@ -114,12 +126,13 @@ class TaskLearner {
   const EnvShape shape_;
   const std::string method_;
   const bool tagged_;
-  Learner learner_;
+  FleetLearner fleet_;  ///< one stream (unnamed system: the followed actor) or one per fleet member
+  Learner& learner_;
   LearnerCadence cadence_;
   TaskWriters* writers_;
   std::unique_ptr<CurveWriter> curves_;
   std::uint32_t version_ = 0;
-  std::pair<std::uint64_t, std::uint32_t> published_for_;  ///< (actor id, epoch) of the last publication
+  std::map<std::uint64_t, std::uint32_t> published_for_;  ///< actor id -> epoch of the last publication for it
   double last_metric_ = std::numeric_limits<double>::quiet_NaN();
   double reward_total_ = 0.0;  ///< the task's reward summed over the steps trained by this process
   std::chrono::steady_clock::time_point status_window_start_ = shared_.run_start;

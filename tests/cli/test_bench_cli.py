@@ -33,7 +33,8 @@ def main():
                          (["--transport-batches", "0"], "0"),
                          (["--transport-data-sharing", "off,on"], "on"),
                          (["--cases", "task_scaling", "--task-scaling-tasks", "4,0"], "0"),
-                         (["--cases", "task_scaling", "--task-scaling-tasks", "962"], "962")):
+                         (["--cases", "task_scaling", "--task-scaling-tasks", "962"], "962"),
+                         (["--cases", "fleet", "--fleet-actors", "1,17"], "17")):
         run = subprocess.run([args.bench] + flags, capture_output=True, text=True, timeout=60)
         if run.returncode != 2 or named not in run.stderr:
             problems.append("%s: exit %d (expected 2), stderr %r" % (flags, run.returncode, run.stderr[-300:]))
@@ -109,11 +110,39 @@ def main():
         if positive(entry.get("median")) and positive(entry.get("p99")) and entry["p99"] < entry["median"]:
             problems.append("%s: p99 %r below the median %r" % (key, entry["p99"], entry["median"]))
 
+    problems += fleet_case(args)
     for p in problems:
         print("FAIL: " + p)
     if not problems:
         print("PASS: chorus-bench transport + latency JSON")
     return 1 if problems else 0
+
+
+def fleet_case(args):
+    """The fleet case alone (after the others: its runs reuse the first domains), K = 1 and 2
+    actors x N = 2 learners: its rows, with positive figures and ratio = distributed / in process."""
+    out = os.path.join(args.work, "fleet.json")
+    argv = [args.bench, "--cases", "fleet", "--fleet-actors", "1,2", "--fleet-learners", "2", "--warmup", "0.5",
+            "--seconds", "1", "--domain-base", str(args.domain_base), "--work", os.path.join(args.work, "logs"),
+            "--json", out]
+    run = subprocess.run(argv, capture_output=True, text=True, timeout=240)
+    print(run.stdout)
+    if run.returncode != 0:
+        return ["chorus-bench --cases fleet exited %d: %s" % (run.returncode, run.stderr[-2000:])]
+    with open(out) as f:
+        rows = json.load(f).get("fleet")
+    if not isinstance(rows, list) or [r.get("actors") for r in rows] != [1, 2]:
+        return ["fleet: expected rows for K = 1 and 2, got %r" % (rows,)]
+    problems = []
+    for row in rows:
+        for key in ("transitions_per_s_per_learner", "inproc_transitions_per_s", "ratio", "actor_steps_per_s_total"):
+            if not positive(row.get(key)):
+                problems.append("fleet K=%s: %s = %r is not a positive finite number" % (row["actors"], key,
+                                                                                         row.get(key)))
+        if positive(row.get("ratio")) and abs(row["ratio"] - row["transitions_per_s_per_learner"] /
+                                              row["inproc_transitions_per_s"]) > 1e-9 * row["ratio"]:
+            problems.append("fleet K=%s: ratio is not distributed / in process" % row["actors"])
+    return problems
 
 
 if __name__ == "__main__":

@@ -8,6 +8,11 @@ add_executable(chorus_wire_injector wire_injector.cpp)
 target_link_libraries(chorus_wire_injector PRIVATE chorus_dds chorus_core chorus_warnings)
 set_target_properties(chorus_wire_injector PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# The in-process reference of a fleet's learners (integration.fleet_equivalence; not installed).
+add_executable(chorus_fleet_reference fleet_reference.cpp)
+target_link_libraries(chorus_fleet_reference PRIVATE chorus_cli chorus_core nlohmann_json::nlohmann_json chorus_warnings)
+set_target_properties(chorus_fleet_reference PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
 # Core <-> wire conversion through the generated CDR serialization (no DDS traffic).
 add_executable(chorus_wire_roundtrip wire_roundtrip.cpp)
 target_link_libraries(chorus_wire_roundtrip PRIVATE chorus_dds chorus_core chorus_warnings)
@@ -53,6 +58,9 @@ chorus_process_tests(test_distributed.py 224 two_systems_unnamed two_systems_nam
 
 # Many tasks in one learner process (issue 17): fixed domains 80..81.
 chorus_process_tests(test_distributed.py 80 multi_task)
+
+# A fleet of actors feeding the learners of one named system (issue 19): fixed domains 130..133.
+chorus_process_tests(test_fleet.py 130 fleet_equivalence fleet_faults)
 
 # Claims that had no test (issue 15's gap list): fixed domains 30..43.
 chorus_process_tests(test_gaps.py 30 lease_rejoin max_lag_bound onpolicy_over_dds crawler_equivalence

@@ -324,7 +324,8 @@ def test_tshark(h):
 def test_fleet(h):
     """deploy/launch/maze-fleet.yaml (three actors, ids 1, 2, 3, and four learners in one system):
     status shows every actor with its rate and current policy, under ids that stay distinct, and
-    the fleet line: actors alive, their rate in all, which actor each learner follows."""
+    the fleet line: actors alive, their rate in all, and every learner (each learns the whole
+    fleet) under every actor with the steps it received from it."""
     system = "fleetmon"
     launch = h.start("launch", [os.path.join(h.bin, "chorus-launch"),
                                 os.path.join(h.source, "deploy", "launch", "maze-fleet.yaml"),
@@ -337,7 +338,8 @@ def test_fleet(h):
         h.check_running()
         s = h.monitor_json("status", "--once", "--json", "--duration", "2.5", "--system", system)
         alive = sorted(a["actor_id"] for a in s["actors"] if a["state"] == "alive" and a["steps_per_second"] > 0)
-        learning = sorted(l["task"] for l in s["learners"] if l["state"] == "alive" and l["transitions_seen"] > 0)
+        learning = sorted(l["task"] for l in s["learners"] if l["state"] == "alive" and
+                          len([n for n in l.get("stream_transitions", []) if n > 0]) == 3)
         return s if alive == ids and learning == tasks else None
     try:
         status = poll("status with three actors running and four learners learning", 90, snapshot)
@@ -347,10 +349,14 @@ def test_fleet(h):
         check(fleet["actors_alive"] == 3, "fleet: %s" % fleet)
         rates = sum(a["steps_per_second"] for a in status["actors"])
         check(abs(fleet["steps_per_second"] - rates) <= 1e-6 * max(1.0, rates), "fleet rate %s, actors' %s" % (fleet, rates))
-        by_actor = {task: actor for actor, followers in fleet["learners_by_actor"].items() for task in followers}
-        follows = {l["task"]: l["actor_id"] for l in status["learners"]}
-        check(by_actor == follows and set(follows.values()) <= set(ids),
-              "learners by actor %s, learners follow %s" % (fleet["learners_by_actor"], follows))
+        # "goal0 1.2k": the task, and the steps it received from that actor.
+        listed = {actor: sorted(entry.split()[0] for entry in entries)
+                  for actor, entries in fleet["learners_by_actor"].items()}
+        check(listed == {actor: tasks for actor in ids}, "learners by actor %s, expected every task under "
+              "every actor" % fleet["learners_by_actor"])
+        for l in status["learners"]:
+            check(sorted("%016x" % a for a in l["stream_actors"]) == ids,
+                  "%s keeps the streams of %s" % (l["task"], l["stream_actors"]))
         text = h.monitor("status", "--once", "--duration", "2.5", "--system", system)
         rows = [line for line in text.splitlines() if line.split()[:1] and line.split()[0] in ids]
         check(len(rows) == 3, "three actor rows under their full ids expected:\n" + text)

@@ -45,7 +45,7 @@ set_tests_properties(unit.test_names_are_ctest_safe PROPERTIES LABELS unit)
 
 # Unit tests of the services' parts (fed plain structs; no DDS traffic, no processes).
 if(CHORUS_WITH_DDS)
-  add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_behavior_params.cpp test_task_feed.cpp
+  add_executable(chorus_service_unit_tests main.cpp test_actor_follower.cpp test_fleet_members.cpp test_behavior_params.cpp test_task_feed.cpp
                                            test_check_range.cpp test_recording.cpp
                                            test_fastdds_version.cpp)
   target_compile_definitions(chorus_service_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

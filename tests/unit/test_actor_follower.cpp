@@ -1,22 +1,13 @@
 #include <catch2/catch.hpp>
 
 #include "actor_follower.hpp"
+#include "env_spec_fixture.hpp"
 
 using namespace chorus;
+using chorus::test::spec_of;
 using Clock = ActorFollower::Clock;
 
 namespace {
-
-dds::EnvSpecMsg spec_of(std::uint64_t actor_id, std::uint32_t epoch) {
-  dds::EnvSpecMsg spec;
-  spec.actor_id = actor_id;
-  spec.epoch = epoch;
-  spec.shape.name = "maze";
-  spec.shape.reward_names = {"goal0", "goal1"};
-  spec.config_text = "maze text";
-  spec.flow = "lossless";
-  return spec;
-}
 
 constexpr std::uint64_t kFirstWriter = 11;
 constexpr std::uint64_t kSecondWriter = 22;

@@ -3,7 +3,7 @@ if(CHORUS_WITH_DDS)
   # The distributed cases (transport, latency, record) start chorus-actor / chorus-learner / chorus-record
   # processes; task_scaling runs the learner service's loop core in process.
   list(APPEND CHORUS_BENCH_SOURCES bench_transport.cpp bench_latency.cpp bench_replay.cpp bench_tasks.cpp bench_record.cpp
-       child_process.cpp)
+       bench_fleet.cpp child_process.cpp)
 endif()
 add_executable(chorus-bench ${CHORUS_BENCH_SOURCES})
 target_link_libraries(chorus-bench PRIVATE chorus_cli chorus_app chorus_core chorus_warnings nlohmann_json::nlohmann_json)

@@ -20,6 +20,8 @@
 #include "chorus/random.hpp"
 #include "chorus/app/timing.hpp"
 #include "chorus/registry.hpp"
+#include "status_window.hpp"
+#include "steady_rate.hpp"
 
 namespace chorus::bench {
 namespace {
@@ -27,44 +29,30 @@ namespace {
 using app::Clock;
 using app::seconds_since;
 
-/// One reading of a counter: when it arrived, its value and (for the actor) its CPU time.
-struct Point {
-  double t = 0;
-  std::uint64_t value = 0;
-  std::uint64_t cpu_ns = 0;
-  double blocked_s = 0;  ///< actor: seconds spent inside write() so far
-};
-
-/// The first point at or after `from` and the last at or before `to` (null when fewer than two).
-std::pair<const Point*, const Point*> window(const std::vector<Point>& points, double from, double to) {
-  const Point* first = nullptr;
-  const Point* last = nullptr;
-  for (const Point& p : points) {
-    if (p.t >= from && !first) first = &p;
-    if (p.t <= to) last = &p;
-  }
-  if (!first || !last || last->t <= first->t) return {nullptr, nullptr};
-  return {first, last};
-}
-
-double rate(const std::pair<const Point*, const Point*>& w) {
-  return static_cast<double>(w.second->value - w.first->value) / (w.second->t - w.first->t);
-}
-
-/// Throws (with its log tail) when a child exited.
-void require_running(ChildProcess& child, const char* during) {
-  if (const auto code = child.poll())
-    throw std::runtime_error(child.name() + " exited with code " + std::to_string(*code) + " during " + during +
-                             "; log tail:\n" + child.log_tail());
-}
-
 }  // namespace
 
-std::unique_ptr<dds::Participant> bench_participant(const std::string& profiles, int domain) {
+std::vector<std::string> bench_learner_argv(const ProcessBenchOptions& options, int i, int domain,
+                                            const std::vector<std::string>& extra) {
+  // Evaluation and publication would happen at multiples of these step counts: never within a
+  // run (the learner evaluates once on its first batch and once at the end, before and after
+  // the measured window).
+  const std::string never = "1000000000000000";
+  static const char* const kTasks[] = {"goal0", "goal1", "goal2", "goal3"};
+  std::vector<std::string> argv{options.bin_dir + "/chorus-learner", "--task", kTasks[i % 4], "--domain",
+                                std::to_string(domain), "--profiles", options.profiles, "--eval-every", never,
+                                "--publish-every", never, "--status-period", "0.2", "--wait-timeout",
+                                std::to_string(options.discovery_timeout_s), "--log-level", "warn"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return argv;
+}
+
+std::unique_ptr<dds::Participant> bench_participant(const std::string& profiles, int domain,
+                                                    const std::string& system) {
   dds::ParticipantConfig config;
   config.domain = domain;
   config.profiles_file = profiles;
   config.name = "chorus-bench";
+  config.system = system;
   return std::make_unique<dds::Participant>(config);
 }
 
@@ -82,28 +70,8 @@ double inprocess_transitions_per_s(int learners, std::uint32_t batch, double war
   TransitionBatch b;
   actor.begin_batch(b);
   b.reserve(batch);
-  const auto start = Clock::now();
-  Clock::time_point measured_from{};
-  std::uint64_t measured_steps = 0;
-  bool measuring = false;
-  // The clock is read every ~4096 steps, so it costs nothing at batch 1 either.
-  const std::uint32_t batches_per_check = std::max<std::uint32_t>(1, 4096 / batch);
-  for (std::uint64_t n = 0;; ++n) {
-    actor.begin_batch(b);
-    for (std::uint32_t i = 0; i < batch; ++i) actor.step(b);
-    for (Learner& learner : team)
-      if (learner.check(b, shape) == BatchProblem::kOk) learner.consume_steps(b, 0, b.size());
-    if (measuring) measured_steps += batch;
-    if (n % batches_per_check != 0) continue;
-    check_interrupted();
-    const double elapsed = seconds_since(start);
-    if (!measuring && elapsed >= warmup_s) {
-      measuring = true;
-      measured_from = Clock::now();
-    } else if (measuring && seconds_since(measured_from) >= seconds) {
-      return static_cast<double>(measured_steps) / seconds_since(measured_from);
-    }
-  }
+  return steady_steps_per_s(batch, warmup_s, seconds,
+                            [&](std::uint64_t) { step_and_learn(actor, b, batch, team, shape); });
 }
 
 namespace {
@@ -141,21 +109,10 @@ void start_team(TransportTeam& team, const ProcessBenchOptions& options, int lea
     team.recorder = std::make_unique<ChildProcess>("recorder", argv, dir + "/recorder.log");
   }
   const std::string sharing = data_sharing ? "auto" : "off";
-  // Evaluation and publication would happen at multiples of these step counts: never within a
-  // run (the learner evaluates once on its first batch and once at the end, before and after
-  // the measured window).
-  const std::string never = "1000000000000000";
-  static const char* const kTasks[] = {"goal0", "goal1", "goal2", "goal3"};
   for (int i = 0; i < learners; ++i) {
     const std::string name = "learner" + std::to_string(i);
     team.learners.push_back(std::make_unique<ChildProcess>(
-        name,
-        std::vector<std::string>{options.bin_dir + "/chorus-learner", "--task", kTasks[i % 4], "--domain", domain_text,
-                                 "--profiles", options.profiles, "--eval-every", never, "--publish-every", never,
-                                 "--status-period", "0.2", "--wait-timeout",
-                                 std::to_string(options.discovery_timeout_s), "--data-sharing", sharing,
-                                 "--log-level", "warn"},
-        dir + "/" + name + ".log"));
+        name, bench_learner_argv(options, i, domain, {"--data-sharing", sharing}), dir + "/" + name + ".log"));
   }
   team.actor = std::make_unique<ChildProcess>(
       "actor",

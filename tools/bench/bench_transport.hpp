@@ -53,8 +53,15 @@ struct TransportResult {
   std::uint64_t recorder_lag_steps = 0;
 };
 
-/// The benchmark's own participant ("chorus-bench") on `domain` with profiles file `profiles`.
-std::unique_ptr<dds::Participant> bench_participant(const std::string& profiles, int domain);
+/// The argv of the benchmark's learner process `i` (task goal0..goal3 round robin; no
+/// evaluation or publication inside a run; status every 0.2 s) on `domain`, then `extra`.
+std::vector<std::string> bench_learner_argv(const ProcessBenchOptions& options, int i, int domain,
+                                            const std::vector<std::string>& extra);
+
+/// The benchmark's own participant ("chorus-bench") on `domain` with profiles file `profiles`,
+/// in system `system` (empty: the unnamed system).
+std::unique_ptr<dds::Participant> bench_participant(const std::string& profiles, int domain,
+                                                    const std::string& system = "");
 
 /// Steps per second of one process running a maze BehaviorActor (fixed behavior) and
 /// `learners` Learners (tasks round robin), each validating and consuming every batch of

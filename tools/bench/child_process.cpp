@@ -26,4 +26,10 @@ void check_interrupted() {
   if (interrupted()) throw Interrupted();
 }
 
+void require_running(ChildProcess& child, const char* during) {
+  if (const auto code = child.poll())
+    throw std::runtime_error(child.name() + " exited with code " + std::to_string(*code) + " during " + during +
+                             "; log tail:\n" + child.log_tail());
+}
+
 }  // namespace chorus::bench

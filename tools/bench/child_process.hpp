@@ -47,4 +47,7 @@ class ChildProcess : public app::ChildProcess {
   std::string name_;
 };
 
+/// Throws std::runtime_error (with its log tail) when `child` exited, naming `during`.
+void require_running(ChildProcess& child, const char* during);
+
 }  // namespace chorus::bench

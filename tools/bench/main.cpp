@@ -16,6 +16,7 @@
 
 #include <filesystem>
 
+#include "bench_fleet.hpp"
 #include "bench_latency.hpp"
 #include "bench_record.hpp"
 #include "bench_replay.hpp"
@@ -42,6 +43,7 @@ std::vector<std::string> supported_cases() {
   cases.push_back("replay");
   cases.push_back("task_scaling");
   cases.push_back("record");
+  cases.push_back("fleet");
 #endif
 #ifdef CHORUS_HAVE_BULLET
   cases.push_back("crawler");
@@ -110,6 +112,20 @@ void print_tables(const nlohmann::json& out) {
                   r["load_average"].get<double>());
     }
   }
+  if (out.contains("fleet")) {
+    std::printf("\n| actors K | learners N | transitions/s per learner | in process | ratio | actors steps/s in all "
+                "| load |\n|---|---|---|---|---|---|---|\n");
+    for (const auto& r : out["fleet"]) {
+      if (r.contains("error")) {
+        std::printf("| %d | %d | failed | | | | %.2f |\n", r["actors"].get<int>(), r["learners"].get<int>(),
+                    r["load_average"].get<double>());
+        continue;
+      }
+      std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.2f |\n", r["actors"].get<int>(), r["learners"].get<int>(),
+                  r["transitions_per_s_per_learner"].get<double>(), r["inproc_transitions_per_s"].get<double>(),
+                  r["ratio"].get<double>(), r["actor_steps_per_s_total"].get<double>(), r["load_average"].get<double>());
+    }
+  }
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;
@@ -146,6 +162,9 @@ struct BenchFlags {
   std::size_t task_scaling_batch = 64;
   int record_learners = 4;
   std::uint32_t record_batch = 256;
+  std::string fleet_actors = "1,2,4";
+  int fleet_learners = 4;
+  std::uint32_t fleet_batch = 100;
 #endif
 };
 
@@ -188,6 +207,13 @@ void add_process_flags(CLI::App& app, BenchFlags& f) {
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
   app.add_option("--record-batch", f.record_batch, "record: steps per TransitionBatch sample")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--fleet-actors", f.fleet_actors, "fleet: actor process counts K, 1..16")->capture_default_str();
+  app.add_option("--fleet-learners", f.fleet_learners, "fleet: learner processes N of the system")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  app.add_option("--fleet-batch", f.fleet_batch, "fleet: steps per TransitionBatch sample")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
   app.add_option("--latency-samples", f.latency.samples, "latency: parameter versions published per transport")
@@ -312,6 +338,7 @@ struct ProcessPlan {
   std::vector<long> learner_counts, batch_sizes;
   std::vector<bool> data_sharing;  ///< per (N, batch): the runs, false = --data-sharing off
   std::vector<long> task_counts;   ///< task_scaling: T
+  std::vector<long> fleet_actors;  ///< fleet: K
 };
 
 /// Parses --transport-data-sharing: a comma-separated list of "off" and "auto".
@@ -336,12 +363,16 @@ ProcessPlan plan_processes(const BenchFlags& f, const std::vector<std::string>& 
   if (wanted(selected, "task_scaling"))
     plan.task_counts = parse_list("--task-scaling-tasks", f.task_scaling_tasks, 1,
                                   static_cast<long>(chorus::kMaxOpenMazeTasks));
-  if (!wanted(selected, "transport") && !wanted(selected, "latency") && !wanted(selected, "record")) return plan;
+  if (wanted(selected, "fleet")) plan.fleet_actors = parse_list("--fleet-actors", f.fleet_actors, 1, 16);
+  if (!wanted(selected, "transport") && !wanted(selected, "latency") && !wanted(selected, "record") &&
+      !wanted(selected, "fleet"))
+    return plan;
   const chorus::bench::ProcessBenchOptions& processes = f.processes;
   const long runs =
       static_cast<long>(plan.learner_counts.size() * plan.batch_sizes.size() * plan.data_sharing.size()) +
       (wanted(selected, "latency") ? 2 : 0) +
-      (wanted(selected, "record") ? static_cast<long>(chorus::bench::record_runs(f.record_learners).size()) : 0);
+      (wanted(selected, "record") ? static_cast<long>(chorus::bench::record_runs(f.record_learners).size()) : 0) +
+      static_cast<long>(plan.fleet_actors.size());
   if (processes.domain_base + runs - 1 > chorus::dds::kMaxDomainId)
     throw chorus::InputError("--domain-base " + std::to_string(processes.domain_base) + ": " + std::to_string(runs) +
                              " runs need domain ids up to " + std::to_string(processes.domain_base + runs - 1) +
@@ -495,6 +526,9 @@ int run_cases(const BenchFlags& f, const std::vector<std::string>& selected, nlo
       if (name == "record")
         out.update(chorus::bench::run_record_case(f.processes, f.record_learners, f.record_batch,
                                                   [&domains] { return domains.take(); }));
+      if (name == "fleet")
+        out.update(chorus::bench::run_fleet_case(f.processes, plan.fleet_actors, f.fleet_learners, f.fleet_batch,
+                                                 [&domains] { return domains.take(); }));
 #endif
     }
 #ifdef CHORUS_BENCH_WITH_DDS

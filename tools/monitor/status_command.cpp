@@ -208,9 +208,18 @@ class StatusModel {
       fleet["steps_per_second"] = fleet["steps_per_second"].get<double>() + a.value("steps_per_second", 0.0);
       fleet["learners_by_actor"][a["actor_id"].get<std::string>()] = nlohmann::json::array();
     }
-    for (const auto& l : out["learners"])
-      if (l["state"] != "gone" && fleet["learners_by_actor"].contains(l["actor_id"].get<std::string>()))
+    // A fleet's learner (--system) keeps a stream per actor: it is listed under each, with the
+    // steps it received from that actor; another learner under the one actor it follows.
+    for (const auto& l : out["learners"]) {
+      if (l["state"] == "gone") continue;
+      const auto actors = l.value("stream_actors", std::vector<std::uint64_t>{});
+      const auto steps = l.value("stream_transitions", std::vector<std::uint64_t>{});
+      if (actors.empty() && fleet["learners_by_actor"].contains(l["actor_id"].get<std::string>()))
         fleet["learners_by_actor"][l["actor_id"].get<std::string>()].push_back(l.value("task", "?"));
+      for (std::size_t i = 0; i < actors.size() && i < steps.size(); ++i)
+        if (fleet["learners_by_actor"].contains(hex_id(actors[i])))
+          fleet["learners_by_actor"][hex_id(actors[i])].push_back(l.value("task", "?") + " " + fmt_si(static_cast<double>(steps[i])));
+    }
     return fleet;
   }
 
@@ -378,7 +387,8 @@ std::map<std::string, std::string> actor_labels(const nlohmann::json& actors) {
   return labels;
 }
 
-/// With more than one actor: how many are alive, their rate in all, and which learners follow which.
+/// With more than one actor: how many are alive, their rate in all, and which learners follow
+/// which (a fleet's learner with the steps it received from each actor).
 std::string fleet_text(const nlohmann::json& fleet, const std::map<std::string, std::string>& labels) {
   std::string text = "fleet: " + std::to_string(fleet["actors_alive"].get<int>()) + " actors alive, " +
                      fmt_si(fleet["steps_per_second"].get<double>()) + " steps/s in all; learners by actor:";

@@ -4,16 +4,12 @@
 #include <map>
 #include <vector>
 
+#include <optional>
+
+#include "chorus/cadence.hpp"
 #include "chorus/learner.hpp"
 
 namespace chorus {
-
-/// The identity of one stream of experience: an actor and its epoch (a restart of the actor
-/// process begins a new epoch, and a new Markov chain).
-struct StreamId {
-  std::uint64_t actor_id = 0;
-  std::uint32_t epoch = 0;
-};
 
 /// What a FleetLearner knows of one stream, for status and the monitor.
 struct StreamInfo {
@@ -62,6 +58,8 @@ class FleetLearner {
   const Learner& learner() const { return learner_; }
   /// Every stream kept, ordered by actor id.
   std::vector<StreamInfo> streams() const;
+  /// The next expected sequence number of `actor_id`'s stream; none when it has no stream.
+  std::optional<std::uint64_t> next_seq_of(std::uint64_t actor_id) const;
   /// Number of streams kept (at most max_streams()).
   std::size_t num_streams() const { return table_.size(); }
   /// The stream limit.

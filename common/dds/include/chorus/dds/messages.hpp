@@ -92,6 +92,8 @@ struct LearnerStatusMsg {
   double metric_value = 0.0;
   bool finished = false;
   std::string version;  ///< the sender's build, version_id()
+  std::vector<std::uint64_t> stream_actors;       ///< a fleet: the actors whose streams it keeps
+  std::vector<std::uint64_t> stream_transitions;  ///< steps received from each (stream_actors' order)
 };
 /// Every field of LearnerStatusMsg, once, as FIELD(name): the wire conversion and the JSON views derive
 /// from this list (a new field: the IDL, the struct and this list, then the place that fills it).
@@ -119,7 +121,9 @@ struct LearnerStatusMsg {
   FIELD(metric) \
   FIELD(metric_value) \
   FIELD(finished) \
-  FIELD(version)
+  FIELD(version) \
+  FIELD(stream_actors) \
+  FIELD(stream_transitions)
 
 
 /// Core twin of wire::ActorStatus (about 1 Hz per actor).

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -85,13 +86,32 @@ std::vector<TaskFiles> LearnerConfig::task_files() const {
   if (several && !checkpoint.empty() && checkpoint.find("{task}") == std::string::npos)
     throw InputError("--checkpoint " + checkpoint + ": " + std::to_string(names.size()) +
                      " tasks need one file each: a pattern with {task} (e.g. ckpt/{task}.ckpt)");
-  if (several && !reward.empty())
-    throw InputError("--reward with " + std::to_string(names.size()) + " tasks (" + join(names) +
-                     "): a --reward task is learned alone, one task per process");
   std::vector<TaskFiles> files;
   for (const std::string& name : names)
     files.push_back({name, with_task(checkpoint, name), out.empty() || !several ? out : out + "/" + name});
   return files;
+}
+
+std::map<std::string, std::string> LearnerConfig::reward_expressions() const {
+  if (rewards.empty()) return {};
+  const std::vector<std::string> names = tasks();
+  std::map<std::string, std::string> expressions;
+  for (const std::string& given : rewards) {
+    // TASK=EXPR when the text before the first '=' is a task's name (and not the start of '==').
+    const std::size_t eq = given.find('=');
+    const bool named = eq != std::string::npos && given.compare(eq, 2, "==") != 0 &&
+                       std::find(names.begin(), names.end(), given.substr(0, eq)) != names.end();
+    if (!named && (names.size() > 1 || rewards.size() > 1))
+      throw InputError("--reward '" + given + "': expected TASK=EXPR with TASK one of the tasks (" + join(names) +
+                       "): with several tasks or several --reward, each names its task");
+    const std::string for_task = named ? given.substr(0, eq) : names.front();
+    const std::string expression = named ? given.substr(eq + 1) : given;
+    if (expression.find_first_not_of(" \t") == std::string::npos)
+      throw InputError("--reward '" + given + "': an empty expression (expected TASK=EXPR)");
+    if (!expressions.emplace(for_task, expression).second)
+      throw InputError("--reward '" + given + "': task '" + for_task + "' has a --reward already (one expression per task)");
+  }
+  return expressions;
 }
 
 std::string LearnerConfig::label() const {
@@ -101,6 +121,7 @@ std::string LearnerConfig::label() const {
 
 void LearnerConfig::validate() const {
   (void)task_files();
+  (void)reward_expressions();
   (void)parse_learner_mode(mode);
   (void)learner.resolve("maze");  // ranges of the learner options (the α default is resolved later)
   check_fields(*this);
@@ -388,7 +409,7 @@ void LearnerRun::report_status() {
 }
 
 void LearnerRun::learn_history(dds::RecordedStream& history) {
-  history.set_decode_signals(!config_.reward.empty());  // only a --reward task reads them
+  history.set_decode_signals(!config_.rewards.empty());  // only a --reward task reads them
   // From the first step some task lacks: the others skip what they learned already.
   const dds::HistoryReport report = history.replay(feed_.next_seq(), feed_.batch(), [this](const TransitionBatch&) {
     feed_.on_batch();  // the replay decodes into the feed's batch and hands it out

@@ -1,6 +1,7 @@
 #pragma once
 #include <atomic>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -24,7 +25,9 @@ struct TaskFiles {
 struct LearnerConfig {
   std::string task;                    ///< reward channel(s) of the EnvSpec to learn, comma-separated (or the --reward task's name)
   std::string tasks_from;              ///< if set: a file naming the tasks, one per line (instead of --task)
-  std::string reward;                  ///< if set: the task's reward, an expression over the stream's raw signals
+  /// --reward: tasks the actor never had, each "TASK=EXPR" (TASK one of the tasks; one task may
+  /// also give EXPR alone): its reward as an expression over the stream's raw signals
+  std::vector<std::string> rewards;
   std::string mode = "offpolicy";      ///< "offpolicy" | "onpolicy"
   LearnerFlags learner;                ///< the core learner options as flags
   bool gamma_given = false;            ///< false: γ comes from the actor's EnvSpec
@@ -51,6 +54,11 @@ struct LearnerConfig {
   /// Each task with its files: one task keeps --checkpoint and --out as given; several take
   /// --out/TASK/ and a --checkpoint pattern with {task} (required then). Throws InputError.
   std::vector<TaskFiles> task_files() const;
+  /// The --reward expressions by task (the tasks without one learn a channel of the stream);
+  /// throws InputError naming the value and the expected form TASK=EXPR for a --reward that
+  /// names no task of --task (with several tasks, or several --reward), an empty expression,
+  /// or a task given two.
+  std::map<std::string, std::string> reward_expressions() const;
   /// The tasks for names and logs: "goal0", or "goal0+3" for goal0 and three more.
   std::string label() const;
   /// The configuration as JSON text (gamma_given is not in it: the learner settings show it).
@@ -68,10 +76,11 @@ struct LearnerConfig {
               .no_default(),
           c.tasks_from);
     visit(Field("--reward",
-                "a task the actor never had: its reward as an expression over the EnvSpec's raw signals "
-                "(muParser syntax, e.g. '100 * (state == 3 && action == 0)')")
+                "a task the actor never had: TASK=EXPR, its reward as an expression over the EnvSpec's raw signals "
+                "(muParser syntax, e.g. far='100 * (state == 3 && action == 0)'); once per such task; a single "
+                "task may give EXPR alone")
               .no_default(),
-          c.reward);
+          c.rewards);
     visit(Field("--mode", "offpolicy (every transition, importance-weighted) | onpolicy"), c.mode);
     visit(Field("--preset", "").as("learner"), c.learner);  // --preset and one flag per learner setting
     visit(Field("--publish-every", "publish parameters every N consumed steps").at_least(1), c.publish_every);

@@ -21,15 +21,16 @@ using app::Clock;
 using app::join;
 using app::seconds_since;
 
-/// The --reward expression over the stream's signals; throws InputError when the task name is
-/// one of the stream's channels, the stream has no signals or the expression does not parse.
-RewardExpression reward_of(const LearnerConfig& config, const std::string& task, const EnvShape& shape) {
+/// Task `task`'s --reward expression (`expression`) over the stream's signals; throws
+/// InputError when the task name is one of the stream's channels, the stream has no signals or
+/// the expression does not parse.
+RewardExpression reward_of(const std::string& task, const std::string& expression, const EnvShape& shape) {
   if (shape.task_index(task) >= 0)
     throw InputError("--task " + task + " is one of the stream's reward channels; a --reward task needs a new name");
   if (shape.signal_names.empty())
     throw InputError("--reward: the stream carries no raw signals (an actor or recording of a build before them); "
                      "a task the actor never had cannot be learned from it");
-  return RewardExpression(config.reward, shape.signal_names);
+  return RewardExpression(expression, shape.signal_names);
 }
 
 CadenceHooks cadence_hooks(Learner& learner, Evaluator& evaluator, const TransitionBatch& batch,
@@ -54,11 +55,17 @@ ServedSpec serve(const LearnerConfig& config, const std::string& task, const dds
   const EnvShape& shape = spec.shape;
   ServedSpec served;
   served.shape = shape;
+  // The process's --reward tasks add their channels after the stream's, in the order of the
+  // tasks (TaskFeed::on_batch computes them in that order), so every task sees that shape.
+  const std::map<std::string, std::string> expressions = config.reward_expressions();
+  if (!expressions.empty())
+    for (const std::string& name : config.tasks())
+      if (expressions.count(name)) served.shape.reward_names.push_back(name);
   const int task_index = shape.task_index(task);
-  if (!config.reward.empty()) {
-    served.reward = reward_of(config, task, shape);
-    served.task = shape.reward_names.size();
-    served.shape.reward_names.push_back(task);
+  const auto expression = expressions.find(task);
+  if (expression != expressions.end()) {
+    served.reward = reward_of(task, expression->second, shape);
+    served.task = static_cast<std::size_t>(served.shape.task_index(task));
   } else if (task_index < 0) {
     throw InputError("task '" + task + "' is not one of its reward channels (expected one of: " +
                      join(shape.reward_names) + "; a new task needs --reward EXPR)");
@@ -75,7 +82,7 @@ ServedSpec serve(const LearnerConfig& config, const std::string& task, const dds
   eval.rollout_steps = config.eval_steps;
   eval.seed = stream_seed(spec.seed, 0, Stream::kEvaluation);
   served.evaluator = served.reward ? make_reward_evaluator(shape.name, spec.config_text, *served.policy, eval,
-                                                           reward_of(config, task, shape))
+                                                           reward_of(task, expression->second, shape))
                                    : make_evaluator(shape.name, spec.config_text, *served.policy, eval);
   served.flow = dds::parse_flow_mode(spec.flow);
   served.options = config.learner.resolve(shape.name);
@@ -240,7 +247,7 @@ nlohmann::json TaskLearner::summary(const char* finished_by) const {
   j["chorus_version"] = version_json();
   j["task"] = files_.task;
   j["task_index"] = served_.task;
-  j["reward"] = config_.reward.empty() ? nlohmann::json(nullptr) : nlohmann::json(config_.reward);
+  j["reward"] = served_.reward ? nlohmann::json(served_.reward->text()) : nlohmann::json(nullptr);
   j["learner_id"] = learner_id_;
   j["actor_id"] = stream.actor_id;
   j["epoch"] = stream.epoch;
@@ -297,10 +304,14 @@ void TaskLearner::write_outputs(const char* finished_by) {
 
 void TaskFeed::on_batch() {
   // Validated once for every task; each cadence then has the steps learned in place, stopping at
-  // each boundary. A --reward task's channel is computed from the signals first (a batch without
-  // them is refused). Several tasks never have --reward (LearnerConfig::validate).
-  ServedSpec& first = tasks_.front()->served();
-  if (first.reward && !append_reward_channel(batch_, *first.reward)) {
+  // each boundary. The --reward tasks' channels are computed from the signals first, in the
+  // order of the tasks, which is their order in every task's shape (serve); a batch without
+  // the signals is refused.
+  const ServedSpec& first = tasks_.front()->served();
+  bool signals_ok = true;
+  for (const auto& task : tasks_)
+    if (signals_ok && task->served().reward) signals_ok = append_reward_channel(batch_, *task->served().reward);
+  if (!signals_ok) {
     problem_ = BatchProblem::kBadSignals;
   } else {
     problem_ = validate_batch(batch_, first.shape);

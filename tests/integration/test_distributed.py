@@ -555,7 +555,8 @@ def test_bad_arguments(h):
         ("chorus-learner", ["--tasks-from", "/nonexistent.txt"], "/nonexistent.txt"),
         ("chorus-learner", ["--task", "goal0", "--tasks-from", "/dev/null"], "not both"),
         ("chorus-learner", ["--task", "goal0,goal1", "--checkpoint", "/tmp/one.ckpt"], "{task}"),
-        ("chorus-learner", ["--task", "new0,new1", "--reward", "state == 3"], "--reward with 2 tasks"),
+        ("chorus-learner", ["--task", "new0,new1", "--reward", "state == 3"],
+         "--reward 'state == 3': expected TASK=EXPR with TASK one of the tasks (new0, new1)"),
         ("chorus-launch", ["/nonexistent.yaml"], "/nonexistent.yaml"),
     ]
     for i, (exe, args, needle) in enumerate(cases):

@@ -28,3 +28,7 @@ chorus_recording_tests(test_history.py 194 history_launch)
 # (free between the integration tests' 150.. and anything below; DDS domain ids end at 232).
 set(CHORUS_REWARD_DOMAIN_BASE 146 CACHE STRING "First DDS domain id of the reward expression tests")
 chorus_recording_tests(test_reward.py ${CHORUS_REWARD_DOMAIN_BASE} reward_offline reward_live)
+# Several --reward tasks in one learner process (issue 17). Domain 20 (of the integration tests'
+# range, unused there).
+set(CHORUS_REWARD_MULTI_DOMAIN 20 CACHE STRING "DDS domain id of the multi-task reward expression test")
+chorus_recording_tests(test_reward.py ${CHORUS_REWARD_MULTI_DOMAIN} reward_multi)

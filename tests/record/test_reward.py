@@ -13,8 +13,8 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "integration"))
 from chorus_processes import check, expect_exit, load_json, main, read_curves, wait_for_log, wait_for_step  # noqa: E402
-from test_history import live_recording, offline, record_run  # noqa: E402
-from test_record import files_of, learner  # noqa: E402
+from test_history import live_recording, offline, record_run, same_learning  # noqa: E402
+from test_record import actor, files_of, learner  # noqa: E402
 
 EXIT_TIMEOUT = 120
 median = statistics.median
@@ -280,5 +280,52 @@ def test_reward_live(h):
              sorted(joined_tasks)))
 
 
+def test_reward_multi(h):
+    """Several --reward tasks in one learner process (issue 17): a lossless fixed-behavior actor
+    with one process learning goal1 (a channel of the stream) and two expression tasks, beside
+    a single-task learner of each expression (one given as TASK=EXPR, one as EXPR alone). Each
+    expression task of the shared process ends bit for bit (θ and every curve row) as its
+    single-task learner, and trains every step; bad --reward forms exit 2 naming the value and
+    the expected form."""
+    steps = 60000
+    a = actor(h, "--behavior", "fixed", "--flow", "lossless", "--batch", 256, "--steps", steps, "--wait-learners", 3)
+    both = h.start("both", "chorus-learner", "--task", "goal1,far,enter", "--reward", "far=" + FAR_GOAL,
+                   "--reward", "enter=" + ENTER_FAR, "--out", h.out("both"), "--status-period", "0.5")
+    far = learner(h, "far", "--reward", "far=" + FAR_GOAL)
+    enter = learner(h, "enter", "--reward", ENTER_FAR)
+    for p in (a, both, far, enter):
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    for task, single in (("far", far), ("enter", enter)):
+        shared = load_json(os.path.join(h.out("both"), task, "final_params.json"))
+        alone = load_json(os.path.join(h.out(task), "final_params.json"))
+        check(shared["counters"]["steps_trained"] == steps and shared["counters"]["gaps"] == 0,
+              "%s in the shared process: counters %s" % (task, shared["counters"]))
+        check(shared["reward"] == alone["reward"] and shared["reward_total"] == alone["reward_total"],
+              "%s: reward %r total %s, alone %r total %s" % (task, shared["reward"], shared["reward_total"],
+                                                            alone["reward"], alone["reward_total"]))
+        check(same_learning(os.path.join(h.out("both"), task), h.out(task)),
+              "%s: the shared process learned another θ or curve than its single-task learner" % task)
+    g1 = load_json(os.path.join(h.out("both"), "goal1", "final_params.json"))
+    check(g1["reward"] is None and g1["counters"]["steps_trained"] == steps, "goal1 beside them: %s" % g1["counters"])
+    far_total = load_json(os.path.join(h.out("far"), "final_params.json"))["reward_total"]
+    check(far_total > 0, "the far goal was never reached in %d steps: the comparison proves little" % steps)
+    bad = [(("--task", "far,enter", "--reward", FAR_GOAL), ["--reward '%s'" % FAR_GOAL, "expected TASK=EXPR",
+                                                          "(far, enter)"]),
+           (("--task", "far", "--reward", FAR_GOAL, "--reward", ENTER_FAR), ["expected TASK=EXPR"]),
+           (("--task", "far,enter", "--reward", "far=" + FAR_GOAL, "--reward", "other=" + ENTER_FAR),
+            ["--reward 'other=", "expected TASK=EXPR with TASK one of the tasks (far, enter)"]),
+           (("--task", "far,enter", "--reward", "far=" + FAR_GOAL, "--reward", "far=" + ENTER_FAR),
+            ["task 'far' has a --reward already"]),
+           (("--task", "far,enter", "--reward", "far=", "--reward", "enter=" + ENTER_FAR),
+            ["--reward 'far=': an empty expression"])]
+    for i, (args, needles) in enumerate(bad):
+        p = h.start("bad-%d" % i, "chorus-learner", *args, dds=False)
+        expect_exit(p, 2, EXIT_TIMEOUT)
+        for needle in needles:
+            check(needle in p.text(), "%s: no %r in:\n%s" % (" ".join(args), needle, p.text()))
+    print("one process learning goal1, far and enter (%d steps, far reward total %.0f) = the two single-task "
+          "expression learners bit for bit; %d bad --reward forms exit 2" % (steps, far_total, len(bad)))
+
+
 if __name__ == "__main__":
-    main({"reward_offline": test_reward_offline, "reward_live": test_reward_live})
+    main({"reward_offline": test_reward_offline, "reward_live": test_reward_live, "reward_multi": test_reward_multi})

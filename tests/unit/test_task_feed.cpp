@@ -103,3 +103,69 @@ TEST_CASE("LearnerConfig::task_files: one task keeps its files, several get DIR/
   several.task = "goal0,no.dots";
   CHECK_THROWS_WITH(several.tasks(), Catch::Contains("no.dots"));
 }
+
+TEST_CASE("LearnerConfig::reward_expressions: TASK=EXPR per task, EXPR alone for a single task", "[task_feed]") {
+  LearnerConfig one;
+  one.task = "far";
+  one.rewards = {"state == 17"};  // '==' is no TASK= prefix
+  CHECK(one.reward_expressions() == std::map<std::string, std::string>{{"far", "state == 17"}});
+  one.rewards = {"far=state==17"};
+  CHECK(one.reward_expressions() == std::map<std::string, std::string>{{"far", "state==17"}});
+  LearnerConfig two;
+  two.task = "goal1,far,enter";
+  two.rewards = {"enter=next_state == 17", "far=100 * (state == 17 && action == 1)"};
+  CHECK(two.reward_expressions() == std::map<std::string, std::string>{
+                                        {"enter", "next_state == 17"}, {"far", "100 * (state == 17 && action == 1)"}});
+  two.rewards = {"state == 3"};
+  CHECK_THROWS_WITH(two.reward_expressions(), Catch::Contains("--reward 'state == 3': expected TASK=EXPR") &&
+                                                  Catch::Contains("(goal1, far, enter)"));
+  two.rewards = {"far=1", "other=2"};
+  CHECK_THROWS_WITH(two.reward_expressions(), Catch::Contains("--reward 'other=2': expected TASK=EXPR"));
+  two.rewards = {"far=1", "far=2"};
+  CHECK_THROWS_WITH(two.reward_expressions(), Catch::Contains("task 'far' has a --reward already"));
+  two.rewards = {"far= "};
+  CHECK_THROWS_WITH(two.reward_expressions(), Catch::Contains("--reward 'far= ': an empty expression"));
+  one.rewards = {"1", "2"};
+  CHECK_THROWS_WITH(one.reward_expressions(), Catch::Contains("expected TASK=EXPR"));
+}
+
+TEST_CASE("TaskFeed: two --reward tasks in one feed learn what each learns alone", "[task_feed]") {
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  const std::vector<TransitionBatch> batches = fixed_batches(text, *policy, 20, 64);
+  const dds::EnvSpecMsg spec = spec_of(text);
+  SharedStream shared(spec, 0, 0);
+  LearnerConfig config;
+  config.eval_every = 1000;
+  config.task = "goal1,far,enter";
+  config.rewards = {"far=100 * (state == 17 && action == 1)", "enter=10 * (next_state == 17 && state != 17) + action"};
+  TaskFeed feed;
+  for (const std::string& task : config.tasks())
+    feed.add(std::make_unique<TaskLearner>(config, TaskFiles{task, "", ""}, 1, shared, serve(config, task, spec),
+                                           feed.batch(), feed.problem(), nullptr, true));
+  for (const TransitionBatch& b : batches) {
+    feed.batch() = b;
+    feed.on_batch();
+  }
+  for (std::size_t k = 1; k < 3; ++k) {
+    LearnerConfig single;
+    single.eval_every = 1000;
+    single.task = config.tasks()[k];
+    single.rewards = {config.rewards[k - 1].substr(config.rewards[k - 1].find('=') + 1)};
+    TaskFeed alone;
+    alone.add(std::make_unique<TaskLearner>(single, TaskFiles{single.task, "", ""}, 1, shared,
+                                            serve(single, single.task, spec), alone.batch(), alone.problem(), nullptr,
+                                            false));
+    for (const TransitionBatch& b : batches) {
+      alone.batch() = b;
+      alone.on_batch();
+    }
+    const Learner& fed = feed.tasks()[k]->learner();
+    const Learner& own = alone.tasks()[0]->learner();
+    CHECK(fed.task() == spec.shape.reward_names.size() + k - 1);
+    CHECK(fed.counters().steps_trained == 20 * 64);
+    CHECK(own.counters().steps_trained == 20 * 64);
+    REQUIRE(fed.theta().size() == own.theta().size());
+    for (std::size_t i = 0; i < own.theta().size(); ++i) REQUIRE(fed.theta()[i] == own.theta()[i]);
+  }
+}

@@ -58,13 +58,15 @@ if(CHORUS_WITH_BULLET)
   target_link_libraries(chorus_core PRIVATE ${CHORUS_BULLET_LIBRARIES})
 endif()
 
-# chorus_mcap: MCAP files (writer, reader; libzstd, liblz4). DDS-free, beside the core.
+# chorus_mcap: MCAP files (writer, reader; libzstd, liblz4; libdeflate for the CRC-32). DDS-free, beside the core.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CHORUS_ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(CHORUS_LZ4 REQUIRED IMPORTED_TARGET liblz4)
+pkg_check_modules(CHORUS_DEFLATE REQUIRED IMPORTED_TARGET libdeflate)
 add_library(chorus_mcap STATIC src/mcap_records.cpp src/mcap_writer.cpp src/mcap_reader.cpp)
 target_include_directories(chorus_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(chorus_mcap PRIVATE chorus_warnings PkgConfig::CHORUS_ZSTD PkgConfig::CHORUS_LZ4)
+target_link_libraries(chorus_mcap PRIVATE chorus_warnings PkgConfig::CHORUS_ZSTD PkgConfig::CHORUS_LZ4
+                                          PkgConfig::CHORUS_DEFLATE)
 
 set(CHORUS_FASTDDS_VERSION none)  # common/dds sets the version it is built against
 if(CHORUS_WITH_DDS)

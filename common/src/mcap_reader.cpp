@@ -43,10 +43,18 @@ std::string at(const std::string& path, std::uint64_t offset) { return path + ":
 /// The channels a reader has seen so far, by id.
 using ChannelMap = std::map<std::uint16_t, Channel>;
 
+/// What deliver_chunk() reuses from one chunk to the next: the decompressed records and the
+/// messages found in them (nothing allocated per chunk once warm).
+struct ChunkScratch {
+  std::vector<unsigned char> plain;
+  std::vector<MessageView> messages;
+};
+
 /// Verifies and decompresses the chunk record whose content is `content` (record at `offset`),
 /// then calls `on_message` for each message in it. Throws McapError naming file and offset.
 std::uint64_t deliver_chunk(const std::vector<unsigned char>& content, const std::string& path, std::uint64_t offset,
-                            ChannelMap& channels, std::vector<Schema>* schemas, const MessageCallback& on_message) {
+                            ChannelMap& channels, std::vector<Schema>* schemas, const MessageCallback& on_message,
+                            ChunkScratch& scratch) {
   const std::string where = at(path, offset) + " (chunk)";
   In in(content.data(), content.size(), where);
   in.u64();  // message_start_time
@@ -56,18 +64,19 @@ std::uint64_t deliver_chunk(const std::vector<unsigned char>& content, const std
   const std::string compression = in.str();
   const std::uint64_t records_size = in.u64();
   const unsigned char* records = in.take(records_size);
-  std::vector<unsigned char> plain;
+  const unsigned char* plain = nullptr;
   try {
-    plain = decompress(from_spec_name(compression), records, records_size, uncompressed_size);
+    plain = decompress_into(from_spec_name(compression), records, records_size, uncompressed_size, scratch.plain);
   } catch (const McapError& e) {
     throw McapError("corrupt chunk at " + where + ": " + e.what());
   }
-  const std::uint32_t crc = crc32(plain.data(), plain.size());
+  const std::uint32_t crc = crc32(plain, uncompressed_size);
   if (expected_crc != 0 && crc != expected_crc)
     throw McapError("corrupt chunk at " + where + ": CRC mismatch (stored " + std::to_string(expected_crc) +
                     ", computed " + std::to_string(crc) + ")");
-  In body(plain.data(), plain.size(), where);
-  std::vector<MessageView> messages;
+  In body(plain, uncompressed_size, where);
+  std::vector<MessageView>& messages = scratch.messages;
+  messages.clear();
   while (!body.empty()) {
     const std::uint8_t opcode = body.u8();
     const std::uint64_t length = body.u64();
@@ -164,7 +173,8 @@ void read_chunk(const std::string& path, const Summary& summary, const ChunkInde
   ChannelMap channels;
   for (const Channel& c : summary.channels) channels[c.id] = c;
   const std::vector<unsigned char> content(record.begin() + 9, record.end());
-  deliver_chunk(content, path, index.chunk_start_offset, channels, nullptr, on_message);
+  ChunkScratch scratch;
+  deliver_chunk(content, path, index.chunk_start_offset, channels, nullptr, on_message, scratch);
 }
 
 namespace {
@@ -208,6 +218,7 @@ ReadResult read_file(const std::string& path, const MessageCallback& on_message,
   ChannelMap channels;
   std::vector<std::uint64_t> chunk_offsets;
   std::vector<unsigned char> head;
+  ChunkScratch scratch;
   while (true) {
     if (!read_exact(f.get(), head, 9)) {
       mark_truncated(result, path, offset, "a record header");
@@ -239,7 +250,7 @@ ReadResult read_file(const std::string& path, const MessageCallback& on_message,
         ++result.messages_per_channel[channel.id];
         on_message(channel, m);
       };
-      result.messages += deliver_chunk(bytes, path, offset, channels, &result.schemas, count);
+      result.messages += deliver_chunk(bytes, path, offset, channels, &result.schemas, count, scratch);
       ++result.chunks;
       chunk_offsets.push_back(offset);
     }

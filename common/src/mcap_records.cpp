@@ -1,9 +1,9 @@
-// MCAP record contents, CRC-32 and chunk compression (libzstd, liblz4 frame format).
+// MCAP record contents, CRC-32 (libdeflate) and chunk compression (libzstd, liblz4 frame format).
+#include <libdeflate.h>
 #include <lz4frame.h>
 #include <zstd.h>
 
 #include <algorithm>
-#include <array>
 #include <memory>
 
 #include "chorus/environment.hpp"
@@ -37,35 +37,10 @@ Compression from_spec_name(const std::string& name) {
   throw McapError("unsupported chunk compression '" + name + "'");
 }
 
-namespace {
-/// Tables of the slicing-by-8 CRC-32: tables[0] is the classic byte table, tables[k][n] the
-/// CRC of byte n followed by k zero bytes.
-using CrcTables = std::array<std::array<std::uint32_t, 256>, 8>;
-CrcTables make_crc_tables() {
-  CrcTables t{};
-  for (std::uint32_t n = 0; n < 256; ++n) {
-    std::uint32_t c = n;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[0][n] = c;
-  }
-  for (std::uint32_t n = 0; n < 256; ++n)
-    for (std::size_t k = 1; k < 8; ++k) t[k][n] = (t[k - 1][n] >> 8) ^ t[0][t[k - 1][n] & 0xFFu];
-  return t;
-}
-}  // namespace
-
 std::uint32_t crc32(const void* data, std::size_t size, std::uint32_t crc) {
-  static const CrcTables t = make_crc_tables();
-  const auto* p = static_cast<const unsigned char*>(data);
-  std::uint32_t c = ~crc;
-  for (; size >= 8; size -= 8, p += 8) {  // 8 bytes a step, byte order independent
-    const std::uint32_t lo = c ^ (static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
-                                  static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24);
-    c = t[7][lo & 0xFFu] ^ t[6][(lo >> 8) & 0xFFu] ^ t[5][(lo >> 16) & 0xFFu] ^ t[4][lo >> 24] ^ t[3][p[4]] ^
-        t[2][p[5]] ^ t[1][p[6]] ^ t[0][p[7]];
-  }
-  for (; size > 0; --size, ++p) c = t[0][(c ^ *p) & 0xFFu] ^ (c >> 8);
-  return ~c;
+  // libdeflate's CRC-32 (carry-less multiplication where the CPU has it): about 5 times the
+  // slicing-by-8 table version this replaced (docs/recording.md, "Replay").
+  return libdeflate_crc32(crc, data, size);
 }
 
 std::size_t compress_into(Compression compression, const unsigned char* data, std::size_t size, int zstd_level,
@@ -100,45 +75,59 @@ std::vector<unsigned char> compress(Compression compression, const unsigned char
 }
 
 namespace {
-std::vector<unsigned char> lz4_decompress(const unsigned char* data, std::size_t size, std::size_t expected) {
-  std::vector<unsigned char> out(expected);
-  LZ4F_dctx* ctx = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) throw McapError("lz4: no context");
+void lz4_decompress(const unsigned char* data, std::size_t size, std::size_t expected, unsigned char* out) {
+  // One decompression context per thread, kept (reset after a failed frame).
+  thread_local const std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> context = [] {
+    LZ4F_dctx* ctx = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) ctx = nullptr;
+    return std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)>(ctx, &LZ4F_freeDecompressionContext);
+  }();
+  if (!context) throw McapError("lz4: no context");
+  LZ4F_resetDecompressionContext(context.get());
   std::size_t produced = 0, consumed = 0, hint = 1;
   while (hint != 0 && consumed < size) {
     std::size_t dst = expected - produced, src = size - consumed;
-    hint = LZ4F_decompress(ctx, out.data() + produced, &dst, data + consumed, &src, nullptr);
-    if (LZ4F_isError(hint)) {
-      LZ4F_freeDecompressionContext(ctx);
-      throw McapError(std::string("lz4 decompression failed: ") + LZ4F_getErrorName(hint));
-    }
+    hint = LZ4F_decompress(context.get(), out + produced, &dst, data + consumed, &src, nullptr);
+    if (LZ4F_isError(hint)) throw McapError(std::string("lz4 decompression failed: ") + LZ4F_getErrorName(hint));
     produced += dst;
     consumed += src;
     if (dst == 0 && src == 0) break;
   }
-  LZ4F_freeDecompressionContext(ctx);
   if (hint != 0 || produced != expected)
     throw McapError("lz4 frame decompressed to " + std::to_string(produced) + " bytes, expected " +
                     std::to_string(expected));
-  return out;
+}
+
+void zstd_decompress(const unsigned char* data, std::size_t size, std::size_t expected, unsigned char* out) {
+  thread_local const std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> context(ZSTD_createDCtx(), &ZSTD_freeDCtx);
+  if (!context) throw McapError("zstd decompression failed: no context");
+  const std::size_t n = ZSTD_decompressDCtx(context.get(), out, expected, data, size);
+  if (ZSTD_isError(n)) throw McapError(std::string("zstd decompression failed: ") + ZSTD_getErrorName(n));
+  if (n != expected)
+    throw McapError("zstd frame decompressed to " + std::to_string(n) + " bytes, expected " + std::to_string(expected));
 }
 }  // namespace
 
-std::vector<unsigned char> decompress(Compression compression, const unsigned char* data, std::size_t size,
-                                      std::size_t uncompressed_size) {
-  if (compression == Compression::kLz4) return lz4_decompress(data, size, uncompressed_size);
+const unsigned char* decompress_into(Compression compression, const unsigned char* data, std::size_t size,
+                                     std::size_t uncompressed_size, std::vector<unsigned char>& buffer) {
   if (compression == Compression::kNone) {
     if (size != uncompressed_size)
       throw McapError("uncompressed chunk holds " + std::to_string(size) + " bytes, expected " +
                       std::to_string(uncompressed_size));
-    return std::vector<unsigned char>(data, data + size);
+    return data;
   }
-  std::vector<unsigned char> out(uncompressed_size);
-  const std::size_t n = ZSTD_decompress(out.data(), out.size(), data, size);
-  if (ZSTD_isError(n)) throw McapError(std::string("zstd decompression failed: ") + ZSTD_getErrorName(n));
-  if (n != uncompressed_size)
-    throw McapError("zstd frame decompressed to " + std::to_string(n) + " bytes, expected " +
-                    std::to_string(uncompressed_size));
+  if (buffer.size() < uncompressed_size) buffer.resize(uncompressed_size);
+  if (compression == Compression::kLz4) lz4_decompress(data, size, uncompressed_size, buffer.data());
+  else zstd_decompress(data, size, uncompressed_size, buffer.data());
+  return buffer.data();
+}
+
+std::vector<unsigned char> decompress(Compression compression, const unsigned char* data, std::size_t size,
+                                      std::size_t uncompressed_size) {
+  std::vector<unsigned char> out;
+  const unsigned char* plain = decompress_into(compression, data, size, uncompressed_size, out);
+  if (plain != out.data()) out.assign(plain, plain + uncompressed_size);
+  out.resize(uncompressed_size);
   return out;
 }
 

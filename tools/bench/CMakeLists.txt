@@ -8,7 +8,7 @@ endif()
 add_executable(chorus-bench ${CHORUS_BENCH_SOURCES})
 target_link_libraries(chorus-bench PRIVATE chorus_cli chorus_app chorus_core chorus_warnings nlohmann_json::nlohmann_json)
 if(CHORUS_WITH_DDS)
-  target_link_libraries(chorus-bench PRIVATE chorus_dds chorus_mcap chorus_learner_service)  # task_scaling: its loop core
+  target_link_libraries(chorus-bench PRIVATE chorus_dds chorus_mcap chorus_recording chorus_learner_service)  # task_scaling: its loop core; record: the file writer
   target_compile_definitions(chorus-bench PRIVATE CHORUS_BENCH_WITH_DDS=1)
   add_dependencies(chorus-bench chorus-actor chorus-learner chorus-record)
 endif()

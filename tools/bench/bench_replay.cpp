@@ -18,23 +18,24 @@ namespace {
 
 constexpr std::size_t kBatchSteps = 256;
 
-/// `stream` cut into batches of kBatchSteps, as one actor (id 1, epoch 1) would publish them.
-std::vector<TransitionBatch> cut_batches(const TransitionBatch& stream) {
+}  // namespace
+
+std::vector<TransitionBatch> cut_batches(const TransitionBatch& stream, std::size_t size) {
+  TransitionBatch header = stream;
+  header.clear(0);
+  header.actor_id = 1;
+  header.epoch = 1;
   std::vector<TransitionBatch> batches;
-  for (std::size_t begin = 0; begin < stream.size(); begin += kBatchSteps) {
-    TransitionBatch batch;
-    batch.actor_id = 1;
-    batch.epoch = 1;
-    batch.observation_dim = stream.observation_dim;
-    batch.action_dim = stream.action_dim;
-    batch.num_rewards = stream.num_rewards;
-    batch.num_signals = stream.num_signals;
-    batch.clear(begin);
-    append_steps(batch, stream, begin, std::min(stream.size(), begin + kBatchSteps));
-    batches.push_back(std::move(batch));
+  for (std::size_t offset = 0; offset < stream.size(); offset += size) {
+    TransitionBatch b = header;
+    b.first_seq = offset;
+    append_steps(b, stream, offset, std::min(stream.size(), offset + size));
+    batches.push_back(std::move(b));
   }
   return batches;
 }
+
+namespace {
 
 /// Writes the EnvSpec and `batches` to `path` as chorus-record lays them out; returns the
 /// uncompressed / compressed chunk bytes.
@@ -71,7 +72,7 @@ nlohmann::json run_replay_case(std::size_t steps, int repeats, const std::string
   const std::string text = load_env_config({});
   const auto environment = make_environment("maze", text, 0);
   const auto policy = make_policy("maze", text);
-  const std::vector<TransitionBatch> batches = cut_batches(record_stream("maze", text, *policy, steps, 1));
+  const std::vector<TransitionBatch> batches = cut_batches(record_stream("maze", text, *policy, steps, 1), kBatchSteps);
   dds::EnvSpecMsg spec;
   spec.actor_id = 1;
   spec.epoch = 1;

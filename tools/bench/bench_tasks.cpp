@@ -9,28 +9,13 @@
 #include <fstream>
 
 #include "bench_learner.hpp"
+#include "bench_replay.hpp"
 #include "chorus/maze.hpp"
 #include "load_average.hpp"
 #include "task_learner.hpp"
 
 namespace chorus::bench {
 namespace {
-
-/// The stream cut into batches of `size` steps, as the actor would send them.
-std::vector<TransitionBatch> cut_batches(const TransitionBatch& stream, std::size_t size) {
-  TransitionBatch header = stream;
-  header.clear(0);
-  header.actor_id = 1;
-  header.epoch = 1;
-  std::vector<TransitionBatch> batches;
-  for (std::size_t offset = 0; offset < stream.size(); offset += size) {
-    TransitionBatch b = header;
-    b.first_seq = offset;
-    append_steps(b, stream, offset, std::min(stream.size(), offset + size));
-    batches.push_back(std::move(b));
-  }
-  return batches;
-}
 
 /// The EnvSpec an actor of `text` would announce (what the task learners serve).
 dds::EnvSpecMsg maze_spec(const std::string& text, double gamma) {

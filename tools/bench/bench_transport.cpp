@@ -161,7 +161,9 @@ void start_team(TransportTeam& team, const ProcessBenchOptions& options, int lea
       "actor",
       std::vector<std::string>{options.bin_dir + "/chorus-actor", "--behavior", "fixed", "--flow", "lossless",
                                "--batch", std::to_string(batch), "--steps", "0", "--wait-learners",
-                               std::to_string(learners + (team.recorder ? 1 : 0)), "--domain", domain_text, "--profiles", options.profiles,
+                               // No learner: the actor starts at once (it would wait for parameters
+                               // no recorder publishes); run_transport measures from the recorder's first data.
+                               std::to_string(learners > 0 ? learners + (team.recorder ? 1 : 0) : 0), "--domain", domain_text, "--profiles", options.profiles,
                                "--status-period", "0.2", "--data-sharing", sharing, "--log-level", "warn"},
       dir + "/actor.log");
 }
@@ -195,6 +197,7 @@ class StatusSamples {
     while (recorder_status_->take(recorder_last, &meta))
       if (meta.valid_data) {
         recorder_points.push_back({seconds_since(start_), recorder_last.steps, 0, 0});
+        if (recorder_first_data_at < 0 && recorder_last.steps > 0) recorder_first_data_at = seconds_since(start_);
         recorder_max_lag = std::max(recorder_max_lag, recorder_last.lag_steps);
       }
   }
@@ -202,6 +205,7 @@ class StatusSamples {
   double elapsed() const { return seconds_since(start_); }
 
   double first_step_at = -1;  ///< when the actor was first seen stepping (-1: not yet)
+  double recorder_first_data_at = -1;  ///< when the recorder first reported recorded steps (-1: not yet)
   std::vector<Point> actor_points;
   std::map<std::uint64_t, std::vector<Point>> learner_points;
   std::vector<Point> recorder_points;     ///< the recorder's transitions on disk
@@ -302,7 +306,9 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
   start_team(team, options, learners, batch, domain, data_sharing, dir, recorder_args);
   StatusSamples samples(*participant, *team.actor);
   // Discovery and start-up, with a deadline: the actor steps once every learner is matched.
-  while (samples.first_step_at < 0) {
+  // Without learners the actor does not wait for the recorder: the window starts once it records.
+  const bool await_recorder = learners == 0 && !recorder_args.empty();
+  while (samples.first_step_at < 0 || (await_recorder && samples.recorder_first_data_at < 0)) {
     check_interrupted();
     team.require_running("start-up");
     if (samples.elapsed() > options.discovery_timeout_s)
@@ -311,7 +317,7 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
                                team.actor->log_tail());
     samples.collect();
   }
-  const double from = samples.first_step_at + options.warmup_s;
+  const double from = std::max(samples.first_step_at, samples.recorder_first_data_at) + options.warmup_s;
   const double to = from + options.seconds;
   while (samples.elapsed() < to + 0.5) {  // a little past the window, for its last readings
     check_interrupted();

@@ -110,6 +110,15 @@ void print_tables(const nlohmann::json& out) {
                   r["load_average"].get<double>());
     }
   }
+  if (out.contains("record_inprocess")) {
+    std::printf("\n| in process: compression | writer | transitions/s | MB/s written | MB/s of CDR | B/step | "
+                "compression | load |\n|---|---|---|---|---|---|---|---|\n");
+    for (const auto& r : out["record_inprocess"])
+      std::printf("| %s | %s | %.0f | %.1f | %.1f | %.2f | %.1fx | %.2f |\n", r["compression"].get<std::string>().c_str(),
+                  r["writer_thread"].get<bool>() ? "thread" : "inline", r["transitions_per_s"].get<double>(),
+                  r["disk_mb_per_s"].get<double>(), r["cdr_mb_per_s"].get<double>(), r["bytes_per_step"].get<double>(),
+                  r["compression_ratio"].get<double>(), r["load_average"].get<double>());
+  }
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;

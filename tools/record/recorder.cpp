@@ -12,6 +12,7 @@
 #include "chorus/dds/wire_codec.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/version.hpp"
+#include "recorded_topics.hpp"
 #include "recording.hpp"
 
 namespace chorus::record {
@@ -27,17 +28,11 @@ std::uint64_t now_ns() {
                                         .count());
 }
 
-std::vector<TopicSpec> topic_specs() {
-  std::vector<TopicSpec> specs;
-  for (const auto& t : dds::captured_topics()) specs.push_back({t.name, t.type_name, t.name == dds::topics::kEnvSpec});
-  return specs;
-}
-
 /// The loop's state: capture, files, stream progress and the figures of the status line.
 struct Session {
   Session(const RecorderConfig& config, SinkOptions sink_options, dds::Notifier& wake)
       : capture(dds::ParticipantConfig{config.domain, config.profiles, "chorus.participant", "chorus-record", config.system}),
-        sink(std::move(sink_options), topic_specs()),
+        sink(std::move(sink_options), recorded_topics()),
         notifier(wake) {}
   dds::RawCapture capture;
   RecordingSink sink;

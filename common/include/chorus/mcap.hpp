@@ -67,6 +67,11 @@ std::size_t compress_into(Compression compression, const unsigned char* data, st
 /// `uncompressed_size` bytes.
 std::vector<unsigned char> decompress(Compression compression, const unsigned char* data, std::size_t size,
                                       std::size_t uncompressed_size);
+/// decompress() into `buffer` (grown when too small, never shrunk: reused; one decompression
+/// context per thread); returns where the `uncompressed_size` plain bytes are: `buffer`'s
+/// start, or `data` itself for kNone (nothing copied).
+const unsigned char* decompress_into(Compression compression, const unsigned char* data, std::size_t size,
+                                     std::size_t uncompressed_size, std::vector<unsigned char>& buffer);
 
 /// A schema record.
 struct Schema {

@@ -280,7 +280,7 @@ TransportResult run_transport(const ProcessBenchOptions& options, int learners, 
     check_interrupted();
     team.require_running("the measurement");
     samples.collect();
-    if (samples.elapsed() > from && result.learner_shared_bytes == 0)
+    if (samples.elapsed() > from && result.learner_shared_bytes == 0 && !team.learners.empty())
       result.learner_shared_bytes = data_sharing_mapped_bytes(team.learners.front()->pid());
   }
   finish_team(team);

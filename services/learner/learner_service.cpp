@@ -107,11 +107,11 @@ void LearnerConfig::validate() const {
   dds.validate(dds::kMaxDomainId);
   dds::check_system_name(dds.system);
   if (offline && history.empty()) throw InputError("--offline needs --history PATH... (the recording to learn)");
-  if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
   if (!history.empty() && !offline && fleet())
     throw InputError("--history with --system " + dds.system +
                      " and no --actor-id: a recording is one actor's stream, and a fleet's learner learns every actor "
                      "of its system (give --actor-id ID to learn one actor's recording and then its live stream)");
+  if (!history.empty()) (void)dds::expand_recording_paths(history, "--history");
 }
 
 std::string LearnerConfig::to_json() const { return fields_json(*this).dump(); }

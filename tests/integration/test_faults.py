@@ -336,6 +336,8 @@ BAD_VALUES = [
     ("chorus-learner", ["--task", "goal0", "--ownership-strength", "-1"], "--ownership-strength -1"),
     ("chorus-learner", ["--task", "goal0", "--ownership-strength", "2147483648"], "--ownership-strength = 2147483648"),
     ("chorus-learner", ["--task", "goal0", "--system", "a.b"], "system name 'a.b'"),
+    ("chorus-learner", ["--task", "goal0", "--system", "lab", "--history", "/nonexistent"],
+     "--history with --system lab and no --actor-id"),
     ("chorus-actor", ["--system", "lab*"], "system name 'lab*'"),
     ("chorus-monitor", ["list", "--system", "a b"], "system name 'a b'"),
     ("chorus-record", ["--system", "a/b", "--out", "/tmp/unused"], "system name 'a/b'"),

@@ -13,6 +13,7 @@ set(CHORUS_CORE_SOURCES
   src/maze.cpp
   src/policy.cpp
   src/linear_policy.cpp
+  src/linear_gaussian_policy.cpp
   src/registry.cpp
   src/reward_expression.cpp
   src/schedule.cpp

@@ -159,6 +159,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("action_dim", &EnvShape::action_dim)
       .def_readonly("num_actions", &EnvShape::num_actions)
       .def_readonly("reward_names", &EnvShape::reward_names);
+  m.def("env_shape", &env_shape, py::arg("env"), py::arg("config_text"),
+        "The shapes of environment `env` from its configuration text (raises ValueError).");
 
   py::class_<PyEnvironment>(m, "Environment", "A continuing environment with one reward per task.")
       .def(py::init<const std::string&, const std::string&, std::uint64_t>(), py::arg("env"),

@@ -1,11 +1,12 @@
 // The Python environment's row of the environment table: an environment that lives in its
 // chorus.serve_actor process. Learners know it from its description only: its shapes, the
-// tabular policy, and an estimate of the metric from the stream.
+// policy its spaces call for, and an estimate of the metric from the stream.
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "chorus/linear_gaussian_policy.hpp"
 #include "chorus/linear_policy.hpp"
 #include "chorus/python_env.hpp"
 #include "chorus/tabular.hpp"
@@ -17,8 +18,9 @@ constexpr std::size_t kMaxPythonActions = 64;  // the softmax policies' bound
 constexpr std::size_t kMaxBoxDim = 4096;       // a Box observation's length, at most
 
 const char* const kSupported =
-    "chorus learners support Discrete actions with a Discrete observation (a state index: tabular softmax "
-    "policy) or a Box observation of shape (D,) (a feature vector: linear softmax policy)";
+    "chorus learners support a Discrete observation (a state index) or a Box observation of shape (D,) (a feature "
+    "vector), with Discrete actions (softmax policies) or Box actions of shape (M,) with finite bounds "
+    "(a linear-Gaussian policy)";
 
 const nlohmann::json& space_of(const nlohmann::json& description, const char* space) {
   const auto it = description.find(space);
@@ -28,14 +30,47 @@ const nlohmann::json& space_of(const nlohmann::json& description, const char* sp
   return *it;
 }
 
-/// The length D of a Box observation {"box": [D]}.
-std::size_t box_length(const nlohmann::json& box) {
+/// The length of a flat Box {"box": [D]} of `space`, at most `max_dim` (`letter` names it).
+std::size_t box_length(const nlohmann::json& box, const char* space, const char* letter, std::size_t max_dim) {
   const nlohmann::json& dims = box.at("box");
   if (!dims.is_array() || dims.size() != 1 || !dims[0].is_number_unsigned() || dims[0].get<std::size_t>() == 0 ||
-      dims[0].get<std::size_t>() > kMaxBoxDim)
-    throw InputError("observation_space Box of shape " + dims.dump() + ": expected a flat vector, shape (D,) with D in [1, " +
-                     std::to_string(kMaxBoxDim) + "]");
+      dims[0].get<std::size_t>() > max_dim)
+    throw InputError(std::string(space) + "_space Box of shape " + dims.dump() + ": expected a flat vector, shape (" +
+                     letter + ",) with " + letter + " in [1, " + std::to_string(max_dim) + "]");
   return dims[0].get<std::size_t>();
+}
+
+/// The bounds of a Box action {"box": [M], "low": [M numbers], "high": [M numbers]}: finite, low < high.
+ActionBox action_bounds(const nlohmann::json& box) {
+  const std::size_t m = box_length(box, "action", "M", LinearGaussianPolicy::kMaxActionDim);
+  const std::string space = "action_space Box of shape [" + std::to_string(m) + "]";
+  ActionBox bounds;
+  for (const char* side : {"low", "high"}) {
+    const auto it = box.find(side);
+    std::vector<double>& values = side[0] == 'l' ? bounds.low : bounds.high;
+    if (it == box.end() || !it->is_array() || it->size() != m ||
+        !std::all_of(it->begin(), it->end(), [](const nlohmann::json& v) { return v.is_number(); }))
+      throw InputError(space + " has " + side + " " + (it == box.end() ? std::string("missing") : it->dump()) +
+                       ": continuous actions need finite bounds, " + std::to_string(m) + " numbers in low and in high");
+    for (const nlohmann::json& v : *it) values.push_back(v.get<double>());
+  }
+  for (std::size_t i = 0; i < m; ++i)
+    if (!std::isfinite(bounds.low[i]) || !std::isfinite(bounds.high[i]) || !(bounds.low[i] < bounds.high[i]))
+      throw InputError(space + ": bounds of dimension " + std::to_string(i) + " are low " + std::to_string(bounds.low[i]) +
+                       ", high " + std::to_string(bounds.high[i]) + ": expected finite bounds with low < high");
+  return bounds;
+}
+
+/// The description parsed as a JSON object.
+nlohmann::json parse_description(const std::string& config_text) {
+  nlohmann::json d;
+  try {
+    d = nlohmann::json::parse(config_text);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("Python environment description is not JSON: ") + e.what());
+  }
+  if (!d.is_object()) throw InputError("Python environment description " + d.dump() + " is not a JSON object");
+  return d;
 }
 
 std::size_t discrete_size(const nlohmann::json& description, const char* space) {
@@ -57,6 +92,8 @@ std::unique_ptr<Environment> make_python_environment(const std::string& config_t
 
 std::unique_ptr<Policy> make_python_policy(const std::string& config_text) {
   const EnvShape shape = python_env_shape(config_text);
+  if (!shape.discrete_actions())
+    return std::make_unique<LinearGaussianPolicy>(shape.observation_dim, shape.num_states, python_action_box(config_text));
   if (shape.num_states == 0) return std::make_unique<LinearSoftmaxPolicy>(shape.observation_dim, shape.num_actions);
   return std::make_unique<TabularSoftmaxPolicy>(shape.num_states, shape.num_actions);
 }
@@ -69,29 +106,29 @@ std::unique_ptr<Evaluator> make_python_evaluator(const std::string& config_text,
 
 }  // namespace
 
+ActionBox python_action_box(const std::string& config_text) {
+  const nlohmann::json d = parse_description(config_text);
+  const nlohmann::json& action = space_of(d, "action");
+  return action.contains("discrete") ? ActionBox{} : action_bounds(action);
+}
+
 EnvShape python_env_shape(const std::string& config_text) {
-  nlohmann::json d;
-  try {
-    d = nlohmann::json::parse(config_text);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(std::string("Python environment description is not JSON: ") + e.what());
-  }
-  if (!d.is_object()) throw InputError("Python environment description " + d.dump() + " is not a JSON object");
+  const nlohmann::json d = parse_description(config_text);
   EnvShape shape;
   shape.name = "python";
   const nlohmann::json& action = space_of(d, "action");
-  if (!action.contains("discrete"))
-    throw InputError("action_space Box " + action.at("box").dump() +
-                     ": continuous actions need a Gaussian policy over the environment's features, which chorus "
-                     "learners have for the crawler only; give the environment Discrete actions (e.g. a few "
-                     "discretized pushes). " + kSupported);
-  shape.action_dim = 1;
-  shape.num_actions = discrete_size(d, "action");
+  if (action.contains("discrete")) {
+    shape.action_dim = 1;
+    shape.num_actions = discrete_size(d, "action");
+  } else {
+    shape.action_dim = action_bounds(action).dim();
+    shape.num_actions = 0;  // continuous
+  }
   if (space_of(d, "observation").contains("discrete")) {
     shape.observation_dim = 1;
     shape.num_states = discrete_size(d, "observation");
   } else {
-    shape.observation_dim = box_length(d.at("observation"));
+    shape.observation_dim = box_length(d.at("observation"), "observation", "D", kMaxBoxDim);
     shape.num_states = 0;
   }
   if (shape.num_actions > kMaxPythonActions)

@@ -1,29 +1,10 @@
 #include "chorus/gaussian_policy.hpp"
 
 #include <algorithm>
-#include <cmath>
 
 #include "chorus/environment.hpp"
 
 namespace chorus {
-namespace {
-
-constexpr double kHalfLogTwoPi = 0.91893853320467274178;  // ln(2π) / 2
-
-/// sigmoid(z) without overflow for any finite z.
-double sigmoid(double z) {
-  if (z >= 0) return 1.0 / (1.0 + std::exp(-z));
-  const double e = std::exp(z);
-  return e / (1.0 + e);
-}
-
-/// ln sigmoid(z) without overflow or cancellation.
-double log_sigmoid(double z) {
-  if (z >= 0) return -std::log1p(std::exp(-z));
-  return z - std::log1p(std::exp(z));
-}
-
-}  // namespace
 
 FeatureKind parse_feature_kind(const std::string& text) {
   if (text == "broad") return FeatureKind::kBroad;
@@ -67,22 +48,13 @@ void GaussianPolicy::moments(const double* theta, const ActiveFeatures& active, 
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
     double activation = 0.0;
     for (std::size_t n = 0; n < active.count; ++n) activation += active.value[n] * theta[mean_param(i, active.index[n])];
-    out.mean[i] = sigmoid(activation);
-    out.mean_slope[i] = out.mean[i] * sigmoid(-activation);
-    const double raw = theta[sigma_param(i)];
-    const double spread = std::max(raw, kMinSigmaParam);
-    out.sigma[i] = sigmoid(spread);
-    out.log_sigma[i] = log_sigmoid(spread);
-    out.sigma_slope[i] = raw > kMinSigmaParam ? sigmoid(-spread) : 0.0;
+    out[i] = BoundedGaussian::at(0.0, 1.0, activation, theta[sigma_param(i)]);
   }
 }
 
 double GaussianPolicy::log_density(const Moments& m, const double* action) {
   double log_p = 0.0;
-  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
-    const double z = (action[i] - m.mean[i]) / m.sigma[i];
-    log_p += -0.5 * z * z - m.log_sigma[i] - kHalfLogTwoPi;
-  }
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) log_p += m[i].log_density(action[i]);
   return log_p;
 }
 
@@ -99,8 +71,8 @@ void GaussianPolicy::mean_and_sigma(const double* theta, const double* obs, doub
   Moments m;
   moments(theta, active, m);
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
-    mean[i] = m.mean[i];
-    sigma[i] = m.sigma[i];
+    mean[i] = m[i].mean;
+    sigma[i] = m[i].sigma;
   }
 }
 
@@ -109,7 +81,7 @@ double GaussianPolicy::sample(const double* theta, const double* obs, Rng& rng, 
   features_.compute(obs, active);
   Moments m;
   moments(theta, active, m);
-  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) action[i] = m.mean[i] + m.sigma[i] * rng.normal();
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) action[i] = m[i].mean + m[i].sigma * rng.normal();
   return log_density(m, action);
 }
 
@@ -129,17 +101,12 @@ double GaussianPolicy::log_prob_and_eligibility(const double* theta, const doubl
   moments(theta, active, m);
   eligibility.count = 0;
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
-    // ∂ ln N(a; μ, σ) / ∂μ = (a − μ) / σ², and ∂μ / ∂θ_ik = μ (1 − μ) x_k.
-    const double z = (action[i] - m.mean[i]) / m.sigma[i];
-    const double per_feature = (z / m.sigma[i]) * m.mean_slope[i];
+    const double per_feature = m[i].mean_eligibility(action[i]);  // times x_k
     for (std::size_t n = 0; n < active.count; ++n)
       eligibility.push(static_cast<std::uint32_t>(mean_param(i, active.index[n])), per_feature * active.value[n]);
   }
-  for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
-    // ∂ ln N / ∂σ = ((a − μ)² / σ² − 1) / σ, and ∂σ / ∂θ_σ = σ (1 − σ).
-    const double z = (action[i] - m.mean[i]) / m.sigma[i];
-    eligibility.push(static_cast<std::uint32_t>(sigma_param(i)), (z * z - 1.0) * m.sigma_slope[i]);
-  }
+  for (std::size_t i = 0; i < kCrawlerActionDim; ++i)
+    eligibility.push(static_cast<std::uint32_t>(sigma_param(i)), m[i].sigma_eligibility(action[i]));
   return log_density(m, action);
 }
 

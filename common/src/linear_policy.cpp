@@ -20,9 +20,7 @@ LinearSoftmaxPolicy::LinearSoftmaxPolicy(std::size_t observation_dim, std::size_
 double LinearSoftmaxPolicy::shifted_logits(const double* theta, const double* obs, double* logits) const {
   double top = -std::numeric_limits<double>::infinity();
   for (std::size_t a = 0; a < num_actions_; ++a) {
-    const double* row = theta + a * features_;
-    double z = row[observation_dim_];  // the bias feature x_D = 1
-    for (std::size_t k = 0; k < observation_dim_; ++k) z += row[k] * obs[k];
+    const double z = box_activation(theta + a * features_, obs, observation_dim_);
     logits[a] = z;
     top = std::max(top, z);
   }
@@ -70,9 +68,7 @@ double LinearSoftmaxPolicy::log_prob_and_eligibility(const double* theta, const 
 }
 
 void LinearSoftmaxPolicy::value_features(const double* obs, SparseGradient& features) const {
-  features.count = 0;
-  for (std::size_t k = 0; k < observation_dim_; ++k) features.push(static_cast<std::uint32_t>(k), obs[k]);
-  features.push(static_cast<std::uint32_t>(observation_dim_), 1.0);
+  box_features(obs, observation_dim_, features);
 }
 
 }  // namespace chorus

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <future>
 #include <sstream>
 
@@ -33,6 +34,7 @@ class PythonEnvironment final : public Environment {
       : env_(std::move(env)),
         config_text_(std::move(config_text)),
         shape_(python_env_shape(config_text_)),
+        box_(python_action_box(config_text_)),
         observation_(shape_.observation_dim, 0.0) {
     py::gil_scoped_acquire gil;
     reset("reset(seed=" + std::to_string(seed) + ")", py::int_(seed));
@@ -49,11 +51,29 @@ class PythonEnvironment final : public Environment {
   const double* observation() const override { return observation_.data(); }
   /// No raw signals: a Python environment's rewards are its own (no --reward tasks over it).
   const double* signals() const override { return nullptr; }
+  /// Steps with the action index (Discrete actions) or with the action clipped into the Box
+  /// as a float64 array of shape (M,) (the policy's sample is unclipped: docs/python.md).
   void step(const double* action, double* rewards) override {
     py::gil_scoped_acquire gil;
-    const auto index = static_cast<long>(action[0]);
-    const std::string call = "step(" + std::to_string(index) + ")";
-    const py::object result = guarded(call, [&] { return env_.attr("step")(index); });
+    py::object argument;
+    std::string call;
+    if (shape_.discrete_actions()) {
+      const auto index = static_cast<long>(action[0]);
+      argument = py::int_(index);
+      call = "step(" + std::to_string(index) + ")";
+    } else {
+      py::array_t<double> clipped(static_cast<py::ssize_t>(box_.dim()));
+      box_.clip(action, clipped.mutable_data());
+      call = "step([";
+      char text[32];
+      for (std::size_t i = 0; i < box_.dim(); ++i) {
+        std::snprintf(text, sizeof text, "%s%.6g", i == 0 ? "" : ", ", clipped.data()[i]);
+        call += text;
+      }
+      call += "])";
+      argument = std::move(clipped);
+    }
+    const py::object result = guarded(call, [&] { return env_.attr("step")(argument); });
     if (!py::isinstance<py::tuple>(result) || py::len(result) != 5)
       fail(call, "returned " + shown(result) + ": expected (obs, rewards, terminated, truncated, info)");
     const py::tuple parts = result.cast<py::tuple>();
@@ -132,6 +152,7 @@ class PythonEnvironment final : public Environment {
   py::object env_;
   std::string config_text_;
   EnvShape shape_;
+  ActionBox box_;                    ///< Box actions: the bounds the env's actions are clipped into (empty: Discrete)
   std::vector<double> observation_;  ///< observation_dim values: the state index, or the Box vector
 };
 

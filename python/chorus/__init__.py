@@ -160,15 +160,18 @@ def _settings_text(kwargs):
 class Learner:
     """One task learner you feed batches of consecutive steps as arrays.
 
-    ``Learner("goal0", env="maze", preset="recommended", alpha=0.02)``; then
+    ``Learner("goal0", env="maze", preset="recommended", alpha=0.02)``, or ``env=`` your own
+    environment's object (its spaces and ``task_names``, as for serve_actor); then
     ``learner.consume(observations, actions, behavior_prob, rewards, behavior_policy)`` with one
     row per step (``rewards`` has one column per task) and read ``learner.theta``.
     """
 
     def __init__(self, task, env="maze", maze=None, features="broad", preset="paper", **learner_settings):
-        text = _core.load_env_config(_env_options(env, maze, features))
-        probe = _core.Environment(env, text, 0)
-        names = list(probe.shape.reward_names)
+        if isinstance(env, str):
+            text = _core.load_env_config(_env_options(env, maze, features))
+        else:  # your own environment's object: its spaces choose the policy, as in serve_actor
+            env, text = "python", json.dumps(_describe(env))
+        names = list(_core.env_shape(env, text).reward_names)
         if task not in names:
             raise ValueError(f"task {task!r} is not a task of {env} (expected one of {', '.join(names)})")
         self.task = task
@@ -195,7 +198,7 @@ class Learner:
         self._core.theta = np.asarray(value, dtype=np.float64)
 
     def probability(self, observation, action):
-        """π(action | observation) under the current θ."""
+        """π(action | observation) under the current θ (a density for Box actions)."""
         return self._core.probability(np.atleast_1d(np.asarray(observation, dtype=np.float64)),
                                       np.atleast_1d(np.asarray(action, dtype=np.float64)))
 
@@ -291,6 +294,20 @@ class EnvironmentFailure(RuntimeError):
     or a result of the wrong type or shape); the actor had ended its stream cleanly first."""
 
 
+def _box_bounds(space, shape):
+    """A Box action space's bounds as two lists (finite, low < high), or a ValueError naming it."""
+    try:
+        low = np.broadcast_to(np.asarray(space.low, dtype=np.float64), shape).ravel()
+        high = np.broadcast_to(np.asarray(space.high, dtype=np.float64), shape).ravel()
+    except (AttributeError, TypeError, ValueError):
+        raise ValueError(f"action_space {space!r}: a Box action space needs low and high bounds of its shape "
+                         f"{tuple(shape)}") from None
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(low < high)):
+        raise ValueError(f"action_space {space!r}: continuous actions need finite bounds with low < high in every "
+                         f"dimension (the policy's mean stays inside them), not low {low.tolist()}, high {high.tolist()}")
+    return low.tolist(), high.tolist()
+
+
 def _space_description(space, what):
     if space is None:
         raise TypeError(f"the environment has no {what}: give it a Discrete (with .n) or a Box (with .shape)")
@@ -299,7 +316,11 @@ def _space_description(space, what):
             raise ValueError(f"{what} {space!r}: a Discrete space must start at 0")
         return {"discrete": int(space.n)}
     if hasattr(space, "shape"):
-        return {"box": [int(d) for d in space.shape]}
+        shape = [int(d) for d in space.shape]
+        if what != "action_space":
+            return {"box": shape}
+        low, high = _box_bounds(space, shape)
+        return {"box": shape, "low": low, "high": high}
     raise TypeError(f"{what} {space!r} is neither a Discrete (with .n) nor a Box (with .shape)")
 
 
@@ -330,8 +351,10 @@ def serve_actor(env, log_level="info", **options):
     ``env`` is any object with ``reset(seed=...) -> (obs, info)``, ``step(action) -> (obs,
     rewards, terminated, truncated, info)``, ``observation_space`` and ``action_space``, and
     ``task_names`` (one name per reward; default ``["reward"]``). Supported spaces: a Discrete
-    observation (a state index) with Discrete actions; the learners use a tabular softmax
-    policy. Rewards: one number per task. An episode's end resets ``env`` (chorus tasks are
+    observation (a state index) or a flat Box observation (a feature vector), with Discrete
+    actions (the learners use a softmax policy) or a flat Box action space with finite bounds
+    (a linear-Gaussian policy; ``step`` receives the sample clipped into the box, a float64
+    array). Rewards: one number per task. An episode's end resets ``env`` (chorus tasks are
     continuing). Options are chorus-actor's flags as keywords (``--wait-learners 2`` is
     ``wait_learners=2``), see ``chorus.actor_options()``. Raises EnvironmentFailure when ``env``
     fails (after ending the stream), ValueError for bad options or unsupported spaces,

@@ -12,3 +12,11 @@ add_test(NAME python.serve_actor
 set_tests_properties(python.serve_actor PROPERTIES LABELS "python;integration" TIMEOUT 600 SKIP_RETURN_CODE 77
   RESOURCE_LOCK chorus_dds_processes
   ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHORUS_BIN=${CMAKE_BINARY_DIR}/bin;CHORUS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CHORUS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work-serve;CHORUS_TEST_DOMAIN=232")
+
+# Box (continuous) actions: examples/push_env.py learned over real DDS by two chorus-learner
+# processes with the linear-Gaussian policy (domain 83, its own).
+add_test(NAME python.box_actions
+         COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_box_actions.py)
+set_tests_properties(python.box_actions PROPERTIES LABELS "python;integration" TIMEOUT 600 SKIP_RETURN_CODE 77
+  RESOURCE_LOCK chorus_dds_processes
+  ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHORUS_BIN=${CMAKE_BINARY_DIR}/bin;CHORUS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CHORUS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work-box;CHORUS_TEST_DOMAIN=83")

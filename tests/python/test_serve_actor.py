@@ -97,8 +97,10 @@ def finished(procs, task):
         return json.load(f)
 
 
-def check_learned(procs, ls, a, tasks, steps, window):
-    """The actor served `steps` steps and ended; each task's WIS estimate rose clearly."""
+def check_learned(procs, ls, a, tasks, steps, window, samples=None, ratio=2.0):
+    """The actor served `steps` steps and ended; each task's WIS estimate rose clearly: by 6
+    standard errors of a mean of `samples` independent rewards in [0, 1] (default: the window's
+    steps), and to `ratio` times the first."""
     assert procs.wait(a, 300) == 0, procs.text(a)[-3000:]
     for p in ls:
         assert procs.wait(p, 60) == 0, procs.text(p)[-3000:]
@@ -114,11 +116,12 @@ def check_learned(procs, ls, a, tasks, steps, window):
         assert {r[4] for r in rows} == {"wis_avg_reward"}
         values = [float(r[5]) for r in rows if int(r[2]) >= window]  # a full window of stream steps
         first, last = values[0], values[-1]
-        # Rewards are 0 or 1: the first estimate (θ near its start, weights near 1) averages
-        # `window` steps, so its standard error is at most sqrt(p (1 - p) / window) at p = last.
-        margin = 6.0 * math.sqrt(last * (1.0 - last) / window)
+        # Rewards are in [0, 1]: the first estimate (θ near its start, weights near 1) averages
+        # `samples` independent ones, so its standard error is at most sqrt(p (1 - p) / samples)
+        # at p = last.
+        margin = 6.0 * math.sqrt(last * (1.0 - last) / (samples or window))
         print("%s: wis_avg_reward %.4f -> %.4f (margin %.4f)" % (task, first, last, margin))
-        assert last > first + margin and last > 2.0 * first, (task, first, last, margin)
+        assert last > first + margin and last > ratio * first, (task, first, last, margin)
 
 
 @needs_dds
@@ -210,7 +213,7 @@ def test_a_result_of_the_wrong_shape_or_type_is_named(how, expected):
 def test_unsupported_spaces_and_bad_options_raise_before_anything_starts():
     class Env:
         observation_space = chorus.Box(0.0, 1.0, (3,))
-        action_space = chorus.Box(0.0, 1.0, (2,))
+        action_space = chorus.Discrete(2)
 
         def reset(self, seed=None):
             return [0.5, 0.5, 0.5], {}
@@ -220,9 +223,6 @@ def test_unsupported_spaces_and_bad_options_raise_before_anything_starts():
 
     if not HAVE_ACTOR:
         pytest.skip("chorus._actor missing")
-    with pytest.raises(ValueError, match=r"action_space Box \[2\]: continuous actions need a Gaussian policy"):
-        chorus.serve_actor(Env(), domain=DOMAIN)
-    Env.action_space = chorus.Discrete(2)
     Env.observation_space = chorus.Box(0.0, 1.0, (3, 2))
     with pytest.raises(ValueError, match=r"observation_space Box of shape \[3,2\]: expected a flat vector"):
         chorus.serve_actor(Env(), domain=DOMAIN)

@@ -26,4 +26,22 @@ inline std::vector<double> dense(const SparseGradient& g, std::size_t n) {
   return out;
 }
 
+/// Central finite differences (ln π(θ + h e_i) − ln π(θ − h e_i)) / 2h, h = 1e-6, of every
+/// parameter: a reference for the analytic eligibility the Learner uses.
+inline std::vector<double> numeric_eligibility(const Policy& policy, std::vector<double> theta, const double* obs,
+                                               const double* action) {
+  std::vector<double> g(theta.size());
+  const double h = 1e-6;
+  for (std::size_t i = 0; i < theta.size(); ++i) {
+    const double keep = theta[i];
+    theta[i] = keep + h;
+    const double up = policy.log_prob(theta.data(), obs, action);
+    theta[i] = keep - h;
+    const double down = policy.log_prob(theta.data(), obs, action);
+    theta[i] = keep;
+    g[i] = (up - down) / (2 * h);
+  }
+  return g;
+}
+
 }  // namespace chorus::test

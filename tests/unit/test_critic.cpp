@@ -56,23 +56,6 @@ struct DenseCritic {
   void reset() { std::fill(z.begin(), z.end(), 0.0); }
 };
 
-/// ∂ ln π(a|s) / ∂θ by central finite differences of Policy::log_prob (independent of the
-/// analytic eligibility the Learner uses).
-std::vector<double> numeric_eligibility(const Policy& policy, std::vector<double> theta, const double* obs,
-                                        const double* action) {
-  std::vector<double> g(theta.size());
-  const double h = 1e-6;
-  for (std::size_t i = 0; i < theta.size(); ++i) {
-    const double keep = theta[i];
-    theta[i] = keep + h;
-    const double up = policy.log_prob(theta.data(), obs, action);
-    theta[i] = keep - h;
-    const double down = policy.log_prob(theta.data(), obs, action);
-    theta[i] = keep;
-    g[i] = (up - down) / (2 * h);
-  }
-  return g;
-}
 
 /// The critic estimator of the Learner, dense: the step of s_t is taken when s_{t+1} arrives.
 struct DenseActorCritic {
@@ -154,7 +137,7 @@ struct DenseActorCritic {
       policy.log_prob_and_eligibility(theta.data(), obs, action, g);
       e = test::dense(g, theta.size());
     } else {
-      e = numeric_eligibility(policy, theta, obs, action);
+      e = test::numeric_eligibility(policy, theta, obs, action);
     }
     close(x);
     ++steps;

@@ -77,9 +77,9 @@ TEST_CASE("python env: the description gives the shapes and refuses what no poli
   CHECK(features.num_actions == 2);
   CHECK(make_policy("python", box)->num_params() == 2 * (3 + 1));
   CHECK(make_policy("python", kGrid)->num_params() == 6 * 3);
+  // A Box action needs its bounds (test_linear_gaussian_policy.cpp has the rest).
   CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"box": [3]}, "action": {"box": [2]}, "tasks": ["a"]})"),
-                    Catch::Contains("action_space Box [2]") && Catch::Contains("Gaussian policy") &&
-                        Catch::Contains("Discrete actions"));
+                    Catch::Contains("action_space Box of shape [2] has low missing"));
   CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"box": [2, 2]}, "action": {"discrete": 2}, "tasks": ["a"]})"),
                     Catch::Contains("Box of shape [2,2]") && Catch::Contains("shape (D,)"));
   CHECK_THROWS_WITH(python_env_shape(R"({"observation": {"ring": 3}, "action": {"discrete": 2}, "tasks": ["a"]})"),

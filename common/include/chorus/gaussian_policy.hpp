@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <string>
 
+#include "chorus/bounded_gaussian.hpp"
 #include "chorus/policy.hpp"
 
 namespace chorus {
@@ -63,16 +64,12 @@ class FeatureMap {
 /// action dimension i), then θ[2 K + i] = θ_σi (the state-independent spread of dimension i).
 /// At θ = 0 every action dimension is N(0.5, 0.5²).
 /// The sample is returned unclipped (the environment clips the command), and every density
-/// is that of the unclipped sample, computed in log space. For numerical safety σ_i is
-/// evaluated at max(θ_σi, kMinSigmaParam), so σ_i >= sigmoid(−20) ≈ 2.1e-9 and every log
-/// density and eligibility of a finite action is finite; below that floor the σ gradient is 0.
+/// is that of the unclipped sample, computed in log space; each dimension is a BoundedGaussian
+/// on [0, 1] (chorus/bounded_gaussian.hpp: the σ floor kMinSigmaParam, σ_i >= 2.1e-9).
 /// Eligibility non-zeros: the mean weights of the active features of both dimensions, then
 /// both σ parameters (2 * active + 2: 14 broad, 4 grid).
 class GaussianPolicy final : public Policy {
  public:
-  /// Floor applied to θ_σi when computing σ_i.
-  static constexpr double kMinSigmaParam = -20.0;
-
   /// A Gaussian policy over the features of `kind`.
   explicit GaussianPolicy(FeatureKind kind);
   std::size_t num_params() const override { return 2 * features_.dim() + kCrawlerActionDim; }
@@ -99,15 +96,8 @@ class GaussianPolicy final : public Policy {
   std::size_t sigma_param(std::size_t action_dim) const { return 2 * features_.dim() + action_dim; }
 
  private:
-  /// Per action dimension: μ, dμ/d(activation) = μ (1 − μ), σ, ln σ and d ln σ / dθ_σ
-  /// (1 − σ, or 0 below the floor).
-  struct Moments {
-    std::array<double, kCrawlerActionDim> mean{};
-    std::array<double, kCrawlerActionDim> mean_slope{};
-    std::array<double, kCrawlerActionDim> sigma{};
-    std::array<double, kCrawlerActionDim> log_sigma{};
-    std::array<double, kCrawlerActionDim> sigma_slope{};
-  };
+  /// Per action dimension: μ, σ and their slopes.
+  using Moments = std::array<BoundedGaussian, kCrawlerActionDim>;
   void moments(const double* theta, const ActiveFeatures& active, Moments& out) const;
   static double log_density(const Moments& m, const double* action);
 

@@ -5,6 +5,22 @@
 
 namespace chorus {
 
+/// θ_row · x over x = (obs_0, ..., obs_{D-1}, 1): a linear policy's activation of one row of
+/// D + 1 weights (the last the constant feature's).
+inline double box_activation(const double* row, const double* obs, std::size_t dim) {
+  double z = row[dim];  // the constant feature x_D = 1
+  for (std::size_t k = 0; k < dim; ++k) z += row[k] * obs[k];
+  return z;
+}
+
+/// Writes x = (obs_0, ..., obs_{D-1}, 1) into `features` (overwritten; D + 1 entries, the
+/// zeros included): the features of a Box observation of `dim` values.
+inline void box_features(const double* obs, std::size_t dim, SparseGradient& features) {
+  features.count = 0;
+  for (std::size_t k = 0; k < dim; ++k) features.push(static_cast<std::uint32_t>(k), obs[k]);
+  features.push(static_cast<std::uint32_t>(dim), 1.0);
+}
+
 /// Linear softmax policy over a feature vector observation (Python Box observations with
 /// Discrete actions): features x = (obs_0, ..., obs_{D-1}, 1) (the observation and a bias),
 ///   π(a | x) = exp(θ_a · x) / Σ_b exp(θ_b · x),

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "chorus/linear_gaussian_policy.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/registry.hpp"
 
@@ -10,15 +11,23 @@ namespace chorus {
 
 /// The shapes a Python environment's description announces (the EnvSpec's config_text of
 /// chorus.serve_actor, JSON: {"name": ..., "observation": {"discrete": N} or {"box": [D]},
-/// "action": {"discrete": A}, "tasks": [...]}). Only what the learners have a policy for is
-/// accepted: Discrete actions with a Discrete observation (a state index: tabular softmax) or
-/// a Box observation of shape (D,) (a feature vector: LinearSoftmaxPolicy); anything else
-/// (a Box action space among them) throws InputError naming the space and what is supported.
+/// "action": {"discrete": A} or {"box": [M], "low": [M numbers], "high": [M numbers]},
+/// "tasks": [...]}). Only what the learners have a policy for is accepted: a Discrete
+/// observation (a state index) or a Box observation of shape (D,) (a feature vector), with
+/// Discrete actions (TabularSoftmaxPolicy, LinearSoftmaxPolicy) or Box actions of shape (M,),
+/// M <= 16, with finite bounds low < high (LinearGaussianPolicy); anything else throws
+/// InputError naming the space and what is supported.
 EnvShape python_env_shape(const std::string& config_text);
+
+/// The bounds of a Python environment's Box action space (empty for Discrete actions); throws
+/// InputError as python_env_shape does.
+ActionBox python_action_box(const std::string& config_text);
 
 /// The learners' metric for an environment they cannot simulate: a weighted importance
 /// sampling estimate of a task's average reward under its current policy π_θ, from the last
-/// `window` steps of the stream, Σ ρ_i r_i / Σ ρ_i with ρ_i = π_θ(a_i|s_i) / b(a_i|s_i).
+/// `window` steps of the stream, Σ ρ_i r_i / Σ ρ_i with ρ_i = π_θ(a_i|s_i) / b(a_i|s_i): a ratio of
+/// probabilities for discrete actions, of densities (of the unclipped sample) for continuous ones,
+/// computed as exp(ln π_θ − ln b − max) so that neither overflows.
 /// It corrects the action choices, not the state distribution (the states are the
 /// behavior's): an estimate, named "wis_avg_reward".
 class WisEstimator final : public Evaluator {

@@ -179,8 +179,9 @@ class Learner:
         self._core = _core.Learner(env, text, names.index(task), len(names), self.options)
 
     def consume(self, observations, actions, behavior_prob, rewards, behavior_policy=None):
-        """Learns from the steps in order (each row one step; ``behavior_policy`` defaults to -1,
-        the initial policy)."""
+        """Learns from the steps in order (each row one step; ``behavior_prob`` is the behavior's
+        probability of the action, or its density for Box actions; ``behavior_policy`` defaults
+        to -1, the initial policy)."""
         behavior_prob = np.asarray(behavior_prob, dtype=np.float64).reshape(-1)
         if behavior_policy is None:
             behavior_policy = np.full(behavior_prob.shape, -1, dtype=np.int32)

@@ -59,8 +59,8 @@ chorus_process_tests(test_distributed.py 224 two_systems_unnamed two_systems_nam
 # Many tasks in one learner process (issue 17): fixed domains 80..81.
 chorus_process_tests(test_distributed.py 80 multi_task)
 
-# A fleet of actors feeding the learners of one named system (issue 19): fixed domains 130..133.
-chorus_process_tests(test_fleet.py 130 fleet_equivalence fleet_faults)
+# A fleet of actors feeding the learners of one named system (issue 19): fixed domains 130..135.
+chorus_process_tests(test_fleet.py 130 fleet_equivalence fleet_faults crawler_fleet)
 
 # Claims that had no test (issue 15's gap list): fixed domains 30..43.
 chorus_process_tests(test_gaps.py 30 lease_rejoin max_lag_bound onpolicy_over_dds crawler_equivalence

@@ -10,7 +10,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from chorus_processes import TestFailure, check, expect_exit, load_json, main, wait_for_log
+from chorus_processes import Skip, TestFailure, check, expect_exit, load_json, main, wait_for_log
 
 EXIT_TIMEOUT = 120
 SYSTEM = "fleettest"
@@ -154,5 +154,37 @@ def test_fleet_faults(h):
         dropped_after, at_drop, streams))
 
 
+def test_crawler_fleet(h):
+    """deploy/launch/crawler-fleet.yaml: three Bullet crawler actors (robots 1-3) and the forward
+    and backward learners of one system, lossless: every process exits 0, each learner learned
+    every step of all three robots (3 streams, 0 gaps, ended by every robot's end of stream),
+    and every robot took the learners' parameters."""
+    launch_file = os.path.join(h.source, "deploy", "launch", "crawler-fleet.yaml")
+    if not os.path.exists(launch_file):
+        raise TestFailure("missing " + launch_file)
+    steps = 3000
+    launch = h.start("launch", "chorus-launch", launch_file, "--domain", h.domain, "--out", h.out("fleet"),
+                     "--set", "steps=%d" % steps, "--set", "eval_every=1500", "--system", SYSTEM, dds=False)
+    code = launch.wait(EXIT_TIMEOUT)
+    if code != 0 and "unknown environment 'crawler'" in launch.text():
+        raise Skip("this build has no crawler (no Bullet)")
+    expect_exit(launch, 0, EXIT_TIMEOUT)
+    for task in ("forward", "backward"):
+        final = load_json(os.path.join(h.out("fleet"), task, "final_params.json"))
+        check(final["finished_by"] == "end_of_stream", "%s finished by %s" % (task, final["finished_by"]))
+        streams = {s["actor_id"]: (s["counters"]["transitions_seen"], s["counters"]["gaps"])
+                   for s in final["fleet"]["streams"]}
+        check(streams == {a: (steps, 0) for a in (1, 2, 3)},
+              "%s's streams (steps, gaps) per robot: %s, expected %d steps and 0 gaps from each of 3" % (
+                  task, streams, steps))
+        check(final["counters"]["steps_trained"] == 3 * steps, "%s trained %d steps, expected %d" % (
+            task, final["counters"]["steps_trained"], 3 * steps))
+    for a in (1, 2, 3):
+        summary = load_json(os.path.join(h.out("fleet"), "robot%d" % a, "actor.json"))
+        check(summary["params_accepted"] > 0, "robot %d accepted no parameters" % a)
+    print("3 crawler robots x %d steps: forward and backward each learned %d steps, 0 gaps" % (steps, 3 * steps))
+
+
 if __name__ == "__main__":
-    sys.exit(main({"fleet_equivalence": test_fleet_equivalence, "fleet_faults": test_fleet_faults}))
+    sys.exit(main({"fleet_equivalence": test_fleet_equivalence, "fleet_faults": test_fleet_faults,
+                  "crawler_fleet": test_crawler_fleet}))

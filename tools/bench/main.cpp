@@ -67,74 +67,89 @@ std::vector<long> parse_list(const std::string& flag, const std::string& text, l
   return values;
 }
 
+/// The transport rows as a Markdown table.
+void print_transport_table(const nlohmann::json& rows) {
+  std::printf("\n| learners | batch | data sharing | to every learner (transitions/s) | in process (transitions/s) | "
+              "ratio | actor CPU ns/transition | actor in write() | load |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& r : rows) {
+    if (r.contains("error")) {
+      std::printf("| %d | %d | %s | failed | | | | | |\n", r["learners"].get<int>(), r["batch"].get<int>(),
+                  r["data_sharing"].get<bool>() ? "on" : "off");
+      continue;
+    }
+    std::printf("| %d | %d | %s | %.0f | %.0f | %.2f | %.0f | %.0f%% | %.2f |\n", r["learners"].get<int>(),
+                r["batch"].get<int>(), r["data_sharing"].get<bool>() ? "on" : "off",
+                r["transitions_per_s_per_learner"].get<double>(),
+                r["inproc_transitions_per_s"].get<double>(), r["ratio"].get<double>(),
+                r["actor_cpu_ns_per_transition"].get<double>(), 100 * r["actor_blocked_fraction"].get<double>(),
+                r["load_average"].get<double>());
+  }
+}
+
+/// The task_scaling rows as a Markdown table.
+void print_task_scaling_table(const nlohmann::json& rows) {
+  std::printf("\n| tasks | updates/s total | per task | single learner updates/s | ratio | load |\n"
+              "|---|---|---|---|---|---|\n");
+  for (const auto& r : rows)
+    std::printf("| %d | %.0f | %.0f | %.0f | %.2f | %.2f |\n", r["tasks"].get<int>(),
+                r["updates_per_s_total"].get<double>(),
+                r["updates_per_s_total"].get<double>() / r["tasks"].get<double>(),
+                r["single_learner_updates_per_s"].get<double>(), r["ratio"].get<double>(),
+                r["load_average"].get<double>());
+}
+
+/// The record rows as a Markdown table.
+void print_record_table(const nlohmann::json& rows) {
+  std::printf("\n| learners | recorder | actor steps/s | ratio | recorder transitions/s | B/step | compression | "
+              "largest lag (steps) | load |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (const auto& r : rows) {
+    const std::string recorder = r["recorder"].get<std::string>().empty() ? "none" : r["recorder"].get<std::string>();
+    if (r.contains("error")) {
+      std::printf("| %d | %s | failed | | | | | | |\n", r["learners"].get<int>(), recorder.c_str());
+      continue;
+    }
+    std::printf("| %d | %s | %.0f | %.2f | %.0f | %.2f | %.1fx | %llu | %.2f |\n", r["learners"].get<int>(),
+                recorder.c_str(), r["actor_steps_per_s"].get<double>(), r["actor_ratio_to_no_recorder"].get<double>(),
+                r["recorder_transitions_per_s"].get<double>(), r["recorder_bytes_per_step"].get<double>(),
+                r["recorder_compression_ratio"].get<double>(), r["recorder_max_lag_steps"].get<unsigned long long>(),
+                r["load_average"].get<double>());
+  }
+}
+
+/// The record_inprocess rows as a Markdown table.
+void print_record_inprocess_table(const nlohmann::json& rows) {
+  std::printf("\n| in process: compression | writer | transitions/s | MB/s written | MB/s of CDR | B/step | "
+              "compression | load |\n|---|---|---|---|---|---|---|---|\n");
+  for (const auto& r : rows)
+    std::printf("| %s | %s | %.0f | %.1f | %.1f | %.2f | %.1fx | %.2f |\n", r["compression"].get<std::string>().c_str(),
+                r["writer_thread"].get<bool>() ? "thread" : "inline", r["transitions_per_s"].get<double>(),
+                r["disk_mb_per_s"].get<double>(), r["cdr_mb_per_s"].get<double>(), r["bytes_per_step"].get<double>(),
+                r["compression_ratio"].get<double>(), r["load_average"].get<double>());
+}
+
+/// The fleet rows as a Markdown table.
+void print_fleet_table(const nlohmann::json& rows) {
+  std::printf("\n| actors K | learners N | transitions/s per learner | in process | ratio | actors steps/s in all "
+              "| load |\n|---|---|---|---|---|---|---|\n");
+  for (const auto& r : rows) {
+    if (r.contains("error")) {
+      std::printf("| %d | %d | failed | | | | %.2f |\n", r["actors"].get<int>(), r["learners"].get<int>(),
+                  r["load_average"].get<double>());
+      continue;
+    }
+    std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.2f |\n", r["actors"].get<int>(), r["learners"].get<int>(),
+                r["transitions_per_s_per_learner"].get<double>(), r["inproc_transitions_per_s"].get<double>(),
+                r["ratio"].get<double>(), r["actor_steps_per_s_total"].get<double>(), r["load_average"].get<double>());
+  }
+}
+
 /// Markdown tables of the transport and latency results (what docs/performance.md shows).
 void print_tables(const nlohmann::json& out) {
-  if (out.contains("transport")) {
-    std::printf("\n| learners | batch | data sharing | to every learner (transitions/s) | in process (transitions/s) | "
-                "ratio | actor CPU ns/transition | actor in write() | load |\n|---|---|---|---|---|---|---|---|---|\n");
-    for (const auto& r : out["transport"]) {
-      if (r.contains("error")) {
-        std::printf("| %d | %d | %s | failed | | | | | |\n", r["learners"].get<int>(), r["batch"].get<int>(),
-                    r["data_sharing"].get<bool>() ? "on" : "off");
-        continue;
-      }
-      std::printf("| %d | %d | %s | %.0f | %.0f | %.2f | %.0f | %.0f%% | %.2f |\n", r["learners"].get<int>(),
-                  r["batch"].get<int>(), r["data_sharing"].get<bool>() ? "on" : "off",
-                  r["transitions_per_s_per_learner"].get<double>(),
-                  r["inproc_transitions_per_s"].get<double>(), r["ratio"].get<double>(),
-                  r["actor_cpu_ns_per_transition"].get<double>(), 100 * r["actor_blocked_fraction"].get<double>(),
-                  r["load_average"].get<double>());
-    }
-  }
-  if (out.contains("task_scaling")) {
-    std::printf("\n| tasks | updates/s total | per task | single learner updates/s | ratio | load |\n"
-                "|---|---|---|---|---|---|\n");
-    for (const auto& r : out["task_scaling"])
-      std::printf("| %d | %.0f | %.0f | %.0f | %.2f | %.2f |\n", r["tasks"].get<int>(),
-                  r["updates_per_s_total"].get<double>(),
-                  r["updates_per_s_total"].get<double>() / r["tasks"].get<double>(),
-                  r["single_learner_updates_per_s"].get<double>(), r["ratio"].get<double>(),
-                  r["load_average"].get<double>());
-  }
-  if (out.contains("record")) {
-    std::printf("\n| learners | recorder | actor steps/s | ratio | recorder transitions/s | B/step | compression | "
-                "largest lag (steps) | load |\n|---|---|---|---|---|---|---|---|---|\n");
-    for (const auto& r : out["record"]) {
-      const std::string recorder = r["recorder"].get<std::string>().empty() ? "none" : r["recorder"].get<std::string>();
-      if (r.contains("error")) {
-        std::printf("| %d | %s | failed | | | | | | |\n", r["learners"].get<int>(), recorder.c_str());
-        continue;
-      }
-      std::printf("| %d | %s | %.0f | %.2f | %.0f | %.2f | %.1fx | %llu | %.2f |\n", r["learners"].get<int>(),
-                  recorder.c_str(), r["actor_steps_per_s"].get<double>(), r["actor_ratio_to_no_recorder"].get<double>(),
-                  r["recorder_transitions_per_s"].get<double>(), r["recorder_bytes_per_step"].get<double>(),
-                  r["recorder_compression_ratio"].get<double>(), r["recorder_max_lag_steps"].get<unsigned long long>(),
-                  r["load_average"].get<double>());
-    }
-  }
-  if (out.contains("record_inprocess")) {
-    std::printf("\n| in process: compression | writer | transitions/s | MB/s written | MB/s of CDR | B/step | "
-                "compression | load |\n|---|---|---|---|---|---|---|---|\n");
-    for (const auto& r : out["record_inprocess"])
-      std::printf("| %s | %s | %.0f | %.1f | %.1f | %.2f | %.1fx | %.2f |\n", r["compression"].get<std::string>().c_str(),
-                  r["writer_thread"].get<bool>() ? "thread" : "inline", r["transitions_per_s"].get<double>(),
-                  r["disk_mb_per_s"].get<double>(), r["cdr_mb_per_s"].get<double>(), r["bytes_per_step"].get<double>(),
-                  r["compression_ratio"].get<double>(), r["load_average"].get<double>());
-  }
-  if (out.contains("fleet")) {
-    std::printf("\n| actors K | learners N | transitions/s per learner | in process | ratio | actors steps/s in all "
-                "| load |\n|---|---|---|---|---|---|---|\n");
-    for (const auto& r : out["fleet"]) {
-      if (r.contains("error")) {
-        std::printf("| %d | %d | failed | | | | %.2f |\n", r["actors"].get<int>(), r["learners"].get<int>(),
-                    r["load_average"].get<double>());
-        continue;
-      }
-      std::printf("| %d | %d | %.0f | %.0f | %.2f | %.0f | %.2f |\n", r["actors"].get<int>(), r["learners"].get<int>(),
-                  r["transitions_per_s_per_learner"].get<double>(), r["inproc_transitions_per_s"].get<double>(),
-                  r["ratio"].get<double>(), r["actor_steps_per_s_total"].get<double>(), r["load_average"].get<double>());
-    }
-  }
+  if (out.contains("transport")) print_transport_table(out["transport"]);
+  if (out.contains("task_scaling")) print_task_scaling_table(out["task_scaling"]);
+  if (out.contains("record")) print_record_table(out["record"]);
+  if (out.contains("record_inprocess")) print_record_inprocess_table(out["record_inprocess"]);
+  if (out.contains("fleet")) print_fleet_table(out["fleet"]);
   bool header = false;
   for (const char* key : {"latency_shm_ms", "latency_udp_ms"}) {
     if (!out.contains(key)) continue;

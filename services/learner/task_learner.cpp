@@ -49,7 +49,8 @@ CadenceHooks cadence_hooks(FleetLearner& fleet, Evaluator& evaluator, const Tran
   hooks.learn = [&fleet, &evaluator, &batch, &problem](std::size_t offset, std::size_t count) {
     if (problem != BatchProblem::kOk) return;
     fleet.consume_steps(batch, offset, offset + count);
-    for (std::size_t i = offset; i < offset + count; ++i)  // a stream estimate's steps (others ignore them)
+    if (!evaluator.observes_stream()) return;
+    for (std::size_t i = offset; i < offset + count; ++i)  // a stream estimate's steps
       evaluator.observe(batch.observation(i), batch.action(i), batch.behavior_prob[i], batch.reward(i));
   };
   hooks.position = [&fleet, in_fleet] { return cadence_position(fleet.learner(), in_fleet); };

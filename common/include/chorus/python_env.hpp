@@ -36,6 +36,7 @@ class WisEstimator final : public Evaluator {
   WisEstimator(const Policy& policy, const EnvShape& shape, std::size_t window);
   const std::string& metric() const override { return metric_; }
   void observe(const double* obs, const double* action, double behavior_prob, const double* rewards) override;
+  bool observes_stream() const override { return true; }
   /// NaN before the first step, or when π_θ gives every step of the window probability 0.
   double evaluate(std::size_t task, const double* theta) override;
   /// Steps in the window now.

@@ -53,6 +53,8 @@ class Evaluator {
   /// it; the default ignores it): observation, action, behavior probability, every reward.
   virtual void observe(const double* /*obs*/, const double* /*action*/, double /*behavior_prob*/,
                        const double* /*rewards*/) {}
+  /// True when observe() uses the steps (a learner then feeds it each one; false: it skips the calls).
+  virtual bool observes_stream() const { return false; }
   /// Metric of task `task`'s policy with parameters `theta`.
   virtual double evaluate(std::size_t task, const double* theta) = 0;
   /// The best value any policy can reach for `task`, where it is known (NaN otherwise).

@@ -97,10 +97,11 @@ def finished(procs, task):
         return json.load(f)
 
 
-def check_learned(procs, ls, a, tasks, steps, window, samples=None, ratio=2.0):
+def check_learned(procs, ls, a, tasks, steps, window, samples=None, ratio=2.0, floors=None):
     """The actor served `steps` steps and ended; each task's WIS estimate rose clearly: by 6
     standard errors of a mean of `samples` independent rewards in [0, 1] (default: the window's
-    steps), and to `ratio` times the first."""
+    steps), and to `ratio` times the first, or (where `floors` names the task) to at least that
+    floor instead of the ratio."""
     assert procs.wait(a, 300) == 0, procs.text(a)[-3000:]
     for p in ls:
         assert procs.wait(p, 60) == 0, procs.text(p)[-3000:]
@@ -120,8 +121,9 @@ def check_learned(procs, ls, a, tasks, steps, window, samples=None, ratio=2.0):
         # `samples` independent ones, so its standard error is at most sqrt(p (1 - p) / samples)
         # at p = last.
         margin = 6.0 * math.sqrt(last * (1.0 - last) / (samples or window))
-        print("%s: wis_avg_reward %.4f -> %.4f (margin %.4f)" % (task, first, last, margin))
-        assert last > first + margin and last > ratio * first, (task, first, last, margin)
+        bar = floors[task] if floors and task in floors else ratio * first
+        print("%s: wis_avg_reward %.4f -> %.4f (margin %.4f, bar %.4f)" % (task, first, last, margin, bar))
+        assert last > first + margin and last > bar, (task, first, last, margin, bar)
 
 
 @needs_dds
@@ -133,15 +135,35 @@ def test_grid_env_is_learned_by_cpp_learners_over_dds(procs):
     check_learned(procs, ls, a, TASKS, 120000, window)
 
 
+def hand_written_average_reward(env, policy, task, steps=100000):
+    """The average reward of task (an index into env.task_names) under policy(observation) over
+    `steps` steps of env, started at seed 1."""
+    observation, _ = env.reset(seed=1)
+    total = 0.0
+    for _ in range(steps):
+        observation, rewards, _, _, _ = env.step(policy(observation))
+        total += rewards[task]
+    return total / steps
+
+
 @needs_dds
 def test_a_box_observation_is_learned_with_the_linear_softmax_policy(procs):
-    """examples/point_mass_env.py: a continuous state (Box(2)) with discrete pushes."""
+    """examples/point_mass_env.py: a continuous state (Box(2)) with discrete pushes. The first
+    estimate is taken after 5000 steps of learning already, and "right" is near its optimum
+    (always push right: about 0.058) at twice that, so the bar is a share of what a hand-written
+    policy earns, not twice the first: 80 % of always-right for "right", half of push-towards-0
+    for "centre"."""
+    sys.path.insert(0, EXAMPLES)
+    from point_mass_env import PointMassEnv
+    always_right = hand_written_average_reward(PointMassEnv(), lambda o: 2, 0)
+    towards_zero = hand_written_average_reward(PointMassEnv(), lambda o: 2 if o[0] < 0 else 0, 1)
+    floors = {"right": 0.8 * always_right, "centre": 0.5 * towards_zero}
     window, tasks = 5000, ["right", "centre"]
     ls = learners(procs, DOMAIN, "--eval-every", 5000, "--eval-steps", window, tasks=tasks)
     a = actor(procs, DOMAIN, "chorus.serve_actor(PointMassEnv(), domain=%d, behavior='switching', steps=120000, "
                              "wait_learners=2, seed=3, out=%r)" % (DOMAIN, os.path.join(procs.work, "actor")),
               env="from point_mass_env import PointMassEnv")
-    check_learned(procs, ls, a, tasks, 120000, window)
+    check_learned(procs, ls, a, tasks, 120000, window, floors=floors)
     for task in tasks:
         assert len(finished(procs, task)["theta"]) == 3 * (2 + 1)  # 3 actions x (x, v, bias)
 

@@ -43,6 +43,12 @@ void BehaviorActor::forget_params(std::size_t task) {
   known_[task] = false;
 }
 
+void BehaviorActor::widen_behavior(double factor) {
+  if (!(factor >= 1.0) || !std::isfinite(factor))
+    throw InputError("behavior widening factor " + std::to_string(factor) + " (expected a finite value >= 1)");
+  widen_ = factor;
+}
+
 void BehaviorActor::begin_batch(TransitionBatch& batch) const {
   const EnvShape& shape = env_->shape();
   batch.actor_id = actor_id_;
@@ -64,6 +70,11 @@ void BehaviorActor::step(TransitionBatch& batch) {
   const double* obs = env_->observation();
   const std::size_t obs_dim = env_->shape().observation_dim;
   batch.observations.insert(batch.observations.end(), obs, obs + obs_dim);
+  if (widen_ != 1.0) {
+    widened_theta_.assign(theta, theta + initial_theta_.size());
+    policy_.widen_params(widened_theta_.data(), widen_);
+    theta = widened_theta_.data();
+  }
   const double log_prob = policy_.sample(theta, obs, rng_, action_.data());
   try {
     env_->step(action_.data(), rewards_.data());

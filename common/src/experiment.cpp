@@ -26,13 +26,15 @@ Method Method::parse(const std::string& name, std::uint64_t switch_every, double
   const BehaviorSchedule switching = BehaviorSchedule::parse("switching", switch_every, lag_weight, lag_signal);
   if (name == "switching") return {name, switching, LearnerMode::kOffPolicy};
   if (name == "fixed") return {name, BehaviorSchedule::parse("fixed", switch_every), LearnerMode::kOffPolicy};
-  if (name == "onpolicy") return {name, switching, LearnerMode::kOnPolicy};
-  throw InputError("unknown method '" + name + "' (expected switching, fixed or onpolicy)");
+  if (name == "onpolicy") return {name, switching, LearnerMode::kOnPolicy, false};
+  if (name == "onpolicy-widened") return {name, switching, LearnerMode::kOnPolicy};
+  throw InputError("unknown method '" + name + "' (expected switching, fixed, onpolicy or onpolicy-widened)");
 }
 
 void ExperimentConfig::validate() const {
   check_fields(*this);
-  if (methods.empty()) throw InputError("no methods given (expected a list of switching, fixed, onpolicy)");
+  if (methods.empty())
+    throw InputError("no methods given (expected a list of switching, fixed, onpolicy, onpolicy-widened)");
   for (const auto& m : methods) Method::parse(m, switch_every, lag_weight, lag_signal);
   if (record_steps > 0 && env.env != "crawler")
     throw InputError("--record-steps is for the crawler (env is '" + env.env + "')");
@@ -64,6 +66,7 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   const std::unique_ptr<Policy> policy = make_policy(env_name, config_text);
   BehaviorActor actor(make_environment(env_name, config_text, stream_seed(config.seed, trial, Stream::kEnvironment)),
                       *policy, method.behavior, stream_seed(config.seed, trial, Stream::kActor));
+  if (method.widened) actor.widen_behavior(config.behavior_widen);
   const EnvShape shape = actor.shape();
   const std::size_t tasks = shape.reward_names.size();
 

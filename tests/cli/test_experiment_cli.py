@@ -85,6 +85,9 @@ class ExperimentCli(unittest.TestCase):
             (["--maze", os.path.join(self.work, "missing.maze")], "missing.maze"),
             (["--lag-weight", "1.5"], "--lag-weight 1.5 is out of range [0, 1]"),
             (["--lag-signal", "mood"], "expected reward or policy"),
+            (["--behavior-widen", "0.5"], "--behavior-widen 0.5 is out of range [1, 10]"),
+            (["--behavior-widen", "11"], "--behavior-widen 11 is out of range [1, 10]"),
+            (["--methods", "onpolicy-wide"], "onpolicy-widened"),
         ]
         for extra, needle in cases:
             with self.subTest(extra=extra):
@@ -113,6 +116,8 @@ class ExperimentCli(unittest.TestCase):
         proc = run(self.exe, "--dump-config", "--lag-weight", "0.8", "--lag-signal", "policy", expect=0)
         config = json.loads(proc.stdout)
         self.assertEqual((config["lag_weight"], config["lag_signal"]), (0.8, "policy"))
+        config = json.loads(run(self.exe, "--dump-config", "--behavior-widen", "2.5", expect=0).stdout)
+        self.assertEqual(config["behavior_widen"], 2.5)
 
     def test_plot_and_table_tools(self):
         out = os.path.join(self.work, "run")
@@ -204,6 +209,14 @@ class PolicyOverlap(unittest.TestCase):
                                                                  {"task": 1, "theta": theta}]}}, handle)
         table = run(os.path.join(ARGS.source, "tools", "policy-overlap"), path, expect=0).stdout
         self.assertIn("| onpolicy | 0 | 0.119 / 0.047 | 0.119 / 0.047 | 1.0000 | 1 |", table)
+        tool = os.path.join(ARGS.source, "tools", "policy-overlap")
+        same = run(tool, path, "--widen", "1", expect=0).stdout
+        self.assertIn("| 1.0000 | 1 | 1.0000 / 1.0000 | 1.0000 / 1.0000 |", same)
+        # widened by 2 in both dimensions: ∫ min(N(0, 1), N(0, 2²)) = 0.6773 per dimension, squared
+        wide = run(tool, path, "--widen", "2", expect=0).stdout
+        self.assertIn("| 1.0000 | 1 | 0.4588 / 0.4588 | 0.4588 / 0.4588 |", wide)
+        for bad in ("0.5", "many"):
+            self.assertIn("[1, 10]", run(tool, path, "--widen", bad, expect=2).stderr)
         with open(path, "w") as handle:  # broad features: 14 parameters
             json.dump({"onpolicy": {"0": [{"task": 0, "theta": [0.0] * 14}, {"task": 1, "theta": [0.0] * 14}]}}, handle)
         proc = run(os.path.join(ARGS.source, "tools", "policy-overlap"), path, expect=2)

@@ -22,6 +22,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_python_env.cpp
   test_linear_policy.cpp
   test_linear_gaussian_policy.cpp
+  test_behavior_widen.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES

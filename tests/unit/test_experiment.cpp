@@ -85,3 +85,33 @@ TEST_CASE("experiment configuration is validated", "[experiment]") {
   config.eval_every = 0;
   CHECK_THROWS_AS(config.validate(), InputError);
 }
+
+TEST_CASE("a widened behavior leaves the maze's trials unchanged (the softmax has no spread)", "[experiment][widen]") {
+  ExperimentConfig config = small_config(3000, 11);
+  TrialResult plain, wide;
+  rows_of(config, "switching", 0, &plain);
+  config.behavior_widen = 3.0;
+  rows_of(config, "switching", 0, &wide);
+  CHECK(wide.final_theta == plain.final_theta);
+  config.behavior_widen = 0.9;
+  CHECK_THROWS_WITH(config.validate(), Catch::Contains("--behavior-widen 0.9 is out of range [1, 10]"));
+}
+
+#ifdef CHORUS_HAVE_BULLET
+TEST_CASE("crawler: switching and onpolicy-widened take --behavior-widen, onpolicy ignores it", "[experiment][widen]") {
+  ExperimentConfig config = small_config(600, 4);
+  config.env.env = "crawler";
+  config.env.features = "grid";
+  config.eval.rollout_steps = 20;
+  auto final_theta = [&](const std::string& method, double widen) {
+    config.behavior_widen = widen;
+    TrialResult result;
+    rows_of(config, method, 0, &result);
+    return result.final_theta;
+  };
+  CHECK(final_theta("switching", 2.0) != final_theta("switching", 1.0));
+  CHECK(final_theta("onpolicy", 2.0) == final_theta("onpolicy", 1.0));
+  CHECK(final_theta("onpolicy-widened", 1.0) == final_theta("onpolicy", 1.0));
+  CHECK(final_theta("onpolicy-widened", 2.0) != final_theta("onpolicy", 1.0));
+}
+#endif

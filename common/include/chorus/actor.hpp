@@ -30,6 +30,14 @@ class BehaviorActor {
   /// reward expression); returns its task index, after every existing one. It acts once
   /// set_params gives it parameters.
   std::size_t add_task();
+  /// From the next step on, samples from each followed policy with its state-independent
+  /// spread widened by `factor` (Policy::widen_params on a copy of its θ) and publishes that
+  /// widened density as π'(a|s), so every learner's ρ = π/π' stays exact. 1 (the default)
+  /// samples from the followed policy itself, bit for bit. Throws InputError unless factor is
+  /// finite and >= 1.
+  void widen_behavior(double factor);
+  /// The factor widen_behavior() set (1 unless it was called).
+  double behavior_widen() const { return widen_; }
   /// True when task `task` has behavior parameters.
   bool knows(std::size_t task) const { return known_[task]; }
 
@@ -63,6 +71,8 @@ class BehaviorActor {
   std::vector<const double*> theta_;
   std::vector<std::uint32_t> version_;
   std::vector<bool> known_;
+  double widen_ = 1.0;
+  std::vector<double> widened_theta_;  ///< the followed θ, widened (when widen_ > 1)
   std::vector<double> action_;
   std::vector<double> rewards_;
   std::uint64_t next_seq_ = 0;

@@ -15,10 +15,27 @@ inline double sigmoid(double z) {
   return e / (1.0 + e);
 }
 
+/// Ceiling of a widened spread parameter (widened_sigma_param): σ ≤ width · sigmoid(20), within
+/// 2.1e-9 · width of the width, the sigmoid parameterization's own bound, mirrored from the floor.
+constexpr double kMaxWidenedSigmaParam = 20.0;
+
 /// ln sigmoid(z) without overflow or cancellation.
 inline double log_sigmoid(double z) {
   if (z >= 0) return -std::log1p(std::exp(-z));
   return z - std::log1p(std::exp(z));
+}
+
+/// The spread parameter whose σ is `factor` (>= 1) times σ(sigma_param) (evaluated at the floor
+/// as BoundedGaussian::at does), capped at σ(kMaxWidenedSigmaParam) and never below σ(sigma_param):
+/// θ'_σ = logit(min(factor · sigmoid(max(θ_σ, kMinSigmaParam)), sigmoid(kMaxWidenedSigmaParam))).
+/// The width multiplies both sides, so one function serves every BoundedGaussian. Factor 1
+/// returns `sigma_param` itself, bit for bit.
+inline double widened_sigma_param(double sigma_param, double factor) {
+  if (factor == 1.0) return sigma_param;
+  const double spread = sigma_param > kMinSigmaParam ? sigma_param : kMinSigmaParam;
+  const double s = factor * sigmoid(spread);
+  if (s >= sigmoid(kMaxWidenedSigmaParam)) return sigma_param > kMaxWidenedSigmaParam ? sigma_param : kMaxWidenedSigmaParam;
+  return std::log(s) - std::log1p(-s);
 }
 
 /// One action dimension of a Gaussian policy whose mean and spread stay inside [low, low + width]:

@@ -14,11 +14,16 @@ namespace chorus {
 
 /// A way of learning all tasks from one stream (paper Figure 3's three curves).
 struct Method {
-  std::string name;            ///< "switching", "fixed" or "onpolicy"
+  std::string name;            ///< "switching", "fixed", "onpolicy" or "onpolicy-widened"
   BehaviorSchedule behavior;   ///< actor schedule
   LearnerMode mode;            ///< learner mode of every task
+  /// Whether its actor takes --behavior-widen: every method but onpolicy, which stays the
+  /// on-policy baseline (its behavior is each learner's own policy exactly, ρ = 1);
+  /// onpolicy-widened is the on-policy learner (own windows only) under the widened behavior,
+  /// learning off-policy from them with ρ = π/π'.
+  bool widened = true;
   /// Parses a method name; throws InputError for an unknown one. `lag_weight` and
-  /// `lag_signal` are the switching schedule's (BehaviorSchedule), shared by switching and onpolicy.
+  /// `lag_signal` are the switching schedule's (BehaviorSchedule), shared by switching and both onpolicy methods.
   static Method parse(const std::string& name, std::uint64_t switch_every, double lag_weight = 0.0,
                       const std::string& lag_signal = "reward");
 };
@@ -34,6 +39,7 @@ struct ExperimentConfig {
   std::uint64_t switch_every = 500;
   double lag_weight = 0.0;          ///< share of switching slots drawn by lag, [0, 1]
   std::string lag_signal = "reward";  ///< what measures a task's lag: "reward" or "policy"
+  double behavior_widen = 1.0;      ///< behavior spread factor c (BehaviorActor::widen_behavior), [1, 10]
   LearnerOptions learner;
   EvalOptions eval;
   std::string out_dir = "out";
@@ -50,7 +56,7 @@ struct ExperimentConfig {
   template <class Self, class Visit>
   static void each_field(Self& c, Visit&& visit) {
     each_env_field(c.env, visit);
-    visit(Field("--methods", "comma-separated: switching, fixed, onpolicy").commas(), c.methods);
+    visit(Field("--methods", "comma-separated: switching, fixed, onpolicy, onpolicy-widened").commas(), c.methods);
     visit(Field("--steps", "actor steps per trial").at_least(1), c.steps);
     visit(Field("--trials", "independent trials per method").at_least(1), c.trials);
     visit(Field("--eval-every", "evaluate every task's policy every M steps").at_least(1), c.eval_every);
@@ -64,6 +70,12 @@ struct ExperimentConfig {
                                 "own-window reward rate) or policy (how far its parameters move during its own "
                                 "windows)"),
           c.lag_signal);
+    visit(Field("--behavior-widen", "behavior spread factor c in [1, 10]: while following a task the actor samples "
+                                    "from its policy with the state-independent spread widened, sigma -> min(c sigma, "
+                                    "the parameterization's cap), and publishes that density; 1 follows it exactly; "
+                                    "onpolicy ignores it (onpolicy-widened takes it)")
+              .in(1.0, 10.0),
+          c.behavior_widen);
     visit(Field("--jobs", "trials run in parallel threads").at_least(1), c.jobs);
     visit(Field("--record-steps", "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 "
                                   "poses as CSV)"),

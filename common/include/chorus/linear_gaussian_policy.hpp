@@ -51,6 +51,11 @@ class LinearGaussianPolicy final : public Policy {
   std::size_t num_value_features() const override { return features_; }
   std::size_t max_value_features() const override { return active_features(); }
   void value_features(const double* obs, SparseGradient& features) const override;
+  /// σ_i → min(factor · σ_i, the sigmoid's cap) on every dimension (widened_sigma_param).
+  void widen_params(double* theta, double factor) const override {
+    for (std::size_t i = 0; i < box_.dim(); ++i)
+      theta[sigma_param(i)] = widened_sigma_param(theta[sigma_param(i)], factor);
+  }
 
   /// Writes μ and σ of `obs` under `theta` (M doubles each).
   void mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const;

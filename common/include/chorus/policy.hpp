@@ -75,6 +75,12 @@ class Policy {
   /// observation (the Gaussian policy's σ parameters), so every step's eligibility touches them.
   /// num_params() (the default) when there are none.
   virtual std::size_t state_independent_begin() const { return num_params(); }
+  /// Widens a behavior's copy of θ in place: the policy's state-independent spread scaled by
+  /// `factor` (>= 1) as far as its parameterization allows, every other entry unchanged, so
+  /// that sample() on the result draws from the widened distribution and returns its log
+  /// density (BehaviorActor::widen_behavior). Factor 1 changes nothing. The default (discrete
+  /// policies: the tabular softmax has no spread parameter) leaves θ unchanged at any factor.
+  virtual void widen_params(double* /*theta*/, double /*factor*/) const {}
 };
 
 /// Tabular softmax policy (paper §4.1): P(a_i | s) = exp θ_i(s) / Σ_k exp θ_k(s), with

@@ -1,0 +1,219 @@
+// The widened behavior (Policy::widen_params, widened_sigma_param, BehaviorActor::widen_behavior):
+// draws from the widened copy have spread c·σ (capped by the sigmoid), the density sample()
+// returns is that of the widened policy, c = 1 is the identity bit for bit, the tabular
+// softmax is unchanged at any c, and the actor publishes the density it drew from.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "chorus/actor.hpp"
+#include "chorus/bounded_gaussian.hpp"
+#include "chorus/gaussian_policy.hpp"
+#include "chorus/linear_gaussian_policy.hpp"
+#include "chorus/maze.hpp"
+#include "chorus/random.hpp"
+#include "chorus/transition.hpp"
+#include "policy_test_support.hpp"
+
+using namespace chorus;
+using chorus::test::random_theta;
+
+namespace {
+
+constexpr double kHalfLogTwoPi = 0.91893853320467274178;
+
+/// The widened copy of `theta`.
+std::vector<double> widened(const Policy& policy, std::vector<double> theta, double factor) {
+  policy.widen_params(theta.data(), factor);
+  return theta;
+}
+
+/// Draws `n` actions from `theta` at `obs`; checks that each returned log density equals
+/// log_prob() and the dense product of normals with the given μ, σ; returns each dimension's
+/// sample mean and root mean square deviation from μ.
+void check_draws(const Policy& policy, const std::vector<double>& theta, const double* obs, const double* mean,
+                 const double* sigma, std::size_t dims, int n, std::vector<double>& mean_out,
+                 std::vector<double>& rms_out) {
+  Rng rng(77);
+  std::vector<double> a(dims), sum(dims, 0.0), sum_sq(dims, 0.0);
+  for (int i = 0; i < n; ++i) {
+    const double lp = policy.sample(theta.data(), obs, rng, a.data());
+    double dense = 0.0;
+    for (std::size_t d = 0; d < dims; ++d) {
+      const double z = (a[d] - mean[d]) / sigma[d];
+      dense += -0.5 * z * z - std::log(sigma[d]) - kHalfLogTwoPi;
+      sum[d] += a[d];
+      sum_sq[d] += (a[d] - mean[d]) * (a[d] - mean[d]);
+    }
+    if (i < 200) {
+      CHECK(lp == Approx(policy.log_prob(theta.data(), obs, a.data())).epsilon(1e-12));
+      CHECK(lp == Approx(dense).epsilon(1e-9));
+    }
+  }
+  mean_out.assign(dims, 0.0);
+  rms_out.assign(dims, 0.0);
+  for (std::size_t d = 0; d < dims; ++d) {
+    mean_out[d] = sum[d] / n;
+    rms_out[d] = std::sqrt(sum_sq[d] / n);
+  }
+}
+
+/// A continuous environment for the actor: one fixed observation (a grid cell of the
+/// crawler's features), 2 action values, 2 tasks whose rewards are the action's entries.
+class PointEnvironment final : public Environment {
+ public:
+  PointEnvironment() {
+    shape_.name = "point";
+    shape_.observation_dim = 3;
+    shape_.action_dim = 2;
+    shape_.reward_names = {"first", "second"};
+    shape_.signal_names = {};
+  }
+  const EnvShape& shape() const override { return shape_; }
+  const std::string& config_text() const override { return text_; }
+  const double* observation() const override { return obs_; }
+  void step(const double* action, double* rewards) override {
+    rewards[0] = action[0];
+    rewards[1] = action[1];
+  }
+  const double* signals() const override { return nullptr; }
+
+ private:
+  EnvShape shape_;
+  std::string text_;
+  double obs_[3] = {0.3, 0.6, 1.0};
+};
+
+}  // namespace
+
+TEST_CASE("widened_sigma_param: sigma times c, capped by the sigmoid, identity at c = 1", "[widen]") {
+  for (double p : {-25.0, -20.0, -6.0, -2.0, 0.0, 1.5, 19.0, 25.0}) {
+    INFO("theta_sigma " << p);
+    CHECK(widened_sigma_param(p, 1.0) == p);  // bit for bit, even below the floor
+    const double sigma = sigmoid(std::max(p, kMinSigmaParam));
+    for (double c : {1.5, 2.0, 3.0, 10.0}) {
+      INFO("c " << c);
+      const double wide = sigmoid(widened_sigma_param(p, c));
+      if (c * sigma < sigmoid(kMaxWidenedSigmaParam)) {
+        CHECK(wide == Approx(c * sigma).epsilon(1e-12));
+      } else {
+        CHECK(wide == sigmoid(std::max(p, kMaxWidenedSigmaParam)));  // capped, never narrowed
+        CHECK(wide < 1.0);
+      }
+      CHECK(wide >= sigma);
+    }
+  }
+}
+
+TEST_CASE("crawler Gaussian: draws of the widened copy have spread c sigma and its density", "[widen][gaussian]") {
+  const GaussianPolicy policy(FeatureKind::kGrid);
+  std::vector<double> theta = random_theta(policy.num_params(), 5, 1.0);
+  theta[policy.sigma_param(0)] = -3.0;  // σ0 ≈ 0.047
+  theta[policy.sigma_param(1)] = -1.0;  // σ1 ≈ 0.269: c = 3 reaches 0.81 < the cap
+  const double obs[3] = {0.3, 0.6, 1.0};
+  double mean[2], sigma[2];
+  policy.mean_and_sigma(theta.data(), obs, mean, sigma);
+
+  CHECK(widened(policy, theta, 1.0) == theta);  // c = 1: the identity
+  for (double c : {1.5, 3.0}) {
+    INFO("c " << c);
+    const std::vector<double> wide = widened(policy, theta, c);
+    double wide_mean[2], wide_sigma[2];
+    policy.mean_and_sigma(wide.data(), obs, wide_mean, wide_sigma);
+    for (std::size_t i = 0; i < wide.size(); ++i)
+      if (i != policy.sigma_param(0) && i != policy.sigma_param(1)) CHECK(wide[i] == theta[i]);  // μ unchanged
+    const double expected[2] = {c * sigma[0], c * sigma[1]};
+    std::vector<double> sample_mean, rms;
+    const int n = 40000;
+    check_draws(policy, wide, obs, mean, expected, 2, n, sample_mean, rms);
+    for (int d = 0; d < 2; ++d) {
+      CHECK(wide_mean[d] == mean[d]);
+      CHECK(wide_sigma[d] == Approx(expected[d]).epsilon(1e-12));
+      CHECK(std::abs(sample_mean[d] - mean[d]) < 4 * expected[d] / std::sqrt(n));
+      // rms of n normal deviations: relative standard error 1 / sqrt(2 n) ≈ 0.0035
+      CHECK(std::abs(rms[d] / expected[d] - 1.0) < 4 / std::sqrt(2.0 * n));
+      // negative control: the unwidened σ is far outside that band
+      CHECK(std::abs(rms[d] / sigma[d] - 1.0) > 0.4);
+    }
+  }
+}
+
+TEST_CASE("crawler Gaussian: a spread beyond the sigmoid's reach is capped", "[widen][gaussian]") {
+  const GaussianPolicy policy(FeatureKind::kBroad);
+  std::vector<double> theta(policy.num_params(), 0.0);  // σ = 0.5
+  const std::vector<double> wide = widened(policy, theta, 3.0);
+  const double obs[3] = {0.5, 0.5, 0.0};
+  double mean[2], sigma[2];
+  policy.mean_and_sigma(wide.data(), obs, mean, sigma);
+  for (int d = 0; d < 2; ++d) CHECK(sigma[d] == sigmoid(kMaxWidenedSigmaParam));
+}
+
+TEST_CASE("linear Gaussian: the widened copy scales every dimension's sigma within its box", "[widen][linear_gaussian]") {
+  const LinearGaussianPolicy policy(2, 0, ActionBox{{-2.0, 0.0}, {1.0, 0.5}});
+  std::vector<double> theta = random_theta(policy.num_params(), 9, 0.5);
+  theta[policy.sigma_param(0)] = -2.5;
+  theta[policy.sigma_param(1)] = -1.5;
+  const double obs[2] = {0.4, -0.7};
+  double mean[2], sigma[2];
+  policy.mean_and_sigma(theta.data(), obs, mean, sigma);
+  CHECK(widened(policy, theta, 1.0) == theta);
+  const double c = 2.0;
+  const std::vector<double> wide = widened(policy, theta, c);
+  const double expected[2] = {c * sigma[0], c * sigma[1]};
+  std::vector<double> sample_mean, rms;
+  const int n = 40000;
+  check_draws(policy, wide, obs, mean, expected, 2, n, sample_mean, rms);
+  for (int d = 0; d < 2; ++d) {
+    CHECK(std::abs(sample_mean[d] - mean[d]) < 4 * expected[d] / std::sqrt(n));
+    CHECK(std::abs(rms[d] / expected[d] - 1.0) < 4 / std::sqrt(2.0 * n));
+  }
+}
+
+TEST_CASE("tabular softmax: widening leaves theta unchanged at any factor", "[widen]") {
+  const TabularSoftmaxPolicy policy(5, 4);
+  const std::vector<double> theta = random_theta(policy.num_params(), 3, 2.0);
+  for (double c : {1.0, 2.0, 10.0}) CHECK(widened(policy, theta, c) == theta);
+}
+
+TEST_CASE("BehaviorActor: a widened behavior publishes the widened density, and c = 1 is today's stream",
+          "[widen][actor]") {
+  const GaussianPolicy policy(FeatureKind::kGrid);
+  std::vector<std::vector<double>> theta = {random_theta(policy.num_params(), 11, 1.0),
+                                            random_theta(policy.num_params(), 12, 1.0)};
+  theta[0][policy.sigma_param(0)] = -3.0;
+  theta[1][policy.sigma_param(1)] = -4.0;
+  auto make = [&](double factor, bool set_factor) {
+    auto actor = std::make_unique<BehaviorActor>(std::make_unique<PointEnvironment>(), policy,
+                                                 BehaviorSchedule::parse("switching", 50), 21);
+    for (std::size_t k = 0; k < 2; ++k) actor->set_params(k, theta[k].data(), 1);
+    if (set_factor) actor->widen_behavior(factor);
+    return actor;
+  };
+  auto run = [](BehaviorActor& actor) {
+    TransitionBatch batch;
+    actor.begin_batch(batch);
+    for (int i = 0; i < 400; ++i) actor.step(batch);
+    return batch;
+  };
+  const TransitionBatch plain = run(*make(1.0, false));
+  const TransitionBatch unit = run(*make(1.0, true));
+  CHECK(unit.actions == plain.actions);
+  CHECK(unit.behavior_prob == plain.behavior_prob);
+
+  auto wide_actor = make(2.5, true);
+  CHECK(wide_actor->behavior_widen() == 2.5);
+  const TransitionBatch wide = run(*wide_actor);
+  CHECK(wide.actions != plain.actions);
+  for (std::size_t i = 0; i < wide.size(); ++i) {
+    const std::vector<double> followed = theta[static_cast<std::size_t>(wide.behavior_policy[i])];
+    const std::vector<double> widened_theta = widened(policy, followed, 2.5);
+    const double widened_density = std::exp(policy.log_prob(widened_theta.data(), wide.observation(i), wide.action(i)));
+    const double target_density = std::exp(policy.log_prob(followed.data(), wide.observation(i), wide.action(i)));
+    CHECK(wide.behavior_prob[i] == Approx(widened_density).epsilon(1e-12));
+    if (i < 20) CHECK(wide.behavior_prob[i] != Approx(target_density).epsilon(1e-3));  // not the target's
+  }
+  for (double bad : {0.5, std::nan(""), static_cast<double>(INFINITY)}) CHECK_THROWS_AS(make(1.0, false)->widen_behavior(bad), InputError);
+}

@@ -32,13 +32,13 @@ def fetch(url, timeout=5):
         return response.status, response.headers.get("Content-Type", ""), response.read()
 
 
-def start_system(h, *dds_args):
-    """Actor (40k steps, paced) + learners for TASKS + the dashboard, each with `dds_args` (e.g.
-    --profiles FILE); returns (actor, learners, dash, url)."""
+def start_system(h, *dds_args, steps=40000, rate=8000):
+    """Actor (`steps` steps at `rate` steps/s) + learners for TASKS + the dashboard, each with
+    `dds_args` (e.g. --profiles FILE); returns (actor, learners, dash, url)."""
     learners = [h.start(t, "chorus-learner", "--task", t, "--out", h.out(t), "--status-period", "0.25",
                         "--eval-every", 1000, "--preset", "recommended", *dds_args) for t in TASKS]
-    actor = h.start("actor", "chorus-actor", "--env", "maze", "--behavior", "switching", "--steps", 40000,
-                    "--rate", 8000, "--wait-learners", len(TASKS), "--status-period", "0.25", "--out", h.out("actor"),
+    actor = h.start("actor", "chorus-actor", "--env", "maze", "--behavior", "switching", "--steps", steps,
+                    "--rate", rate, "--wait-learners", len(TASKS), "--status-period", "0.25", "--out", h.out("actor"),
                     *dds_args)
     dash = h.start("dashboard", "chorus-monitor", "serve", "--port", 0, *dds_args)
     url = wait_for_log(dash, r"serving (http://\S+/)", 30, "the dashboard's address").group(1)
@@ -140,7 +140,9 @@ def test_browser(h):
     chromium = shutil.which("chromium-headless-shell") or shutil.which("chromium")
     if not chromium:
         raise Skip("no chromium-headless-shell or chromium (Debian: chromium-headless-shell)")
-    actor, learners, dash, url = start_system(h)
+    # A minute of stream (a curve point a second): Chromium's first load can take tens of
+    # seconds on a loaded machine, and the curves must still be growing after it.
+    actor, learners, dash, url = start_system(h, steps=60000, rate=1000)
     wait_for_curves(url, 2, 60)
     first = dom_points(chromium, url)
     check(set(first) == set(TASKS) and all(first[t] > 0 for t in TASKS), "DOM curves: %s" % first)
@@ -161,7 +163,7 @@ def test_browser(h):
     check(width == 1200 and height == 1000 and size > 20000, "screenshot %dx%d, %d bytes" % (width, height, size))
     print("rendered %s: %dx%d, %d bytes" % (png, width, height, size))
     for p in [actor] + learners:
-        expect_exit(p, 0, 60)
+        expect_exit(p, 0, 120)
 
 
 def test_discovery(h):

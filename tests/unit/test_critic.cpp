@@ -17,6 +17,7 @@
 #endif
 #include "chorus/learner.hpp"
 #include "chorus/learner_settings.hpp"
+#include "chorus/linear_gaussian_policy.hpp"
 #include "chorus/maze.hpp"
 #include "chorus/registry.hpp"
 #include "policy_test_support.hpp"
@@ -382,6 +383,35 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
 }
 
 #endif  // CHORUS_HAVE_BULLET
+
+TEST_CASE("Learner's critic estimator equals a dense actor-critic on the linear-Gaussian policy, sigma treatment included",
+          "[critic][linear_gaussian]") {
+  // Box(2) observations in [-1, 1]^2, Box(2) actions in [-1, 1] x [0, 2]; reward = a0 and −a0.
+  const LinearGaussianPolicy policy(2, 0, ActionBox{{-1.0, 0.0}, {1.0, 2.0}});
+  REQUIRE(policy.state_independent_begin() == policy.sigma_param(0));
+  const std::vector<double> behavior = test::random_theta(policy.num_params(), 5, 0.5);
+  Rng rng(6);
+  TransitionBatch stream;
+  stream.observation_dim = 2;
+  stream.action_dim = 2;
+  stream.num_rewards = 2;
+  stream.clear(0);
+  for (int t = 0; t < 1500; ++t) {
+    const double obs[2] = {2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0};
+    double action[2];
+    const double log_p = policy.sample(behavior.data(), obs, rng, action);
+    stream.observations.insert(stream.observations.end(), obs, obs + 2);
+    stream.actions.insert(stream.actions.end(), action, action + 2);
+    stream.behavior_prob.push_back(std::exp(log_p));
+    stream.behavior_policy.push_back(kInitialPolicy);
+    stream.param_version.push_back(0);
+    stream.rewards.push_back(action[0]);
+    stream.rewards.push_back(-action[0]);
+  }
+  const LearnerOptions base = with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99);
+  for (const auto& options : {base, with_sigma(base, 0.2, 0.0), with_sigma(base, 1.0, 0.05)})
+    for (std::size_t task = 0; task < 2; ++task) check_against_dense(policy, options, task, stream, 1e-6);
+}
 
 TEST_CASE("Learner's critic estimator: a gap or a new epoch drops the waiting step and the traces", "[critic]") {
   const std::string text = load_env_config({});

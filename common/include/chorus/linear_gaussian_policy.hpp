@@ -51,6 +51,8 @@ class LinearGaussianPolicy final : public Policy {
   std::size_t num_value_features() const override { return features_; }
   std::size_t max_value_features() const override { return active_features(); }
   void value_features(const double* obs, SparseGradient& features) const override;
+  /// The M σ parameters, θ[M K ..]: every step touches them.
+  std::size_t state_independent_begin() const override { return sigma_param(0); }
 
   /// Writes μ and σ of `obs` under `theta` (M doubles each).
   void mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const;

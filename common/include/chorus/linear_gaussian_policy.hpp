@@ -51,6 +51,8 @@ class LinearGaussianPolicy final : public Policy {
   std::size_t num_value_features() const override { return features_; }
   std::size_t max_value_features() const override { return active_features(); }
   void value_features(const double* obs, SparseGradient& features) const override;
+  /// The M σ parameters, θ[M K ..]: every step touches them.
+  std::size_t state_independent_begin() const override { return sigma_param(0); }
   /// σ_i → min(factor · σ_i, the sigmoid's cap) on every dimension (widened_sigma_param).
   void widen_params(double* theta, double factor) const override {
     for (std::size_t i = 0; i < box_.dim(); ++i)

@@ -16,7 +16,7 @@ actor resets it after a truncation and goes on.
     PYTHONPATH=build/python /usr/bin/python3 examples/push_env.py --domain 0 --steps 300000
 
 serves it on DDS domain 0 (any chorus-actor flag works, e.g. --wait-learners 2); learn it with
-``chorus-learner --domain 0 --task east --preset recommended --alpha 0.002`` and ``--task centre``
+``chorus-learner --domain 0 --task east --preset recommended`` and ``--task centre``
 (the same settings).
 """
 import math

@@ -22,12 +22,11 @@ add_test(NAME python.box_actions
 set_tests_properties(python.box_actions PROPERTIES LABELS "python;integration" TIMEOUT 600 SKIP_RETURN_CODE 77
   RESOURCE_LOCK chorus_dds_processes
   ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHORUS_BIN=${CMAKE_BINARY_DIR}/bin;CHORUS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CHORUS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work-box;CHORUS_TEST_DOMAIN=83")
-# push_env learned over DDS by two C++ learners. DISABLED (ctest lists it as "Not Run (Disabled)"):
-# its centre task collapses in about 2 of 5 runs on a quiet machine (e.g. wis_avg_reward 0.0291 ->
-# 0.0496), so it is not yet a reliable check; run it by hand: ctest -R python.box_actions_learned.
+# push_env learned over DDS by two C++ learners with --preset recommended; each task must end at
+# 60 % of a hand-written controller's average reward (its own entry: it is the long one).
 add_test(NAME python.box_actions_learned
          COMMAND /usr/bin/python3 -m pytest -q -s -p no:cacheprovider -k "is_learned"
                  ${CMAKE_CURRENT_SOURCE_DIR}/test_box_actions.py)
 set_tests_properties(python.box_actions_learned PROPERTIES LABELS "python;integration" TIMEOUT 600
-  SKIP_RETURN_CODE 77 DISABLED TRUE RESOURCE_LOCK chorus_dds_processes
+  SKIP_RETURN_CODE 77 RESOURCE_LOCK chorus_dds_processes
   ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;CHORUS_BIN=${CMAKE_BINARY_DIR}/bin;CHORUS_SOURCE_DIR=${PROJECT_SOURCE_DIR};CHORUS_TEST_WORK=${CMAKE_CURRENT_BINARY_DIR}/work-box;CHORUS_TEST_DOMAIN=83")

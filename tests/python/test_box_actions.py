@@ -4,7 +4,6 @@ policy; the actor hands step() the clipped sample; chorus.Learner takes the envi
 bounds that are missing or not finite raise before anything starts.
 
 Domain CHORUS_TEST_DOMAIN (its own); skipped (exit 77) without chorus._actor or chorus-learner."""
-import json
 import math
 import os
 import sys
@@ -13,7 +12,8 @@ import numpy as np
 import pytest
 
 import chorus
-from test_serve_actor import EXAMPLES, HAVE_ACTOR, DOMAIN, actor, check_learned, finished, learners, needs_dds, procs  # noqa: F401
+from test_serve_actor import (EXAMPLES, HAVE_ACTOR, DOMAIN, actor, check_learned, finished,  # noqa: F401
+                              hand_written_average_reward, learners, needs_dds, procs)
 
 sys.path.insert(0, EXAMPLES)
 
@@ -21,18 +21,25 @@ sys.path.insert(0, EXAMPLES)
 @needs_dds
 def test_a_box_action_space_is_learned_with_the_linear_gaussian_policy(procs):
     """examples/push_env.py: Box(2) observation, Box(2) force in [-1, 1]^2, tasks east and centre,
-    the recommended preset (its critic on the policy's features) with α = 0.002."""
-    from push_env import EPISODE
-    window, tasks, steps = 10000, ["east", "centre"], 300000
-    ls = learners(procs, DOMAIN, "--eval-every", 5000, "--eval-steps", window, "--preset", "recommended",
-                  "--alpha", 0.002, tasks=tasks)
+    plain `--preset recommended` (for Python environments: the critic on the policy's features,
+    the RMSProp actor step, α 0.006, the σ step at 0.2 α), 150k steps of the switching behavior.
+    Each task must end at 60 % or more of what a hand-written controller earns, measured here
+    (east: full force east, y steered to 0; centre: force towards 0): about 0.83 and 0.91 per
+    step, where θ = 0 earns under 0.01. And each estimate must rise from the first full window by
+    6 standard errors: a step's reward depends on the episode's earlier ones (the mass stays where
+    it is), so each EPISODE-step episode counts as one sample, and only the half of them the
+    task's own policy drove (the switching behavior shares the window between the two tasks)."""
+    from push_env import EPISODE, PushEnv
+    steer = lambda v: max(-1.0, min(1.0, -5.0 * v))  # noqa: E731
+    floors = {"east": 0.6 * hand_written_average_reward(PushEnv(), lambda p: [1.0, steer(p[1])], 0),
+              "centre": 0.6 * hand_written_average_reward(PushEnv(), lambda p: [steer(p[0]), steer(p[1])], 1)}
+    window, tasks, steps = 10000, ["east", "centre"], 150000
+    seed = int(os.environ.get("CHORUS_TEST_SEED", "3"))  # the actor's; another seed: another stream
+    ls = learners(procs, DOMAIN, "--eval-every", 5000, "--eval-steps", window, "--preset", "recommended", tasks=tasks)
     a = actor(procs, DOMAIN, "chorus.serve_actor(PushEnv(), domain=%d, behavior='switching', steps=%d, "
-                             "wait_learners=2, seed=3, out=%r)" % (DOMAIN, steps, os.path.join(procs.work, "actor")),
+                             "wait_learners=2, seed=%d, out=%r)" % (DOMAIN, steps, seed, os.path.join(procs.work, "actor")),
               env="from push_env import PushEnv")
-    # A step's reward depends on the episode's earlier ones (the mass stays where it is): count
-    # each EPISODE-step episode as one sample, and only the half of them the task's own policy
-    # drove (the switching behavior shares the window between the two tasks).
-    check_learned(procs, ls, a, tasks, steps, window, samples=window // (EPISODE * len(tasks)), ratio=1.0)
+    check_learned(procs, ls, a, tasks, steps, window, samples=window // (EPISODE * len(tasks)), floors=floors)
     for task in tasks:
         theta = finished(procs, task)["theta"]
         assert len(theta) == 2 * (2 + 1) + 2  # 2 force components x (x, y, 1), then 2 spreads

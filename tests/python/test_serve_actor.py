@@ -137,12 +137,14 @@ def test_grid_env_is_learned_by_cpp_learners_over_dds(procs):
 
 def hand_written_average_reward(env, policy, task, steps=100000):
     """The average reward of task (an index into env.task_names) under policy(observation) over
-    `steps` steps of env, started at seed 1."""
+    `steps` steps of env, started at seed 1 and reset after a truncation (as the actor does)."""
     observation, _ = env.reset(seed=1)
     total = 0.0
     for _ in range(steps):
-        observation, rewards, _, _, _ = env.step(policy(observation))
+        observation, rewards, _, truncated, _ = env.step(policy(observation))
         total += rewards[task]
+        if truncated:
+            observation, _ = env.reset()
     return total / steps
 
 

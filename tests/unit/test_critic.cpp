@@ -593,10 +593,16 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(recommended.preset == "recommended");
   CHECK(settings_json(recommended).at("estimator") == "critic");
   CHECK_FALSE(settings_json(recommended).contains("step"));
-  CHECK(recommended.actor_rms == 0.0);  // the RMSProp actor step is the crawler's only
+  CHECK(recommended.actor_rms == 0.0);  // the RMSProp actor step is the crawler's and Python's only
+  CHECK(recommended.sigma_alpha_scale == 1.0);
   const LearnerOptions crawler = resolve_learner_options("crawler", "recommended", {});
   CHECK(crawler.alpha == 0.006);
   CHECK(crawler.actor_rms == 0.99);
+  CHECK(crawler.sigma_alpha_scale == 1.0);
+  const LearnerOptions python = resolve_learner_options("python", "recommended", {});
+  CHECK(python.alpha == 0.006);
+  CHECK(python.actor_rms == 0.99);
+  CHECK(python.sigma_alpha_scale == 0.2);
   CHECK(resolve_learner_options("crawler", "recommended", {{"actor-rms", "0"}}).actor_rms == 0.0);
   const LearnerOptions overridden = resolve_learner_options("maze", "recommended", {{"alpha", "0.5"}});
   CHECK(overridden.alpha == 0.5);

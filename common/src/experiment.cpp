@@ -66,7 +66,6 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   const std::unique_ptr<Policy> policy = make_policy(env_name, config_text);
   BehaviorActor actor(make_environment(env_name, config_text, stream_seed(config.seed, trial, Stream::kEnvironment)),
                       *policy, method.behavior, stream_seed(config.seed, trial, Stream::kActor));
-  if (method.widened) actor.widen_behavior(config.behavior_widen);
   const EnvShape shape = actor.shape();
   const std::size_t tasks = shape.reward_names.size();
 
@@ -103,6 +102,7 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   LearnerCadence cadence(config.eval_every, LearnerCadence::kNever, hooks);
   cadence.begin(StreamId{}, 0);
   for (std::uint64_t t = 0; t < config.steps; ++t) {
+    if (method.widened && t == config.behavior_widen_from) actor.widen_behavior(config.behavior_widen);
     actor.begin_batch(batch);
     // The actor reads each learner's θ storage directly; bring it up to date where it looks.
     const double* obs = actor.environment().observation();

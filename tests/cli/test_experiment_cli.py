@@ -87,6 +87,7 @@ class ExperimentCli(unittest.TestCase):
             (["--lag-signal", "mood"], "expected reward or policy"),
             (["--behavior-widen", "0.5"], "--behavior-widen 0.5 is out of range [1, 10]"),
             (["--behavior-widen", "11"], "--behavior-widen 11 is out of range [1, 10]"),
+            (["--behavior-widen-from", "-5"], "--behavior-widen-from"),
             (["--methods", "onpolicy-wide"], "onpolicy-widened"),
         ]
         for extra, needle in cases:
@@ -116,8 +117,9 @@ class ExperimentCli(unittest.TestCase):
         proc = run(self.exe, "--dump-config", "--lag-weight", "0.8", "--lag-signal", "policy", expect=0)
         config = json.loads(proc.stdout)
         self.assertEqual((config["lag_weight"], config["lag_signal"]), (0.8, "policy"))
-        config = json.loads(run(self.exe, "--dump-config", "--behavior-widen", "2.5", expect=0).stdout)
-        self.assertEqual(config["behavior_widen"], 2.5)
+        config = json.loads(run(self.exe, "--dump-config", "--behavior-widen", "2.5", "--behavior-widen-from", "20000",
+                                expect=0).stdout)
+        self.assertEqual((config["behavior_widen"], config["behavior_widen_from"]), (2.5, 20000))
 
     def test_plot_and_table_tools(self):
         out = os.path.join(self.work, "run")

@@ -113,5 +113,13 @@ TEST_CASE("crawler: switching and onpolicy-widened take --behavior-widen, onpoli
   CHECK(final_theta("onpolicy", 2.0) == final_theta("onpolicy", 1.0));
   CHECK(final_theta("onpolicy-widened", 1.0) == final_theta("onpolicy", 1.0));
   CHECK(final_theta("onpolicy-widened", 2.0) != final_theta("onpolicy", 1.0));
+  // from step 600 (the trial's length) it never applies; from 300 the trial differs from both
+  config.behavior_widen_from = 600;
+  CHECK(final_theta("switching", 2.0) == final_theta("switching", 1.0));
+  config.behavior_widen_from = 300;
+  CHECK(final_theta("switching", 2.0) != final_theta("switching", 1.0));
+  const std::vector<std::vector<double>> late = final_theta("switching", 2.0);
+  config.behavior_widen_from = 0;
+  CHECK(late != final_theta("switching", 2.0));
 }
 #endif

@@ -40,6 +40,7 @@ struct ExperimentConfig {
   double lag_weight = 0.0;          ///< share of switching slots drawn by lag, [0, 1]
   std::string lag_signal = "reward";  ///< what measures a task's lag: "reward" or "policy"
   double behavior_widen = 1.0;      ///< behavior spread factor c (BehaviorActor::widen_behavior), [1, 10]
+  std::uint64_t behavior_widen_from = 0;  ///< actor step from which behavior_widen applies (0: the start)
   LearnerOptions learner;
   EvalOptions eval;
   std::string out_dir = "out";
@@ -76,6 +77,8 @@ struct ExperimentConfig {
                                     "onpolicy ignores it (onpolicy-widened takes it)")
               .in(1.0, 10.0),
           c.behavior_widen);
+    visit(Field("--behavior-widen-from", "actor step from which --behavior-widen applies (0: from the start)"),
+          c.behavior_widen_from);
     visit(Field("--jobs", "trials run in parallel threads").at_least(1), c.jobs);
     visit(Field("--record-steps", "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 "
                                   "poses as CSV)"),

@@ -251,6 +251,11 @@ class LearnerRun {
   /// How long the loop may sleep: until the next deadline (data and Stop() wake it earlier).
   std::chrono::milliseconds wait_budget() const;
   void take_batches(const std::atomic<bool>& stop);
+  /// Takes the followed stream's next batches from the reader into group_ (at most
+  /// TaskFeed::kGroupBatches, and until TaskFeed::kGroupSteps steps, when several tasks share
+  /// the feed; else one);
+  /// returns how many.
+  std::size_t take_group(const std::atomic<bool>& stop);
   void take_spec_updates();
   void take_stream_news();
   /// A new participant when the followed actor has been silent far longer than the lease: see
@@ -288,6 +293,7 @@ class LearnerRun {
   app::PeriodicDeadline status_due_;
   app::PeriodicDeadline checkpoint_due_;
   dds::RecordedStream* history_ = nullptr;  ///< live with --history: until the live stream is reached
+  std::vector<TransitionBatch> group_;  ///< take_group's batches, reused
 };
 
 LearnerRun::LearnerRun(const LearnerConfig& config, std::uint64_t learner_id, LearnerEndpoints* io,
@@ -354,9 +360,29 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
   // batches wait in the reader, in order.
   const Clock::time_point leave_at = Clock::now() + std::max(wait_budget(), std::chrono::milliseconds(10));
   backlog_ = false;
+  while (!stop.load()) {
+    const std::size_t taken = take_group(stop);
+    if (taken == 0) return;
+    feed_.on_batches(group_, taken);
+    if (shared_.fleet)  // the order the streams were learned in (tests replay it in process)
+      spdlog::debug("fleet batch: actor {} epoch {} seq {} size {}", group_[0].actor_id, group_[0].epoch,
+                    group_[0].first_seq, group_[0].size());
+    if (Clock::now() >= leave_at) {
+      backlog_ = true;
+      return;
+    }
+  }
+}
+
+std::size_t LearnerRun::take_group(const std::atomic<bool>& stop) {
+  // Several tasks learn a backlog task by task (TaskFeed::on_batches); one task, or a fleet
+  // (whose members' batches interleave), one batch at a time.
+  const std::size_t most = shared_.fleet || feed_.tasks().size() == 1 ? 1 : TaskFeed::kGroupBatches;
+  if (group_.size() < most) group_.resize(most);
+  std::size_t taken = 0, steps = 0;
   dds::SampleMeta meta;
-  TransitionBatch& batch = feed_.batch();
-  while (!stop.load() && io_->batch_reader->take(batch, &meta)) {
+  while (taken < most && steps < TaskFeed::kGroupSteps && !stop.load() && io_->batch_reader->take(group_[taken], &meta)) {
+    const TransitionBatch& batch = group_[taken];
     if (!meta.valid_data) continue;
     const bool ours = shared_.fleet ? shared_.fleet->heard(batch.actor_id, Clock::now())
                                     : batch.actor_id == shared_.follower.spec().actor_id;
@@ -367,21 +393,11 @@ void LearnerRun::take_batches(const std::atomic<bool>& stop) {
     last_data_at_ = Clock::now();
     stream_data_seen_ = true;
     shared_.follower.heard(last_data_at_);
-    if (history_) {
-      TransitionBatch live;
-      std::swap(live, batch);  // the replay decodes into the feed's batch
-      reach_live(live.first_seq, stop);
-      std::swap(live, batch);
-    }
-    feed_.on_batch();
-    if (shared_.fleet)  // the order the streams were learned in (tests replay it in process)
-      spdlog::debug("fleet batch: actor {} epoch {} seq {} size {}", batch.actor_id, batch.epoch, batch.first_seq,
-                    batch.size());
-    if (Clock::now() >= leave_at) {
-      backlog_ = true;
-      return;
-    }
+    if (history_) reach_live(batch.first_seq, stop);  // the first live batch: nothing waits before it
+    ++taken;
+    steps += batch.size();
   }
+  return taken;
 }
 
 void LearnerRun::take_stream_news() {

@@ -366,7 +366,7 @@ void TaskLearner::write_outputs(const char* finished_by) {
   spdlog::info("wrote {} and {}/curves.csv", path, files_.out);
 }
 
-void TaskFeed::on_batch() {
+BatchProblem TaskFeed::prepare() {
   // Validated once for every task; each cadence then has the steps learned in place, stopping at
   // each boundary. The --reward tasks' channels are computed from the signals first, in the
   // order of the tasks, which is their order in every task's shape (serve); a batch without
@@ -375,16 +375,37 @@ void TaskFeed::on_batch() {
   bool signals_ok = true;
   for (const auto& task : tasks_)
     if (signals_ok && task->served().reward) signals_ok = append_reward_channel(batch_, *task->served().reward);
-  if (!signals_ok) {
-    problem_ = BatchProblem::kBadSignals;
-  } else {
-    problem_ = validate_batch(batch_, first.shape);
-    if (problem_ != BatchProblem::kOk)
-      for (const auto& task : tasks_) task->learner().count_refused();
+  const BatchProblem problem = signals_ok ? validate_batch(batch_, first.shape) : BatchProblem::kBadSignals;
+  if (problem == BatchProblem::kOk) return problem;
+  if (signals_ok)
+    for (const auto& task : tasks_) task->learner().count_refused();
+  spdlog::debug("refused batch at step {}: {}", batch_.first_seq, to_string(problem));
+  return problem;
+}
+
+void TaskFeed::feed(TaskLearner& task) {
+  task.feed(StreamId{batch_.actor_id, batch_.epoch}, batch_.first_seq, batch_.size());
+}
+
+void TaskFeed::on_batch() {
+  problem_ = prepare();
+  for (const auto& task : tasks_) feed(*task);
+}
+
+void TaskFeed::on_batches(std::vector<TransitionBatch>& group, std::size_t count) {
+  group_problems_.resize(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    std::swap(batch_, group[i]);
+    group_problems_[i] = prepare();
+    std::swap(batch_, group[i]);
   }
-  if (problem_ != BatchProblem::kOk)
-    spdlog::debug("refused batch at step {}: {}", batch_.first_seq, to_string(problem_));
-  for (const auto& task : tasks_) task->feed(StreamId{batch_.actor_id, batch_.epoch}, batch_.first_seq, batch_.size());
+  for (const auto& task : tasks_)
+    for (std::size_t i = 0; i < count; ++i) {
+      std::swap(batch_, group[i]);
+      problem_ = group_problems_[i];
+      feed(*task);
+      std::swap(batch_, group[i]);
+    }
 }
 
 std::uint64_t TaskFeed::next_seq() const {

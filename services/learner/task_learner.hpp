@@ -144,6 +144,11 @@ class TaskLearner {
 /// for a single --reward task, given its reward channel first), then fed to every task.
 class TaskFeed {
  public:
+  /// A backlog is fed to several tasks in groups (on_batches) of at most this many batches,
+  /// closed once this many steps are in: 256 tasks' state does not stay in the caches, and
+  /// batch by batch each batch reloads every task's (docs/performance.md, "Many tasks").
+  static constexpr std::size_t kGroupBatches = 64, kGroupSteps = 4096;
+
   /// The batch the reader (or a replay) takes into; the tasks learn it by reference.
   TransitionBatch& batch() { return batch_; }
   /// The last batch's validation result.
@@ -152,6 +157,11 @@ class TaskFeed {
   void add(std::unique_ptr<TaskLearner> task) { tasks_.push_back(std::move(task)); }
   /// Validates batch() once and feeds it to every task.
   void on_batch();
+  /// The first `count` batches of `group`, each validated once, fed task by task: each task
+  /// learns all of them before the next task starts, so that its state stays in the caches
+  /// (hundreds of tasks' state does not fit them). Each task learns what on_batch() per batch,
+  /// in order, would teach it. The batches pass through batch() and are left as given.
+  void on_batches(std::vector<TransitionBatch>& group, std::size_t count);
   /// The tasks, in the order given.
   const std::vector<std::unique_ptr<TaskLearner>>& tasks() const { return tasks_; }
   /// The first step some task has not learned yet (every task learns the same stream; their
@@ -159,8 +169,14 @@ class TaskFeed {
   std::uint64_t next_seq() const;
 
  private:
+  /// Computes batch()'s --reward channels and validates it (every task counts a refusal).
+  BatchProblem prepare();
+  /// Feeds batch() (its validation in problem_) to `task`.
+  void feed(TaskLearner& task);
+
   TransitionBatch batch_;
   BatchProblem problem_ = BatchProblem::kOk;
+  std::vector<BatchProblem> group_problems_;  ///< on_batches: each batch's validation
   std::vector<std::unique_ptr<TaskLearner>> tasks_;
 };
 

@@ -87,13 +87,15 @@ def main():
         problems.append("task_scaling: expected rows for 1 and 4 tasks, got %r" % (scaling,))
     else:
         for row in scaling:
-            for key in ("updates_per_s_total", "single_learner_updates_per_s", "ratio"):
+            for key in ("updates_per_s_total", "single_learner_updates_per_s", "ratio", "grouped_updates_per_s_total",
+                        "grouped_ratio"):
                 if not positive(row.get(key)):
                     problems.append("task_scaling T=%s: %s = %r is not a positive finite number" %
                                     (row["tasks"], key, row.get(key)))
-            if positive(row.get("ratio")) and abs(row["ratio"] - row["updates_per_s_total"] /
-                                                  row["single_learner_updates_per_s"]) > 1e-9 * row["ratio"]:
-                problems.append("task_scaling T=%s: ratio is not total / single" % row["tasks"])
+            for ratio, total in (("ratio", "updates_per_s_total"), ("grouped_ratio", "grouped_updates_per_s_total")):
+                if positive(row.get(ratio)) and abs(row[ratio] - row[total] /
+                                                    row["single_learner_updates_per_s"]) > 1e-9 * row[ratio]:
+                    problems.append("task_scaling T=%s: %s is not %s / single" % (row["tasks"], ratio, total))
             maze = os.path.join(args.work, "logs", "tasks-%d.maze" % row["tasks"])
             if not os.path.exists(maze) or open(maze).read().count("\ngoal ") != row["tasks"]:
                 problems.append("task_scaling: %s missing or without %d goal lines" % (maze, row["tasks"]))

@@ -2,6 +2,7 @@
 // several TaskLearners, one validation per batch, against one plain Learner per task.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -75,6 +76,45 @@ TEST_CASE("TaskFeed: each task learns what its own Learner learns from the batch
     for (std::size_t i = 0; i < alone.theta().size(); ++i) REQUIRE(fed.theta()[i] == alone.theta()[i]);
   }
   CHECK(feed.next_seq() == 40 * 64);
+}
+
+TEST_CASE("TaskFeed::on_batches: groups fed task by task teach each task what batch by batch does", "[task_feed]") {
+  const std::string text = load_env_config({});
+  const auto policy = make_policy("maze", text);
+  std::vector<TransitionBatch> batches = fixed_batches(text, *policy, 40, 64);
+  batches[17].rewards[5] = std::numeric_limits<double>::quiet_NaN();  // refused inside a group
+  LearnerConfig config;
+  config.eval_every = 700;  // cadence boundaries inside batches and groups
+  const dds::EnvSpecMsg spec = spec_of(text);
+  const std::vector<std::string> tasks{"goal3", "goal0", "goal2"};
+  const auto make_feed = [&](SharedStream& shared, TaskFeed& feed) {
+    for (const std::string& task : tasks)
+      feed.add(std::make_unique<TaskLearner>(config, TaskFiles{task, "", ""}, 1, shared, serve(config, task, spec),
+                                             feed.batch(), feed.problem(), nullptr, true));
+  };
+  SharedStream one_shared(spec, 0, 0), grouped_shared(spec, 0, 0);
+  TaskFeed one, grouped;
+  make_feed(one_shared, one);
+  make_feed(grouped_shared, grouped);
+  for (const TransitionBatch& b : batches) {
+    one.batch() = b;
+    one.on_batch();
+  }
+  std::vector<TransitionBatch> group(16);
+  for (std::size_t first = 0, size = 1; first < batches.size(); first += size, size = size % 7 + 1) {
+    const std::size_t count = std::min(size, batches.size() - first);  // groups of 1, 2, ..., 7, 1, ...
+    std::copy(batches.begin() + first, batches.begin() + first + count, group.begin());
+    grouped.on_batches(group, count);
+    for (std::size_t i = 0; i < count; ++i) CHECK(group[i].first_seq == batches[first + i].first_seq);
+  }
+  for (std::size_t k = 0; k < tasks.size(); ++k) {
+    const Learner& a = one.tasks()[k]->learner();
+    const Learner& b = grouped.tasks()[k]->learner();
+    CHECK(b.counters().bad_batches == 1);
+    CHECK(b.counters().steps_trained == a.counters().steps_trained);
+    CHECK(b.next_seq() == 40 * 64);
+    REQUIRE(b.theta() == a.theta());
+  }
 }
 
 TEST_CASE("LearnerConfig::task_files: one task keeps its files, several get DIR/TASK and the {task} pattern",

@@ -31,10 +31,24 @@ dds::EnvSpecMsg maze_spec(const std::string& text, double gamma) {
   return spec;
 }
 
+/// Feeds batches[first..] to `feed` as the learner process feeds a backlog: in groups of at most
+/// TaskFeed::kGroupBatches batches, closed once TaskFeed::kGroupSteps steps are in.
+void feed_grouped(TaskFeed& feed, const std::vector<TransitionBatch>& batches, std::size_t first) {
+  std::vector<TransitionBatch> group(TaskFeed::kGroupBatches);
+  while (first < batches.size()) {
+    std::size_t count = 0, steps = 0;
+    while (first < batches.size() && count < TaskFeed::kGroupBatches && steps < TaskFeed::kGroupSteps) {
+      group[count] = batches[first++];  // as a reader's take() fills it
+      steps += group[count++].size();
+    }
+    feed.on_batches(group, count);
+  }
+}
+
 /// Seconds to feed batches[1..] to `tasks` fresh task learners (batch 0, with the first
-/// evaluation, is the untimed warm-up).
+/// evaluation, is the untimed warm-up), batch by batch or (`grouped`) as a backlog.
 double time_feed(const LearnerConfig& config, const dds::EnvSpecMsg& spec, const std::vector<TransitionBatch>& batches,
-                 std::size_t tasks) {
+                 std::size_t tasks, bool grouped) {
   SharedStream shared(spec, 0, 0);
   TaskFeed feed;
   for (std::size_t k = 0; k < tasks; ++k) {
@@ -46,7 +60,8 @@ double time_feed(const LearnerConfig& config, const dds::EnvSpecMsg& spec, const
   feed.batch() = batches[0];
   feed.on_batch();
   const auto start = std::chrono::steady_clock::now();
-  for (std::size_t i = 1; i < batches.size(); ++i) {
+  if (grouped) feed_grouped(feed, batches, 1);
+  for (std::size_t i = 1; !grouped && i < batches.size(); ++i) {
     feed.batch() = batches[i];  // as a reader's take() fills it
     feed.on_batch();
   }
@@ -71,9 +86,10 @@ TaskScalingResult scale(std::size_t tasks, std::size_t steps, std::size_t batch,
   TaskScalingResult r;
   r.tasks = tasks;
   r.steps = stream.size() - batches[0].size();
-  double best = 1e300;
+  double best = 1e300, best_grouped = 1e300;
   for (int i = 0; i < repeats; ++i) {  // alternating with the single learner, under the same load
-    best = std::min(best, time_feed(config, spec, batches, tasks));
+    best = std::min(best, time_feed(config, spec, batches, tasks, false));
+    best_grouped = std::min(best_grouped, time_feed(config, spec, batches, tasks, true));
     // As many updates as the T learners make (T passes), so that both runs last as long and
     // meet the same preemptions on a shared machine.
     r.single_learner_updates_per_s =
@@ -81,6 +97,8 @@ TaskScalingResult scale(std::size_t tasks, std::size_t steps, std::size_t batch,
   }
   r.updates_per_s_total = static_cast<double>(r.steps * tasks) / best;
   r.ratio = r.updates_per_s_total / r.single_learner_updates_per_s;
+  r.grouped_updates_per_s_total = static_cast<double>(r.steps * tasks) / best_grouped;
+  r.grouped_ratio = r.grouped_updates_per_s_total / r.single_learner_updates_per_s;
   r.load_average = load_average_1min();
   return r;
 }
@@ -99,16 +117,19 @@ nlohmann::json run_task_scaling(const std::vector<long>& task_counts, std::size_
   nlohmann::json rows = nlohmann::json::array();
   for (const long t : task_counts) {
     const TaskScalingResult r = scale(static_cast<std::size_t>(t), steps, batch, repeats, maze_dir);
-    std::printf("task_scaling T=%zu: %.2f M updates/s total (%.0f k per task); single learner %.2f M/s; ratio %.2f "
-                "(load %.2f)\n",
+    std::printf("task_scaling T=%zu: %.2f M updates/s total (%.0f k per task); single learner %.2f M/s; ratio %.2f; "
+                "as a backlog %.2f M/s, ratio %.2f (load %.2f)\n",
                 r.tasks, r.updates_per_s_total / 1e6, r.updates_per_s_total / 1e3 / static_cast<double>(r.tasks),
-                r.single_learner_updates_per_s / 1e6, r.ratio, r.load_average);
+                r.single_learner_updates_per_s / 1e6, r.ratio, r.grouped_updates_per_s_total / 1e6, r.grouped_ratio,
+                r.load_average);
     std::fflush(stdout);
     rows.push_back({{"tasks", r.tasks},
                     {"steps", r.steps},
                     {"updates_per_s_total", r.updates_per_s_total},
                     {"single_learner_updates_per_s", r.single_learner_updates_per_s},
                     {"ratio", r.ratio},
+                    {"grouped_updates_per_s_total", r.grouped_updates_per_s_total},
+                    {"grouped_ratio", r.grouped_ratio},
                     {"load_average", r.load_average}});
   }
   spdlog::set_level(level);

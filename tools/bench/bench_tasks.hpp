@@ -13,6 +13,8 @@ struct TaskScalingResult {
   double updates_per_s_total = 0;           ///< learner updates per second over every task, one thread
   double single_learner_updates_per_s = 0;  ///< chorus::Learner alone over the same stream
   double ratio = 0;                         ///< updates_per_s_total / single_learner_updates_per_s
+  double grouped_updates_per_s_total = 0;   ///< the same batches fed as a backlog (TaskFeed::on_batches groups)
+  double grouped_ratio = 0;                 ///< grouped_updates_per_s_total / single_learner_updates_per_s
   double load_average = 0;                  ///< 1-minute load average after the row
 };
 
@@ -22,7 +24,9 @@ struct TaskScalingResult {
 /// through the learner process's loop core without DDS (one TaskFeed: one validation per
 /// batch, T TaskLearners with their cadences; no evaluation after the first batch, parameters
 /// built at the default --publish-every and not sent), against chorus::Learner alone making
-/// as many updates (T passes over the stream); alternating, best of `repeats` each. Prints one line per T; returns the rows as JSON.
+/// as many updates (T passes over the stream); and the same batches fed as the process feeds a
+/// backlog, in groups of TaskFeed::kGroupBatches batches up to TaskFeed::kGroupSteps steps,
+/// task by task; alternating, best of `repeats` each. Prints one line per T; returns the rows as JSON.
 nlohmann::json run_task_scaling(const std::vector<long>& task_counts, std::size_t steps, std::size_t batch,
                                 int repeats, const std::string& maze_dir);
 

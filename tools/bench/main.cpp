@@ -88,13 +88,14 @@ void print_transport_table(const nlohmann::json& rows) {
 
 /// The task_scaling rows as a Markdown table.
 void print_task_scaling_table(const nlohmann::json& rows) {
-  std::printf("\n| tasks | updates/s total | per task | single learner updates/s | ratio | load |\n"
-              "|---|---|---|---|---|---|\n");
+  std::printf("\n| tasks | updates/s total | per task | single learner updates/s | ratio | as a backlog: updates/s "
+              "total | ratio | load |\n|---|---|---|---|---|---|---|---|\n");
   for (const auto& r : rows)
-    std::printf("| %d | %.0f | %.0f | %.0f | %.2f | %.2f |\n", r["tasks"].get<int>(),
+    std::printf("| %d | %.0f | %.0f | %.0f | %.2f | %.0f | %.2f | %.2f |\n", r["tasks"].get<int>(),
                 r["updates_per_s_total"].get<double>(),
                 r["updates_per_s_total"].get<double>() / r["tasks"].get<double>(),
                 r["single_learner_updates_per_s"].get<double>(), r["ratio"].get<double>(),
+                r["grouped_updates_per_s_total"].get<double>(), r["grouped_ratio"].get<double>(),
                 r["load_average"].get<double>());
 }
 

@@ -122,3 +122,21 @@ def test_the_feedable_learner_takes_the_environment_object():
     assert learner.counters["steps_trained"] == 1
     with pytest.raises(ValueError, match="task 'north' is not a task of python"):
         chorus.Learner("north", env=PushEnv())
+
+
+def test_the_in_process_study_runs_and_prints_each_task():
+    """examples/push_env_in_process.py (docs/python.md's Box-action table) for 1000 steps: a line
+    per evaluation with each task's average reward in [0, 1] and two spreads; a bad --set exits 2."""
+    import subprocess
+    script = os.path.join(EXAMPLES, "push_env_in_process.py")
+    run = subprocess.run([sys.executable, script, "--steps", "1000", "--eval-every", "500"], capture_output=True,
+                         text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    lines = run.stdout.splitlines()
+    assert [line.split()[0] for line in lines] == ["500", "1000"], run.stdout
+    for line in lines:
+        words = line.split()
+        for task in ("east", "centre"):
+            assert 0.0 <= float(words[words.index(task) + 1]) <= 1.0, line
+    bad = subprocess.run([sys.executable, script, "--set", "alpha"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "expected NAME=VALUE" in bad.stderr, bad.stderr

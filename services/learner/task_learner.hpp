@@ -160,7 +160,8 @@ class TaskFeed {
   /// The first `count` batches of `group`, each validated once, fed task by task: each task
   /// learns all of them before the next task starts, so that its state stays in the caches
   /// (hundreds of tasks' state does not fit them). Each task learns what on_batch() per batch,
-  /// in order, would teach it. The batches pass through batch() and are left as given.
+  /// in order, would teach it. The batches pass through batch() and are left in `group` (with
+  /// the --reward tasks' channels appended, as on_batch() appends them to batch()).
   void on_batches(std::vector<TransitionBatch>& group, std::size_t count);
   /// The tasks, in the order given.
   const std::vector<std::unique_ptr<TaskLearner>>& tasks() const { return tasks_; }

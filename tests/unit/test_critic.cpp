@@ -211,6 +211,35 @@ void check_against_dense(const Policy& policy, const LearnerOptions& options, st
   CHECK(learner.theta() != policy.initial_params());
 }
 
+/// 1500 steps of a made-up stream of two-dimensional continuous actions: `observe(rng, obs)`
+/// writes each observation (obs_dim values), `policy` draws the action at the fixed behavior θ'
+/// `behavior` (its density is the behavior probability), and the two tasks' rewards are
+/// a0 − offset and offset − a0.
+template <class Observe>
+TransitionBatch sampled_stream(const Policy& policy, const std::vector<double>& behavior, std::uint64_t seed,
+                               std::uint32_t obs_dim, double offset, Observe observe) {
+  Rng rng(seed);
+  TransitionBatch stream;
+  stream.observation_dim = obs_dim;
+  stream.action_dim = 2;
+  stream.num_rewards = 2;
+  stream.clear(0);
+  std::vector<double> obs(obs_dim);
+  for (int t = 0; t < 1500; ++t) {
+    observe(rng, obs.data());
+    double action[2];
+    const double log_p = policy.sample(behavior.data(), obs.data(), rng, action);
+    stream.observations.insert(stream.observations.end(), obs.begin(), obs.end());
+    stream.actions.insert(stream.actions.end(), action, action + 2);
+    stream.behavior_prob.push_back(std::exp(log_p));
+    stream.behavior_policy.push_back(kInitialPolicy);
+    stream.param_version.push_back(0);
+    stream.rewards.push_back(action[0] - offset);
+    stream.rewards.push_back(offset - action[0]);
+  }
+  return stream;
+}
+
 }  // namespace
 
 TEST_CASE("DifferentialCritic equals a dense differential TD(lambda) with per-decision weights", "[critic]") {
@@ -331,24 +360,11 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
     const GaussianPolicy policy(kind);
     // A made-up stream: random observations, actions from a fixed behavior θ', reward = a0 − 0.5.
     const std::vector<double> behavior = test::random_theta(policy.num_params(), 3, 0.5);
-    Rng rng(4);
-    TransitionBatch stream;
-    stream.observation_dim = 3;
-    stream.action_dim = 2;
-    stream.num_rewards = 2;
-    stream.clear(0);
-    for (int t = 0; t < 1500; ++t) {
-      const double obs[3] = {rng.uniform(), rng.uniform(), rng.uniform() < 0.5 ? 0.0 : 1.0};
-      double action[2];
-      const double log_p = policy.sample(behavior.data(), obs, rng, action);
-      stream.observations.insert(stream.observations.end(), obs, obs + 3);
-      stream.actions.insert(stream.actions.end(), action, action + 2);
-      stream.behavior_prob.push_back(std::exp(log_p));
-      stream.behavior_policy.push_back(kInitialPolicy);
-      stream.param_version.push_back(0);
-      stream.rewards.push_back(action[0] - 0.5);
-      stream.rewards.push_back(0.5 - action[0]);
-    }
+    const TransitionBatch stream = sampled_stream(policy, behavior, 4, 3, 0.5, [](Rng& rng, double* obs) {
+      obs[0] = rng.uniform();
+      obs[1] = rng.uniform();
+      obs[2] = rng.uniform() < 0.5 ? 0.0 : 1.0;
+    });
     for (const auto& options : {critic_options(0.05, 1.0, 0.0, 0.0), critic_options(0.05, 2.0, 0.5, 0.7),
                                 with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99),
                                 with_rms(critic_options(0.001, 1.0, 0.8, 0.5), 0.99),
@@ -386,28 +402,14 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
 
 TEST_CASE("Learner's critic estimator equals a dense actor-critic on the linear-Gaussian policy, sigma treatment included",
           "[critic][linear_gaussian]") {
-  // Box(2) observations in [-1, 1]^2, Box(2) actions in [-1, 1] x [0, 2]; reward = a0 and −a0.
+  // Box(2) observations in [-1, 1]^2, Box(2) actions in [-1, 1] x [0, 2]; rewards a0 and −a0.
   const LinearGaussianPolicy policy(2, 0, ActionBox{{-1.0, 0.0}, {1.0, 2.0}});
   REQUIRE(policy.state_independent_begin() == policy.sigma_param(0));
   const std::vector<double> behavior = test::random_theta(policy.num_params(), 5, 0.5);
-  Rng rng(6);
-  TransitionBatch stream;
-  stream.observation_dim = 2;
-  stream.action_dim = 2;
-  stream.num_rewards = 2;
-  stream.clear(0);
-  for (int t = 0; t < 1500; ++t) {
-    const double obs[2] = {2.0 * rng.uniform() - 1.0, 2.0 * rng.uniform() - 1.0};
-    double action[2];
-    const double log_p = policy.sample(behavior.data(), obs, rng, action);
-    stream.observations.insert(stream.observations.end(), obs, obs + 2);
-    stream.actions.insert(stream.actions.end(), action, action + 2);
-    stream.behavior_prob.push_back(std::exp(log_p));
-    stream.behavior_policy.push_back(kInitialPolicy);
-    stream.param_version.push_back(0);
-    stream.rewards.push_back(action[0]);
-    stream.rewards.push_back(-action[0]);
-  }
+  const TransitionBatch stream = sampled_stream(policy, behavior, 6, 2, 0.0, [](Rng& rng, double* obs) {
+    obs[0] = 2.0 * rng.uniform() - 1.0;
+    obs[1] = 2.0 * rng.uniform() - 1.0;
+  });
   const LearnerOptions base = with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99);
   for (const auto& options : {base, with_sigma(base, 0.2, 0.0), with_sigma(base, 1.0, 0.05)})
     for (std::size_t task = 0; task < 2; ++task) check_against_dense(policy, options, task, stream, 1e-6);

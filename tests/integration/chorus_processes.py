@@ -97,16 +97,17 @@ class Harness:
         return os.path.join(self.work, "out", name)
 
 
-def wait_for_log(process, pattern, timeout, what):
-    """Waits until the log of `process` matches regex `pattern`; returns the last match."""
+def wait_for_log(process, pattern, timeout, what, after=0):
+    """Waits until the log of `process` (from character `after` on) matches regex `pattern`;
+    returns the last match."""
     deadline = time.monotonic() + timeout
     regex = re.compile(pattern)
     while time.monotonic() < deadline:
-        matches = list(regex.finditer(process.text()))
+        matches = list(regex.finditer(process.text()[after:]))
         if matches:
             return matches[-1]
         if process.poll() is not None:
-            matches = list(regex.finditer(process.text()))
+            matches = list(regex.finditer(process.text()[after:]))
             if matches:
                 return matches[-1]
             raise TestFailure("%s exited (%s) before %s; log tail:\n%s" % (process.name, process.code, what,

@@ -66,9 +66,14 @@ def max_lag_run(h, name, max_lag):
                 "--behavior", "switching", "--flow", "lossless", "--batch", 64, "--steps", 400000, "--seed", 8,
                 "--wait-learners", 2, "--max-lag", max_lag)
     wait_for_step(a, 50000, 60)
+    stopped_at = len(a.text())  # only what the actor logs after the stop counts
     learners[1].signal(signal.SIGSTOP)
     waiting = r"waiting [0-9.]+ s for parameters newer than" if max_lag else r"lossless: batch at step \d+ waiting"
-    wait_for_log(a, waiting, 30, "the actor waiting for the stopped learner")
+    # Either wait may hold the actor first (with a bound, lossless writes can block before θ is
+    # stale), each in pieces too short for its 2-s warning: a status line under 1000 steps/s
+    # also shows the actor held back by the stopped learner.
+    waiting = "(%s)|(step \\d+ \\d{1,3} steps/s)" % waiting
+    wait_for_log(a, waiting, 30, "the actor waiting for the stopped learner", after=stopped_at)
     learners[1].signal(signal.SIGCONT)
     expect_exit(a, 0, EXIT_TIMEOUT)
     for p in learners:

@@ -21,6 +21,7 @@ void LearnerOptions::validate() const {
   check_range("--alpha-decay", alpha_decay, 0.0, kNoMax, RangeEnds::kClosed, "(0 = off)");
   check_range("--sigma-alpha-scale", sigma_alpha_scale, 0.0, 1.0, RangeEnds::kOpenLow);
   check_range("--sigma-rms-eps", sigma_rms_eps, 0.0, kNoMax, RangeEnds::kClosed, "(0 = --actor-rms-eps)");
+  check_range("--other-policy-scale", other_policy_scale, 0.0, 1.0);
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
@@ -44,6 +45,7 @@ std::string LearnerOptions::describe() const {
     if (alpha_decay > 0) out << " alpha_decay=" << alpha_decay;
     if (sigma_alpha_scale != 1.0) out << " sigma_alpha_scale=" << sigma_alpha_scale;
     if (actor_rms > 0 && sigma_rms_eps > 0) out << " sigma_rms_eps=" << sigma_rms_eps;
+    if (other_policy_scale != 1.0) out << " other_policy_scale=" << other_policy_scale;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -383,7 +385,7 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
       own_stream_broken_ = false;
     }
   }
-  train(obs, action, behavior_prob, rewards[task_]);
+  train(obs, action, behavior_prob, rewards[task_], behavior_policy != static_cast<std::int32_t>(task_));
 }
 
 namespace {
@@ -393,7 +395,8 @@ constexpr double kMinScale = 1e-150;
 constexpr double kMaxScale = 1e150;
 }  // namespace
 
-void Learner::train(const double* obs, const double* action, double behavior_prob, double reward) {
+void Learner::train(const double* obs, const double* action, double behavior_prob, double reward,
+                    bool other_policy) {
   sync_params_at(obs);
   // π'_t arrives as a probability (density), so π is wanted as one too, not as its logarithm.
   const double p = tabular_ != nullptr ? tabular_->prob_and_eligibility(theta_.data(), obs, action, eligibility_)
@@ -406,6 +409,8 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
       reset_trace();
       return;
     }
+    if (other_policy && options_.other_policy_scale != 1.0)
+      for (std::size_t j = 0; j < eligibility_.count; ++j) eligibility_.value[j] *= options_.other_policy_scale;
     train_critic(obs, rho, reward);
     count_trained(rho, reward);
     return;

@@ -65,6 +65,10 @@ const std::vector<LearnerSetting>& learner_settings() {
       CHORUS_NUMBER_SETTING("sigma-alpha-scale", sigma_alpha_scale, AppliesTo::kCritic,
                             "critic: the actor step size of the policy's state-independent parameters (the "
                             "crawler's sigma) is this times alpha, (0, 1] (1)"),
+      CHORUS_NUMBER_SETTING("other-policy-scale", other_policy_scale, AppliesTo::kCritic,
+                            "critic: the actor's trace takes the eligibility of a step another task's policy "
+                            "chose times this, [0, 1] (1 = every step alike; 0 = the shared stream reaches the "
+                            "actor only through the critic)"),
       CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kCritic,
                             "critic: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
                             "--actor-rms-eps)"),

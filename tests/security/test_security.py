@@ -12,8 +12,8 @@ import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(os.path.dirname(HERE), "integration"))
-from chorus_processes import (Harness, TestFailure, check, expect_exit, load_json, read_curves,  # noqa: E402
-                              wait_for_log)
+from chorus_processes import (Harness, TestFailure, check, expect_exit, load_json,  # noqa: E402
+                              print_log_tails, read_curves, wait_for_log)
 
 SKIP = 77
 EXIT_TIMEOUT = 120
@@ -463,11 +463,13 @@ def main():
         print("SKIP %s: openssl not found" % args.test)
         return SKIP
     start = time.monotonic()
+    h = Harness(args.bin, args.work, args.domain)
     try:
-        with Harness(args.bin, args.work, args.domain) as h:
+        with h:
             code = TESTS[args.test](Secure(h, args))
     except TestFailure as e:
         print("FAIL %s (%.1f s): %s" % (args.test, time.monotonic() - start, e))
+        print_log_tails(h)
         return 1
     if code == SKIP:
         return SKIP

@@ -145,6 +145,8 @@ struct DenseActorCritic {
     } else {
       e = test::numeric_eligibility(policy, theta, obs, action);
     }
+    if (who != static_cast<int>(task))  // another policy chose this step: κ e (--other-policy-scale)
+      for (double& value : e) value *= options.other_policy_scale;
     close(x);
     ++steps;
     pending = true;
@@ -179,6 +181,12 @@ LearnerOptions with_rms(LearnerOptions o, double decay, RmsMoment moment = RmsMo
 /// `o` with the actor step size decaying as α / (1 + t / τ), τ = `tau` (--alpha-decay).
 LearnerOptions with_decay(LearnerOptions o, double tau) {
   o.alpha_decay = tau;
+  return o;
+}
+
+/// `o` whose actor trace takes another policy's steps times `scale` (--other-policy-scale).
+LearnerOptions with_other_scale(LearnerOptions o, double scale) {
+  o.other_policy_scale = scale;
   return o;
 }
 
@@ -319,6 +327,10 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
       {"lambda 0, no truncation, small steps", no_truncation},
       {"critic and actor traces", critic_options(0.02, 1.0, 0.6, 0.8)},
       {"critic and actor traces, decaying alpha", with_decay(critic_options(0.05, 1.0, 0.6, 0.8), 1000.0)},
+      {"critic and actor traces, other policies' steps at 0.3",
+       with_other_scale(critic_options(0.02, 1.0, 0.6, 0.8), 0.3)},
+      {"critic and actor traces, other policies' steps left out",
+       with_other_scale(critic_options(0.02, 1.0, 0.6, 0.8), 0.0)},
   };
   for (const Variant& v : variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -340,6 +352,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
        with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99, RmsMoment::kWeighted)},
       {"RMSProp actor step with traces and a decaying alpha",
        with_decay(with_rms(critic_options(0.02, 1.0, 0.6, 0.8), 0.99), 1500.0)},
+      {"RMSProp actor step with traces, other policies' steps at 0.5",
+       with_other_scale(with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99), 0.5)},
   };
   for (const Variant& v : rms_variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -375,7 +389,9 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
                                 with_sigma(with_rms(critic_options(0.005, 1.0, 0.0, 0.0), 0.99), 0.5, 0.05),
                                 with_sigma(with_rms(critic_options(0.001, 1.5, 0.8, 0.5), 0.99), 1.0, 0.1),
                                 with_sigma(with_decay(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0),
-                                           0.25, 0.05)})
+                                           0.25, 0.05),
+                                // every step of this stream is another policy's (the fixed θ')
+                                with_other_scale(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 0.4)})
       check_against_dense(policy, options, 0, stream, 1e-6);
 
     // The σ treatment moves the σ parameters (the tail from state_independent_begin()) and,
@@ -643,4 +659,10 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(message("recommended", {{"sigma-rms-eps", "-1e-3"}}).find("--sigma-rms-eps") != std::string::npos);
   CHECK(message("paper", {{"sigma-alpha-scale", "0.5"}}).find("--sigma-alpha-scale") != std::string::npos);
   CHECK(TabularSoftmaxPolicy(3, 4).state_independent_begin() == 12);  // the maze has no such tail
+  // Another policy's steps in the actor's trace: a factor in [0, 1], critic only.
+  for (const char* good : {"0", "0.3", "1"})
+    CHECK(message("recommended", {{"other-policy-scale", good}}) == "accepted");
+  for (const char* bad : {"-0.1", "1.5"})
+    CHECK(message("recommended", {{"other-policy-scale", bad}}).find("--other-policy-scale") != std::string::npos);
+  CHECK(message("paper", {{"other-policy-scale", "0.5"}}).find("--other-policy-scale") != std::string::npos);
 }

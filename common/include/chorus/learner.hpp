@@ -70,6 +70,11 @@ struct LearnerOptions {
   double sigma_alpha_scale = 1.0;
   /// kCritic with actor_rms > 0: ε of the RMSProp step for those parameters, > 0; 0 = actor_rms_eps.
   double sigma_rms_eps = 0.0;
+  /// kCritic, off-policy: the eligibility ∇ln π of a step another policy chose (the transition's
+  /// behavior_policy is not this task) enters the actor's trace times κ, in [0, 1]. The critic
+  /// learns from every step alike. 1 = every step alike; 0 = the actor learns from its own
+  /// steps only, and the shared stream reaches it through the critic.
+  double other_policy_scale = 1.0;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -265,7 +270,7 @@ class Learner {
   void swap_stream(StreamTraces& other);
 
  private:
-  void train(const double* obs, const double* action, double behavior_prob, double reward);
+  void train(const double* obs, const double* action, double behavior_prob, double reward, bool other_policy);
   void train_dense(double likelihood, double decay, double advantage);
   void train_critic(const double* obs, double rho, double reward);
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps

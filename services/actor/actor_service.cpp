@@ -158,6 +158,7 @@ class ActorRun {
   std::string failure_;
   double lag_wait_seconds_ = 0.0;
   std::uint64_t max_params_lag_ = 0;  ///< largest BehaviorParams::lag() at a batch start
+  double behavior_lag_sum_ = 0.0;     ///< Σ over steps of the acting θ's age (BehaviorParams::lag_of)
   std::vector<double> window_reward_;
   std::uint64_t window_steps_ = 0;
   std::uint64_t window_start_seq_ = 0;
@@ -238,6 +239,9 @@ void ActorRun::step_batch() {
     actor_.step(batch_);
     const std::int32_t acted = actor_.current_policy();
     ++steps_by_policy_[acted];
+    behavior_lag_sum_ += static_cast<double>(params_.lag_of(acted, actor_.next_seq() - 1));
+    // --params-every: newer parameters act from the next step on (each step logs its version).
+    if (config_.params_every > 0 && actor_.next_seq() % config_.params_every == 0) params_readers_.poll(params_);
     if (acted != last_policy_) {
       spdlog::debug("step {}: behavior {}", actor_.next_seq() - 1, params_.task_name(acted));
       last_policy_ = acted;
@@ -371,6 +375,9 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["lag_wait_seconds"] = lag_wait_seconds_;
   j["max_lag"] = config_.max_lag;
   j["max_params_lag_steps"] = max_params_lag_;
+  j["params_every"] = config_.params_every;
+  // The mean age, in steps, of the θ each step acted with (0 for steps of the initial policy).
+  j["mean_behavior_lag_steps"] = actor_.next_seq() ? behavior_lag_sum_ / static_cast<double>(actor_.next_seq()) : 0.0;
   j["params_accepted"] = params_.accepted();
   j["params_rejected"] = params_.rejected();
   j["params_foreign"] = params_.foreign();

@@ -23,6 +23,7 @@ struct ActorConfig {
   std::uint32_t wait_learners = 0;     ///< start stepping once this many learners are matched
   double rate = 0.0;                   ///< steps per second; 0 = full speed
   std::uint64_t max_lag = 0;           ///< lossless: wait while a task's θ is older than this many steps (0 = off)
+  std::uint32_t params_every = 0;      ///< also take new parameters every this many steps inside a batch (0 = off)
   double gamma = 0.9;                  ///< discount announced in the EnvSpec (learners' default)
   std::uint64_t actor_id = 0;          ///< 0 = derived from host, process and time
   DdsFlags dds;                        ///< --domain, --profiles, --status-period
@@ -50,6 +51,10 @@ struct ActorConfig {
           c.rate);
     visit(Field("--max-lag", "lossless: wait while a task's parameters are older than N steps (0 = off)"),
           c.max_lag);
+    visit(Field("--params-every",
+                "also take new parameters every N steps inside a batch, not only between batches (0 = off); each "
+                "step's param_version says which it acted with"),
+          c.params_every);
     visit(Field("--gamma", "discount announced to learners (their default), [0, 1)")
               .in(0.0, 1.0, RangeEnds::kOpenHigh),
           c.gamma);

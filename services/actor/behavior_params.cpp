@@ -119,6 +119,12 @@ std::uint64_t BehaviorParams::lag(std::uint64_t step) const {
   return worst;
 }
 
+std::uint64_t BehaviorParams::lag_of(std::int32_t task, std::uint64_t step) const {
+  if (task < 0 || static_cast<std::size_t>(task) >= tasks_.size()) return 0;
+  const TaskParams& p = tasks_[static_cast<std::size_t>(task)];
+  return p.known && !p.orphaned && step > p.fresh_at ? step - p.fresh_at : 0;
+}
+
 bool BehaviorParams::outranked(const TaskParams& p, const dds::PolicyParamsMsg& msg) {
   // The reader's exclusive ownership should hide these, but Fast DDS 2.9 can still hand out a
   // sample the weaker writer sent just before a stronger one took over (seen: one queued standby

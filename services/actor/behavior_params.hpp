@@ -67,6 +67,9 @@ class BehaviorParams {
   /// How many steps the stalest scheduled θ (not in hand-over) is older than `step`: step minus
   /// the step it is current for; 0 without tasks.
   std::uint64_t lag(std::uint64_t step) const;
+  /// How many steps task index `task`'s θ is older than `step` (0 for kInitialPolicy, a task
+  /// without parameters or one in hand-over): the age of what the behavior acts with.
+  std::uint64_t lag_of(std::int32_t task, std::uint64_t step) const;
   /// The version of task `task`'s parameters in use (0 before any).
   std::uint32_t version(std::size_t task) const { return tasks_.at(task).version; }
   /// Samples accepted so far.

@@ -159,11 +159,11 @@ struct AnnouncedSpec {
   std::uint64_t publisher = 0;
 };
 
-/// The first EnvSpec (of --actor-id when given) within --wait-timeout; none when stopped or
+/// The first EnvSpec (of --actor-id when given) before `deadline`; none when stopped or
 /// timed out.
 std::optional<AnnouncedSpec> wait_for_spec(const LearnerConfig& config, dds::Reader<dds::EnvSpecMsg>& reader,
-                                           dds::Notifier& notifier, const std::atomic<bool>& stop) {
-  const auto deadline = Clock::now() + app::seconds(config.wait_timeout);
+                                           dds::Notifier& notifier, const std::atomic<bool>& stop,
+                                           Clock::time_point deadline) {
   AnnouncedSpec found;
   dds::SampleMeta meta;
   while (!stop.load() && Clock::now() < deadline) {  // woken by an EnvSpec (reader) and Stop()
@@ -214,6 +214,29 @@ struct LearnerEndpoints {
   std::vector<TaskWriters> writers;  ///< per task, in the order of LearnerConfig::tasks()
   std::unique_ptr<dds::Reader<TransitionBatch>> batch_reader;
 };
+
+/// The first EnvSpec within --wait-timeout, as wait_for_spec. A secure learner that hears no
+/// actor for kRediscoverSeconds joins again with a new participant (`rejoin`), every
+/// kRediscoverSeconds: Fast DDS 2.9.1 can leave one pair of secure participants that started
+/// together unauthenticated for good (a race in its security manager, fixed in 2.9.2), and a
+/// new participant is discovered and authenticated afresh by every peer.
+std::optional<AnnouncedSpec> wait_for_actor(const LearnerConfig& config, std::unique_ptr<LearnerEndpoints>& io,
+                                            const std::function<std::unique_ptr<LearnerEndpoints>()>& rejoin,
+                                            const std::atomic<bool>& stop) {
+  constexpr double kRediscoverSeconds = 10.0;  // a secure pair matches within 0.1-2 s when it does
+  const auto deadline = Clock::now() + app::seconds(config.wait_timeout);
+  for (;;) {
+    const bool may_rejoin = io->participant.secure();
+    const auto slice = may_rejoin ? std::min(deadline, Clock::now() + app::seconds(kRediscoverSeconds)) : deadline;
+    std::optional<AnnouncedSpec> found = wait_for_spec(config, *io->spec_reader, io->notifier, stop, slice);
+    if (found || stop.load() || slice >= deadline) return found;
+    spdlog::info("no actor heard for {:.0f} s (secure): joining again with a new participant, in case discovery "
+                 "failed for one pair",
+                 kRediscoverSeconds);
+    io.reset();  // the old participant leaves before the new one joins
+    io = rejoin();
+  }
+}
 
 /// Why a learner's loop ended (the summary's finished_by).
 constexpr const char* kStopped = "stopped";
@@ -676,9 +699,11 @@ int LearnerService::Run() {
   participant_config.name = "chorus-learner-" + config_.label();
   participant_config.system = config_.dds.system;
   participant_config.data_sharing = config_.dds.data_sharing_allowed();
-  auto io = std::make_unique<LearnerEndpoints>(participant_config, notifier_, tasks, config_.ownership_strength);
-
-  const std::optional<AnnouncedSpec> first = wait_for_spec(config_, *io->spec_reader, notifier_, stop_);
+  const auto new_endpoints = [&] {
+    return std::make_unique<LearnerEndpoints>(participant_config, notifier_, tasks, config_.ownership_strength);
+  };
+  auto io = new_endpoints();
+  const std::optional<AnnouncedSpec> first = wait_for_actor(config_, io, new_endpoints, stop_);
   if (!first) {
     if (stop_.load()) return 0;
     spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",
@@ -701,7 +726,7 @@ int LearnerService::Run() {
   LearnerRun run(config_, learner_id, io.get(), *first, files, std::move(served));
   run.on_reconnect([&] {
     io.reset();  // the old participant leaves (the actor may still list it)
-    io = std::make_unique<LearnerEndpoints>(participant_config, notifier_, tasks, config_.ownership_strength);
+    io = new_endpoints();
     return io.get();
   });
   if (const std::optional<int> failed = run.start(resumed)) return *failed;

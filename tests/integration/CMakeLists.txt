@@ -56,6 +56,9 @@ chorus_process_tests(test_distributed.py ${CHORUS_INTEGRATION_DOMAIN_BASE} ${CHO
 # Systems on one domain and hot-standby learners (issue 15): fixed domains 224..229.
 chorus_process_tests(test_distributed.py 224 two_systems_unnamed two_systems_named hot_standby)
 
+# The actor taking parameters inside a batch (--params-every, issue 17): fixed domains 86..87.
+chorus_process_tests(test_distributed.py 86 params_every)
+
 # Many tasks in one learner process (issue 17): fixed domains 80..81.
 chorus_process_tests(test_distributed.py 80 multi_task)
 

@@ -805,6 +805,47 @@ def test_checkpoint_restart(h):
     subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+
+def version_changes(echo):
+    """(batch first_seq, [positions inside the batch where param_version changes]) for each
+    sample that `chorus-monitor echo transitions --json --full` printed."""
+    rows = []
+    for line in echo.text().splitlines():
+        if line.startswith("{"):
+            data = json.loads(line)["data"]
+            v = data["param_version"]
+            rows.append((data["first_seq"], [i for i in range(1, len(v)) if v[i] != v[i - 1]], v[0]))
+    return rows
+
+
+def test_params_every(h):
+    """--params-every 16 at batch 256: the behavior takes new parameters inside a batch, at
+    steps that are multiples of 16 only (each step's param_version shows it); control: without
+    it every step of a batch acts with the batch's first version."""
+    found = {}
+    for name, extra in [("every16", ["--params-every", 16]), ("control", [])]:
+        lrn = h.start("learner-" + name, "chorus-learner", "--task", "goal0", "--out", h.out("learner-" + name),
+                      "--publish-every", 16)
+        echo = h.start("echo-" + name, "chorus-monitor", "echo", "transitions", "--json", "--full", "--count", 40)
+        a = h.start("actor-" + name, "chorus-actor", "--out", h.out("actor-" + name), "--behavior", "task:goal0",
+                    "--batch", 256, "--steps", 51200, "--rate", 20000, "--wait-learners", 1, *extra)
+        for p in (a, lrn, echo):
+            expect_exit(p, 0, EXIT_TIMEOUT)
+        rows = version_changes(echo)
+        check(len(rows) == 40, "%s: %d batches echoed, expected 40" % (name, len(rows)))
+        found[name] = rows
+    inside = [(seq, c) for seq, c, _ in found["every16"] if c]
+    check(inside and all(i % 16 == 0 for _, c in inside for i in c),
+          "--params-every 16: version changes inside batches at %s" % inside[:5])
+    control_inside = [(seq, c) for seq, c, _ in found["control"] if c]
+    versions = {first for _, _, first in found["control"]}
+    check(not control_inside and len(versions) > 1, "control: changes inside batches %s, batch versions %s" % (
+        control_inside[:5], sorted(versions)[:10]))
+    lag = {n: load_json(os.path.join(h.out("actor-" + n), "actor.json"))["mean_behavior_lag_steps"] for n in found}
+    print("--params-every 16: %d of 40 batches took new parameters inside, always at a multiple of 16; control: "
+          "none of 40 (%d versions between batches); mean behavior lag %.0f against %.0f steps" % (
+              len(inside), len(versions), lag["every16"], lag["control"]))
+
 TESTS = {
     "learn": test_learn,
     "equivalence": test_equivalence,
@@ -825,6 +866,7 @@ TESTS = {
     "multi_task": test_multi_task,
     "two_systems_named": test_two_systems_named,
     "hot_standby": test_hot_standby,
+    "params_every": test_params_every,
 }
 
 if __name__ == "__main__":

@@ -26,6 +26,9 @@ endforeach()
 # Several tasks in one learner process under one identity (issue 17): domain 82.
 chorus_security_test(multi_task 82)
 
+# A secure learner with no actor joins again with a new participant: domain 126.
+chorus_security_test(rediscover 126)
+
 # chorus-monitor serve under DDS-Security with the monitor identity (domain 232: inside the
 # default --domains of make-identities).
 if(TARGET chorus-monitor)

@@ -313,14 +313,16 @@ def test_dashboard(s):
     sys.path.insert(0, os.path.join(os.path.dirname(HERE), "dashboard"))
     from test_dashboard import TASKS, fetch, wait_for_curves  # the dashboard test's HTTP part
     import json
-    learners = [s.learner(t, s.profile("learner"), "--eval-every", 1000, "--preset", "recommended") for t in TASKS]
-    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 40000, "--rate", 8000, "--wait-learners",
-                len(TASKS))
     dashboards = {}
     for name, profile in [("monitor", s.profile("monitor")), ("plain", s.plain())]:
         d = s.h.start("serve-" + name, "chorus-monitor", "serve", "--port", 0, "--profiles", profile, "--domain",
                       s.h.domain, dds=False)
         dashboards[name] = wait_for_log(d, r"serving (http://\S+/)", 30, "the %s dashboard's address" % name).group(1)
+    # The dashboards first, and a 20-s run: every secure pair authenticates on its own, and under
+    # load the dashboard's handshake with a learner can outlast a 5-s run (seen locally).
+    learners = [s.learner(t, s.profile("learner"), "--eval-every", 1000, "--preset", "recommended") for t in TASKS]
+    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 40000, "--rate", 2000, "--wait-learners",
+                len(TASKS))
     state = wait_for_curves(dashboards["monitor"], 3, 90)
     check({l["task"] for l in state["learners"]} == set(TASKS), "secure dashboard learners: %s" % state["learners"])
     check(state["actors"], "the secure dashboard shows no actor")
@@ -333,6 +335,23 @@ def test_dashboard(s):
     print("secure dashboard (monitor identity): learners %s, curve points %s; without identity: %d learners, "
           "%d actors" % (sorted(l["task"] for l in state["learners"]),
                          {t: len(state["curves"][t]) for t in TASKS}, len(plain["learners"]), len(plain["actors"])))
+
+
+def test_rediscover(s):
+    """A secure learner that hears no actor joins again with a new participant every 10 s (Fast
+    DDS 2.9.1 can leave one secure pair unauthenticated for good); the new participant is a
+    full one: an actor started after the rejoin is followed, and its stream learned whole."""
+    learner = s.learner("goal0", s.profile("learner"), "--wait-timeout", 60)
+    wait_for_log(learner, r"joining again with a new participant", 30, "the waiting learner's rejoin")
+    a = s.actor(s.profile("actor"), "--behavior", "switching", "--steps", 4000, "--wait-learners", 1)
+    expect_exit(a, 0, EXIT_TIMEOUT)
+    expect_exit(learner, 0, EXIT_TIMEOUT)
+    final = load_json(os.path.join(s.h.out("goal0"), "final_params.json"))
+    check(final["counters"]["transitions_seen"] == 4000 and final["finished_by"] == "end_of_stream",
+          "the rejoined learner saw %s of 4000 steps, finished by %s" % (final["counters"]["transitions_seen"],
+                                                                        final["finished_by"]))
+    print("secure learner without an actor: joined again after 10 s; then followed an actor and saw 4000 of 4000 "
+          "steps")
 
 
 def refused_at_start(s, name, task, profile, domain=None):
@@ -444,7 +463,7 @@ def test_multi_task(s):
     print("one identity for goal0,goal2: goal1 refused (exit 2); both joined and learned: %s" % "; ".join(rates))
 
 
-TESTS = {"identities": test_identities, "learn": test_learn, "monitor": test_monitor, "dashboard": test_dashboard,
+TESTS = {"rediscover": test_rediscover, "identities": test_identities, "learn": test_learn, "monitor": test_monitor, "dashboard": test_dashboard,
          "encrypted": test_encrypted, "no_identity": test_no_identity, "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task,
          "multi_task": test_multi_task}
 

@@ -545,6 +545,8 @@ Participant::Participant(const ParticipantConfig& config) : config_(config), imp
   impl_->add_topic<RecorderStatusMsg>();
 }
 
+bool Participant::secure() const { return !impl_->security_dir.empty(); }
+
 Participant::~Participant() {
   if (impl_->participant) {
     impl_->participant->delete_contained_entities();

@@ -256,6 +256,8 @@ class Participant {
 
   /// The configuration in force.
   const ParticipantConfig& config() const { return config_; }
+  /// True when the participant runs DDS-Security (its profile holds an identity).
+  bool secure() const;
 
   struct Impl;
 

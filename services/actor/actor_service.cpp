@@ -206,6 +206,8 @@ ActorRun::ActorRun(const ActorConfig& config, std::unique_ptr<Environment> given
 void ActorRun::wait_for_learners() {
   const auto wait_start = Clock::now();
   app::PeriodicDeadline wait_log(5.0, wait_start + app::seconds(5.0));
+  // Monitors and dashboards see the waiting actor (0 steps, its matched learners) meanwhile.
+  app::PeriodicDeadline status_due(config_.dds.status_period, wait_start);
   const std::size_t wanted_known = std::min<std::size_t>(config_.wait_learners, shape_.reward_names.size());
   while (!stop_.load()) {  // woken by a match (transition writer), parameters (reader) and Stop()
     params_readers_.poll(params_);
@@ -214,7 +216,8 @@ void ActorRun::wait_for_learners() {
     if (wait_log.due(Clock::now()))
       spdlog::info("waiting for learners: {} of {} matched, {} tasks with parameters", batch_writer_->matched(),
                    config_.wait_learners, params_.known_count());
-    notifier_.wait_for(app::time_until(wait_log.next()));
+    if (status_due.due(Clock::now())) publish_status(false);
+    notifier_.wait_for(app::time_until(std::min(wait_log.next(), status_due.next())));
   }
   // Learners already listening (e.g. for a replaced actor) must know this stream before it starts.
   if (!spec_writer_->wait_for_acknowledgments(std::chrono::seconds(5)))

@@ -68,10 +68,14 @@ class Harness:
         with open(os.path.join(self.work, name + ".log"), errors="replace") as f:
             return f.read()
 
-    def start_system(self, profiles, rate=3000):
-        """chorus-actor (paced) and learners for goal0 and goal1 on this test's domain."""
+    def start_system(self, profiles, rate=3000, before_learners=None):
+        """chorus-actor (paced, waiting for 2 learners) and learners for goal0 and goal1 on this
+        test's domain; `before_learners()`, when given, runs between the two."""
         common = ["--domain", str(self.domain), "--profiles", profiles]
-        actor = self.start("actor", [os.path.join(self.bin, "chorus-actor"), "--rate", str(rate)] + common)
+        actor = self.start("actor", [os.path.join(self.bin, "chorus-actor"), "--rate", str(rate), "--wait-learners",
+                                     "2"] + common)
+        if before_learners:
+            before_learners()
         learners = {task: self.start("learner-" + task, [os.path.join(self.bin, "chorus-learner"), "--task", task] + common)
                     for task in ("goal0", "goal1")}
         return actor, learners
@@ -126,8 +130,16 @@ def learners_running(status):
 
 
 def test_status_json(h):
-    """list / hz / echo / status --once --json against a live actor + 2 learners."""
-    h.start_system(h.profiles("chorus-shm-udp.xml"))
+    """list / hz / echo / status --once --json against a live actor + 2 learners; before the
+    learners start, the actor waiting for them is listed with 0 steps and 0 learners."""
+    def waiting_actor():
+        h.check_running()
+        return h.monitor_json("status", "--once", "--json", "--duration", "2.5")["actors"]
+    waiting = []
+    h.start_system(h.profiles("chorus-shm-udp.xml"),
+                   before_learners=lambda: waiting.extend(poll("status of the waiting actor", 30, waiting_actor)))
+    check(waiting[0]["steps"] == 0 and waiting[0]["matched_learners"] == 0 and waiting[0]["state"] == "alive",
+          "the actor waiting for its learners: %s" % waiting[0])
 
     def snapshot():
         h.check_running()

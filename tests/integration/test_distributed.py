@@ -828,7 +828,7 @@ def test_params_every(h):
                       "--publish-every", 16)
         echo = h.start("echo-" + name, "chorus-monitor", "echo", "transitions", "--json", "--full", "--count", 40)
         a = h.start("actor-" + name, "chorus-actor", "--out", h.out("actor-" + name), "--behavior", "task:goal0",
-                    "--batch", 256, "--steps", 51200, "--rate", 20000, "--wait-learners", 1, *extra)
+                    "--batch", 256, "--steps", 153600, "--rate", 20000, "--wait-learners", 1, *extra)
         for p in (a, lrn, echo):
             expect_exit(p, 0, EXIT_TIMEOUT)
         rows = version_changes(echo)

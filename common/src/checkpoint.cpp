@@ -58,6 +58,7 @@ void read_critic_state(const nlohmann::json& c, LearnerState& s) {
   s.pending_feature_value = c.at("pending_feature_value").get<std::vector<double>>();
   s.pending_rho = c.at("pending_rho");
   s.pending_reward = c.at("pending_reward");
+  s.pending_step_scale = c.value("pending_step_scale", 1.0);  // absent before --other-step-scale
 }
 
 }  // namespace
@@ -124,7 +125,8 @@ void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoin
                       {"pending_feature_index", s.pending_feature_index},
                       {"pending_feature_value", s.pending_feature_value},
                       {"pending_rho", s.pending_rho},
-                      {"pending_reward", s.pending_reward}};
+                      {"pending_reward", s.pending_reward},
+                      {"pending_step_scale", s.pending_step_scale}};
   const std::string body = full.dump();
   char header[96];
   std::snprintf(header, sizeof header, "%s\n%zu %016llx\n", kMagic, body.size(),

@@ -22,6 +22,7 @@ void LearnerOptions::validate() const {
   check_range("--sigma-alpha-scale", sigma_alpha_scale, 0.0, 1.0, RangeEnds::kOpenLow);
   check_range("--sigma-rms-eps", sigma_rms_eps, 0.0, kNoMax, RangeEnds::kClosed, "(0 = --actor-rms-eps)");
   check_range("--other-policy-scale", other_policy_scale, 0.0, 1.0);
+  check_range("--other-step-scale", other_step_scale, 0.0, 1.0);
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
@@ -46,6 +47,7 @@ std::string LearnerOptions::describe() const {
     if (sigma_alpha_scale != 1.0) out << " sigma_alpha_scale=" << sigma_alpha_scale;
     if (actor_rms > 0 && sigma_rms_eps > 0) out << " sigma_rms_eps=" << sigma_rms_eps;
     if (other_policy_scale != 1.0) out << " other_policy_scale=" << other_policy_scale;
+    if (other_step_scale != 1.0) out << " other_step_scale=" << other_step_scale;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -227,6 +229,7 @@ LearnerState Learner::state() const {
     out.pending_feature_value.assign(x.value.begin(), x.value.begin() + static_cast<std::ptrdiff_t>(x.count));
     out.pending_rho = pending_.rho;
     out.pending_reward = pending_.reward;
+    out.pending_step_scale = pending_.step_scale;
   }
   return out;
 }
@@ -268,6 +271,7 @@ void Learner::restore_critic(const LearnerState& state) {
                  pending_.features);
   pending_.rho = state.pending_rho;
   pending_.reward = state.pending_reward;
+  pending_.step_scale = state.pending_step_scale;
 }
 
 StreamTraces Learner::fresh_stream() const {
@@ -411,7 +415,7 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
     }
     if (other_policy && options_.other_policy_scale != 1.0)
       for (std::size_t j = 0; j < eligibility_.count; ++j) eligibility_.value[j] *= options_.other_policy_scale;
-    train_critic(obs, rho, reward);
+    train_critic(obs, rho, reward, other_policy ? options_.other_step_scale : 1.0);
     count_trained(rho, reward);
     return;
   }
@@ -521,13 +525,14 @@ void Learner::train_dense(double likelihood, double decay, double advantage) {
 
 namespace chorus {
 
-void Learner::train_critic(const double* obs, double rho, double reward) {
+void Learner::train_critic(const double* obs, double rho, double reward, double step_scale) {
   policy_.value_features(obs, features_);
   close_pending();  // the waiting step's successor is this step's state
   std::swap(pending_.eligibility, eligibility_);
   std::swap(pending_.features, features_);
   pending_.rho = rho;
   pending_.reward = reward;
+  pending_.step_scale = step_scale;
   pending_.active = true;
 }
 
@@ -543,7 +548,7 @@ void Learner::close_pending() {
   critic_->update(pending_.features, pending_.rho, delta);
   const SparseGradient& e = pending_.eligibility;
   const double rho = pending_.rho;
-  const double step = actor_step_size() * delta;
+  const double step = actor_step_size() * pending_.step_scale * delta;
   double* __restrict theta = theta_.data();
   if (!actor_rms_.empty()) {
     rms_step(delta);
@@ -575,7 +580,7 @@ void Learner::rms_step(double delta) {
   const double rho = pending_.rho;
   const double decay = options_.actor_rms;
   const double eps = options_.actor_rms_eps;
-  const double alpha = actor_step_size();
+  const double alpha = actor_step_size() * pending_.step_scale;
   const double sigma_eps = options_.sigma_rms_eps > 0.0 ? options_.sigma_rms_eps : eps;
   const double sigma_alpha = alpha * options_.sigma_alpha_scale;
   // v_i ← keep · v_i + add · g²: plain keep = d, add = 1 − d; weighted keep = 1 − (1 − d) ρ̄, written

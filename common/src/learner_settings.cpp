@@ -69,6 +69,9 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "critic: the actor's trace takes the eligibility of a step another task's policy "
                             "chose times this, [0, 1] (1 = every step alike; 0 = the shared stream reaches the "
                             "actor only through the critic)"),
+      CHORUS_NUMBER_SETTING("other-step-scale", other_step_scale, AppliesTo::kCritic,
+                            "critic: the actor's step at a step another task's policy chose is this times alpha, "
+                            "after the RMSProp normalization, [0, 1] (1 = every step alike)"),
       CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kCritic,
                             "critic: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
                             "--actor-rms-eps)"),

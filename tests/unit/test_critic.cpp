@@ -68,7 +68,7 @@ struct DenseActorCritic {
   bool exact_eligibility = false;  // true: the policy's own ∂ ln π instead of finite differences
   bool pending = false, broken = false;
   std::vector<double> pending_e, pending_x;
-  double pending_rho = 0.0, pending_r = 0.0;
+  double pending_rho = 0.0, pending_r = 0.0, pending_scale = 1.0;
   std::uint64_t steps = 0;  // step() calls before the current one: t of α_t = α / (1 + t / τ)
 
   DenseActorCritic(const Policy& p, LearnerOptions o, std::size_t k)
@@ -93,8 +93,9 @@ struct DenseActorCritic {
     for (std::size_t i = 0; i < theta.size(); ++i)
       z_theta[i] = (pending_rho * options.actor_lambda) * z_theta[i] + pending_rho * pending_e[i];
     const double alpha =
-        options.alpha_decay > 0 ? options.alpha / (1.0 + static_cast<double>(steps) / options.alpha_decay)
-                                : options.alpha;
+        pending_scale * (options.alpha_decay > 0
+                             ? options.alpha / (1.0 + static_cast<double>(steps) / options.alpha_decay)
+                             : options.alpha);
     for (std::size_t i = 0; i < theta.size(); ++i) {
       const double g = d * z_theta[i];
       // The state-independent tail (the Gaussian's σ) steps at s α with its own ε.
@@ -154,6 +155,7 @@ struct DenseActorCritic {
     pending_x = x;
     pending_rho = rho;
     pending_r = rewards[task];
+    pending_scale = who != static_cast<int>(task) ? options.other_step_scale : 1.0;
   }
 };
 
@@ -187,6 +189,12 @@ LearnerOptions with_decay(LearnerOptions o, double tau) {
 /// `o` whose actor trace takes another policy's steps times `scale` (--other-policy-scale).
 LearnerOptions with_other_scale(LearnerOptions o, double scale) {
   o.other_policy_scale = scale;
+  return o;
+}
+
+/// `o` whose actor steps at another policy's steps are `scale` α_t (--other-step-scale).
+LearnerOptions with_other_step(LearnerOptions o, double scale) {
+  o.other_step_scale = scale;
   return o;
 }
 
@@ -331,6 +339,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
        with_other_scale(critic_options(0.02, 1.0, 0.6, 0.8), 0.3)},
       {"critic and actor traces, other policies' steps left out",
        with_other_scale(critic_options(0.02, 1.0, 0.6, 0.8), 0.0)},
+      {"critic and actor traces, no step at other policies' steps",
+       with_other_step(critic_options(0.02, 1.0, 0.6, 0.8), 0.0)},
   };
   for (const Variant& v : variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -354,6 +364,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
        with_decay(with_rms(critic_options(0.02, 1.0, 0.6, 0.8), 0.99), 1500.0)},
       {"RMSProp actor step with traces, other policies' steps at 0.5",
        with_other_scale(with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99), 0.5)},
+      {"RMSProp actor step with traces, steps at other policies' steps at 0.3",
+       with_other_step(with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99), 0.3)},
   };
   for (const Variant& v : rms_variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -391,7 +403,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
                                 with_sigma(with_decay(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0),
                                            0.25, 0.05),
                                 // every step of this stream is another policy's (the fixed θ')
-                                with_other_scale(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 0.4)})
+                                with_other_scale(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 0.4),
+                                with_other_step(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 0.4)})
       check_against_dense(policy, options, 0, stream, 1e-6);
 
     // The σ treatment moves the σ parameters (the tail from state_independent_begin()) and,
@@ -479,7 +492,8 @@ TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[
   const TabularSoftmaxPolicy policy(layout.num_states(), 4);
   const TransitionBatch stream = maze_stream(3000, 51, "switching");
   for (const LearnerOptions& options : {critic_options(0.02, 1.0, 0.4, 0.6), with_rms(critic_options(0.01, 1.0, 0.4, 0.6), 0.99),
-                                        with_decay(with_rms(critic_options(0.02, 1.0, 0.4, 0.6), 0.99), 500.0)}) {
+                                        with_decay(with_rms(critic_options(0.02, 1.0, 0.4, 0.6), 0.99), 500.0),
+                                        with_other_step(with_rms(critic_options(0.01, 1.0, 0.4, 0.6), 0.99), 0.3)}) {
   INFO(options.describe());
   Learner whole(policy, 1, 4, options), first(policy, 1, 4, options);
   auto feed = [&](Learner& l, std::size_t begin, std::size_t end) {
@@ -496,6 +510,8 @@ TEST_CASE("Learner's critic estimator resumes from a checkpoint bit for bit", "[
   Learner resumed(policy, 1, 4, options);
   resumed.restore(loaded.state);
   CHECK(loaded.state.have_pending);
+  // The waiting step (1233) is another policy's: its step factor must survive the checkpoint.
+  if (options.other_step_scale != 1.0) REQUIRE(loaded.state.pending_step_scale == options.other_step_scale);
   feed(resumed, 1234, 3000);
   CHECK(resumed.theta() == whole.theta());
   CHECK(resumed.state().critic.weights == whole.state().critic.weights);
@@ -665,4 +681,6 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   for (const char* bad : {"-0.1", "1.5"})
     CHECK(message("recommended", {{"other-policy-scale", bad}}).find("--other-policy-scale") != std::string::npos);
   CHECK(message("paper", {{"other-policy-scale", "0.5"}}).find("--other-policy-scale") != std::string::npos);
+  CHECK(message("recommended", {{"other-step-scale", "0.3"}}) == "accepted");
+  CHECK(message("recommended", {{"other-step-scale", "2"}}).find("--other-step-scale") != std::string::npos);
 }

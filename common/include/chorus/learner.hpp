@@ -75,6 +75,10 @@ struct LearnerOptions {
   /// learns from every step alike. 1 = every step alike; 0 = the actor learns from its own
   /// steps only, and the shared stream reaches it through the critic.
   double other_policy_scale = 1.0;
+  /// kCritic, off-policy: the actor's step taken at a step another policy chose is this times
+  /// α_t, in [0, 1], after the RMSProp normalization (which undoes a scaled eligibility within
+  /// its time constant, so other_policy_scale barely bites with it). 1 = every step alike.
+  double other_step_scale = 1.0;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -147,6 +151,7 @@ struct LearnerState {
   std::vector<double> pending_feature_value;
   double pending_rho = 0.0;             ///< its truncated importance weight
   double pending_reward = 0.0;          ///< its reward
+  double pending_step_scale = 1.0;      ///< its step's factor (other_step_scale or 1)
 };
 
 /// A step of the critic estimator that waits for its successor state s′ (δ needs v(s′)).
@@ -156,6 +161,7 @@ struct PendingStep {
   SparseGradient features;     ///< x(s)
   double rho = 0.0;            ///< ρ̄ = min(ρ, c)
   double reward = 0.0;         ///< r_j of the step
+  double step_scale = 1.0;     ///< the actor's step factor: other_step_scale when another policy chose it
 };
 
 /// The per-stream part of a Learner's state: what belongs to one actor's Markov chain, not to
@@ -272,7 +278,7 @@ class Learner {
  private:
   void train(const double* obs, const double* action, double behavior_prob, double reward, bool other_policy);
   void train_dense(double likelihood, double decay, double advantage);
-  void train_critic(const double* obs, double rho, double reward);
+  void train_critic(const double* obs, double rho, double reward, double step_scale);
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
   void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
   double actor_step_size() const;  // α_t: α, or α / (1 + t / τ) with alpha_decay τ > 0

@@ -114,8 +114,7 @@ void BehaviorParams::accept(std::size_t task, const dds::PolicyParamsMsg& msg, c
 
 std::uint64_t BehaviorParams::lag(std::uint64_t step) const {
   std::uint64_t worst = 0;
-  for (const TaskParams& p : tasks_)
-    if (p.known && !p.orphaned && step > p.fresh_at) worst = std::max(worst, step - p.fresh_at);
+  for (std::size_t k = 0; k < tasks_.size(); ++k) worst = std::max(worst, lag_of(static_cast<std::int32_t>(k), step));
   return worst;
 }
 

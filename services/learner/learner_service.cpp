@@ -220,8 +220,8 @@ struct LearnerEndpoints {
 /// kRediscoverSeconds: Fast DDS 2.9.1 can leave one pair of secure participants that started
 /// together unauthenticated for good (a race in its security manager, fixed in 2.9.2), and a
 /// new participant is discovered and authenticated afresh by every peer.
-std::optional<AnnouncedSpec> wait_for_actor(const LearnerConfig& config, std::unique_ptr<LearnerEndpoints>& io,
-                                            const std::function<std::unique_ptr<LearnerEndpoints>()>& rejoin,
+std::optional<AnnouncedSpec> wait_for_actor(const LearnerConfig& config, LearnerEndpoints* io,
+                                            const std::function<LearnerEndpoints*()>& rejoin,
                                             const std::atomic<bool>& stop) {
   constexpr double kRediscoverSeconds = 10.0;  // a secure pair matches within 0.1-2 s when it does
   const auto deadline = Clock::now() + app::seconds(config.wait_timeout);
@@ -233,7 +233,6 @@ std::optional<AnnouncedSpec> wait_for_actor(const LearnerConfig& config, std::un
     spdlog::info("no actor heard for {:.0f} s (secure): joining again with a new participant, in case discovery "
                  "failed for one pair",
                  kRediscoverSeconds);
-    io.reset();  // the old participant leaves before the new one joins
     io = rejoin();
   }
 }
@@ -699,11 +698,13 @@ int LearnerService::Run() {
   participant_config.name = "chorus-learner-" + config_.label();
   participant_config.system = config_.dds.system;
   participant_config.data_sharing = config_.dds.data_sharing_allowed();
-  const auto new_endpoints = [&] {
-    return std::make_unique<LearnerEndpoints>(participant_config, notifier_, tasks, config_.ownership_strength);
+  std::unique_ptr<LearnerEndpoints> io;
+  const auto rejoin = [&] {
+    io.reset();  // the old participant leaves (the actor may still list it) before the new one joins
+    io = std::make_unique<LearnerEndpoints>(participant_config, notifier_, tasks, config_.ownership_strength);
+    return io.get();
   };
-  auto io = new_endpoints();
-  const std::optional<AnnouncedSpec> first = wait_for_actor(config_, io, new_endpoints, stop_);
+  const std::optional<AnnouncedSpec> first = wait_for_actor(config_, rejoin(), rejoin, stop_);
   if (!first) {
     if (stop_.load()) return 0;
     spdlog::error("no actor on domain {} within --wait-timeout {} s (is chorus-actor running with --domain {}?)",
@@ -724,11 +725,7 @@ int LearnerService::Run() {
     return kExitBadInput;
   }
   LearnerRun run(config_, learner_id, io.get(), *first, files, std::move(served));
-  run.on_reconnect([&] {
-    io.reset();  // the old participant leaves (the actor may still list it)
-    io = new_endpoints();
-    return io.get();
-  });
+  run.on_reconnect(rejoin);
   if (const std::optional<int> failed = run.start(resumed)) return *failed;
   if (history) {
     run.learn_history(*history);

@@ -805,7 +805,6 @@ def test_checkpoint_restart(h):
     subprocess.run(["fastdds", "shm", "clean"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-
 def version_changes(echo):
     """(batch first_seq, [positions inside the batch where param_version changes]) for each
     sample that `chorus-monitor echo transitions --json --full` printed."""
@@ -845,6 +844,7 @@ def test_params_every(h):
     print("--params-every 16: %d of 40 batches took new parameters inside, always at a multiple of 16; control: "
           "none of 40 (%d versions between batches); mean behavior lag %.0f against %.0f steps" % (
               len(inside), len(versions), lag["every16"], lag["control"]))
+
 
 TESTS = {
     "learn": test_learn,

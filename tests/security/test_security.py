@@ -463,7 +463,8 @@ def test_multi_task(s):
     print("one identity for goal0,goal2: goal1 refused (exit 2); both joined and learned: %s" % "; ".join(rates))
 
 
-TESTS = {"rediscover": test_rediscover, "identities": test_identities, "learn": test_learn, "monitor": test_monitor, "dashboard": test_dashboard,
+TESTS = {"rediscover": test_rediscover, "identities": test_identities, "learn": test_learn, "monitor": test_monitor,
+         "dashboard": test_dashboard,
          "encrypted": test_encrypted, "no_identity": test_no_identity, "wrong_role": test_wrong_role, "tampered": test_tampered, "foreign_task": test_foreign_task,
          "multi_task": test_multi_task}
 

@@ -27,7 +27,8 @@
                 <builtin>
                     <discovery_config>
                         <leaseDuration><sec>4</sec></leaseDuration>
-                        <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+                        <!-- 16 announcements a lease: see chorus-udp.xml. -->
+                        <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
                     </discovery_config>
                 </builtin>
             </rtps>

@@ -21,7 +21,12 @@
                 <builtin>
                     <discovery_config>
                         <leaseDuration><sec>4</sec></leaseDuration>
-                        <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+                        <!-- A peer (and a discovery server, for its clients) drops a participant it has not
+                             heard for the lease. 16 announcements a lease: with 4 (one a second) a loss burst
+                             of 10% under load lost 3-4 in a row now and then, and the actor dropped a live
+                             learner, which missed the steps written until it was matched again
+                             (multihost.packet_loss_discovery, docs/reliability.md). -->
+                        <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
                     </discovery_config>
                 </builtin>
             </rtps>

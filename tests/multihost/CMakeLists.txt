@@ -14,8 +14,9 @@ function(chorus_namespace_tests script prefix)
   endforeach()
 endfunction()
 chorus_namespace_tests(test_multihost.py "" discovery_server secure_peers no_server)
-# 10% random packet loss (nftables) between the actor's host and each learner's (issue 7).
-chorus_namespace_tests(test_packet_loss.py packet_loss_ lossless realtime)
+# 10% random packet loss (nftables) between the actor's host and each learner's (issue 7); 40% of
+# the discovery server's packets (no learner dropped at its lease).
+chorus_namespace_tests(test_packet_loss.py packet_loss_ lossless realtime discovery)
 
 # Deployment files: systemd units (systemd-analyze verify, skipped without it) and Kubernetes
 # manifests (parsed and cross-checked by chorus-check-manifests).

@@ -4,7 +4,9 @@ discovery through a Fast DDS discovery server, and on every learner host an nfta
 dropping one UDP packet in ten at random to and from the actor (`numgen random mod 10`).
 lossless: every learner still gets every transition exactly once, in order (zero gaps), and
 with the fixed behavior its θ and curve equal chorus-experiment's bit for bit. realtime: the
-losses are seen as sequence gaps, counted, and the trace reset.
+losses are seen as sequence gaps, counted, and the trace reset. discovery: 40% of the packets
+to and from the discovery server lost: no learner is dropped at its lease (its announcements
+are frequent enough), so none misses a step.
 Run by ctest: test_packet_loss.py TEST --bin DIR --work DIR --domain N --source DIR; exits 77
 (skipped) when not root or without `ip netns` / nft."""
 import math
@@ -19,24 +21,25 @@ import netlab  # noqa: E402
 import test_multihost  # noqa: E402
 from test_multihost import EXIT_TIMEOUT, Process, check, expect_exit, load_json, read_curves  # noqa: E402
 
-LOSS_ONE_IN = 10
+LOSS_PERCENT = 10
+DISCOVERY_LOSS_PERCENT = 40
 
 
-def lossy_lab(run, tasks):
-    """Hosts ds (discovery server), actor and one learner host per task, whose links to the
-    actor lose one UDP packet in LOSS_ONE_IN at random, both ways. Returns {task: host}."""
+def lossy_lab(run, tasks, peer="actor", percent=LOSS_PERCENT):
+    """Hosts ds (discovery server), actor and one learner host per task, whose links to `peer`
+    lose `percent` % of the UDP packets at random, both ways. Returns {task: host}."""
     lab = run.lab
     for name in ["ds", "actor"]:
         lab.add_host(name)
     hosts = {t: "l" + t[len("goal"):] for t in tasks}
     for h in hosts.values():
         lab.add_host(h)
-    actor_address = lab.address("actor")
+    address = lab.address(peer)
     rules = ("table inet chorus_loss {\n"
              " chain in { type filter hook input priority 0; ip saddr %s meta l4proto udp "
-             "numgen random mod %d == 0 counter drop; }\n"
+             "numgen random mod 100 < %d counter drop; }\n"
              " chain out { type filter hook output priority 0; ip daddr %s meta l4proto udp "
-             "numgen random mod %d == 0 counter drop; }\n}\n") % (actor_address, LOSS_ONE_IN, actor_address, LOSS_ONE_IN)
+             "numgen random mod 100 < %d counter drop; }\n}\n") % (address, percent, address, percent)
     for h in hosts.values():
         netlab.run("ip", "netns", "exec", lab.ns(h), "nft", "-f", "-", stdin=rules)
     run.discovery_server("ds")
@@ -44,7 +47,7 @@ def lossy_lab(run, tasks):
 
 
 def dropped(run, host):
-    """UDP packets the loss rules of `host` dropped: (from the actor, to the actor)."""
+    """UDP packets the loss rules of `host` dropped: (from the peer, to the peer)."""
     out = netlab.run("ip", "netns", "exec", run.lab.ns(host), "nft", "list", "table", "inet", "chorus_loss")
     counts = [int(n) for n in re.findall(r"counter packets (\d+)", out)]
     check(len(counts) == 2, "cannot read the loss counters of %s:\n%s" % (host, out))
@@ -56,20 +59,20 @@ def packets(run, host):
     return c["rx_packets"], c["tx_packets"]
 
 
-def report_loss(run, hosts):
-    """Prints and checks each learner host's drop rate (it really lost about one in ten)."""
+def report_loss(run, hosts, peer="actor"):
+    """Prints and checks each learner host's drops (it really lost packets to and from `peer`)."""
     for task, h in hosts.items():
         got, sent = dropped(run, h)
         rx, tx = packets(run, h)
         check(got > 0 and sent > 0, "%s: no packet dropped (%d in, %d out)" % (h, got, sent))
-        print("%s (%s): dropped %d of the packets from the actor and %d of those to it (eth0 rx %d, tx %d "
-              "packets)" % (h, task, got, sent, rx, tx))
+        print("%s (%s): dropped %d of the packets from the %s and %d of those to it (eth0 rx %d, tx %d "
+              "packets)" % (h, task, got, peer, sent, rx, tx))
 
 
-def start(run, tasks, learner_args, actor_args):
+def start(run, tasks, learner_args, actor_args, peer="actor", percent=LOSS_PERCENT):
     """The lossy lab, a learner per task on its host and the actor (its summary in out/actor):
     ({task: host}, [learner processes], actor process)."""
-    hosts = lossy_lab(run, tasks)
+    hosts = lossy_lab(run, tasks, peer, percent)
     learners = [run.learner(h, t, "ds", *learner_args) for t, h in hosts.items()]
     actor = run.service("actor", "actor", "chorus-actor", actor_args + [
         "--wait-learners", len(tasks), "--out", run.out("actor"), "--status-period", 0.5], "ds")
@@ -144,7 +147,37 @@ def test_realtime(run):
         steps, summary["seconds"], steps / rate, summary["max_write_seconds"]))
 
 
-TESTS = {"lossless": test_lossless, "realtime": test_realtime}
+def test_discovery(run):
+    """lossless, 40% of the packets to and from the discovery server lost for the whole run: the
+    server hears each learner often enough within its lease (4 s), so it never drops one, the
+    actor never leaves a task, and every learner gets every step. With one announcement a second
+    (deploy/qos before) three or four lost in a row were enough: the learner was dropped, joined
+    again a second later and missed the steps written meanwhile (tools/chaos, docs/reliability.md)."""
+    tasks = ["goal0", "goal1"]
+    steps, rate = 150000, 5000
+    hosts, learners, actor = start(run, tasks, [], [
+        "--behavior", "switching", "--flow", "lossless", "--steps", steps, "--rate", rate, "--seed", 16],
+        peer="ds", percent=DISCOVERY_LOSS_PERCENT)
+    expect_exit(actor, 0, EXIT_TIMEOUT)
+    summary = load_json(os.path.join(run.out("actor"), "actor.json"))
+    check(summary["completed"] and summary["steps"] == steps, "actor: %s" % summary)
+    left = [e for e in summary["schedule_events"] if e["event"] == "left"]
+    check(not left, "the actor dropped a learner at its lease: %s" % left)  # before waiting for a lost one
+    for p in learners:
+        expect_exit(p, 0, EXIT_TIMEOUT)
+    for t in tasks:
+        final = load_json(os.path.join(run.out(t), "final_params.json"))
+        c = final["counters"]
+        check(final["finished_by"] == "end_of_stream" and final["steps"] == steps, "%s: %s at step %s" % (
+            t, final["finished_by"], final["steps"]))
+        check(c["gaps"] == 0 and c["steps_missed"] == 0 and c["transitions_seen"] == steps,
+              "%s missed steps: %s" % (t, c))
+        print("%s: all %d steps, 0 gaps" % (t, steps))
+    report_loss(run, hosts, "ds")
+    print("actor: %d steps in %.1f s, no task left the schedule" % (steps, summary["seconds"]))
+
+
+TESTS = {"lossless": test_lossless, "realtime": test_realtime, "discovery": test_discovery}
 
 if __name__ == "__main__":
     if not shutil.which("nft") and netlab.unavailable() is None:

@@ -3,19 +3,36 @@
 #include "chorus/data_dir.hpp"
 #include "chorus/version.hpp"
 
+#include <algorithm>
 #include <iostream>
 #include <sstream>
 
 namespace chorus {
 
-LearnerOptions LearnerFlags::resolve(const std::string& env) const {
-  return resolve_learner_options(env, preset, given);
+LearnerOptions LearnerFlags::resolve(const std::string& env, const std::string& task) const {
+  return resolve_learner_options(env, preset, given, task, task_settings);
+}
+
+std::map<std::string, LearnerOptions> LearnerFlags::resolve_tasks(const std::string& env,
+                                                                  const std::vector<std::string>& tasks) const {
+  for (const std::string& task : tasks_named(env, preset, task_settings))
+    if (std::find(tasks.begin(), tasks.end(), task) == tasks.end())
+      throw InputError("--task-setting: task '" + task + "' is not one of the environment's tasks (expected one of: " +
+                       join_commas(tasks) + ")");
+  const nlohmann::json common = settings_json(resolve(env));
+  std::map<std::string, LearnerOptions> own;
+  for (const std::string& task : tasks) {
+    LearnerOptions options = resolve(env, task);
+    if (settings_json(options) != common) own.emplace(task, std::move(options));
+  }
+  return own;
 }
 
 nlohmann::json LearnerFlags::given_json() const {
   nlohmann::json j = nlohmann::json::object();
   j["preset"] = preset;
   for (const auto& [name, value] : given) j[name] = value;
+  for (const TaskSetting& setting : task_settings) j["task_settings"][setting.task][setting.name] = setting.value;
   return j;
 }
 
@@ -31,6 +48,18 @@ void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
         "--" + name, [&flags, name](const std::string& value) { flags.given.emplace_back(name, value); },
         setting.help);
   }
+  app.add_option_function<std::vector<std::string>>(
+         "--task-setting",
+         [&flags](const std::vector<std::string>& texts) {
+           try {
+             for (const std::string& text : texts) flags.task_settings.push_back(TaskSetting::parse(text));
+           } catch (const InputError& e) {
+             throw CLI::ValidationError(e.what());  // a parse error: exit code 2, as every bad flag
+           }
+         },
+         "a learner setting for one task's learner only, TASK:NAME=VALUE (e.g. forward:alpha=0.009; NAME is one of "
+         "the learner flags above without its --); it overrides the preset and those flags for that task; repeatable")
+      ->take_all();
 }
 
 void add_env_flags(CLI::App& app, EnvOptions& options) {

@@ -39,6 +39,12 @@ void ExperimentConfig::validate() const {
   if (record_steps > 0 && env.env != "crawler")
     throw InputError("--record-steps is for the crawler (env is '" + env.env + "')");
   learner.validate();
+  for (const auto& entry : task_learner) entry.second.validate();
+}
+
+const LearnerOptions& ExperimentConfig::learner_for(const std::string& task) const {
+  const auto own = task_learner.find(task);
+  return own == task_learner.end() ? learner : own->second;
 }
 
 CurveWriter::CurveWriter(const std::string& path) : out_(path, std::ios::trunc), path_(path) {
@@ -69,11 +75,11 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   const EnvShape shape = actor.shape();
   const std::size_t tasks = shape.reward_names.size();
 
-  LearnerOptions options = config.learner;
-  options.mode = method.mode;
   std::vector<Learner> learners;
   learners.reserve(tasks);
   for (std::size_t k = 0; k < tasks; ++k) {
+    LearnerOptions options = config.learner_for(shape.reward_names[k]);
+    options.mode = method.mode;
     learners.emplace_back(*policy, k, tasks, options);
     // In process the behavior follows each learner's live θ (its storage never moves).
     actor.set_params(k, learners[k].live_params(), 0);
@@ -133,6 +139,7 @@ std::string config_json(const ExperimentConfig& config) {
   j["variant"] = config.learner.describe();
   j["preset"] = config.learner.preset;
   j["learner_settings"] = settings_json(config.learner);
+  for (const auto& [task, options] : config.task_learner) j["task_learner_settings"][task] = settings_json(options);
   return j.dump(2);
 }
 

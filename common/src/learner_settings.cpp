@@ -1,5 +1,6 @@
 #include "chorus/learner_settings.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 
@@ -137,24 +138,75 @@ bool applies(const LearnerSetting& setting, Estimator estimator) {
 
 }  // namespace
 
+TaskSetting TaskSetting::parse(const std::string& text) {
+  const std::size_t colon = text.find(':');
+  const std::size_t equals = text.find('=', colon == std::string::npos ? 0 : colon);
+  if (colon == 0 || colon == std::string::npos || equals == std::string::npos || equals == colon + 1)
+    throw InputError("--task-setting '" + text + "' (expected TASK:NAME=VALUE, e.g. forward:alpha=0.009)");
+  TaskSetting setting{text.substr(0, colon), text.substr(colon + 1, equals - colon - 1), text.substr(equals + 1)};
+  try {
+    find_setting(setting.name);
+  } catch (const InputError& e) {
+    throw InputError("--task-setting '" + text + "': " + e.what());
+  }
+  return setting;
+}
+
+namespace {
+
+/// Applies preset `preset`'s values for `env` that are for task `task` ("": for every task).
+void apply_preset(LearnerOptions& options, const LearnerPreset& preset, const std::string& env,
+                  const std::string& task) {
+  for (const PresetValue& value : preset.values)
+    if ((*value.env == '\0' || env == value.env) && task == value.task)
+      find_setting(value.name).apply(options, value.value);
+}
+
+/// Refuses a setting given explicitly that the resolved estimator does not use.
+void check_applies(const std::string& name, const LearnerOptions& options, const std::string& preset) {
+  const LearnerSetting& setting = find_setting(name);
+  if (!applies(setting, options.estimator))
+    throw InputError("--" + name + " is a setting of --estimator " +
+                     (setting.applies == AppliesTo::kCritic ? "critic" : "reinforce") + ", and preset '" + preset +
+                     "' with these flags uses --estimator " + to_string(options.estimator));
+}
+
+}  // namespace
+
 LearnerOptions resolve_learner_options(const std::string& env, const std::string& preset_name,
-                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings) {
-  const LearnerPreset& preset = find_preset(preset_name);
+                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+                                       const std::string& task, const std::vector<TaskSetting>& task_settings) {
+  return resolve_learner_options(env, find_preset(preset_name), explicit_settings, task, task_settings);
+}
+
+LearnerOptions resolve_learner_options(const std::string& env, const LearnerPreset& preset,
+                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+                                       const std::string& task, const std::vector<TaskSetting>& task_settings) {
   LearnerOptions options;
   options.alpha = default_alpha(env);
   options.preset = preset.name;
-  for (const PresetValue& value : preset.values)
-    if (*value.env == '\0' || env == value.env) find_setting(value.name).apply(options, value.value);
+  apply_preset(options, preset, env, "");
+  if (!task.empty()) apply_preset(options, preset, env, task);
   for (const auto& [name, value] : explicit_settings) find_setting(name).apply(options, value);
-  for (const auto& given : explicit_settings) {
-    const LearnerSetting& setting = find_setting(given.first);
-    if (!applies(setting, options.estimator))
-      throw InputError("--" + given.first + " is a setting of --estimator " +
-                       (setting.applies == AppliesTo::kCritic ? "critic" : "reinforce") + ", and preset '" +
-                       preset.name + "' with these flags uses --estimator " + to_string(options.estimator));
-  }
+  for (const TaskSetting& given : task_settings)
+    if (given.task == task) find_setting(given.name).apply(options, given.value);
+  for (const auto& given : explicit_settings) check_applies(given.first, options, preset.name);
+  for (const TaskSetting& given : task_settings)
+    if (given.task == task) check_applies(given.name, options, preset.name);
   options.validate();
   return options;
+}
+
+std::vector<std::string> tasks_named(const std::string& env, const std::string& preset_name,
+                                     const std::vector<TaskSetting>& task_settings) {
+  std::vector<std::string> tasks;
+  auto add = [&tasks](const std::string& task) {
+    if (!task.empty() && std::find(tasks.begin(), tasks.end(), task) == tasks.end()) tasks.push_back(task);
+  };
+  for (const PresetValue& value : find_preset(preset_name).values)
+    if (*value.env == '\0' || env == value.env) add(value.task);
+  for (const TaskSetting& given : task_settings) add(given.task);
+  return tasks;
 }
 
 nlohmann::json settings_json(const LearnerOptions& options) {

@@ -95,7 +95,10 @@ ServedSpec serve(const LearnerConfig& config, const std::string& task, const dds
                                                            reward_of(task, expression->second, shape))
                                    : make_evaluator(shape.name, spec.config_text, *served.policy, eval);
   served.flow = dds::parse_flow_mode(spec.flow);
-  served.options = config.learner.resolve(shape.name);
+  // A --task-setting (or a preset value) naming a task applies to that task's learner only; each
+  // task it names must be one of the served shape's.
+  config.learner.resolve_tasks(shape.name, served.shape.reward_names);
+  served.options = config.learner.resolve(shape.name, task);
   if (!config.gamma_given) served.options.gamma = spec.gamma;
   served.options.mode = parse_learner_mode(config.mode);
   served.options.validate();

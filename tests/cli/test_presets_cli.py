@@ -82,6 +82,52 @@ class Presets(unittest.TestCase):
                     for needle in needles:
                         self.assertIn(needle, proc.stderr)
 
+    def test_task_settings_apply_to_their_task_only(self):
+        both = self.dump("--preset", "recommended", "--alpha", "0.02",
+                         "--task-setting", "goal1:alpha=0.05", "goal1:critic-lambda=0.3", "--task-setting", "goal3:truncate=2")
+        own = both["task_learner_settings"]
+        self.assertEqual(sorted(own), ["goal1", "goal3"])  # only the tasks whose options differ
+        self.assertEqual(both["learner_settings"]["alpha"], 0.02)
+        self.assertEqual(own["goal1"]["alpha"], 0.05)
+        self.assertEqual(own["goal1"]["critic-lambda"], 0.3)
+        self.assertEqual(own["goal3"]["alpha"], 0.02)  # the flag for every task, under its own truncate
+        self.assertEqual(own["goal3"]["truncate"], 2.0)
+        self.assertNotIn("task_learner_settings", self.dump("--task-setting", "goal0:alpha=0.01"))  # the default
+
+    def test_task_settings_equal_to_the_common_flags_learn_the_same(self):
+        # Four tasks each given alpha 0.03 as its own setting learn exactly what --alpha 0.03 does;
+        # the control, one task given it, learns something else.
+        def curves(name, *flags):
+            out = os.path.join(self.work, name)
+            run(self.exe, "--methods", "switching", "--steps", 4000, "--trials", 2, "--eval-every", 2000,
+                "--seed", 5, "--quiet", "--preset", "recommended", *flags, "--out", out, expect=0)
+            with open(os.path.join(out, "curves.csv")) as handle:
+                return handle.read()
+        common = curves("common", "--alpha", "0.03")
+        each = curves("each", "--task-setting", *["goal%d:alpha=0.03" % k for k in range(4)])
+        one = curves("one", "--task-setting", "goal0:alpha=0.03")
+        self.assertEqual(common, each)
+        self.assertNotEqual(common, one)
+
+    def test_bad_task_settings_exit_2(self):
+        cases = [
+            (["--task-setting", "goal0"], ["--task-setting 'goal0'", "TASK:NAME=VALUE"]),
+            (["--task-setting", "goal0:speed=1"], ["--task-setting 'goal0:speed=1'", "unknown learner setting 'speed'"]),
+            (["--preset", "recommended", "--task-setting", "goal0:critic-lambda=2"], ["--critic-lambda 2 is out of range [0, 1]"]),
+            (["--preset", "recommended", "--task-setting", "goal0:step=plain"], ["--step", "critic"]),
+            (["--task-setting", "goal9:alpha=1"], ["task 'goal9'", "goal0,goal1,goal2,goal3"]),
+        ]
+        for flags, needles in cases:
+            proc = run(self.exe, "--dump-config", *flags)
+            with self.subTest(flags=flags):
+                self.assertEqual(proc.returncode, 2, proc.stderr)
+                for needle in needles:
+                    self.assertIn(needle, proc.stderr)
+        if os.path.exists(self.learner):  # it reads the environment from the stream: the form is checked at once
+            proc = run(self.learner, "--dump-config", "--task", "goal0", "--task-setting", "goal0:alpha")
+            self.assertEqual(proc.returncode, 2, proc.stderr)
+            self.assertIn("TASK:NAME=VALUE", proc.stderr)
+
     def test_learner_records_the_preset_it_was_given(self):
         if not os.path.exists(self.learner):
             self.skipTest("chorus-learner not built (no DDS)")

@@ -73,8 +73,16 @@ def test_equivalence(h):
 
 def test_equivalence_recommended(h):
     """The same with the critic estimator (--preset recommended): its one-step-delayed update too
-    (and the transition stream without data sharing, the unbounded type)."""
-    check_equivalence(h, ["--preset", "recommended"], "off")
+    (and the transition stream without data sharing, the unbounded type), with two tasks' own
+    settings (--task-setting): every learner is given all of them and applies its task's only."""
+    own = {"goal1": ("alpha", 0.03), "goal3": ("critic-lambda", 0.4)}
+    flags = ["--preset", "recommended", "--task-setting"] + ["%s:%s=%s" % (t, *v) for t, v in own.items()]
+    check_equivalence(h, flags, "off")
+    common = load_json(os.path.join(h.out("goal0"), "final_params.json"))["learner_settings"]
+    for t, (name, value) in own.items():
+        settings = load_json(os.path.join(h.out(t), "final_params.json"))["learner_settings"]
+        check(settings[name] == value and common[name] != value,
+              "%s: %s %s (expected its own %s; goal0's %s)" % (t, name, settings[name], value, common[name]))
 
 
 def check_equivalence(h, learner_flags, data_sharing):

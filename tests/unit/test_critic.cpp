@@ -617,6 +617,44 @@ TEST_CASE("the critic's average-reward estimate converges to the target policy's
   CHECK(std::fabs(truncated - exact) > 0.3 * exact);
 }
 
+TEST_CASE("per-task settings: preset, then its task values, then flags, then the task's flags", "[critic][presets]") {
+  const LearnerPreset preset{"test", "a preset with task values",
+                             {{"estimator", "critic"},
+                              {"alpha", "0.1"},
+                              {"alpha", "0.2", "", "goal1"},
+                              {"truncate", "2", "", "goal1"},
+                              {"critic-step", "0.4", "crawler", "goal2"}}};
+  auto resolve = [&](const std::string& env, const std::string& task,
+                     std::vector<std::pair<std::string, std::string>> flags, std::vector<TaskSetting> own) {
+    return resolve_learner_options(env, preset, flags, task, own);
+  };
+  CHECK(resolve("maze", "", {}, {}).alpha == 0.1);     // a learner of no task: the common values only
+  CHECK(resolve("maze", "goal0", {}, {}).alpha == 0.1);
+  CHECK(resolve("maze", "goal1", {}, {}).alpha == 0.2);  // the task's value overrides the common one
+  CHECK(resolve("maze", "goal1", {}, {}).truncate == 2.0);
+  CHECK(resolve("maze", "goal2", {}, {}).critic.step == 0.3);  // that value is the crawler's only
+  CHECK(resolve("crawler", "goal2", {}, {}).critic.step == 0.4);
+  // Flags given for every task override the preset's task values; a task's own flags override both.
+  CHECK(resolve("maze", "goal1", {{"alpha", "0.5"}}, {}).alpha == 0.5);
+  CHECK(resolve("maze", "goal1", {{"alpha", "0.5"}}, {{"goal1", "alpha", "0.7"}}).alpha == 0.7);
+  CHECK(resolve("maze", "goal0", {{"alpha", "0.5"}}, {{"goal1", "alpha", "0.7"}}).alpha == 0.5);
+  CHECK(resolve("maze", "goal1", {}, {{"goal1", "alpha", "0.7"}, {"goal1", "alpha", "0.8"}}).alpha == 0.8);
+  // The task's flags are checked against the task's estimator, and their ranges like any flag's.
+  CHECK_THROWS_WITH(resolve("maze", "goal1", {}, {{"goal1", "step", "plain"}}), Catch::Contains("--step"));
+  CHECK_NOTHROW(resolve("maze", "goal0", {}, {{"goal1", "alpha", "-1"}}));  // not goal0's
+  CHECK_THROWS_WITH(resolve("maze", "goal1", {}, {{"goal1", "alpha", "-1"}}), Catch::Contains("--alpha -1"));
+
+  const TaskSetting parsed = TaskSetting::parse("forward:alpha-decay=4e4");
+  CHECK(parsed.task == "forward");
+  CHECK(parsed.name == "alpha-decay");
+  CHECK(parsed.value == "4e4");
+  CHECK(TaskSetting::parse("a:alpha=1=2").value == "1=2");  // refused later, as a number
+  for (const char* bad : {"forward", "forward:alpha", ":alpha=1", "forward:=1", "forward:speed=1", "alpha=1"})
+    CHECK_THROWS_WITH(TaskSetting::parse(bad), Catch::Contains(std::string("--task-setting '") + bad + "'"));
+  CHECK(tasks_named("maze", "recommended", {{"goal3", "alpha", "1"}, {"goal0", "alpha", "1"}, {"goal3", "truncate", "1"}}) ==
+        std::vector<std::string>{"goal3", "goal0"});
+}
+
 TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones are refused", "[critic][presets]") {
   const LearnerOptions paper = resolve_learner_options("maze", "paper", {});
   CHECK(paper.estimator == Estimator::kReinforce);

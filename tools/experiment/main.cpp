@@ -54,6 +54,8 @@ int main(int argc, char** argv) {
 
   return chorus::run_cli(app, argc, argv, [&] {
     config.learner = learner_flags.resolve(config.env.env);
+    config.task_learner = learner_flags.resolve_tasks(
+        config.env.env, chorus::env_shape(config.env.env, chorus::load_env_config(config.env)).reward_names);
     config.validate();
     if (dump_config) {
       std::cout << chorus::config_json(config) << '\n';
@@ -61,6 +63,8 @@ int main(int argc, char** argv) {
     }
     std::cerr << "chorus-experiment: " << config.env.env << ", methods " << chorus::join_commas(config.methods) << ", " << config.trials
               << " trials x " << config.steps << " steps, learner " << config.learner.describe() << '\n';
+    for (const auto& [task, options] : config.task_learner)
+      std::cerr << "chorus-experiment: task " << task << "'s learner " << options.describe() << '\n';
     ProgressLine progress;
     chorus::run_experiment(config, [&](std::uint64_t done, std::uint64_t total) {
       if (!quiet) progress.update(done, total);

@@ -1,6 +1,7 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -42,6 +43,9 @@ struct ExperimentConfig {
   double behavior_widen = 1.0;      ///< behavior spread factor c (BehaviorActor::widen_behavior), [1, 10]
   std::uint64_t behavior_widen_from = 0;  ///< actor step from which behavior_widen applies (0: the start)
   LearnerOptions learner;
+  /// A task's own learner options where they differ from `learner` (--task-setting, or a
+  /// preset's values for one task), keyed by the task's reward name.
+  std::map<std::string, LearnerOptions> task_learner;
   EvalOptions eval;
   std::string out_dir = "out";
   unsigned jobs = 1;                ///< trials run in parallel threads (results do not depend on it)
@@ -50,6 +54,8 @@ struct ExperimentConfig {
 
   /// Throws InputError naming the first bad value.
   void validate() const;
+  /// The learner options of task `task`: its own (task_learner) or `learner`.
+  const LearnerOptions& learner_for(const std::string& task) const;
 
   /// The options, listed once: chorus-experiment's flags, the range checks, summary.json's
   /// "config" and chorus.experiment()'s keyword arguments derive from this list. The learner

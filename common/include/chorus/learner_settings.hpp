@@ -24,11 +24,25 @@ struct LearnerSetting {
 /// Every learner setting, in --help order.
 const std::vector<LearnerSetting>& learner_settings();
 
-/// One value of a preset: setting `name` = `value`, for environment `env` only when not empty.
+/// One value of a preset: setting `name` = `value`, for environment `env` only when not empty,
+/// and for the learner of task `task` only when not empty (it then overrides the preset's value
+/// for every task).
 struct PresetValue {
   const char* name;
   const char* value;
   const char* env = "";
+  const char* task = "";
+};
+
+/// A learner setting given for one task's learner only (--task-setting TASK:NAME=VALUE): it
+/// overrides the preset and the flags given for every task.
+struct TaskSetting {
+  std::string task;
+  std::string name;
+  std::string value;
+  /// Parses "TASK:NAME=VALUE" (NAME a learner setting); throws InputError naming the text and
+  /// the expected form.
+  static TaskSetting parse(const std::string& text);
 };
 
 /// A named, complete learner configuration (flags given explicitly override its values).
@@ -46,11 +60,25 @@ const LearnerPreset& find_preset(const std::string& name);
 /// The paper's step size for an environment: its EnvFamily::default_alpha (0.01 maze, 0.02 crawler).
 double default_alpha(const std::string& env);
 
-/// Learner options for environment `env`: the paper's defaults, then preset `preset`'s values,
-/// then `explicit_settings` (name, value) in order. Throws InputError for an unknown setting, a
-/// bad value, or an explicit setting the resolved estimator does not use (it names both).
+/// Learner options for environment `env` and the learner of task `task` (empty: a learner of no
+/// task in particular): the paper's defaults, then preset `preset`'s values for every task, then
+/// its values for `task`, then `explicit_settings` (name, value) in order, then those of
+/// `task_settings` that name `task`. Throws InputError for an unknown setting, a bad value, or
+/// an explicit setting the resolved estimator does not use (it names both).
 LearnerOptions resolve_learner_options(const std::string& env, const std::string& preset,
-                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings);
+                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+                                       const std::string& task = "",
+                                       const std::vector<TaskSetting>& task_settings = {});
+
+/// resolve_learner_options with preset `preset` itself (any preset, e.g. one a test builds).
+LearnerOptions resolve_learner_options(const std::string& env, const LearnerPreset& preset,
+                                       const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+                                       const std::string& task, const std::vector<TaskSetting>& task_settings);
+
+/// The tasks preset `preset` (for environment `env`) and `task_settings` name, each once, in
+/// the order first named.
+std::vector<std::string> tasks_named(const std::string& env, const std::string& preset,
+                                     const std::vector<TaskSetting>& task_settings);
 
 /// The settings in force for `options`' estimator, as a JSON object {name: value} (with
 /// "preset"), for summary.json, learner outputs and status.

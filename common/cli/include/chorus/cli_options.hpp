@@ -1,6 +1,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -20,10 +21,16 @@ constexpr int kExitBadInput = 2;
 struct LearnerFlags {
   std::string preset = "paper";                                ///< --preset
   std::vector<std::pair<std::string, std::string>> given;      ///< (setting name, text) per flag given
+  std::vector<TaskSetting> task_settings;                      ///< --task-setting TASK:NAME=VALUE, in order
 
-  /// LearnerOptions for environment `env` (preset, then the flags; see
-  /// resolve_learner_options); throws InputError.
-  LearnerOptions resolve(const std::string& env) const;
+  /// LearnerOptions for environment `env` and the learner of task `task` (empty: of no task in
+  /// particular; see resolve_learner_options); throws InputError.
+  LearnerOptions resolve(const std::string& env, const std::string& task = "") const;
+  /// Each task of `tasks` (an environment's reward channels) whose options differ from
+  /// resolve(env)'s, with its own options. Throws InputError for a task the preset or a
+  /// --task-setting names that is not in `tasks`.
+  std::map<std::string, LearnerOptions> resolve_tasks(const std::string& env,
+                                                      const std::vector<std::string>& tasks) const;
   /// The preset and the flags given, as JSON (what --dump-config prints before an env is known).
   nlohmann::json given_json() const;
 };

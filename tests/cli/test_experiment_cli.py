@@ -165,6 +165,8 @@ class ExperimentCli(unittest.TestCase):
         self.assertEqual(len(rows), 3 * 2)  # every method's two trials
         for row in rows:
             self.assertTrue(0.0 <= float(row[5]) <= 1.0, row)
+        self.assertIn("Usage: policy-overlap", run(os.path.join(ARGS.source, "tools", "policy-overlap"), "--help",
+                                                   expect=0).stdout)
         for extra, needle in ((["--env", "crawler", "--features", "fine"], "fine"),
                               (["--env", "maze", "--record-steps", "5"], "record-steps")):
             with self.subTest(extra=extra):

@@ -115,10 +115,17 @@ LearnerOptions resolve(const std::string& env, const std::string& preset, const 
 /// and their values as text); returns (rows, summary.json text).
 py::tuple experiment(const std::vector<std::pair<std::string, std::string>>& options, const std::string& preset,
                      const std::map<std::string, std::string>& settings,
+                     const std::map<std::string, std::map<std::string, std::string>>& task_settings,
                      const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
   ExperimentConfig config;
   assign_fields(config, options);
-  config.learner = resolve(config.env.env, preset, settings);
+  const std::vector<std::pair<std::string, std::string>> given(settings.begin(), settings.end());
+  std::vector<TaskSetting> own;
+  for (const auto& [task, values] : task_settings)
+    for (const auto& [name, value] : values) own.push_back(TaskSetting::parse(task + ":" + name + "=" + value));
+  config.learner = resolve_learner_options(config.env.env, preset, given, "", own);
+  config.task_learner = resolve_task_options(config.env.env, preset, given, own,
+                                             env_shape(config.env.env, load_env_config(config.env)).reward_names);
   config.validate();
   std::vector<CurveRow> rows;
   {
@@ -201,7 +208,8 @@ PYBIND11_MODULE(_core, m) {
       .def_property_readonly("counters", &PyLearner::counters)
       .def_property_readonly("variant", &PyLearner::variant);
 
-  m.def("experiment", &experiment, py::arg("options"), py::arg("preset"), py::arg("settings"), py::arg("progress"),
+  m.def("experiment", &experiment, py::arg("options"), py::arg("preset"), py::arg("settings"),
+        py::arg("task_settings"), py::arg("progress"),
         "chorus-experiment's runner: returns (curve rows, config JSON) and writes the options' out.");
   m.def("experiment_fields", [] {
     std::vector<std::tuple<std::string, std::string, std::string>> out;

@@ -15,17 +15,7 @@ LearnerOptions LearnerFlags::resolve(const std::string& env, const std::string& 
 
 std::map<std::string, LearnerOptions> LearnerFlags::resolve_tasks(const std::string& env,
                                                                   const std::vector<std::string>& tasks) const {
-  for (const std::string& task : tasks_named(env, preset, task_settings))
-    if (std::find(tasks.begin(), tasks.end(), task) == tasks.end())
-      throw InputError("--task-setting: task '" + task + "' is not one of the environment's tasks (expected one of: " +
-                       join_commas(tasks) + ")");
-  const nlohmann::json common = settings_json(resolve(env));
-  std::map<std::string, LearnerOptions> own;
-  for (const std::string& task : tasks) {
-    LearnerOptions options = resolve(env, task);
-    if (settings_json(options) != common) own.emplace(task, std::move(options));
-  }
-  return own;
+  return resolve_task_options(env, preset, given, task_settings, tasks);
 }
 
 nlohmann::json LearnerFlags::given_json() const {

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdlib>
 
+#include "chorus/config_fields.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/registry.hpp"
 
@@ -207,6 +208,24 @@ std::vector<std::string> tasks_named(const std::string& env, const std::string& 
     if (*value.env == '\0' || env == value.env) add(value.task);
   for (const TaskSetting& given : task_settings) add(given.task);
   return tasks;
+}
+
+std::map<std::string, LearnerOptions> resolve_task_options(
+    const std::string& env, const std::string& preset,
+    const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+    const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& tasks) {
+  for (const std::string& task : tasks_named(env, preset, task_settings))
+    if (std::find(tasks.begin(), tasks.end(), task) == tasks.end())
+      throw InputError("--task-setting: task '" + task + "' is not one of the environment's tasks (expected one of: " +
+                       join_commas(tasks) + ")");
+  const nlohmann::json common =
+      settings_json(resolve_learner_options(env, preset, explicit_settings, "", task_settings));
+  std::map<std::string, LearnerOptions> own;
+  for (const std::string& task : tasks) {
+    LearnerOptions options = resolve_learner_options(env, preset, explicit_settings, task, task_settings);
+    if (settings_json(options) != common) own.emplace(task, std::move(options));
+  }
+  return own;
 }
 
 nlohmann::json settings_json(const LearnerOptions& options) {

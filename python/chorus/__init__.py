@@ -243,7 +243,7 @@ def _option_text(value):
     return os.fspath(value) if isinstance(value, os.PathLike) else str(value)
 
 
-def experiment(preset="paper", progress=True, **options):
+def experiment(preset="paper", progress=True, task_settings=None, **options):
     """Runs chorus-experiment in process and returns its results.
 
     Every chorus-experiment option is a keyword argument (``--eval-every`` is ``eval_every``;
@@ -253,7 +253,8 @@ def experiment(preset="paper", progress=True, **options):
     (summary.json as a dict: config, means, standard deviations and the optimum where known)
     and ``out`` (the directory holding curves.csv, summary.json and final_params.json; a
     temporary one unless ``out`` is given). The numbers equal the command's for the same seed,
-    bit for bit.
+    bit for bit. ``task_settings`` gives one task's learner its own settings, as the command's
+    ``--task-setting``: ``{"forward": {"alpha": 0.009}}``.
     """
     known = {key for key, _help, _default in _core.experiment_fields()}
     given, learner_settings = [], {}
@@ -270,7 +271,8 @@ def experiment(preset="paper", progress=True, **options):
                             f" nor a learner setting ({', '.join(sorted(setting_names))})")
     if "out" not in options or options["out"] is None:
         given.append(("out", tempfile.mkdtemp(prefix="chorus-experiment-")))
-    rows, config_text = _core.experiment(given, preset, _settings_text(learner_settings), _progress_bar(progress))
+    own = {task: _settings_text(values) for task, values in (task_settings or {}).items()}
+    rows, config_text = _core.experiment(given, preset, _settings_text(learner_settings), own, _progress_bar(progress))
     config = json.loads(config_text)
     directory = config["out"]
     with open(os.path.join(directory, "summary.json")) as handle:

@@ -120,12 +120,16 @@ def read_rows(path):
 
 def test_experiment_equals_the_command_bit_for_bit(tmp_path):
     flags = dict(methods="switching,onpolicy", steps=4000, trials=2, eval_every=1000, seed=9, preset="recommended")
-    result = chorus.experiment(**flags, critic_lambda=0.5, out=tmp_path / "py", progress=False)
+    result = chorus.experiment(**flags, critic_lambda=0.5, task_settings={"goal1": {"alpha": 0.03}},
+                               out=tmp_path / "py", progress=False)
     assert result["curves"]["switching"]["goal2"].shape == (2, 5)
     assert list(result["steps"]) == [0, 1000, 2000, 3000, 4000]
     assert result["summary"]["config"]["preset"] == "recommended"
     assert result["summary"]["config"]["learner_settings"]["critic-lambda"] == 0.5
-    cmd = [os.path.join(BIN, "chorus-experiment"), "--out", str(tmp_path / "cli"), "--quiet", "--critic-lambda", "0.5"]
+    assert list(result["summary"]["config"]["task_learner_settings"]) == ["goal1"]
+    assert result["summary"]["config"]["task_learner_settings"]["goal1"]["alpha"] == 0.03
+    cmd = [os.path.join(BIN, "chorus-experiment"), "--out", str(tmp_path / "cli"), "--quiet", "--critic-lambda", "0.5",
+           "--task-setting", "goal1:alpha=0.03"]
     for key, value in flags.items():
         cmd += ["--" + key.replace("_", "-"), str(value)]
     subprocess.run(cmd, check=True, capture_output=True)
@@ -148,6 +152,10 @@ def test_experiment_refuses_bad_input():
         chorus.experiment(lag_weight=1.5, steps=10, progress=False)
     with pytest.raises(TypeError, match="unknown option 'stepz': neither a chorus-experiment option"):
         chorus.experiment(stepz=10, progress=False)
+    with pytest.raises(ValueError, match="task 'goal9' is not one of the environment's tasks"):
+        chorus.experiment(task_settings={"goal9": {"alpha": 0.1}}, steps=10, progress=False)
+    with pytest.raises(TypeError, match="unknown learner setting 'speed'"):
+        chorus.experiment(task_settings={"goal0": {"speed": 1}}, steps=10, progress=False)
 
 
 def test_experiment_takes_every_command_option(tmp_path):

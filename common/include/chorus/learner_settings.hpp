@@ -1,4 +1,5 @@
 #pragma once
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -79,6 +80,14 @@ LearnerOptions resolve_learner_options(const std::string& env, const LearnerPres
 /// the order first named.
 std::vector<std::string> tasks_named(const std::string& env, const std::string& preset,
                                      const std::vector<TaskSetting>& task_settings);
+
+/// Each task of `tasks` (an environment's reward channels) whose options differ from the ones
+/// resolved for no task in particular, with its own options (resolve_learner_options for it).
+/// Throws InputError for a task the preset or `task_settings` names that is not in `tasks`.
+std::map<std::string, LearnerOptions> resolve_task_options(
+    const std::string& env, const std::string& preset,
+    const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+    const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& tasks);
 
 /// The settings in force for `options`' estimator, as a JSON object {name: value} (with
 /// "preset"), for summary.json, learner outputs and status.

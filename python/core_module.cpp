@@ -119,13 +119,10 @@ py::tuple experiment(const std::vector<std::pair<std::string, std::string>>& opt
                      const std::function<void(std::uint64_t, std::uint64_t)>& progress) {
   ExperimentConfig config;
   assign_fields(config, options);
-  const std::vector<std::pair<std::string, std::string>> given(settings.begin(), settings.end());
-  std::vector<TaskSetting> own;
+  std::vector<TaskSetting> own;  // the names are checked on the Python side (TypeError)
   for (const auto& [task, values] : task_settings)
-    for (const auto& [name, value] : values) own.push_back(TaskSetting::parse(task + ":" + name + "=" + value));
-  config.learner = resolve_learner_options(config.env.env, preset, given, "", own);
-  config.task_learner = resolve_task_options(config.env.env, preset, given, own,
-                                             env_shape(config.env.env, load_env_config(config.env)).reward_names);
+    for (const auto& [name, value] : values) own.push_back({task, name, value});
+  config.resolve_learners(preset, {settings.begin(), settings.end()}, own);
   config.validate();
   std::vector<CurveRow> rows;
   {

@@ -3,7 +3,6 @@
 #include "chorus/data_dir.hpp"
 #include "chorus/version.hpp"
 
-#include <algorithm>
 #include <iostream>
 #include <sstream>
 
@@ -13,9 +12,8 @@ LearnerOptions LearnerFlags::resolve(const std::string& env, const std::string& 
   return resolve_learner_options(env, preset, given, task, task_settings);
 }
 
-std::map<std::string, LearnerOptions> LearnerFlags::resolve_tasks(const std::string& env,
-                                                                  const std::vector<std::string>& tasks) const {
-  return resolve_task_options(env, preset, given, task_settings, tasks);
+void LearnerFlags::check_tasks(const std::string& env, const std::vector<std::string>& tasks) const {
+  check_tasks_named(env, preset, task_settings, tasks);
 }
 
 nlohmann::json LearnerFlags::given_json() const {

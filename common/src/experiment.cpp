@@ -42,6 +42,14 @@ void ExperimentConfig::validate() const {
   for (const auto& entry : task_learner) entry.second.validate();
 }
 
+void ExperimentConfig::resolve_learners(const std::string& preset,
+                                        const std::vector<std::pair<std::string, std::string>>& given,
+                                        const std::vector<TaskSetting>& task_settings) {
+  learner = resolve_learner_options(env.env, preset, given, "", task_settings);
+  task_learner =
+      resolve_task_options(env.env, preset, given, task_settings, env_shape(env.env, load_env_config(env)).reward_names);
+}
+
 const LearnerOptions& ExperimentConfig::learner_for(const std::string& task) const {
   const auto own = task_learner.find(task);
   return own == task_learner.end() ? learner : own->second;

@@ -210,14 +210,19 @@ std::vector<std::string> tasks_named(const std::string& env, const std::string& 
   return tasks;
 }
 
-std::map<std::string, LearnerOptions> resolve_task_options(
-    const std::string& env, const std::string& preset,
-    const std::vector<std::pair<std::string, std::string>>& explicit_settings,
-    const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& tasks) {
+void check_tasks_named(const std::string& env, const std::string& preset,
+                       const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& tasks) {
   for (const std::string& task : tasks_named(env, preset, task_settings))
     if (std::find(tasks.begin(), tasks.end(), task) == tasks.end())
       throw InputError("--task-setting: task '" + task + "' is not one of the environment's tasks (expected one of: " +
                        join_commas(tasks) + ")");
+}
+
+std::map<std::string, LearnerOptions> resolve_task_options(
+    const std::string& env, const std::string& preset,
+    const std::vector<std::pair<std::string, std::string>>& explicit_settings,
+    const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& tasks) {
+  check_tasks_named(env, preset, task_settings, tasks);
   const nlohmann::json common =
       settings_json(resolve_learner_options(env, preset, explicit_settings, "", task_settings));
   std::map<std::string, LearnerOptions> own;

@@ -97,7 +97,7 @@ ServedSpec serve(const LearnerConfig& config, const std::string& task, const dds
   served.flow = dds::parse_flow_mode(spec.flow);
   // A --task-setting (or a preset value) naming a task applies to that task's learner only; each
   // task it names must be one of the served shape's.
-  config.learner.resolve_tasks(shape.name, served.shape.reward_names);
+  config.learner.check_tasks(shape.name, served.shape.reward_names);
   served.options = config.learner.resolve(shape.name, task);
   if (!config.gamma_given) served.options.gamma = spec.gamma;
   served.options.mode = parse_learner_mode(config.mode);

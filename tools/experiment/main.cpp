@@ -53,9 +53,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no progress line");
 
   return chorus::run_cli(app, argc, argv, [&] {
-    config.learner = learner_flags.resolve(config.env.env);
-    config.task_learner = learner_flags.resolve_tasks(
-        config.env.env, chorus::env_shape(config.env.env, chorus::load_env_config(config.env)).reward_names);
+    config.resolve_learners(learner_flags.preset, learner_flags.given, learner_flags.task_settings);
     config.validate();
     if (dump_config) {
       std::cout << chorus::config_json(config) << '\n';

@@ -8,6 +8,7 @@
 
 #include "chorus/config_fields.hpp"
 #include "chorus/learner.hpp"
+#include "chorus/learner_settings.hpp"
 #include "chorus/registry.hpp"
 #include "chorus/schedule.hpp"
 
@@ -54,6 +55,11 @@ struct ExperimentConfig {
 
   /// Throws InputError naming the first bad value.
   void validate() const;
+  /// Sets `learner` and `task_learner` for this environment's tasks from preset `preset`, the
+  /// settings given for every task and the tasks' own (resolve_learner_options,
+  /// resolve_task_options); throws InputError.
+  void resolve_learners(const std::string& preset, const std::vector<std::pair<std::string, std::string>>& given,
+                        const std::vector<TaskSetting>& task_settings);
   /// The learner options of task `task`: its own (task_learner) or `learner`.
   const LearnerOptions& learner_for(const std::string& task) const;
 

@@ -81,9 +81,14 @@ LearnerOptions resolve_learner_options(const std::string& env, const LearnerPres
 std::vector<std::string> tasks_named(const std::string& env, const std::string& preset,
                                      const std::vector<TaskSetting>& task_settings);
 
+/// Throws InputError for a task the preset (for `env`) or `task_settings` names that is not in
+/// `tasks` (an environment's reward channels), naming them.
+void check_tasks_named(const std::string& env, const std::string& preset,
+                       const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& tasks);
+
 /// Each task of `tasks` (an environment's reward channels) whose options differ from the ones
 /// resolved for no task in particular, with its own options (resolve_learner_options for it).
-/// Throws InputError for a task the preset or `task_settings` names that is not in `tasks`.
+/// Throws InputError as check_tasks_named does.
 std::map<std::string, LearnerOptions> resolve_task_options(
     const std::string& env, const std::string& preset,
     const std::vector<std::pair<std::string, std::string>>& explicit_settings,

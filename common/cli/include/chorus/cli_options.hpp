@@ -1,7 +1,6 @@
 #pragma once
 #include <CLI/CLI.hpp>
 #include <functional>
-#include <map>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -26,11 +25,9 @@ struct LearnerFlags {
   /// LearnerOptions for environment `env` and the learner of task `task` (empty: of no task in
   /// particular; see resolve_learner_options); throws InputError.
   LearnerOptions resolve(const std::string& env, const std::string& task = "") const;
-  /// Each task of `tasks` (an environment's reward channels) whose options differ from
-  /// resolve(env)'s, with its own options. Throws InputError for a task the preset or a
-  /// --task-setting names that is not in `tasks`.
-  std::map<std::string, LearnerOptions> resolve_tasks(const std::string& env,
-                                                      const std::vector<std::string>& tasks) const;
+  /// Throws InputError for a task the preset or a --task-setting names that is not in `tasks`
+  /// (check_tasks_named).
+  void check_tasks(const std::string& env, const std::vector<std::string>& tasks) const;
   /// The preset and the flags given, as JSON (what --dump-config prints before an env is known).
   nlohmann::json given_json() const;
 };

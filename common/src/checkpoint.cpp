@@ -59,6 +59,8 @@ void read_critic_state(const nlohmann::json& c, LearnerState& s) {
   s.pending_rho = c.at("pending_rho");
   s.pending_reward = c.at("pending_reward");
   s.pending_step_scale = c.value("pending_step_scale", 1.0);  // absent before --other-step-scale
+  if (c.contains("pending_action_features"))  // absent before --estimator expected
+    s.pending_action_features = c.at("pending_action_features").get<std::vector<double>>();
 }
 
 }  // namespace
@@ -126,7 +128,8 @@ void save_checkpoint(const std::string& path, const LearnerCheckpoint& checkpoin
                       {"pending_feature_value", s.pending_feature_value},
                       {"pending_rho", s.pending_rho},
                       {"pending_reward", s.pending_reward},
-                      {"pending_step_scale", s.pending_step_scale}};
+                      {"pending_step_scale", s.pending_step_scale},
+                      {"pending_action_features", s.pending_action_features}};
   const std::string body = full.dump();
   char header[96];
   std::snprintf(header, sizeof header, "%s\n%zu %016llx\n", kMagic, body.size(),

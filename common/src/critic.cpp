@@ -73,4 +73,39 @@ void DifferentialCritic::restore(const CriticState& state) {
   state_ = state;
 }
 
+ActionValueCritic::ActionValueCritic(std::size_t num_features, std::size_t num_action_features, CriticOptions options)
+    : num_action_features_(num_action_features), options_(options) {
+  DifferentialCritic::validate(options_);  // λ is not used: this critic has no trace
+  state_.weights.assign(num_features * num_action_features, 0.0);
+}
+
+void ActionValueCritic::coefficients(const SparseGradient& x, double* coeffs) const {
+  const std::size_t m = num_action_features_;
+  for (std::size_t n = 0; n < m; ++n) coeffs[n] = 0.0;
+  for (std::size_t j = 0; j < x.count; ++j) {
+    const double* row = state_.weights.data() + static_cast<std::size_t>(x.index[j]) * m;
+    for (std::size_t n = 0; n < m; ++n) coeffs[n] += x.value[j] * row[n];
+  }
+}
+
+void ActionValueCritic::update(const SparseGradient& x, const double* psi, double delta) {
+  const double beta = options_.step;
+  const std::size_t m = num_action_features_;
+  state_.reward_rate += options_.rate_ratio * beta * delta;
+  for (std::size_t j = 0; j < x.count; ++j) {
+    double* row = state_.weights.data() + static_cast<std::size_t>(x.index[j]) * m;
+    const double step = beta * delta * x.value[j];
+    for (std::size_t n = 0; n < m; ++n) row[n] += step * psi[n];
+  }
+}
+
+void ActionValueCritic::restore(const CriticState& state) {
+  if (state.weights.size() != state_.weights.size() || !state.trace.empty())
+    throw InputError("action-value critic state has " + std::to_string(state.weights.size()) + " weights and " +
+                     std::to_string(state.trace.size()) + " trace entries (expected " +
+                     std::to_string(state_.weights.size()) + " and 0)");
+  state_ = state;
+}
+
 }  // namespace chorus
+

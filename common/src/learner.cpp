@@ -28,15 +28,17 @@ void LearnerOptions::validate() const {
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
                        "(truncate " + std::to_string(truncate) + ", actor-rms " + std::to_string(actor_rms) + ")");
   }
-  if (estimator == Estimator::kCritic) DifferentialCritic::validate(critic);
+  if (estimator != Estimator::kReinforce) DifferentialCritic::validate(critic);
 }
 
 std::string LearnerOptions::describe() const {
   std::ostringstream out;
-  if (estimator == Estimator::kCritic) {
-    out << to_string(mode) << " estimator=critic alpha=" << alpha << " actor_lambda=" << actor_lambda
-        << " critic_step=" << critic.step << " rate_ratio=" << critic.rate_ratio << " critic_lambda=" << critic.lambda
-        << " truncate=";
+  if (estimator != Estimator::kReinforce) {
+    out << to_string(mode) << " estimator=" << to_string(estimator) << " alpha=" << alpha;
+    if (estimator == Estimator::kCritic) out << " actor_lambda=" << actor_lambda;
+    out << " critic_step=" << critic.step << " rate_ratio=" << critic.rate_ratio;
+    if (estimator == Estimator::kCritic) out << " critic_lambda=" << critic.lambda;
+    out << " truncate=";
     if (truncate > 0)
       out << truncate;
     else
@@ -82,7 +84,8 @@ BaselineKind parse_baseline(const std::string& text) {
 Estimator parse_estimator(const std::string& text) {
   if (text == "reinforce") return Estimator::kReinforce;
   if (text == "critic") return Estimator::kCritic;
-  throw InputError("unknown estimator '" + text + "' (expected reinforce or critic)");
+  if (text == "expected") return Estimator::kExpected;
+  throw InputError("unknown estimator '" + text + "' (expected reinforce, critic or expected)");
 }
 RmsMoment parse_rms_moment(const std::string& text) {
   if (text == "plain") return RmsMoment::kPlain;
@@ -90,7 +93,10 @@ RmsMoment parse_rms_moment(const std::string& text) {
   throw InputError("unknown --actor-rms-moment '" + text + "' (expected plain or weighted)");
 }
 const char* to_string(RmsMoment moment) { return moment == RmsMoment::kPlain ? "plain" : "weighted"; }
-const char* to_string(Estimator estimator) { return estimator == Estimator::kReinforce ? "reinforce" : "critic"; }
+const char* to_string(Estimator estimator) {
+  if (estimator == Estimator::kReinforce) return "reinforce";
+  return estimator == Estimator::kCritic ? "critic" : "expected";
+}
 const char* to_string(LearnerMode mode) { return mode == LearnerMode::kOffPolicy ? "offpolicy" : "onpolicy"; }
 const char* to_string(StepRule rule) { return rule == StepRule::kNormalized ? "normalized" : "plain"; }
 const char* to_string(BaselineKind kind) { return kind == BaselineKind::kConstant ? "constant" : "average"; }
@@ -119,6 +125,21 @@ Learner::Learner(const Policy& policy, std::size_t task, std::size_t num_rewards
     pending_.features.reserve(policy.max_value_features());
     features_.reserve(policy.max_value_features());
   }
+  if (options_.estimator == Estimator::kExpected) set_up_expected();
+}
+
+void Learner::set_up_expected() {
+  const std::size_t m = policy_.num_action_features();
+  if (policy_.num_value_features() == 0 || m == 0)
+    throw InputError("--estimator expected needs critic and action features, and this environment's policy lacks them");
+  action_critic_.emplace(policy_.num_value_features(), m, options_.critic);
+  if (options_.actor_rms > 0.0) actor_rms_.assign(theta_.size(), 0.0);
+  pending_.features.reserve(policy_.max_value_features());
+  pending_.action_features.assign(m, 0.0);
+  features_.reserve(policy_.max_value_features());
+  coeffs_.assign(m, 0.0);
+  expected_features_.assign(m, 0.0);
+  gradient_.reserve(policy_.max_eligibility_nonzeros());
 }
 
 void Learner::set_theta(const std::vector<double>& theta) {
@@ -192,8 +213,8 @@ void Learner::reset_trace() {
   if (critic_) {
     critic_->reset_trace();
     std::fill(actor_trace_.begin(), actor_trace_.end(), 0.0);
-    pending_.active = false;
   }
+  pending_.active = false;
   ++counters_.trace_resets;
 }
 
@@ -216,8 +237,9 @@ LearnerState Learner::state() const {
   out.epoch = epoch_;
   out.next_seq = next_seq_;
   out.counters = counters_;
-  if (critic_) {
-    out.critic = critic_->state();
+  if (critic_ || action_critic_) {
+    out.critic = critic_ ? critic_->state() : action_critic_->state();
+    out.pending_action_features = pending_.action_features;
     out.actor_trace = actor_trace_;
     out.actor_rms = actor_rms_;
     out.have_pending = pending_.active;
@@ -251,12 +273,20 @@ void restore_sparse(const std::vector<std::uint32_t>& index, const std::vector<d
 }  // namespace
 
 void Learner::restore_critic(const LearnerState& state) {
-  if (!critic_) {
+  if (!critic_ && !action_critic_) {
     if (!state.critic.weights.empty())
       throw InputError("learner state holds a critic, and this learner's estimator is reinforce");
     return;
   }
-  critic_->restore(state.critic);
+  if (state.pending_action_features.size() != pending_.action_features.size())
+    throw InputError("learner state has " + std::to_string(state.pending_action_features.size()) +
+                     " action features of a waiting step (expected " +
+                     std::to_string(pending_.action_features.size()) + ": a checkpoint of another estimator?)");
+  pending_.action_features = state.pending_action_features;
+  if (critic_)
+    critic_->restore(state.critic);
+  else
+    action_critic_->restore(state.critic);
   if (state.actor_trace.size() != actor_trace_.size())
     throw InputError("learner state has an actor trace of " + std::to_string(state.actor_trace.size()) +
                      " values (expected " + std::to_string(actor_trace_.size()) + ")");
@@ -283,6 +313,10 @@ StreamTraces Learner::fresh_stream() const {
     out.actor_trace.assign(actor_trace_.size(), 0.0);
     out.pending.eligibility.reserve(policy_.max_eligibility_nonzeros());
     out.pending.features.reserve(policy_.max_value_features());
+  }
+  if (action_critic_) {
+    out.pending.features.reserve(policy_.max_value_features());
+    out.pending.action_features.assign(pending_.action_features.size(), 0.0);
   }
   return out;
 }
@@ -377,10 +411,7 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
   if (options_.mode == LearnerMode::kOnPolicy) {
     if (behavior_policy != static_cast<std::int32_t>(task_)) {
       own_stream_broken_ = true;
-      if (critic_ && pending_.active) {  // obs is still the successor of our last step
-        policy_.value_features(obs, features_);
-        close_pending();  // before counting this step, as on the trained path (α_t's t)
-      }
+      close_waiting(obs);  // obs is still the successor of our last step; before counting this step, as on the trained path (α_t's t)
       ++counters_.steps_skipped_other;
       return;
     }
@@ -407,6 +438,11 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
                                        : policy_.prob_and_eligibility(theta_.data(), obs, action, eligibility_);
   double rho = p / behavior_prob;
   if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
+  if (action_critic_) {
+    train_expected(obs, action, reward);
+    count_trained(rho, reward);
+    return;
+  }
   if (critic_) {
     if (!std::isfinite(rho)) {
       ++counters_.nonfinite_updates;
@@ -608,6 +644,73 @@ void Learner::rms_step(double delta) {
   for (std::size_t i = 0; i < n; ++i) z[i] *= trace_decay;
   for (std::size_t j = 0; j < e.count; ++j) z[e.index[j]] += rho * e.value[j];
   for (std::size_t i = 0; i < n; ++i) apply(i, delta * z[i]);
+}
+
+}  // namespace chorus
+
+namespace chorus {
+
+void Learner::close_waiting(const double* next_obs) {
+  if (!pending_.active) return;
+  policy_.value_features(next_obs, features_);
+  if (action_critic_)
+    close_expected(next_obs);
+  else
+    close_pending();
+}
+
+void Learner::train_expected(const double* obs, const double* action, double reward) {
+  policy_.value_features(obs, features_);
+  if (pending_.active) close_expected(obs);  // the waiting step's successor is this step's state
+  expected_actor_step(obs);
+  std::swap(pending_.features, features_);
+  policy_.action_features(action, pending_.action_features.data());
+  pending_.reward = reward;
+  pending_.active = true;
+}
+
+void Learner::close_expected(const double* next_obs) {
+  pending_.active = false;
+  const std::size_t m = coeffs_.size();
+  action_critic_->coefficients(features_, coeffs_.data());  // c(s′)
+  policy_.expected_action_features(theta_.data(), next_obs, expected_features_.data());
+  double next_value = 0.0;
+  for (std::size_t n = 0; n < m; ++n) next_value += coeffs_[n] * expected_features_[n];
+  action_critic_->coefficients(pending_.features, coeffs_.data());  // c(s)
+  double value = 0.0;
+  for (std::size_t n = 0; n < m; ++n) value += coeffs_[n] * pending_.action_features[n];
+  const double delta = pending_.reward - action_critic_->reward_rate() + next_value - value;
+  if (!std::isfinite(delta)) {
+    ++counters_.nonfinite_updates;
+    reset_trace();
+    return;
+  }
+  action_critic_->update(pending_.features, pending_.action_features.data(), delta);
+}
+
+void Learner::expected_actor_step(const double* obs) {
+  action_critic_->coefficients(features_, coeffs_.data());
+  policy_.expected_gradient(theta_.data(), obs, coeffs_.data(), gradient_);
+  const double alpha = actor_step_size();
+  const double sigma_alpha = alpha * options_.sigma_alpha_scale;
+  double* __restrict theta = theta_.data();
+  for (std::size_t j = 0; j < gradient_.count; ++j) {
+    const std::size_t i = gradient_.index[j];
+    const double g = gradient_.value[j];
+    if (!std::isfinite(g)) {
+      ++counters_.nonfinite_updates;
+      return;
+    }
+    double step = g;
+    if (!actor_rms_.empty()) {
+      if (g == 0.0) continue;
+      double& v = actor_rms_[i];
+      v = options_.actor_rms * v + (1.0 - options_.actor_rms) * g * g;
+      const double eps = i >= sigma_begin_ && options_.sigma_rms_eps > 0.0 ? options_.sigma_rms_eps : options_.actor_rms_eps;
+      step = g / (std::sqrt(v) + eps);
+    }
+    theta[i] += (i < sigma_begin_ ? alpha : sigma_alpha) * step;
+  }
 }
 
 }  // namespace chorus

@@ -31,7 +31,9 @@ double parse_number(const char* name, const std::string& text) {
 
 const std::vector<LearnerSetting>& learner_settings() {
   static const std::vector<LearnerSetting> settings = {
-      {"estimator", "reinforce (the paper's Figure 1) | critic (off-policy differential actor-critic)",
+      {"estimator",
+       "reinforce (the paper's Figure 1) | critic (off-policy differential actor-critic) | expected (expected "
+       "policy gradient of an action-value critic)",
        AppliesTo::kEvery, [](LearnerOptions& o, const std::string& v) { o.estimator = parse_estimator(v); },
        [](const LearnerOptions& o) { return nlohmann::json(to_string(o.estimator)); }},
       CHORUS_NUMBER_SETTING("alpha", alpha, AppliesTo::kEvery,
@@ -49,23 +51,23 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "reinforce: b for constant, initial b for average (0)"),
       CHORUS_NUMBER_SETTING("baseline-rate", baseline_rate, AppliesTo::kReinforce,
                             "reinforce: running-average rate of the average baseline, (0, 1] (0.001)"),
-      CHORUS_NUMBER_SETTING("critic-step", critic.step, AppliesTo::kCritic,
-                            "critic: value step size beta, (0, 1] (0.3)"),
-      CHORUS_NUMBER_SETTING("rate-ratio", critic.rate_ratio, AppliesTo::kCritic,
-                            "critic: the average-reward estimate moves at eta * beta, eta in (0, 1] (0.1)"),
+      CHORUS_NUMBER_SETTING("critic-step", critic.step, AppliesTo::kActorCritic,
+                            "critic, expected: value step size beta, (0, 1] (0.3)"),
+      CHORUS_NUMBER_SETTING("rate-ratio", critic.rate_ratio, AppliesTo::kActorCritic,
+                            "critic, expected: the average-reward estimate moves at eta * beta, eta in (0, 1] (0.1)"),
       CHORUS_NUMBER_SETTING("critic-lambda", critic.lambda, AppliesTo::kCritic,
                             "critic: trace decay of the value trace, [0, 1] (0)"),
       CHORUS_NUMBER_SETTING("actor-lambda", actor_lambda, AppliesTo::kCritic,
                             "critic: trace decay of the actor's trace, [0, 1] (0)"),
-      CHORUS_NUMBER_SETTING("actor-rms", actor_rms, AppliesTo::kCritic,
-                            "critic: RMSProp decay d of the per-parameter actor step, [0, 1) (0 = off)"),
-      CHORUS_NUMBER_SETTING("actor-rms-eps", actor_rms_eps, AppliesTo::kCritic,
-                            "critic: epsilon of the RMSProp actor step, > 0 (1e-8)"),
-      CHORUS_NUMBER_SETTING("alpha-decay", alpha_decay, AppliesTo::kCritic,
-                            "critic: the actor step size decays as alpha / (1 + t / tau), t = stream steps seen; "
+      CHORUS_NUMBER_SETTING("actor-rms", actor_rms, AppliesTo::kActorCritic,
+                            "critic, expected: RMSProp decay d of the per-parameter actor step, [0, 1) (0 = off)"),
+      CHORUS_NUMBER_SETTING("actor-rms-eps", actor_rms_eps, AppliesTo::kActorCritic,
+                            "critic, expected: epsilon of the RMSProp actor step, > 0 (1e-8)"),
+      CHORUS_NUMBER_SETTING("alpha-decay", alpha_decay, AppliesTo::kActorCritic,
+                            "critic, expected: the actor step size decays as alpha / (1 + t / tau), t = stream steps seen; "
                             "tau >= 0 (0 = off)"),
-      CHORUS_NUMBER_SETTING("sigma-alpha-scale", sigma_alpha_scale, AppliesTo::kCritic,
-                            "critic: the actor step size of the policy's state-independent parameters (the "
+      CHORUS_NUMBER_SETTING("sigma-alpha-scale", sigma_alpha_scale, AppliesTo::kActorCritic,
+                            "critic, expected: the actor step size of the policy's state-independent parameters (the "
                             "crawler's sigma) is this times alpha, (0, 1] (1)"),
       CHORUS_NUMBER_SETTING("other-policy-scale", other_policy_scale, AppliesTo::kCritic,
                             "critic: the actor's trace takes the eligibility of a step another task's policy "
@@ -74,8 +76,8 @@ const std::vector<LearnerSetting>& learner_settings() {
       CHORUS_NUMBER_SETTING("other-step-scale", other_step_scale, AppliesTo::kCritic,
                             "critic: the actor's step at a step another task's policy chose is this times alpha, "
                             "after the RMSProp normalization, [0, 1] (1 = every step alike)"),
-      CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kCritic,
-                            "critic: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
+      CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kActorCritic,
+                            "critic, expected: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
                             "--actor-rms-eps)"),
       {"actor-rms-moment",
        "critic: mean square of the RMSProp actor step: plain (every step counts) | weighted (each step counts by "
@@ -133,8 +135,24 @@ const LearnerSetting& find_setting(const std::string& name) {
 }
 
 bool applies(const LearnerSetting& setting, Estimator estimator) {
-  return setting.applies == AppliesTo::kEvery ||
-         (setting.applies == AppliesTo::kReinforce) == (estimator == Estimator::kReinforce);
+  switch (setting.applies) {
+    case AppliesTo::kEvery: return true;
+    case AppliesTo::kReinforce: return estimator == Estimator::kReinforce;
+    case AppliesTo::kActorCritic: return estimator != Estimator::kReinforce;
+    case AppliesTo::kCritic: return estimator == Estimator::kCritic;
+  }
+  return false;
+}
+
+/// The estimators a setting is for, as the refusal names them.
+const char* estimators_of(AppliesTo applies) {
+  switch (applies) {
+    case AppliesTo::kReinforce: return "reinforce";
+    case AppliesTo::kActorCritic: return "critic or expected";
+    case AppliesTo::kCritic: return "critic";
+    case AppliesTo::kEvery: break;
+  }
+  return "any";
 }
 
 }  // namespace
@@ -167,8 +185,8 @@ void apply_preset(LearnerOptions& options, const LearnerPreset& preset, const st
 void check_applies(const std::string& name, const LearnerOptions& options, const std::string& preset) {
   const LearnerSetting& setting = find_setting(name);
   if (!applies(setting, options.estimator))
-    throw InputError("--" + name + " is a setting of --estimator " +
-                     (setting.applies == AppliesTo::kCritic ? "critic" : "reinforce") + ", and preset '" + preset +
+    throw InputError("--" + name + " is a setting of --estimator " + estimators_of(setting.applies) +
+                     ", and preset '" + preset +
                      "' with these flags uses --estimator " + to_string(options.estimator));
 }
 

@@ -73,4 +73,26 @@ double TabularSoftmaxPolicy::log_prob_and_eligibility(const double* theta, const
   return shifted_chosen - std::log(total);
 }
 
+void TabularSoftmaxPolicy::action_features(const double* action, double* out) const {
+  const auto chosen = static_cast<std::size_t>(action[0]);
+  CHORUS_DEMAND(chosen < num_actions_, "action index outside the policy's actions");
+  for (std::size_t a = 0; a < num_actions_; ++a) out[a] = a == chosen ? 1.0 : 0.0;
+}
+
+void TabularSoftmaxPolicy::expected_action_features(const double* theta, const double* obs, double* out) const {
+  probabilities(theta, state_of(obs), out);
+}
+
+void TabularSoftmaxPolicy::expected_gradient(const double* theta, const double* obs, const double* coeffs,
+                                             SparseGradient& gradient) const {
+  double probs[kMaxActions];
+  probabilities(theta, state_of(obs), probs);
+  double mean = 0.0;
+  for (std::size_t a = 0; a < num_actions_; ++a) mean += coeffs[a] * probs[a];
+  const std::size_t base = row_begin(obs);
+  gradient.count = 0;
+  for (std::size_t a = 0; a < num_actions_; ++a)
+    gradient.push(static_cast<std::uint32_t>(base + a), probs[a] * (coeffs[a] - mean));
+}
+
 }  // namespace chorus

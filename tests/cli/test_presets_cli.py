@@ -48,6 +48,13 @@ class Presets(unittest.TestCase):
         self.assertEqual(over["learner_settings"]["alpha"], 0.5)
         self.assertEqual(over["learner_settings"]["critic-lambda"], 0.25)
         self.assertEqual(over["preset"], "recommended")
+        expected = self.dump("--preset", "recommended", "--estimator", "expected", "--sigma-alpha-scale", "0.2")
+        self.assertEqual(expected["learner_settings"]["estimator"], "expected")
+        self.assertEqual(expected["learner_settings"]["sigma-alpha-scale"], 0.2)
+        for unused in ("critic-lambda", "actor-lambda", "other-policy-scale", "step"):
+            self.assertNotIn(unused, expected["learner_settings"])  # settings of the other estimators
+        self.assertIn("estimator=expected", expected["variant"])
+        self.assertNotIn("actor_lambda", expected["variant"])
 
     def test_bad_presets_and_flags_exit_2_naming_the_flag(self):
         cases = [
@@ -66,7 +73,13 @@ class Presets(unittest.TestCase):
             (["--preset", "recommended", "--sigma-rms-eps", "-1"], ["--sigma-rms-eps -1 is out of range [0, inf)"]),
             (["--sigma-alpha-scale", "0.5"], ["--sigma-alpha-scale", "reinforce"]),
             (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
-            (["--estimator", "sarsa"], ["sarsa", "reinforce or critic"]),
+            (["--estimator", "sarsa"], ["sarsa", "reinforce, critic or expected"]),
+            (["--preset", "recommended", "--estimator", "expected", "--critic-lambda", "0.5"],
+             ["--critic-lambda is a setting of --estimator critic,", "uses --estimator expected"]),
+            (["--preset", "recommended", "--estimator", "expected", "--actor-lambda", "0.5"], ["--actor-lambda"]),
+            (["--preset", "recommended", "--estimator", "expected", "--other-policy-scale", "0.5"],
+             ["--other-policy-scale"]),
+            (["--critic-step", "0.3"], ["--critic-step is a setting of --estimator critic or expected"]),
             (["--preset", "recommended", "--actor-rms-moment", "square"], ["--actor-rms-moment", "plain or weighted"]),
             (["--preset", "recommended", "--actor-rms", "0.9", "--truncate", "20", "--actor-rms-moment", "weighted"],
              ["--actor-rms-moment", "(1 - actor-rms) * truncate <= 1"]),

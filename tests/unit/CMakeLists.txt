@@ -23,6 +23,7 @@ set(CHORUS_UNIT_TEST_SOURCES
   test_linear_policy.cpp
   test_linear_gaussian_policy.cpp
   test_behavior_widen.cpp
+  test_expected.cpp
 )
 if(CHORUS_WITH_BULLET)
   list(APPEND CHORUS_UNIT_TEST_SOURCES
@@ -32,6 +33,9 @@ if(CHORUS_WITH_BULLET)
 endif()
 
 add_executable(chorus_unit_tests ${CHORUS_UNIT_TEST_SOURCES})
+if(CHORUS_WITH_BULLET)
+  target_compile_definitions(chorus_unit_tests PRIVATE CHORUS_TEST_GAUSSIAN)
+endif()
 target_link_libraries(chorus_unit_tests PRIVATE chorus_core chorus_mcap chorus_warnings Catch2::Catch2)
 target_compile_definitions(chorus_unit_tests PRIVATE CHORUS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 include(Catch)

@@ -68,7 +68,7 @@ void print_learner(const char* label, const LearnerBenchResult& r) {
     std::printf("the unguarded reference became non-finite\n");
 }
 
-/// One environment's learner figures: paper estimator vs reference, and the critic estimator.
+/// One environment's learner figures: paper estimator vs reference, and the critic and expected estimators.
 void learner_case(const char* key, const char* label, const Policy& policy, const TransitionBatch& stream,
                   const std::string& env, int repeats, nlohmann::json& out) {
   const LearnerOptions paper = resolve_learner_options(env, "paper", {});
@@ -80,12 +80,20 @@ void learner_case(const char* key, const char* label, const Policy& policy, cons
   std::printf("learner %s, critic estimator (preset recommended: %s): %.2f M updates/s, %.2fx the paper's "
               "estimator measured beside it (%.2f M/s)\n",
               label, critic.describe().c_str(), critic_rate / 1e6, critic_rate / paper_rate, paper_rate / 1e6);
+  const LearnerOptions expected = resolve_learner_options(env, "recommended", {{"estimator", "expected"}});
+  const double expected_rate = learner_updates_per_s(policy, stream, expected, repeats);
+  const double paper_again = learner_updates_per_s(policy, stream, paper, repeats);
+  std::printf("learner %s, expected estimator (preset recommended with --estimator expected): %.2f M updates/s, "
+              "%.2fx the paper's estimator measured beside it (%.2f M/s)\n",
+              label, expected_rate / 1e6, expected_rate / paper_again, paper_again / 1e6);
   const std::string k = std::string("learner_") + key;
   out[k + "_updates_per_s"] = r.updates_per_s;
   out[k + "_reference_updates_per_s"] = r.reference_updates_per_s;
   out[k + "_reference_ratio"] = r.updates_per_s / r.reference_updates_per_s;
   out[k + "_critic_updates_per_s"] = critic_rate;
   out[k + "_critic_to_paper_ratio"] = critic_rate / paper_rate;
+  out[k + "_expected_updates_per_s"] = expected_rate;
+  out[k + "_expected_to_paper_ratio"] = expected_rate / paper_again;
 }
 
 }  // namespace

@@ -65,4 +65,37 @@ class DifferentialCritic {
   CriticState state_;
 };
 
+/// A linear differential action-value critic for one task, learned off-policy by expected
+/// SARSA: Q(s, a) = Σ_k Σ_n x_k(s) W_kn ψ_n(a) (x: the policy's value features, ψ: its action
+/// features). Per step s, a → s′ with reward r of the task and the target policy π:
+///   δ = r − r̄ + E_{a′∼π(·|s′)}[Q(s′, a′)] − Q(s, a),   W_kn ← W_kn + β δ x_k ψ_n(a),   r̄ ← r̄ + η β δ.
+/// No importance weight: the action a is given, and the successor's action is averaged under
+/// π in closed form, so steps any policy chose teach Q alike. W is stored row-major (k, n) in
+/// CriticState::weights; the trace stays empty (no λ).
+class ActionValueCritic {
+ public:
+  /// A critic over `num_features` state features and `num_action_features` action features,
+  /// W = 0, r̄ = 0. Throws InputError on bad options (λ is not used).
+  ActionValueCritic(std::size_t num_features, std::size_t num_action_features, CriticOptions options);
+
+  /// c_n = Σ_k x_k W_kn for the state features `x`, into `coeffs` (num_action_features() values):
+  /// Q(s, a) = c · ψ(a).
+  void coefficients(const SparseGradient& x, double* coeffs) const;
+  /// Applies one update at state features `x` and action features `psi` with TD error `delta`.
+  void update(const SparseGradient& x, const double* psi, double delta);
+  /// Length of ψ.
+  std::size_t num_action_features() const { return num_action_features_; }
+  /// The average-reward estimate r̄.
+  double reward_rate() const { return state_.reward_rate; }
+  /// A copy of the complete state.
+  const CriticState& state() const { return state_; }
+  /// Resumes from `state`; throws InputError when its sizes do not fit.
+  void restore(const CriticState& state);
+
+ private:
+  std::size_t num_action_features_;
+  CriticOptions options_;
+  CriticState state_;
+};
+
 }  // namespace chorus

@@ -91,6 +91,22 @@ class GaussianPolicy final : public Policy {
       theta[sigma_param(i)] = widened_sigma_param(theta[sigma_param(i)], factor);
   }
 
+  /// Centres per action dimension of the RBF action features.
+  static constexpr std::size_t kRbfCenters = 8;
+  /// Action features: a constant, then Gaussian bumps on an 8 x 8 grid of the commanded angles,
+  /// ψ_{1 + 8k + l}(a) = g_k(a_1) g_l(a_2), g_k(x) = exp(−(x − c_k)² / (2w²)), centres
+  /// c_k = (k + 1/2) / 8, width w = 1/8 (the unclipped sample), so Q(s, ·) is smooth in the
+  /// action and E_π[ψ] and its gradient are exact in closed form.
+  std::size_t num_action_features() const override { return 1 + kRbfCenters * kRbfCenters; }
+  void action_features(const double* action, double* out) const override;
+  /// E_π[ψ_{1 + 8k + l}] = G_k(μ_1, σ_1) G_l(μ_2, σ_2), G_k(μ, σ) = (w / √S) exp(−(μ − c_k)² / (2S)),
+  /// S = w² + σ²: a bump smoothed by the policy's Gaussian.
+  void expected_action_features(const double* theta, const double* obs, double* out) const override;
+  /// ∂/∂θ Σ_n c_n E_π[ψ_n] through G's slopes in μ and σ, carried to θ through μ's and σ's
+  /// slopes (mean weights of the active features, then both σ parameters, as in the eligibility).
+  void expected_gradient(const double* theta, const double* obs, const double* coeffs,
+                         SparseGradient& gradient) const override;
+
   /// Writes μ (kCrawlerActionDim doubles) and σ of `obs` under `theta`.
   void mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const;
   /// The feature map.
@@ -107,6 +123,10 @@ class GaussianPolicy final : public Policy {
   using Moments = std::array<BoundedGaussian, kCrawlerActionDim>;
   void moments(const double* theta, const ActiveFeatures& active, Moments& out) const;
   static double log_density(const Moments& m, const double* action);
+  /// Writes a gradient in the eligibility's layout: by_mean[i] · x_k at θ_ik for the active
+  /// features, then by_sigma[i] at θ_σi.
+  void push_gradient(const ActiveFeatures& active, const double* by_mean, const double* by_sigma,
+                     SparseGradient& out) const;
 
   FeatureMap features_;
 };

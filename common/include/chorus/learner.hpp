@@ -37,6 +37,7 @@ enum class RmsMoment {
 enum class Estimator {
   kReinforce,  ///< the paper's Figure 1: the reward r − b, with the traces L, ē and Δθ̄
   kCritic,     ///< off-policy differential actor-critic: the TD error δ of a per-task critic
+  kExpected,   ///< expected policy gradient: ∂/∂θ E_π[Q(s, a)] of a per-task action-value critic
 };
 
 /// Options of one task learner. Defaults are the paper's maze settings.
@@ -152,6 +153,7 @@ struct LearnerState {
   double pending_rho = 0.0;             ///< its truncated importance weight
   double pending_reward = 0.0;          ///< its reward
   double pending_step_scale = 1.0;      ///< its step's factor (other_step_scale or 1)
+  std::vector<double> pending_action_features;  ///< kExpected: its action features ψ(a)
 };
 
 /// A step of the critic estimator that waits for its successor state s′ (δ needs v(s′)).
@@ -162,6 +164,7 @@ struct PendingStep {
   double rho = 0.0;            ///< ρ̄ = min(ρ, c)
   double reward = 0.0;         ///< r_j of the step
   double step_scale = 1.0;     ///< the actor's step factor: other_step_scale when another policy chose it
+  std::vector<double> action_features;  ///< kExpected: ψ(a) of the step's action
 };
 
 /// The per-stream part of a Learner's state: what belongs to one actor's Markov chain, not to
@@ -202,6 +205,10 @@ struct StreamTraces {
 /// θ_i += α g / (√v_i + ε); entries with g = 0 keep θ_i and v_i). On the policy's
 /// state-independent tail (the crawler's σ) α is sigma_alpha_scale · α and ε sigma_rms_eps.
 /// A trace reset (gap, new epoch, on-policy hand-over) also drops the waiting step.
+/// With Estimator::kExpected (docs/learning.md, "The expected estimator") no importance weight
+/// enters: an ActionValueCritic Q(s, a) learns by expected SARSA from every step it trains on,
+/// and at each such step's state s the actor steps along ∂/∂θ E_{a∼π(·|s)}[Q(s, a)]
+/// (Policy::expected_gradient), plain or RMSProp as above, α_t and the σ scale as above.
 class Learner {
  public:
   /// A learner for reward channel `task` (of `num_rewards`) with policy `policy`, which must
@@ -279,6 +286,11 @@ class Learner {
   void train(const double* obs, const double* action, double behavior_prob, double reward, bool other_policy);
   void train_dense(double likelihood, double decay, double advantage);
   void train_critic(const double* obs, double rho, double reward, double step_scale);
+  void set_up_expected();  // the constructor's part for kExpected
+  void train_expected(const double* obs, const double* action, double reward);
+  void close_waiting(const double* next_obs);  // the waiting step's successor state is next_obs
+  void close_expected(const double* next_obs);  // kExpected: Q's update for the waiting step
+  void expected_actor_step(const double* obs);  // kExpected: θ along ∂/∂θ E_π[Q(obs, a)]
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
   void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
   double actor_step_size() const;  // α_t: α, or α / (1 + t / τ) with alpha_decay τ > 0
@@ -326,6 +338,11 @@ class Learner {
   std::size_t sigma_begin_;         // policy_.state_independent_begin(): the σ tail of θ
   PendingStep pending_;
   SparseGradient features_;
+  // kExpected: the action-value critic, its coefficients at s and s′, E_π[ψ] at s′, the gradient.
+  std::optional<ActionValueCritic> action_critic_;
+  std::vector<double> coeffs_;
+  std::vector<double> expected_features_;
+  SparseGradient gradient_;
 };
 
 }  // namespace chorus

@@ -10,7 +10,12 @@
 namespace chorus {
 
 /// Which estimators a learner setting means something for.
-enum class AppliesTo { kEvery, kReinforce, kCritic };
+enum class AppliesTo {
+  kEvery,        ///< every estimator
+  kReinforce,    ///< the paper's Figure 1 only
+  kActorCritic,  ///< both actor-critics: critic and expected
+  kCritic,       ///< the state-value critic only (its traces and importance-weighted actor)
+};
 
 /// One learner option as a named setting: the flag --NAME of every program that learns, a
 /// preset's key, and a key of the resolved settings in result files. Listed once, here.

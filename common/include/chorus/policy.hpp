@@ -81,6 +81,21 @@ class Policy {
   /// density (BehaviorActor::widen_behavior). Factor 1 changes nothing. The default (discrete
   /// policies: the tabular softmax has no spread parameter) leaves θ unchanged at any factor.
   virtual void widen_params(double* /*theta*/, double /*factor*/) const {}
+  /// Length m of the action features ψ(a) of an action-value critic
+  /// Q(s, a) = Σ_k Σ_n x_k(s) W_kn ψ_n(a) (x: value_features(); --estimator expected). 0 (the
+  /// default): the policy has none, and that estimator refuses it.
+  virtual std::size_t num_action_features() const { return 0; }
+  /// Writes ψ(action) (num_action_features() values) into `out`.
+  virtual void action_features(const double* /*action*/, double* /*out*/) const {}
+  /// Writes E_{a∼π(·|obs; θ)}[ψ(a)] (num_action_features() values) into `out`.
+  virtual void expected_action_features(const double* /*theta*/, const double* /*obs*/, double* /*out*/) const {}
+  /// Writes into `gradient` (overwritten; at most max_eligibility_nonzeros() non-zeros) the
+  /// gradient ∂/∂θ of Σ_n coeffs_n E_{a∼π(·|obs; θ)}[ψ_n(a)]: with coeffs_n = Σ_k x_k W_kn it is
+  /// the all-action policy gradient ∂/∂θ E_π[Q(s, a)] at s = obs.
+  virtual void expected_gradient(const double* /*theta*/, const double* /*obs*/, const double* /*coeffs*/,
+                                 SparseGradient& gradient) const {
+    gradient.count = 0;
+  }
 };
 
 /// Tabular softmax policy (paper §4.1): P(a_i | s) = exp θ_i(s) / Σ_k exp θ_k(s), with
@@ -113,6 +128,15 @@ class TabularSoftmaxPolicy final : public Policy {
     features.count = 0;
     features.push(static_cast<std::uint32_t>(state_of(obs)), 1.0);
   }
+
+  /// Action features: the one-hot action (Q is tabular, one value per state and action).
+  std::size_t num_action_features() const override { return num_actions_; }
+  void action_features(const double* action, double* out) const override;
+  /// E_π[ψ(a)]: the action probabilities of obs's state.
+  void expected_action_features(const double* theta, const double* obs, double* out) const override;
+  /// ∂/∂θ_k(s) Σ_b c_b P(b|s) = P(k|s) (c_k − Σ_b c_b P(b|s)), on obs's row.
+  void expected_gradient(const double* theta, const double* obs, const double* coeffs,
+                         SparseGradient& gradient) const override;
 
   /// Writes the action probabilities of `state` (num_actions doubles) into `probs`.
   void probabilities(const double* theta, std::size_t state, double* probs) const;

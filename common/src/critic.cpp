@@ -75,8 +75,9 @@ void DifferentialCritic::restore(const CriticState& state) {
 
 ActionValueCritic::ActionValueCritic(std::size_t num_features, std::size_t num_action_features, CriticOptions options)
     : num_action_features_(num_action_features), options_(options) {
-  DifferentialCritic::validate(options_);  // λ is not used: this critic has no trace
+  DifferentialCritic::validate(options_);
   state_.weights.assign(num_features * num_action_features, 0.0);
+  state_.trace.assign(options_.lambda > 0.0 ? state_.weights.size() : 0, 0.0);
 }
 
 void ActionValueCritic::coefficients(const SparseGradient& x, double* coeffs) const {
@@ -88,10 +89,21 @@ void ActionValueCritic::coefficients(const SparseGradient& x, double* coeffs) co
   }
 }
 
-void ActionValueCritic::update(const SparseGradient& x, const double* psi, double delta) {
+void ActionValueCritic::update(const SparseGradient& x, const double* psi, double rho, double delta) {
   const double beta = options_.step;
   const std::size_t m = num_action_features_;
   state_.reward_rate += options_.rate_ratio * beta * delta;
+  if (options_.lambda > 0.0) {
+    double* __restrict z = state_.trace.data();
+    double* __restrict w = state_.weights.data();
+    const double decay = options_.lambda * std::min(rho, 1.0);
+    const std::size_t n_all = state_.trace.size();
+    for (std::size_t i = 0; i < n_all; ++i) z[i] *= decay;
+    for (std::size_t j = 0; j < x.count; ++j)
+      for (std::size_t n = 0; n < m; ++n) z[static_cast<std::size_t>(x.index[j]) * m + n] += x.value[j] * psi[n];
+    for (std::size_t i = 0; i < n_all; ++i) w[i] += beta * delta * z[i];
+    return;
+  }
   for (std::size_t j = 0; j < x.count; ++j) {
     double* row = state_.weights.data() + static_cast<std::size_t>(x.index[j]) * m;
     const double step = beta * delta * x.value[j];
@@ -99,11 +111,18 @@ void ActionValueCritic::update(const SparseGradient& x, const double* psi, doubl
   }
 }
 
+void ActionValueCritic::reset_trace() { std::fill(state_.trace.begin(), state_.trace.end(), 0.0); }
+
+void ActionValueCritic::swap_trace(std::vector<double>& other) {
+  CHORUS_DEMAND(other.size() == state_.trace.size(), "a swapped-in critic trace has the critic's length");
+  state_.trace.swap(other);
+}
+
 void ActionValueCritic::restore(const CriticState& state) {
-  if (state.weights.size() != state_.weights.size() || !state.trace.empty())
+  if (state.weights.size() != state_.weights.size() || state.trace.size() != state_.trace.size())
     throw InputError("action-value critic state has " + std::to_string(state.weights.size()) + " weights and " +
                      std::to_string(state.trace.size()) + " trace entries (expected " +
-                     std::to_string(state_.weights.size()) + " and 0)");
+                     std::to_string(state_.weights.size()) + " and " + std::to_string(state_.trace.size()) + ")");
   state_ = state;
 }
 

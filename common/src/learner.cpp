@@ -37,7 +37,7 @@ std::string LearnerOptions::describe() const {
     out << to_string(mode) << " estimator=" << to_string(estimator) << " alpha=" << alpha;
     if (estimator == Estimator::kCritic) out << " actor_lambda=" << actor_lambda;
     out << " critic_step=" << critic.step << " rate_ratio=" << critic.rate_ratio;
-    if (estimator == Estimator::kCritic) out << " critic_lambda=" << critic.lambda;
+    out << " critic_lambda=" << critic.lambda;
     out << " truncate=";
     if (truncate > 0)
       out << truncate;
@@ -214,6 +214,7 @@ void Learner::reset_trace() {
     critic_->reset_trace();
     std::fill(actor_trace_.begin(), actor_trace_.end(), 0.0);
   }
+  if (action_critic_) action_critic_->reset_trace();
   pending_.active = false;
   ++counters_.trace_resets;
 }
@@ -315,6 +316,7 @@ StreamTraces Learner::fresh_stream() const {
     out.pending.features.reserve(policy_.max_value_features());
   }
   if (action_critic_) {
+    out.critic_trace.assign(action_critic_->state().trace.size(), 0.0);
     out.pending.features.reserve(policy_.max_value_features());
     out.pending.action_features.assign(pending_.action_features.size(), 0.0);
   }
@@ -338,6 +340,7 @@ void Learner::swap_stream(StreamTraces& other) {
   std::swap(epoch_, other.epoch);
   std::swap(next_seq_, other.next_seq);
   if (critic_) critic_->swap_trace(other.critic_trace);
+  if (action_critic_) action_critic_->swap_trace(other.critic_trace);
   actor_trace_.swap(other.actor_trace);
   std::swap(pending_, other.pending);
 }
@@ -439,7 +442,7 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
   double rho = p / behavior_prob;
   if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
   if (action_critic_) {
-    train_expected(obs, action, reward);
+    train_expected(obs, action, rho, reward, other_policy ? options_.other_step_scale : 1.0);
     count_trained(rho, reward);
     return;
   }
@@ -659,12 +662,14 @@ void Learner::close_waiting(const double* next_obs) {
     close_pending();
 }
 
-void Learner::train_expected(const double* obs, const double* action, double reward) {
+void Learner::train_expected(const double* obs, const double* action, double rho, double reward,
+                             double step_scale) {
   policy_.value_features(obs, features_);
   if (pending_.active) close_expected(obs);  // the waiting step's successor is this step's state
-  expected_actor_step(obs);
+  if (step_scale > 0.0) expected_actor_step(obs, step_scale);
   std::swap(pending_.features, features_);
   policy_.action_features(action, pending_.action_features.data());
+  pending_.rho = rho;
   pending_.reward = reward;
   pending_.active = true;
 }
@@ -685,13 +690,13 @@ void Learner::close_expected(const double* next_obs) {
     reset_trace();
     return;
   }
-  action_critic_->update(pending_.features, pending_.action_features.data(), delta);
+  action_critic_->update(pending_.features, pending_.action_features.data(), pending_.rho, delta);
 }
 
-void Learner::expected_actor_step(const double* obs) {
+void Learner::expected_actor_step(const double* obs, double step_scale) {
   action_critic_->coefficients(features_, coeffs_.data());
   policy_.expected_gradient(theta_.data(), obs, coeffs_.data(), gradient_);
-  const double alpha = actor_step_size();
+  const double alpha = actor_step_size() * step_scale;
   const double sigma_alpha = alpha * options_.sigma_alpha_scale;
   double* __restrict theta = theta_.data();
   for (std::size_t j = 0; j < gradient_.count; ++j) {

@@ -55,8 +55,8 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "critic, expected: value step size beta, (0, 1] (0.3)"),
       CHORUS_NUMBER_SETTING("rate-ratio", critic.rate_ratio, AppliesTo::kActorCritic,
                             "critic, expected: the average-reward estimate moves at eta * beta, eta in (0, 1] (0.1)"),
-      CHORUS_NUMBER_SETTING("critic-lambda", critic.lambda, AppliesTo::kCritic,
-                            "critic: trace decay of the value trace, [0, 1] (0)"),
+      CHORUS_NUMBER_SETTING("critic-lambda", critic.lambda, AppliesTo::kActorCritic,
+                            "critic, expected: trace decay of the value trace, [0, 1] (0)"),
       CHORUS_NUMBER_SETTING("actor-lambda", actor_lambda, AppliesTo::kCritic,
                             "critic: trace decay of the actor's trace, [0, 1] (0)"),
       CHORUS_NUMBER_SETTING("actor-rms", actor_rms, AppliesTo::kActorCritic,
@@ -73,8 +73,8 @@ const std::vector<LearnerSetting>& learner_settings() {
                             "critic: the actor's trace takes the eligibility of a step another task's policy "
                             "chose times this, [0, 1] (1 = every step alike; 0 = the shared stream reaches the "
                             "actor only through the critic)"),
-      CHORUS_NUMBER_SETTING("other-step-scale", other_step_scale, AppliesTo::kCritic,
-                            "critic: the actor's step at a step another task's policy chose is this times alpha, "
+      CHORUS_NUMBER_SETTING("other-step-scale", other_step_scale, AppliesTo::kActorCritic,
+                            "critic, expected: the actor's step at a step another task's policy chose is this times alpha, "
                             "after the RMSProp normalization, [0, 1] (1 = every step alike)"),
       CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kActorCritic,
                             "critic, expected: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "

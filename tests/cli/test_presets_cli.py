@@ -51,7 +51,8 @@ class Presets(unittest.TestCase):
         expected = self.dump("--preset", "recommended", "--estimator", "expected", "--sigma-alpha-scale", "0.2")
         self.assertEqual(expected["learner_settings"]["estimator"], "expected")
         self.assertEqual(expected["learner_settings"]["sigma-alpha-scale"], 0.2)
-        for unused in ("critic-lambda", "actor-lambda", "other-policy-scale", "step"):
+        self.assertEqual(expected["learner_settings"]["critic-lambda"], 0.8)  # the preset's: Q's Retrace(λ)
+        for unused in ("actor-lambda", "other-policy-scale", "step"):
             self.assertNotIn(unused, expected["learner_settings"])  # settings of the other estimators
         self.assertIn("estimator=expected", expected["variant"])
         self.assertNotIn("actor_lambda", expected["variant"])
@@ -74,9 +75,8 @@ class Presets(unittest.TestCase):
             (["--sigma-alpha-scale", "0.5"], ["--sigma-alpha-scale", "reinforce"]),
             (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
             (["--estimator", "sarsa"], ["sarsa", "reinforce, critic or expected"]),
-            (["--preset", "recommended", "--estimator", "expected", "--critic-lambda", "0.5"],
-             ["--critic-lambda is a setting of --estimator critic,", "uses --estimator expected"]),
-            (["--preset", "recommended", "--estimator", "expected", "--actor-lambda", "0.5"], ["--actor-lambda"]),
+            (["--preset", "recommended", "--estimator", "expected", "--actor-lambda", "0.5"],
+             ["--actor-lambda is a setting of --estimator critic,", "uses --estimator expected"]),
             (["--preset", "recommended", "--estimator", "expected", "--other-policy-scale", "0.5"],
              ["--other-policy-scale"]),
             (["--critic-step", "0.3"], ["--critic-step is a setting of --estimator critic or expected"]),

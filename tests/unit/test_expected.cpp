@@ -133,7 +133,7 @@ TEST_CASE("action-value critic: expected-SARSA update against a dense reference"
   x.push(2, 0.5);
   const double psi[2] = {1.0, -0.4};
   for (const double delta : {0.7, -0.2, 1.3}) {
-    critic.update(x, psi, delta);
+    critic.update(x, psi, 0.5, delta);  // λ = 0: the weight does not enter
     rate += 0.5 * 0.2 * delta;
     for (const std::size_t k : {0u, 2u})
       for (std::size_t n = 0; n < 2; ++n) w[k * 2 + n] += 0.2 * delta * (k == 0 ? 1.0 : 0.5) * psi[n];
@@ -143,6 +143,23 @@ TEST_CASE("action-value critic: expected-SARSA update against a dense reference"
   double coeffs[2];
   critic.coefficients(x, coeffs);
   for (std::size_t n = 0; n < 2; ++n) CHECK(coeffs[n] == Approx(w[0 * 2 + n] + 0.5 * w[2 * 2 + n]));
+
+  // With λ: z ← λ min(ρ, 1) z + x ψᵀ, W ← W + β δ z.
+  options.lambda = 0.6;
+  chorus::ActionValueCritic traced(3, 2, options);
+  std::vector<double> w2(6, 0.0), z(6, 0.0);
+  const double rhos[3] = {0.4, 2.0, 1.0}, deltas[3] = {0.7, -0.2, 1.3};
+  for (int t = 0; t < 3; ++t) {
+    traced.update(x, psi, rhos[t], deltas[t]);
+    for (std::size_t i = 0; i < 6; ++i) z[i] *= 0.6 * std::min(rhos[t], 1.0);
+    for (const std::size_t k : {0u, 2u})
+      for (std::size_t n = 0; n < 2; ++n) z[k * 2 + n] += (k == 0 ? 1.0 : 0.5) * psi[n];
+    for (std::size_t i = 0; i < 6; ++i) w2[i] += 0.2 * deltas[t] * z[i];
+  }
+  for (std::size_t i = 0; i < 6; ++i) CHECK(traced.state().weights[i] == Approx(w2[i]));
+  for (std::size_t i = 0; i < 6; ++i) CHECK(traced.state().trace[i] == Approx(z[i]));
+  traced.reset_trace();
+  CHECK(traced.state().trace == std::vector<double>(6, 0.0));
   options.step = 1.5;
   CHECK_THROWS_WITH(chorus::ActionValueCritic(3, 2, options), Catch::Contains("--critic-step"));
 }
@@ -162,15 +179,15 @@ struct DenseExpected {
   LearnerOptions o;
   std::size_t task;
   std::size_t m;
-  std::vector<double> w, theta, v;
+  std::vector<double> w, z, theta, v;
   double rbar = 0.0, t = 0.0;
-  bool waiting = false;
+  bool waiting = false, broken = false;
   std::vector<double> wait_obs, wait_action;
-  double wait_reward = 0.0;
+  double wait_reward = 0.0, wait_rho = 0.0;
 
   DenseExpected(const Policy& p, LearnerOptions options, std::size_t task_index, const TransitionBatch& stream)
       : obs_dim(stream.observation_dim), action_dim(stream.action_dim), policy(p), o(options), task(task_index), m(p.num_action_features()),
-        w(p.num_value_features() * m, 0.0), theta(p.initial_params()), v(theta.size(), 0.0) {}
+        w(p.num_value_features() * m, 0.0), z(w.size(), 0.0), theta(p.initial_params()), v(theta.size(), 0.0) {}
 
   std::vector<double> x_of(const double* obs) const {
     SparseGradient x;
@@ -196,16 +213,18 @@ struct DenseExpected {
       q += c[n] * psi[n];
     }
     const double delta = wait_reward - rbar + q_next - q;
+    const double decay = o.critic.lambda * std::min(wait_rho, 1.0);  // Retrace: cut where π would not act so
     for (std::size_t k = 0; k < x.size(); ++k)
-      for (std::size_t n = 0; n < m; ++n) w[k * m + n] += o.critic.step * delta * x[k] * psi[n];
+      for (std::size_t n = 0; n < m; ++n) z[k * m + n] = decay * z[k * m + n] + x[k] * psi[n];
+    for (std::size_t i = 0; i < w.size(); ++i) w[i] += o.critic.step * delta * z[i];
     rbar += o.critic.rate_ratio * o.critic.step * delta;
   }
-  void actor(const double* obs) {
+  void actor(const double* obs, double scale) {
     SparseGradient g;
     g.reserve(policy.max_eligibility_nonzeros());
     policy.expected_gradient(theta.data(), obs, coeffs(x_of(obs)).data(), g);
     const std::vector<double> grad = dense(g, theta.size());
-    const double alpha = o.alpha_decay > 0 ? o.alpha / (1.0 + t / o.alpha_decay) : o.alpha;
+    const double alpha = scale * (o.alpha_decay > 0 ? o.alpha / (1.0 + t / o.alpha_decay) : o.alpha);
     for (std::size_t i = 0; i < theta.size(); ++i) {
       const double a = i < policy.state_independent_begin() ? alpha : alpha * o.sigma_alpha_scale;
       if (o.actor_rms == 0.0) {
@@ -216,14 +235,22 @@ struct DenseExpected {
       }
     }
   }
-  void step(const double* obs, const double* action, const double* rewards, std::int32_t behavior_policy) {
+  void step(const double* obs, const double* action, double behavior_prob, const double* rewards,
+            std::int32_t behavior_policy) {
     if (o.mode == LearnerMode::kOnPolicy && behavior_policy != static_cast<std::int32_t>(task)) {
       if (waiting) close(obs);
+      broken = true;
       t += 1.0;
       return;
     }
+    if (broken) std::fill(z.begin(), z.end(), 0.0);  // the hand-over resets the traces
+    broken = false;
+    double rho = std::exp(policy.log_prob(theta.data(), obs, action)) / behavior_prob;
+    if (o.truncate > 0.0) rho = std::min(rho, o.truncate);
     if (waiting) close(obs);
-    actor(obs);
+    wait_rho = rho;
+    const double scale = behavior_policy == static_cast<std::int32_t>(task) ? 1.0 : o.other_step_scale;
+    if (scale > 0.0) actor(obs, scale);
     wait_obs.assign(obs, obs + obs_dim);
     wait_action.assign(action, action + action_dim);
     wait_reward = rewards[task];
@@ -232,8 +259,11 @@ struct DenseExpected {
   }
 };
 
-LearnerOptions expected_options(double alpha, LearnerMode mode, double rms, double decay, double sigma_scale) {
+LearnerOptions expected_options(double alpha, LearnerMode mode, double rms, double decay, double sigma_scale,
+                                double lambda = 0.0) {
   LearnerOptions o;
+  o.critic.lambda = lambda;
+  o.truncate = 1.0;
   o.estimator = chorus::Estimator::kExpected;
   o.alpha = alpha;
   o.mode = mode;
@@ -242,6 +272,12 @@ LearnerOptions expected_options(double alpha, LearnerMode mode, double rms, doub
   o.actor_rms = rms;
   o.alpha_decay = decay;
   o.sigma_alpha_scale = sigma_scale;
+  return o;
+}
+
+/// `o` with the actor's step at another policy's steps scaled by `scale` (--other-step-scale).
+LearnerOptions with_other_step(LearnerOptions o, double scale) {
+  o.other_step_scale = scale;
   return o;
 }
 
@@ -260,7 +296,8 @@ void check_expected_against_dense(const Policy& policy, const LearnerOptions& op
   for (std::size_t i = 0; i < stream.size(); ++i) {
     learner.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
                  stream.behavior_policy[i]);
-    reference.step(stream.observation(i), stream.action(i), stream.reward(i), stream.behavior_policy[i]);
+    reference.step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                   stream.behavior_policy[i]);
   }
   CHECK(max_difference(learner.theta(), reference.theta) < 1e-9);
   CHECK(max_difference(learner.state().critic.weights, reference.w) < 1e-9);
@@ -277,7 +314,11 @@ TEST_CASE("Learner's expected estimator equals a dense reference on the maze, of
   for (const LearnerOptions& options :
        {expected_options(0.5, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0), expected_options(0.5, LearnerMode::kOnPolicy, 0.0, 0.0, 1.0),
         expected_options(0.02, LearnerMode::kOffPolicy, 0.99, 500.0, 1.0),
-        expected_options(0.02, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0)})
+        expected_options(0.02, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0),
+        expected_options(0.5, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.8),
+        expected_options(0.02, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0, 0.6),
+        with_other_step(expected_options(0.02, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.6), 0.0),
+        with_other_step(expected_options(0.5, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.0), 0.3)})
     check_expected_against_dense(*policy, options, stream);
 }
 
@@ -319,7 +360,10 @@ TEST_CASE("Learner's expected estimator equals a dense reference on the Gaussian
     for (const LearnerOptions& options :
          {expected_options(0.2, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0), expected_options(0.2, LearnerMode::kOnPolicy, 0.0, 0.0, 0.3),
           expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 300.0, 0.2),
-          expected_options(0.01, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0)})
+          expected_options(0.01, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0),
+          expected_options(0.05, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.8),
+          expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 300.0, 0.2, 0.5),
+          with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0)})
       check_expected_against_dense(policy, options, stream);
   }
 }
@@ -329,7 +373,7 @@ TEST_CASE("Learner's expected estimator resumes from a checkpoint bit for bit, a
   const std::string text = chorus::load_env_config({});
   const auto policy = chorus::make_policy("maze", text);
   const TransitionBatch stream = chorus::test::maze_stream(2000, 73, "switching");
-  const LearnerOptions options = expected_options(0.02, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0);
+  const LearnerOptions options = expected_options(0.02, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.7);
   Learner whole(*policy, 1, 4, options), first(*policy, 1, 4, options);
   auto feed = [&](Learner& l, std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i)
@@ -348,6 +392,8 @@ TEST_CASE("Learner's expected estimator resumes from a checkpoint bit for bit, a
   CHECK(resumed.theta() == whole.theta());
   CHECK(resumed.state().critic.weights == whole.state().critic.weights);
   CHECK(resumed.state().critic.reward_rate == whole.state().critic.reward_rate);
+  CHECK(resumed.state().critic.trace == whole.state().critic.trace);
+  CHECK(!whole.state().critic.trace.empty());
 
   // The state critic's learner refuses this state (its waiting step has action features).
   LearnerOptions critic = options;

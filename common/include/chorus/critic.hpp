@@ -66,23 +66,31 @@ class DifferentialCritic {
 };
 
 /// A linear differential action-value critic for one task, learned off-policy by expected
-/// SARSA: Q(s, a) = Σ_k Σ_n x_k(s) W_kn ψ_n(a) (x: the policy's value features, ψ: its action
-/// features). Per step s, a → s′ with reward r of the task and the target policy π:
-///   δ = r − r̄ + E_{a′∼π(·|s′)}[Q(s′, a′)] − Q(s, a),   W_kn ← W_kn + β δ x_k ψ_n(a),   r̄ ← r̄ + η β δ.
-/// No importance weight: the action a is given, and the successor's action is averaged under
-/// π in closed form, so steps any policy chose teach Q alike. W is stored row-major (k, n) in
-/// CriticState::weights; the trace stays empty (no λ).
+/// SARSA with Retrace(λ) traces: Q(s, a) = Σ_k Σ_n x_k(s) W_kn ψ_n(a) (x: the policy's value
+/// features, ψ: its action features). Per step s, a → s′ with reward r of the task, the target
+/// policy π and the step's importance weight ρ̄:
+///   δ = r − r̄ + E_{a′∼π(·|s′)}[Q(s′, a′)] − Q(s, a),
+///   z ← λ min(ρ̄, 1) z + x(s) ψ(a)ᵀ,   W ← W + β δ z,   r̄ ← r̄ + η β δ.
+/// The one-step part needs no importance weight: the action a is given, and the successor's
+/// action is averaged under π in closed form, so steps any policy chose teach Q alike; only
+/// the trace is cut where π would not have chosen a. With λ = 0 the trace is never stored and
+/// z = x(s) ψ(a)ᵀ. W and z are stored row-major (k, n) in CriticState.
 class ActionValueCritic {
  public:
   /// A critic over `num_features` state features and `num_action_features` action features,
-  /// W = 0, r̄ = 0. Throws InputError on bad options (λ is not used).
+  /// W = 0, z = 0, r̄ = 0. Throws InputError on bad options.
   ActionValueCritic(std::size_t num_features, std::size_t num_action_features, CriticOptions options);
 
   /// c_n = Σ_k x_k W_kn for the state features `x`, into `coeffs` (num_action_features() values):
   /// Q(s, a) = c · ψ(a).
   void coefficients(const SparseGradient& x, double* coeffs) const;
-  /// Applies one update at state features `x` and action features `psi` with TD error `delta`.
-  void update(const SparseGradient& x, const double* psi, double delta);
+  /// Applies one update at state features `x` and action features `psi` with TD error `delta`;
+  /// `rho` is the step's importance weight (it cuts the trace: decay λ min(ρ, 1)).
+  void update(const SparseGradient& x, const double* psi, double rho, double delta);
+  /// Sets the trace z to zero (W and r̄ are kept).
+  void reset_trace();
+  /// Exchanges the trace z with `other` (same length: all of W's, or empty while λ = 0).
+  void swap_trace(std::vector<double>& other);
   /// Length of ψ.
   std::size_t num_action_features() const { return num_action_features_; }
   /// The average-reward estimate r̄.

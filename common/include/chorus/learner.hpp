@@ -76,9 +76,11 @@ struct LearnerOptions {
   /// learns from every step alike. 1 = every step alike; 0 = the actor learns from its own
   /// steps only, and the shared stream reaches it through the critic.
   double other_policy_scale = 1.0;
-  /// kCritic, off-policy: the actor's step taken at a step another policy chose is this times
-  /// α_t, in [0, 1], after the RMSProp normalization (which undoes a scaled eligibility within
-  /// its time constant, so other_policy_scale barely bites with it). 1 = every step alike.
+  /// kCritic and kExpected, off-policy: the actor's step taken at a step another policy chose is
+  /// this times α_t, in [0, 1], after the RMSProp normalization (which undoes a scaled
+  /// eligibility within its time constant, so other_policy_scale barely bites with it); with
+  /// kExpected, 0 skips the actor's step at the other policy's states (Q still learns there).
+  /// 1 = every step alike.
   double other_step_scale = 1.0;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
@@ -287,10 +289,10 @@ class Learner {
   void train_dense(double likelihood, double decay, double advantage);
   void train_critic(const double* obs, double rho, double reward, double step_scale);
   void set_up_expected();  // the constructor's part for kExpected
-  void train_expected(const double* obs, const double* action, double reward);
+  void train_expected(const double* obs, const double* action, double rho, double reward, double step_scale);
   void close_waiting(const double* next_obs);  // the waiting step's successor state is next_obs
   void close_expected(const double* next_obs);  // kExpected: Q's update for the waiting step
-  void expected_actor_step(const double* obs);  // kExpected: θ along ∂/∂θ E_π[Q(obs, a)]
+  void expected_actor_step(const double* obs, double step_scale);  // kExpected: θ along ∂/∂θ E_π[Q(obs, a)], α_t times step_scale
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
   void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
   double actor_step_size() const;  // α_t: α, or α / (1 + t / τ) with alpha_decay τ > 0

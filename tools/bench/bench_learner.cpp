@@ -83,9 +83,9 @@ void learner_case(const char* key, const char* label, const Policy& policy, cons
   const LearnerOptions expected = resolve_learner_options(env, "recommended", {{"estimator", "expected"}});
   const double expected_rate = learner_updates_per_s(policy, stream, expected, repeats);
   const double paper_again = learner_updates_per_s(policy, stream, paper, repeats);
-  std::printf("learner %s, expected estimator (preset recommended with --estimator expected): %.2f M updates/s, "
+  std::printf("learner %s, expected estimator (preset recommended with --estimator expected: %s): %.2f M updates/s, "
               "%.2fx the paper's estimator measured beside it (%.2f M/s)\n",
-              label, expected_rate / 1e6, expected_rate / paper_again, paper_again / 1e6);
+              label, expected.describe().c_str(), expected_rate / 1e6, expected_rate / paper_again, paper_again / 1e6);
   const std::string k = std::string("learner_") + key;
   out[k + "_updates_per_s"] = r.updates_per_s;
   out[k + "_reference_updates_per_s"] = r.reference_updates_per_s;

@@ -414,7 +414,7 @@ void Learner::step(const double* obs, const double* action, double behavior_prob
   if (options_.mode == LearnerMode::kOnPolicy) {
     if (behavior_policy != static_cast<std::int32_t>(task_)) {
       own_stream_broken_ = true;
-      close_waiting(obs);  // obs is still the successor of our last step; before counting this step, as on the trained path (α_t's t)
+      close_waiting(obs);  // obs is the successor of our last step; closed before counting this one (α_t's t)
       ++counters_.steps_skipped_other;
       return;
     }
@@ -441,15 +441,15 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
                                        : policy_.prob_and_eligibility(theta_.data(), obs, action, eligibility_);
   double rho = p / behavior_prob;
   if (options_.truncate > 0.0 && rho > options_.truncate) rho = options_.truncate;
-  if (action_critic_) {
-    train_expected(obs, action, rho, reward, other_policy ? options_.other_step_scale : 1.0);
-    count_trained(rho, reward);
-    return;
-  }
-  if (critic_) {
+  if (critic_ || action_critic_) {
     if (!std::isfinite(rho)) {
       ++counters_.nonfinite_updates;
       reset_trace();
+      return;
+    }
+    if (action_critic_) {
+      train_expected(obs, action, rho, reward, other_policy ? options_.other_step_scale : 1.0);
+      count_trained(rho, reward);
       return;
     }
     if (other_policy && options_.other_policy_scale != 1.0)
@@ -698,14 +698,15 @@ void Learner::expected_actor_step(const double* obs, double step_scale) {
   policy_.expected_gradient(theta_.data(), obs, coeffs_.data(), gradient_);
   const double alpha = actor_step_size() * step_scale;
   const double sigma_alpha = alpha * options_.sigma_alpha_scale;
+  for (std::size_t j = 0; j < gradient_.count; ++j)
+    if (!std::isfinite(gradient_.value[j])) {  // refused whole, before any entry moves
+      ++counters_.nonfinite_updates;
+      return;
+    }
   double* __restrict theta = theta_.data();
   for (std::size_t j = 0; j < gradient_.count; ++j) {
     const std::size_t i = gradient_.index[j];
     const double g = gradient_.value[j];
-    if (!std::isfinite(g)) {
-      ++counters_.nonfinite_updates;
-      return;
-    }
     double step = g;
     if (!actor_rms_.empty()) {
       if (g == 0.0) continue;

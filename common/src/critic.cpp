@@ -58,20 +58,31 @@ void DifferentialCritic::update(const SparseGradient& x, double rho, double delt
   trace_step(state_.trace, state_.weights.data(), rho * options_.lambda, rho, x, beta * delta);
 }
 
+namespace {
+
+/// Exchanges `state`'s trace with `other`, which must have its length.
+void swap_trace_of(CriticState& state, std::vector<double>& other) {
+  CHORUS_DEMAND(other.size() == state.trace.size(), "a swapped-in critic trace has the critic's length");
+  state.trace.swap(other);
+}
+
+/// `into` = `from` when their weights and traces have equal lengths; otherwise throws InputError
+/// naming `what` and both sizes.
+void restore_sized(CriticState& into, const CriticState& from, const char* what) {
+  if (from.weights.size() != into.weights.size() || from.trace.size() != into.trace.size())
+    throw InputError(std::string(what) + " state has " + std::to_string(from.weights.size()) + " weights and " +
+                     std::to_string(from.trace.size()) + " trace entries (expected " +
+                     std::to_string(into.weights.size()) + " and " + std::to_string(into.trace.size()) + ")");
+  into = from;
+}
+
+}  // namespace
+
 void DifferentialCritic::reset_trace() { std::fill(state_.trace.begin(), state_.trace.end(), 0.0); }
 
-void DifferentialCritic::swap_trace(std::vector<double>& other) {
-  CHORUS_DEMAND(other.size() == state_.trace.size(), "a swapped-in critic trace has the critic's length");
-  state_.trace.swap(other);
-}
+void DifferentialCritic::swap_trace(std::vector<double>& other) { swap_trace_of(state_, other); }
 
-void DifferentialCritic::restore(const CriticState& state) {
-  if (state.weights.size() != state_.weights.size() || state.trace.size() != state_.trace.size())
-    throw InputError("critic state has " + std::to_string(state.weights.size()) + " weights and " +
-                     std::to_string(state.trace.size()) + " trace entries (expected " +
-                     std::to_string(state_.weights.size()) + " and " + std::to_string(state_.trace.size()) + ")");
-  state_ = state;
-}
+void DifferentialCritic::restore(const CriticState& state) { restore_sized(state_, state, "critic"); }
 
 ActionValueCritic::ActionValueCritic(std::size_t num_features, std::size_t num_action_features, CriticOptions options)
     : num_action_features_(num_action_features), options_(options) {
@@ -113,18 +124,8 @@ void ActionValueCritic::update(const SparseGradient& x, const double* psi, doubl
 
 void ActionValueCritic::reset_trace() { std::fill(state_.trace.begin(), state_.trace.end(), 0.0); }
 
-void ActionValueCritic::swap_trace(std::vector<double>& other) {
-  CHORUS_DEMAND(other.size() == state_.trace.size(), "a swapped-in critic trace has the critic's length");
-  state_.trace.swap(other);
-}
+void ActionValueCritic::swap_trace(std::vector<double>& other) { swap_trace_of(state_, other); }
 
-void ActionValueCritic::restore(const CriticState& state) {
-  if (state.weights.size() != state_.weights.size() || state.trace.size() != state_.trace.size())
-    throw InputError("action-value critic state has " + std::to_string(state.weights.size()) + " weights and " +
-                     std::to_string(state.trace.size()) + " trace entries (expected " +
-                     std::to_string(state_.weights.size()) + " and " + std::to_string(state_.trace.size()) + ")");
-  state_ = state;
-}
+void ActionValueCritic::restore(const CriticState& state) { restore_sized(state_, state, "action-value critic"); }
 
 }  // namespace chorus
-

@@ -45,7 +45,8 @@ void FeatureMap::compute(const double* obs, ActiveFeatures& out) const {
 
 GaussianPolicy::GaussianPolicy(FeatureKind kind) : features_(kind) {}
 
-void GaussianPolicy::moments(const double* theta, const ActiveFeatures& active, Moments& out) const {
+void GaussianPolicy::moments_at(const double* theta, const double* obs, ActiveFeatures& active, Moments& out) const {
+  features_.compute(obs, active);
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
     double activation = 0.0;
     for (std::size_t n = 0; n < active.count; ++n) activation += active.value[n] * theta[mean_param(i, active.index[n])];
@@ -68,9 +69,8 @@ void GaussianPolicy::value_features(const double* obs, SparseGradient& features)
 
 void GaussianPolicy::mean_and_sigma(const double* theta, const double* obs, double* mean, double* sigma) const {
   ActiveFeatures active;
-  features_.compute(obs, active);
   Moments m;
-  moments(theta, active, m);
+  moments_at(theta, obs, active, m);
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
     mean[i] = m[i].mean;
     sigma[i] = m[i].sigma;
@@ -79,27 +79,24 @@ void GaussianPolicy::mean_and_sigma(const double* theta, const double* obs, doub
 
 double GaussianPolicy::sample(const double* theta, const double* obs, Rng& rng, double* action) const {
   ActiveFeatures active;
-  features_.compute(obs, active);
   Moments m;
-  moments(theta, active, m);
+  moments_at(theta, obs, active, m);
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) action[i] = m[i].mean + m[i].sigma * rng.normal();
   return log_density(m, action);
 }
 
 double GaussianPolicy::log_prob(const double* theta, const double* obs, const double* action) const {
   ActiveFeatures active;
-  features_.compute(obs, active);
   Moments m;
-  moments(theta, active, m);
+  moments_at(theta, obs, active, m);
   return log_density(m, action);
 }
 
 double GaussianPolicy::log_prob_and_eligibility(const double* theta, const double* obs, const double* action,
                                                 SparseGradient& eligibility) const {
   ActiveFeatures active;
-  features_.compute(obs, active);
   Moments m;
-  moments(theta, active, m);
+  moments_at(theta, obs, active, m);
   double by_mean[kCrawlerActionDim], by_sigma[kCrawlerActionDim];
   for (std::size_t i = 0; i < kCrawlerActionDim; ++i) {
     by_mean[i] = m[i].mean_eligibility(action[i]);  // times x_k
@@ -154,9 +151,8 @@ void GaussianPolicy::action_features(const double* action, double* out) const {
 
 void GaussianPolicy::expected_action_features(const double* theta, const double* obs, double* out) const {
   ActiveFeatures active;
-  features_.compute(obs, active);
   Moments m;
-  moments(theta, active, m);
+  moments_at(theta, obs, active, m);
   double g1[kCenters], g2[kCenters];
   smoothed_bumps(m[0].mean, m[0].sigma, g1, nullptr, nullptr);
   smoothed_bumps(m[1].mean, m[1].sigma, g2, nullptr, nullptr);
@@ -166,9 +162,8 @@ void GaussianPolicy::expected_action_features(const double* theta, const double*
 void GaussianPolicy::expected_gradient(const double* theta, const double* obs, const double* c,
                                        SparseGradient& gradient) const {
   ActiveFeatures active;
-  features_.compute(obs, active);
   Moments m;
-  moments(theta, active, m);
+  moments_at(theta, obs, active, m);
   double g1[kCenters], d1m[kCenters], d1s[kCenters], g2[kCenters], d2m[kCenters], d2s[kCenters];
   smoothed_bumps(m[0].mean, m[0].sigma, g1, d1m, d1s);
   smoothed_bumps(m[1].mean, m[1].sigma, g2, d2m, d2s);
@@ -189,4 +184,3 @@ void GaussianPolicy::expected_gradient(const double* theta, const double* obs, c
 }
 
 }  // namespace chorus
-

@@ -121,7 +121,8 @@ class GaussianPolicy final : public Policy {
  private:
   /// Per action dimension: μ, σ and their slopes.
   using Moments = std::array<BoundedGaussian, kCrawlerActionDim>;
-  void moments(const double* theta, const ActiveFeatures& active, Moments& out) const;
+  /// The active features of `obs` into `active`, then their moments into `out`.
+  void moments_at(const double* theta, const double* obs, ActiveFeatures& active, Moments& out) const;
   static double log_density(const Moments& m, const double* action);
   /// Writes a gradient in the eligibility's layout: by_mean[i] · x_k at θ_ik for the active
   /// features, then by_sigma[i] at θ_σi.

@@ -43,10 +43,12 @@ void BehaviorActor::forget_params(std::size_t task) {
   known_[task] = false;
 }
 
-void BehaviorActor::widen_behavior(double factor) {
-  if (!(factor >= 1.0) || !std::isfinite(factor))
-    throw InputError("behavior widening factor " + std::to_string(factor) + " (expected a finite value >= 1)");
-  widen_ = factor;
+void BehaviorActor::widen_behavior(const BehaviorSpread& spread) {
+  if (!(spread.factor >= 1.0) || !std::isfinite(spread.factor))
+    throw InputError("behavior widening factor " + std::to_string(spread.factor) + " (expected a finite value >= 1)");
+  if (!(spread.floor >= 0.0 && spread.floor <= 0.5))
+    throw InputError("behavior sigma floor " + std::to_string(spread.floor) + " (expected a value in [0, 0.5])");
+  widen_ = spread;
 }
 
 void BehaviorActor::begin_batch(TransitionBatch& batch) const {
@@ -70,7 +72,7 @@ void BehaviorActor::step(TransitionBatch& batch) {
   const double* obs = env_->observation();
   const std::size_t obs_dim = env_->shape().observation_dim;
   batch.observations.insert(batch.observations.end(), obs, obs + obs_dim);
-  if (widen_ != 1.0) {
+  if (!widen_.identity()) {
     widened_theta_.assign(theta, theta + initial_theta_.size());
     policy_.widen_params(widened_theta_.data(), widen_);
     theta = widened_theta_.data();

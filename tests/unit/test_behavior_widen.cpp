@@ -1,7 +1,8 @@
 // The widened behavior (Policy::widen_params, widened_sigma_param, BehaviorActor::widen_behavior):
-// draws from the widened copy have spread c·σ (capped by the sigmoid), the density sample()
-// returns is that of the widened policy, c = 1 is the identity bit for bit, the tabular
-// softmax is unchanged at any c, and the actor publishes the density it drew from.
+// draws from the widened copy have spread max(c·σ, floor) (capped by the sigmoid), the density
+// sample() returns is that of the widened policy, c = 1 is the identity bit for bit wherever σ
+// is at or above the floor, the tabular softmax is unchanged at any spread, and the actor
+// publishes the density it drew from.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -25,9 +26,9 @@ namespace {
 
 constexpr double kHalfLogTwoPi = 0.91893853320467274178;
 
-/// The widened copy of `theta`.
-std::vector<double> widened(const Policy& policy, std::vector<double> theta, double factor) {
-  policy.widen_params(theta.data(), factor);
+/// The copy of `theta` widened by `factor` and raised to `floor`.
+std::vector<double> widened(const Policy& policy, std::vector<double> theta, double factor, double floor = 0.0) {
+  policy.widen_params(theta.data(), BehaviorSpread{factor, floor});
   return theta;
 }
 
@@ -59,6 +60,21 @@ void check_draws(const Policy& policy, const std::vector<double>& theta, const d
     mean_out[d] = sum[d] / n;
     rms_out[d] = std::sqrt(sum_sq[d] / n);
   }
+}
+
+/// Draws 40 000 actions of a two-dimensional policy from `wide` at `obs` (check_draws) and
+/// checks each dimension's sample mean against `mean` and its spread against `expected`, within
+/// 4 standard errors; returns the root mean square deviations.
+std::vector<double> check_spread(const Policy& policy, const std::vector<double>& wide, const double* obs,
+                                 const double* mean, const double* expected) {
+  std::vector<double> sample_mean, rms;
+  const int n = 40000;
+  check_draws(policy, wide, obs, mean, expected, 2, n, sample_mean, rms);
+  for (int d = 0; d < 2; ++d) {
+    CHECK(std::abs(sample_mean[d] - mean[d]) < 4 * expected[d] / std::sqrt(n));
+    CHECK(std::abs(rms[d] / expected[d] - 1.0) < 4 / std::sqrt(2.0 * n));
+  }
+  return rms;
 }
 
 /// A continuous environment for the actor: one fixed observation (a grid cell of the
@@ -106,6 +122,41 @@ TEST_CASE("widened_sigma_param: sigma times c, capped by the sigmoid, identity a
       CHECK(wide >= sigma);
     }
   }
+}
+
+TEST_CASE("widened_sigma_param: a floor raises sigma to it, after c, and leaves a wider sigma alone", "[widen]") {
+  for (double p : {-25.0, -6.0, -3.0, -2.0, 0.0, 19.0}) {
+    const double sigma = sigmoid(std::max(p, kMinSigmaParam));
+    for (double floor : {0.0, 0.05, 0.2, 0.5}) {
+      for (double c : {1.0, 2.0}) {
+        INFO("theta_sigma " << p << ", floor " << floor << ", c " << c);
+        const double wide = sigmoid(std::max(widened_sigma_param(p, c, floor), kMinSigmaParam));  // as at() reads it
+        const double expected = std::min(std::max(c * sigma, floor), sigmoid(kMaxWidenedSigmaParam));
+        if (c == 1.0 && sigma >= floor) {
+          CHECK(widened_sigma_param(p, c, floor) == p);  // at or above the floor: bit for bit
+        } else if (expected < sigmoid(kMaxWidenedSigmaParam)) {
+          CHECK(wide == Approx(expected).epsilon(1e-12));
+        }
+        CHECK(wide >= floor);
+        CHECK(wide >= sigma);
+      }
+    }
+  }
+}
+
+TEST_CASE("crawler Gaussian: a floor widens only the spreads below it", "[widen][gaussian]") {
+  const GaussianPolicy policy(FeatureKind::kGrid);
+  std::vector<double> theta = random_theta(policy.num_params(), 5, 1.0);
+  theta[policy.sigma_param(0)] = -9.0;  // σ0 ≈ 1.2e-4, the collapsed spread
+  theta[policy.sigma_param(1)] = -1.0;  // σ1 ≈ 0.269, above the floor
+  const double obs[3] = {0.3, 0.6, 1.0};
+  double mean[2], sigma[2];
+  policy.mean_and_sigma(theta.data(), obs, mean, sigma);
+  const std::vector<double> wide = widened(policy, theta, 1.0, 0.05);
+  CHECK(wide[policy.sigma_param(1)] == theta[policy.sigma_param(1)]);
+  const double expected[2] = {0.05, sigma[1]};
+  const std::vector<double> rms = check_spread(policy, wide, obs, mean, expected);
+  CHECK(std::abs(rms[0] / sigma[0] - 1.0) > 0.4);  // negative control: not the collapsed σ
 }
 
 TEST_CASE("crawler Gaussian: draws of the widened copy have spread c sigma and its density", "[widen][gaussian]") {
@@ -160,22 +211,26 @@ TEST_CASE("linear Gaussian: the widened copy scales every dimension's sigma with
   double mean[2], sigma[2];
   policy.mean_and_sigma(theta.data(), obs, mean, sigma);
   CHECK(widened(policy, theta, 1.0) == theta);
+  {  // a floor is a share of each dimension's width (3 and 0.5)
+    double floor_sigma[2], floor_mean[2];
+    const std::vector<double> floored = widened(policy, theta, 1.0, 0.3);
+    policy.mean_and_sigma(floored.data(), obs, floor_mean, floor_sigma);
+    for (int d = 0; d < 2; ++d) {
+      const double width = d == 0 ? 3.0 : 0.5;
+      CHECK(floor_mean[d] == mean[d]);
+      CHECK(floor_sigma[d] == Approx(std::max(sigma[d], 0.3 * width)).epsilon(1e-12));
+    }
+  }
   const double c = 2.0;
   const std::vector<double> wide = widened(policy, theta, c);
   const double expected[2] = {c * sigma[0], c * sigma[1]};
-  std::vector<double> sample_mean, rms;
-  const int n = 40000;
-  check_draws(policy, wide, obs, mean, expected, 2, n, sample_mean, rms);
-  for (int d = 0; d < 2; ++d) {
-    CHECK(std::abs(sample_mean[d] - mean[d]) < 4 * expected[d] / std::sqrt(n));
-    CHECK(std::abs(rms[d] / expected[d] - 1.0) < 4 / std::sqrt(2.0 * n));
-  }
+  check_spread(policy, wide, obs, mean, expected);
 }
 
 TEST_CASE("tabular softmax: widening leaves theta unchanged at any factor", "[widen]") {
   const TabularSoftmaxPolicy policy(5, 4);
   const std::vector<double> theta = random_theta(policy.num_params(), 3, 2.0);
-  for (double c : {1.0, 2.0, 10.0}) CHECK(widened(policy, theta, c) == theta);
+  for (double c : {1.0, 2.0, 10.0}) CHECK(widened(policy, theta, c, 0.3) == theta);
 }
 
 TEST_CASE("BehaviorActor: a widened behavior publishes the widened density, and c = 1 is today's stream",
@@ -185,11 +240,11 @@ TEST_CASE("BehaviorActor: a widened behavior publishes the widened density, and 
                                             random_theta(policy.num_params(), 12, 1.0)};
   theta[0][policy.sigma_param(0)] = -3.0;
   theta[1][policy.sigma_param(1)] = -4.0;
-  auto make = [&](double factor, bool set_factor) {
+  auto make = [&](BehaviorSpread spread, bool set_factor) {
     auto actor = std::make_unique<BehaviorActor>(std::make_unique<PointEnvironment>(), policy,
                                                  BehaviorSchedule::parse("switching", 50), 21);
     for (std::size_t k = 0; k < 2; ++k) actor->set_params(k, theta[k].data(), 1);
-    if (set_factor) actor->widen_behavior(factor);
+    if (set_factor) actor->widen_behavior(spread);
     return actor;
   };
   auto run = [](BehaviorActor& actor) {
@@ -198,22 +253,29 @@ TEST_CASE("BehaviorActor: a widened behavior publishes the widened density, and 
     for (int i = 0; i < 400; ++i) actor.step(batch);
     return batch;
   };
-  const TransitionBatch plain = run(*make(1.0, false));
-  const TransitionBatch unit = run(*make(1.0, true));
+  const TransitionBatch plain = run(*make({}, false));
+  const TransitionBatch unit = run(*make({}, true));
   CHECK(unit.actions == plain.actions);
   CHECK(unit.behavior_prob == plain.behavior_prob);
 
-  auto wide_actor = make(2.5, true);
-  CHECK(wide_actor->behavior_widen() == 2.5);
-  const TransitionBatch wide = run(*wide_actor);
-  CHECK(wide.actions != plain.actions);
-  for (std::size_t i = 0; i < wide.size(); ++i) {
-    const std::vector<double> followed = theta[static_cast<std::size_t>(wide.behavior_policy[i])];
-    const std::vector<double> widened_theta = widened(policy, followed, 2.5);
-    const double widened_density = std::exp(policy.log_prob(widened_theta.data(), wide.observation(i), wide.action(i)));
-    const double target_density = std::exp(policy.log_prob(followed.data(), wide.observation(i), wide.action(i)));
-    CHECK(wide.behavior_prob[i] == Approx(widened_density).epsilon(1e-12));
-    if (i < 20) CHECK(wide.behavior_prob[i] != Approx(target_density).epsilon(1e-3));  // not the target's
+  for (const BehaviorSpread spread : {BehaviorSpread{2.5, 0.0}, BehaviorSpread{1.0, 0.1}}) {
+    INFO("factor " << spread.factor << ", floor " << spread.floor);
+    auto wide_actor = make(spread, true);
+    CHECK(wide_actor->behavior_spread().factor == spread.factor);
+    CHECK(wide_actor->behavior_spread().floor == spread.floor);
+    const TransitionBatch wide = run(*wide_actor);
+    CHECK(wide.actions != plain.actions);
+    for (std::size_t i = 0; i < wide.size(); ++i) {
+      const std::vector<double> followed = theta[static_cast<std::size_t>(wide.behavior_policy[i])];
+      const std::vector<double> widened_theta = widened(policy, followed, spread.factor, spread.floor);
+      const double widened_density = std::exp(policy.log_prob(widened_theta.data(), wide.observation(i), wide.action(i)));
+      const double target_density = std::exp(policy.log_prob(followed.data(), wide.observation(i), wide.action(i)));
+      CHECK(wide.behavior_prob[i] == Approx(widened_density).epsilon(1e-12));
+      if (i < 20) CHECK(wide.behavior_prob[i] != Approx(target_density).epsilon(1e-3));  // not the target's
+    }
   }
-  for (double bad : {0.5, std::nan(""), static_cast<double>(INFINITY)}) CHECK_THROWS_AS(make(1.0, false)->widen_behavior(bad), InputError);
+  for (double bad : {0.5, std::nan(""), static_cast<double>(INFINITY)})
+    CHECK_THROWS_AS(make({}, false)->widen_behavior({bad, 0.0}), InputError);
+  for (double bad : {-0.1, 0.6, std::nan("")})
+    CHECK_THROWS_WITH(make({}, false)->widen_behavior({1.0, bad}), Catch::Contains("expected a value in [0, 0.5]"));
 }

@@ -121,5 +121,13 @@ TEST_CASE("crawler: switching and onpolicy-widened take --behavior-widen, onpoli
   const std::vector<std::vector<double>> late = final_theta("switching", 2.0);
   config.behavior_widen_from = 0;
   CHECK(late != final_theta("switching", 2.0));
+  // the floor 0.5 (the initial σ) holds a learner's σ from falling in the behavior: it changes
+  // switching and onpolicy-widened only
+  config.behavior_sigma_floor = 0.5;
+  CHECK(final_theta("switching", 1.0) != final_theta("switching", 2.0));
+  CHECK(final_theta("onpolicy", 1.0) == final_theta("onpolicy", 2.0));
+  CHECK(final_theta("onpolicy-widened", 1.0) != final_theta("onpolicy", 1.0));
+  config.behavior_sigma_floor = 0.6;
+  CHECK_THROWS_WITH(config.validate(), Catch::Contains("--behavior-sigma-floor 0.6 is out of range [0, 0.5]"));
 }
 #endif

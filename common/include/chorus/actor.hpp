@@ -31,13 +31,13 @@ class BehaviorActor {
   /// set_params gives it parameters.
   std::size_t add_task();
   /// From the next step on, samples from each followed policy with its state-independent
-  /// spread widened by `factor` (Policy::widen_params on a copy of its θ) and publishes that
-  /// widened density as π'(a|s), so every learner's ρ = π/π' stays exact. 1 (the default)
-  /// samples from the followed policy itself, bit for bit. Throws InputError unless factor is
-  /// finite and >= 1.
-  void widen_behavior(double factor);
-  /// The factor widen_behavior() set (1 unless it was called).
-  double behavior_widen() const { return widen_; }
+  /// spread widened by `spread` (Policy::widen_params on a copy of its θ) and publishes that
+  /// widened density as π'(a|s), so every learner's ρ = π/π' stays exact. The identity (the
+  /// default) samples from the followed policy itself, bit for bit. Throws InputError unless
+  /// the factor is finite and >= 1 and the floor in [0, 0.5].
+  void widen_behavior(const BehaviorSpread& spread);
+  /// The spread widen_behavior() set (the identity unless it was called).
+  const BehaviorSpread& behavior_spread() const { return widen_; }
   /// True when task `task` has behavior parameters.
   bool knows(std::size_t task) const { return known_[task]; }
 
@@ -71,8 +71,8 @@ class BehaviorActor {
   std::vector<const double*> theta_;
   std::vector<std::uint32_t> version_;
   std::vector<bool> known_;
-  double widen_ = 1.0;
-  std::vector<double> widened_theta_;  ///< the followed θ, widened (when widen_ > 1)
+  BehaviorSpread widen_;
+  std::vector<double> widened_theta_;  ///< the followed θ, widened (unless widen_ is the identity)
   std::vector<double> action_;
   std::vector<double> rewards_;
   std::uint64_t next_seq_ = 0;

@@ -26,14 +26,17 @@ inline double log_sigmoid(double z) {
 }
 
 /// The spread parameter whose σ is `factor` (>= 1) times σ(sigma_param) (evaluated at the floor
-/// as BoundedGaussian::at does), capped at σ(kMaxWidenedSigmaParam) and never below σ(sigma_param):
-/// θ'_σ = logit(min(factor · sigmoid(max(θ_σ, kMinSigmaParam)), sigmoid(kMaxWidenedSigmaParam))).
+/// as BoundedGaussian::at does), raised to at least `floor` (a share of the width, [0, 0.5]),
+/// capped at σ(kMaxWidenedSigmaParam) and never below σ(sigma_param):
+/// θ'_σ = logit(min(max(factor · sigmoid(max(θ_σ, kMinSigmaParam)), floor), sigmoid(kMaxWidenedSigmaParam))).
 /// The width multiplies both sides, so one function serves every BoundedGaussian. Factor 1
-/// returns `sigma_param` itself, bit for bit.
-inline double widened_sigma_param(double sigma_param, double factor) {
-  if (factor == 1.0) return sigma_param;
+/// returns `sigma_param` itself, bit for bit, wherever its σ is at or above the floor.
+inline double widened_sigma_param(double sigma_param, double factor, double floor = 0.0) {
   const double spread = sigma_param > kMinSigmaParam ? sigma_param : kMinSigmaParam;
-  const double s = factor * sigmoid(spread);
+  const double own = sigmoid(spread);
+  if (factor == 1.0 && own >= floor) return sigma_param;
+  const double widened = factor * own;
+  const double s = widened > floor ? widened : floor;
   if (s >= sigmoid(kMaxWidenedSigmaParam)) return sigma_param > kMaxWidenedSigmaParam ? sigma_param : kMaxWidenedSigmaParam;
   return std::log(s) - std::log1p(-s);
 }

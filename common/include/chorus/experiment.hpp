@@ -42,7 +42,8 @@ struct ExperimentConfig {
   double lag_weight = 0.0;          ///< share of switching slots drawn by lag, [0, 1]
   std::string lag_signal = "reward";  ///< what measures a task's lag: "reward" or "policy"
   double behavior_widen = 1.0;      ///< behavior spread factor c (BehaviorActor::widen_behavior), [1, 10]
-  std::uint64_t behavior_widen_from = 0;  ///< actor step from which behavior_widen applies (0: the start)
+  double behavior_sigma_floor = 0.0;  ///< least behavior σ, a share of the action's width (BehaviorSpread), [0, 0.5]
+  std::uint64_t behavior_widen_from = 0;  ///< actor step from which behavior_widen and the floor apply (0: the start)
   LearnerOptions learner;
   /// A task's own learner options where they differ from `learner` (--task-setting, or a
   /// preset's values for one task), keyed by the task's reward name.
@@ -89,7 +90,14 @@ struct ExperimentConfig {
                                     "onpolicy ignores it (onpolicy-widened takes it)")
               .in(1.0, 10.0),
           c.behavior_widen);
-    visit(Field("--behavior-widen-from", "actor step from which --behavior-widen applies (0: from the start)"),
+    visit(Field("--behavior-sigma-floor", "least behavior spread in [0, 0.5], a share of each action's width: while "
+                                          "following a task the actor samples with sigma -> max(sigma, floor) (after "
+                                          "--behavior-widen) and publishes that density; 0 adds nothing; onpolicy "
+                                          "ignores it (onpolicy-widened takes it)")
+              .in(0.0, 0.5),
+          c.behavior_sigma_floor);
+    visit(Field("--behavior-widen-from", "actor step from which --behavior-widen and --behavior-sigma-floor apply "
+                                         "(0: from the start)"),
           c.behavior_widen_from);
     visit(Field("--jobs", "trials run in parallel threads").at_least(1), c.jobs);
     visit(Field("--record-steps", "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 "

@@ -85,10 +85,10 @@ class GaussianPolicy final : public Policy {
   void value_features(const double* obs, SparseGradient& features) const override;
   /// The two σ parameters θ_σi (at 2 K) are read for every observation.
   std::size_t state_independent_begin() const override { return sigma_param(0); }
-  /// σ_i → min(factor · σ_i, the sigmoid's cap) on every dimension (widened_sigma_param).
-  void widen_params(double* theta, double factor) const override {
+  /// σ_i → max(factor · σ_i, floor), within the sigmoid's cap, on every dimension (widened_sigma_param).
+  void widen_params(double* theta, const BehaviorSpread& spread) const override {
     for (std::size_t i = 0; i < kCrawlerActionDim; ++i)
-      theta[sigma_param(i)] = widened_sigma_param(theta[sigma_param(i)], factor);
+      theta[sigma_param(i)] = widened_sigma_param(theta[sigma_param(i)], spread.factor, spread.floor);
   }
 
   /// Centres per action dimension of the RBF action features.

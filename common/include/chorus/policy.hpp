@@ -37,6 +37,15 @@ std::size_t draw_categorical(const double* probs, std::size_t n, double u);
 
 /// A parameterized stochastic policy π(a | s; θ). Parameters live outside the policy (one
 /// Policy object serves every task's θ), so a policy is stateless and thread-compatible.
+/// How a behavior widens a followed policy's state-independent spread (--behavior-widen,
+/// --behavior-sigma-floor): σ → max(factor · σ, floor · width), within the parameterization's cap.
+struct BehaviorSpread {
+  double factor = 1.0;  ///< σ's multiplier, >= 1
+  double floor = 0.0;   ///< least σ, as a share of the action's width, in [0, 0.5]
+  /// True when the behavior is the followed policy itself (factor 1, floor 0).
+  bool identity() const { return factor == 1.0 && floor == 0.0; }
+};
+
 class Policy {
  public:
   virtual ~Policy() = default;
@@ -76,11 +85,12 @@ class Policy {
   /// num_params() (the default) when there are none.
   virtual std::size_t state_independent_begin() const { return num_params(); }
   /// Widens a behavior's copy of θ in place: the policy's state-independent spread scaled by
-  /// `factor` (>= 1) as far as its parameterization allows, every other entry unchanged, so
-  /// that sample() on the result draws from the widened distribution and returns its log
-  /// density (BehaviorActor::widen_behavior). Factor 1 changes nothing. The default (discrete
-  /// policies: the tabular softmax has no spread parameter) leaves θ unchanged at any factor.
-  virtual void widen_params(double* /*theta*/, double /*factor*/) const {}
+  /// `spread.factor` (>= 1) and raised to `spread.floor` as far as its parameterization allows,
+  /// every other entry unchanged, so that sample() on the result draws from the widened
+  /// distribution and returns its log density (BehaviorActor::widen_behavior). The identity
+  /// spread changes nothing. The default (discrete policies: the tabular softmax has no spread
+  /// parameter) leaves θ unchanged at any spread.
+  virtual void widen_params(double* /*theta*/, const BehaviorSpread& /*spread*/) const {}
   /// Length m of the action features ψ(a) of an action-value critic
   /// Q(s, a) = Σ_k Σ_n x_k(s) W_kn ψ_n(a) (x: value_features(); --estimator expected). 0 (the
   /// default): the policy has none, and that estimator refuses it.

@@ -116,7 +116,8 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   LearnerCadence cadence(config.eval_every, LearnerCadence::kNever, hooks);
   cadence.begin(StreamId{}, 0);
   for (std::uint64_t t = 0; t < config.steps; ++t) {
-    if (method.widened && t == config.behavior_widen_from) actor.widen_behavior({config.behavior_widen, config.behavior_sigma_floor});
+    if (method.widened && t == config.behavior_widen_from)
+      actor.widen_behavior({config.behavior_widen, config.behavior_sigma_floor});
     actor.begin_batch(batch);
     // The actor reads each learner's θ storage directly; bring it up to date where it looks.
     const double* obs = actor.environment().observation();

@@ -224,6 +224,20 @@ class PolicyOverlap(unittest.TestCase):
         self.assertIn("| 1.0000 | 1 | 0.4588 / 0.4588 | 0.4588 / 0.4588 |", wide)
         for bad in ("0.5", "many"):
             self.assertIn("[1, 10]", run(tool, path, "--widen", bad, expect=2).stderr)
+        # a floor of 0.1 raises σ1 = 0.047 only (σ0 = 0.119 is above it): the own-window weight is
+        # ∫ min(N(0, s1²), N(0, s2²)) for the second dimension, whose densities cross at ±x0
+        s1, s2 = 1 / (1 + math.exp(3.0)), 0.1
+        x0 = math.sqrt(2 * math.log(s2 / s1) * s1 ** 2 * s2 ** 2 / (s2 ** 2 - s1 ** 2))
+        expected = math.erf(x0 / (s2 * math.sqrt(2))) + 1 - math.erf(x0 / (s1 * math.sqrt(2)))
+        floored = run(tool, path, "--floor", "0.1", expect=0).stdout
+        self.assertIn(f"| 1.0000 | 1 | {expected:.4f} / {expected:.4f} | {expected:.4f} / {expected:.4f} |", floored)
+        self.assertNotIn("| 1.0000 / 1.0000 |", floored)  # the negative control: the floor moved the weight
+        both = run(tool, path, "--widen", "2", "--floor", "0.5", expect=0).stdout  # the floor above 2 σ wins
+        self.assertNotIn(wide.splitlines()[2], both)
+        for bad in (["--floor", "0.6"], ["--floor", "x"]):
+            self.assertIn("[0, 0.5]", run(tool, path, *bad, expect=2).stderr)
+        for bad in (["--widen"], ["--floor", "0.1", "--floor", "0.2"], ["--spread", "1"]):
+            self.assertIn("usage: policy-overlap", run(tool, path, *bad, expect=2).stderr)
         with open(path, "w") as handle:  # broad features: 14 parameters
             json.dump({"onpolicy": {"0": [{"task": 0, "theta": [0.0] * 14}, {"task": 1, "theta": [0.0] * 14}]}}, handle)
         proc = run(os.path.join(ARGS.source, "tools", "policy-overlap"), path, expect=2)

@@ -35,8 +35,6 @@ struct SparseGradient {
 /// has probability (never one whose probability underflowed to 0).
 std::size_t draw_categorical(const double* probs, std::size_t n, double u);
 
-/// A parameterized stochastic policy π(a | s; θ). Parameters live outside the policy (one
-/// Policy object serves every task's θ), so a policy is stateless and thread-compatible.
 /// How a behavior widens a followed policy's state-independent spread (--behavior-widen,
 /// --behavior-sigma-floor): σ → max(factor · σ, floor · width), within the parameterization's cap.
 struct BehaviorSpread {
@@ -46,6 +44,8 @@ struct BehaviorSpread {
   bool identity() const { return factor == 1.0 && floor == 0.0; }
 };
 
+/// A parameterized stochastic policy π(a | s; θ). Parameters live outside the policy (one
+/// Policy object serves every task's θ), so a policy is stateless and thread-compatible.
 class Policy {
  public:
   virtual ~Policy() = default;

@@ -62,7 +62,8 @@ class Secure:
 def rogue_result(p):
     """The JSON line chorus-rogue printed."""
     import json
-    lines = [line for line in p.text().splitlines() if line.startswith("{")]
+    # Fast DDS writes its errors to the same log without always ending the line: the JSON may follow one.
+    lines = [line[line.index('{"'):] for line in p.text().splitlines() if '{"' in line]
     check(lines, "%s printed no result:\n%s" % (p.name, p.text()[-2000:]))
     return json.loads(lines[-1])
 

@@ -23,6 +23,7 @@ void LearnerOptions::validate() const {
   check_range("--sigma-rms-eps", sigma_rms_eps, 0.0, kNoMax, RangeEnds::kClosed, "(0 = --actor-rms-eps)");
   check_range("--other-policy-scale", other_policy_scale, 0.0, 1.0);
   check_range("--other-step-scale", other_step_scale, 0.0, 1.0);
+  check_range("--other-step-from", other_step_from, 0.0, kNoMax, RangeEnds::kClosed, "(0 = from the start)");
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
@@ -50,6 +51,7 @@ std::string LearnerOptions::describe() const {
     if (actor_rms > 0 && sigma_rms_eps > 0) out << " sigma_rms_eps=" << sigma_rms_eps;
     if (other_policy_scale != 1.0) out << " other_policy_scale=" << other_policy_scale;
     if (other_step_scale != 1.0) out << " other_step_scale=" << other_step_scale;
+    if (other_step_scale != 1.0 && other_step_from > 0) out << " other_step_from=" << other_step_from;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -448,13 +450,13 @@ void Learner::train(const double* obs, const double* action, double behavior_pro
       return;
     }
     if (action_critic_) {
-      train_expected(obs, action, rho, reward, other_policy ? options_.other_step_scale : 1.0);
+      train_expected(obs, action, rho, reward, other_policy ? other_step_factor() : 1.0);
       count_trained(rho, reward);
       return;
     }
     if (other_policy && options_.other_policy_scale != 1.0)
       for (std::size_t j = 0; j < eligibility_.count; ++j) eligibility_.value[j] *= options_.other_policy_scale;
-    train_critic(obs, rho, reward, other_policy ? options_.other_step_scale : 1.0);
+    train_critic(obs, rho, reward, other_policy ? other_step_factor() : 1.0);
     count_trained(rho, reward);
     return;
   }
@@ -608,10 +610,17 @@ void Learner::scale_sigma_step(double step) {
   for (std::size_t i = sigma_begin_; i < theta_.size(); ++i) theta_[i] += extra * actor_trace_[i];
 }
 
+double Learner::stream_steps() const {
+  return static_cast<double>(counters_.steps_trained + counters_.steps_skipped_other);
+}
+
 double Learner::actor_step_size() const {
   if (options_.alpha_decay <= 0.0) return options_.alpha;
-  const double t = static_cast<double>(counters_.steps_trained + counters_.steps_skipped_other);
-  return options_.alpha / (1.0 + t / options_.alpha_decay);
+  return options_.alpha / (1.0 + stream_steps() / options_.alpha_decay);
+}
+
+double Learner::other_step_factor() const {
+  return stream_steps() >= options_.other_step_from ? options_.other_step_scale : 1.0;
 }
 
 void Learner::rms_step(double delta) {

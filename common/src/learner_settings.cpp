@@ -76,6 +76,9 @@ const std::vector<LearnerSetting>& learner_settings() {
       CHORUS_NUMBER_SETTING("other-step-scale", other_step_scale, AppliesTo::kActorCritic,
                             "critic, expected: the actor's step at a step another task's policy chose is this times alpha, "
                             "after the RMSProp normalization, [0, 1] (1 = every step alike)"),
+      CHORUS_NUMBER_SETTING("other-step-from", other_step_from, AppliesTo::kActorCritic,
+                            "critic, expected: the stream step from which --other-step-scale applies; before it every "
+                            "step is alike, >= 0 (0 = from the start)"),
       CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kActorCritic,
                             "critic, expected: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
                             "--actor-rms-eps)"),

@@ -73,6 +73,8 @@ class Presets(unittest.TestCase):
             (["--preset", "recommended", "--sigma-alpha-scale", "0"], ["--sigma-alpha-scale 0 is out of range (0, 1]"]),
             (["--preset", "recommended", "--sigma-rms-eps", "-1"], ["--sigma-rms-eps -1 is out of range [0, inf)"]),
             (["--sigma-alpha-scale", "0.5"], ["--sigma-alpha-scale", "reinforce"]),
+            (["--preset", "recommended", "--other-step-from", "-5"], ["--other-step-from -5 is out of range [0, inf)"]),
+            (["--other-step-from", "20000"], ["--other-step-from", "reinforce"]),
             (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
             (["--estimator", "sarsa"], ["sarsa", "reinforce, critic or expected"]),
             (["--preset", "recommended", "--estimator", "expected", "--actor-lambda", "0.5"],

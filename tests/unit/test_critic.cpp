@@ -155,7 +155,8 @@ struct DenseActorCritic {
     pending_x = x;
     pending_rho = rho;
     pending_r = rewards[task];
-    pending_scale = who != static_cast<int>(task) ? options.other_step_scale : 1.0;
+    const bool scaled = who != static_cast<int>(task) && static_cast<double>(steps - 1) >= options.other_step_from;
+    pending_scale = scaled ? options.other_step_scale : 1.0;  // steps − 1: this step's t
   }
 };
 
@@ -192,9 +193,11 @@ LearnerOptions with_other_scale(LearnerOptions o, double scale) {
   return o;
 }
 
-/// `o` whose actor steps at another policy's steps are `scale` α_t (--other-step-scale).
-LearnerOptions with_other_step(LearnerOptions o, double scale) {
+/// `o` whose actor steps at another policy's steps are `scale` α_t (--other-step-scale) from
+/// stream step `from` on (--other-step-from).
+LearnerOptions with_other_step(LearnerOptions o, double scale, double from = 0.0) {
   o.other_step_scale = scale;
+  o.other_step_from = from;
   return o;
 }
 
@@ -341,6 +344,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
        with_other_scale(critic_options(0.02, 1.0, 0.6, 0.8), 0.0)},
       {"critic and actor traces, no step at other policies' steps",
        with_other_step(critic_options(0.02, 1.0, 0.6, 0.8), 0.0)},
+      {"critic and actor traces, no step at other policies' steps from step 700",
+       with_other_step(critic_options(0.02, 1.0, 0.6, 0.8), 0.0, 700.0)},
   };
   for (const Variant& v : variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})
@@ -366,6 +371,8 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the maze, o
        with_other_scale(with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99), 0.5)},
       {"RMSProp actor step with traces, steps at other policies' steps at 0.3",
        with_other_step(with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99), 0.3)},
+      {"RMSProp actor step with traces, steps at other policies' steps at 0.3 from step 500",
+       with_other_step(with_rms(critic_options(0.01, 1.0, 0.6, 0.8), 0.99), 0.3, 500.0)},
   };
   for (const Variant& v : rms_variants)
     for (const LearnerMode mode : {LearnerMode::kOffPolicy, LearnerMode::kOnPolicy})

@@ -249,7 +249,8 @@ struct DenseExpected {
     if (o.truncate > 0.0) rho = std::min(rho, o.truncate);
     if (waiting) close(obs);
     wait_rho = rho;
-    const double scale = behavior_policy == static_cast<std::int32_t>(task) ? 1.0 : o.other_step_scale;
+    const bool scaled = behavior_policy != static_cast<std::int32_t>(task) && t >= o.other_step_from;
+    const double scale = scaled ? o.other_step_scale : 1.0;
     if (scale > 0.0) actor(obs, scale);
     wait_obs.assign(obs, obs + obs_dim);
     wait_action.assign(action, action + action_dim);
@@ -275,9 +276,11 @@ LearnerOptions expected_options(double alpha, LearnerMode mode, double rms, doub
   return o;
 }
 
-/// `o` with the actor's step at another policy's steps scaled by `scale` (--other-step-scale).
-LearnerOptions with_other_step(LearnerOptions o, double scale) {
+/// `o` with the actor's step at another policy's steps scaled by `scale` (--other-step-scale)
+/// from stream step `from` on (--other-step-from).
+LearnerOptions with_other_step(LearnerOptions o, double scale, double from = 0.0) {
   o.other_step_scale = scale;
+  o.other_step_from = from;
   return o;
 }
 
@@ -318,7 +321,8 @@ TEST_CASE("Learner's expected estimator equals a dense reference on the maze, of
         expected_options(0.5, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.8),
         expected_options(0.02, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0, 0.6),
         with_other_step(expected_options(0.02, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.6), 0.0),
-        with_other_step(expected_options(0.5, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.0), 0.3)})
+        with_other_step(expected_options(0.5, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.0), 0.3),
+        with_other_step(expected_options(0.02, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.6), 0.0, 1200.0)})
     check_expected_against_dense(*policy, options, stream);
 }
 
@@ -363,7 +367,8 @@ TEST_CASE("Learner's expected estimator equals a dense reference on the Gaussian
           expected_options(0.01, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0),
           expected_options(0.05, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.8),
           expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 300.0, 0.2, 0.5),
-          with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0)})
+          with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0),
+          with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0, 700.0)})
       check_expected_against_dense(policy, options, stream);
   }
 }

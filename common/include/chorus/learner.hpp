@@ -82,6 +82,9 @@ struct LearnerOptions {
   /// kExpected, 0 skips the actor's step at the other policy's states (Q still learns there).
   /// 1 = every step alike.
   double other_step_scale = 1.0;
+  /// kCritic and kExpected: the stream step t (as for alpha_decay) from which other_step_scale
+  /// applies; before it every step is alike. 0 = from the start.
+  double other_step_from = 0.0;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.
@@ -296,6 +299,8 @@ class Learner {
   void close_pending();  // δ with x(s′) in features_, then the critic and actor steps
   void rms_step(double delta);  // the actor step of close_pending() with actor_rms > 0
   double actor_step_size() const;  // α_t: α, or α / (1 + t / τ) with alpha_decay τ > 0
+  double other_step_factor() const;  // other_step_scale once t ≥ other_step_from, else 1
+  double stream_steps() const;       // t: the stream steps this learner has processed
   void scale_sigma_step(double step);  // θ_i += (s − 1) step z_θ,i on the σ tail: its step is s α_t δ z_θ
   void restore_critic(const LearnerState& state);
   void count_trained(double rho, double reward);

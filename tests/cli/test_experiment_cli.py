@@ -130,7 +130,14 @@ class ExperimentCli(unittest.TestCase):
         png = os.path.join(self.work, "curves.png")
         run(os.path.join(ARGS.source, "tools", "plot-curves"), os.path.join(out, "curves.csv"), png, expect=0)
         with open(png, "rb") as handle:
-            self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
+            plain = handle.read()
+        self.assertEqual(plain[:8], b"\x89PNG\r\n\x1a\n")
+        run(os.path.join(ARGS.source, "tools", "plot-curves"), os.path.join(out, "curves.csv"), png, "--trials",
+            expect=0)
+        with open(png, "rb") as handle:
+            with_trials = handle.read()
+        self.assertEqual(with_trials[:8], b"\x89PNG\r\n\x1a\n")
+        self.assertNotEqual(with_trials, plain)  # each trial's own line is drawn
         bad = os.path.join(self.work, "bad.csv")
         with open(bad, "w") as handle:
             handle.write("a,b\n1,2\n")

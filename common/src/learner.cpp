@@ -24,6 +24,8 @@ void LearnerOptions::validate() const {
   check_range("--other-policy-scale", other_policy_scale, 0.0, 1.0);
   check_range("--other-step-scale", other_step_scale, 0.0, 1.0);
   check_range("--other-step-from", other_step_from, 0.0, kNoMax, RangeEnds::kClosed, "(0 = from the start)");
+  check_range("--sigma-lift-at", sigma_lift_at, 0.0, kNoMax, RangeEnds::kClosed, "(0 = off)");
+  check_range("--sigma-lift-to", sigma_lift_to, 0.0, 0.5, RangeEnds::kOpenLow);
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))
       throw InputError("--actor-rms-moment weighted needs truncated weights with (1 - actor-rms) * truncate <= 1 "
@@ -52,6 +54,7 @@ std::string LearnerOptions::describe() const {
     if (other_policy_scale != 1.0) out << " other_policy_scale=" << other_policy_scale;
     if (other_step_scale != 1.0) out << " other_step_scale=" << other_step_scale;
     if (other_step_scale != 1.0 && other_step_from > 0) out << " other_step_from=" << other_step_from;
+    if (sigma_lift_at > 0) out << " sigma_lift_at=" << sigma_lift_at << " sigma_lift_to=" << sigma_lift_to;
     return out.str();
   }
   out << to_string(mode) << " gamma=" << gamma << " alpha=" << alpha << " step=" << to_string(step)
@@ -413,6 +416,8 @@ void Learner::consume_steps(const TransitionBatch& batch, std::size_t begin, std
 
 void Learner::step(const double* obs, const double* action, double behavior_prob, const double* rewards,
                    std::int32_t behavior_policy) {
+  if (options_.sigma_lift_at > 0.0 && stream_steps() == options_.sigma_lift_at)
+    policy_.widen_params(theta_.data(), BehaviorSpread{1.0, options_.sigma_lift_to});  // --sigma-lift-at
   if (options_.mode == LearnerMode::kOnPolicy) {
     if (behavior_policy != static_cast<std::int32_t>(task_)) {
       own_stream_broken_ = true;

@@ -79,6 +79,12 @@ const std::vector<LearnerSetting>& learner_settings() {
       CHORUS_NUMBER_SETTING("other-step-from", other_step_from, AppliesTo::kActorCritic,
                             "critic, expected: the stream step from which --other-step-scale applies; before it every "
                             "step is alike, >= 0 (0 = from the start)"),
+      CHORUS_NUMBER_SETTING("sigma-lift-at", sigma_lift_at, AppliesTo::kActorCritic,
+                            "critic, expected: at this stream step, once, every policy spread (the crawler's sigma) "
+                            "below --sigma-lift-to is raised to it, >= 0 (0 = off)"),
+      CHORUS_NUMBER_SETTING("sigma-lift-to", sigma_lift_to, AppliesTo::kActorCritic,
+                            "critic, expected: the spread --sigma-lift-at raises sigma to, a share of each action's "
+                            "width, (0, 0.5] (0.05)"),
       CHORUS_NUMBER_SETTING("sigma-rms-eps", sigma_rms_eps, AppliesTo::kActorCritic,
                             "critic, expected: epsilon of the RMSProp actor step for those parameters, >= 0 (0 = "
                             "--actor-rms-eps)"),

@@ -10,6 +10,7 @@
 
 #include "policy_test_support.hpp"
 #include "stream_test_support.hpp"
+#include "chorus/bounded_gaussian.hpp"
 #include "chorus/checkpoint.hpp"
 #include "chorus/critic.hpp"
 #include "chorus/environment.hpp"
@@ -237,6 +238,9 @@ struct DenseExpected {
   }
   void step(const double* obs, const double* action, double behavior_prob, const double* rewards,
             std::int32_t behavior_policy) {
+    if (o.sigma_lift_at > 0.0 && t == o.sigma_lift_at)  // σ = sigmoid(θ_σ) below the lift's σ: θ_σ = logit
+      for (std::size_t i = policy.state_independent_begin(); i < theta.size(); ++i)
+        if (1.0 / (1.0 + std::exp(-theta[i])) < o.sigma_lift_to) theta[i] = std::log(o.sigma_lift_to / (1.0 - o.sigma_lift_to));
     if (o.mode == LearnerMode::kOnPolicy && behavior_policy != static_cast<std::int32_t>(task)) {
       if (waiting) close(obs);
       broken = true;
@@ -281,6 +285,13 @@ LearnerOptions expected_options(double alpha, LearnerMode mode, double rms, doub
 LearnerOptions with_other_step(LearnerOptions o, double scale, double from = 0.0) {
   o.other_step_scale = scale;
   o.other_step_from = from;
+  return o;
+}
+
+/// `o` whose policy spreads below `to` are raised to it at stream step `at` (--sigma-lift-at).
+LearnerOptions with_sigma_lift(LearnerOptions o, double at, double to) {
+  o.sigma_lift_at = at;
+  o.sigma_lift_to = to;
   return o;
 }
 
@@ -368,9 +379,31 @@ TEST_CASE("Learner's expected estimator equals a dense reference on the Gaussian
           expected_options(0.05, LearnerMode::kOffPolicy, 0.0, 0.0, 1.0, 0.8),
           expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 300.0, 0.2, 0.5),
           with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0),
-          with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0, 700.0)})
+          with_other_step(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 0.2, 0.8), 0.0, 700.0),
+          with_sigma_lift(expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.5), 700.0, 0.3),
+          with_sigma_lift(expected_options(0.01, LearnerMode::kOnPolicy, 0.99, 0.0, 1.0, 0.5), 700.0, 0.3)})
       check_expected_against_dense(policy, options, stream);
   }
+}
+
+TEST_CASE("--sigma-lift-at raises the spreads below --sigma-lift-to once, at its stream step", "[expected][gaussian]") {
+  const chorus::GaussianPolicy policy(chorus::FeatureKind::kGrid);
+  const TransitionBatch stream = gaussian_stream(policy);
+  const LearnerOptions plain = expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.5);
+  Learner without(policy, 0, stream.num_rewards, plain);
+  Learner lifted(policy, 0, stream.num_rewards, with_sigma_lift(plain, 700.0, 0.3));
+  const auto sigmas = [&](const Learner& learner) {
+    const std::vector<double>& theta = learner.theta();
+    std::vector<double> out;
+    for (std::size_t i = policy.state_independent_begin(); i < theta.size(); ++i) out.push_back(chorus::sigmoid(theta[i]));
+    return out;
+  };
+  for (std::size_t i = 0; i <= 700; ++i)
+    for (Learner* learner : {&without, &lifted})
+      learner->step(stream.observation(i), stream.action(i), stream.behavior_prob[i], stream.reward(i),
+                    stream.behavior_policy[i]);
+  for (double sigma : sigmas(without)) REQUIRE(sigma < 0.25);  // collapsed below the lift: it must act
+  for (double sigma : sigmas(lifted)) CHECK(sigma == Approx(0.3).margin(0.02));  // lifted, then one actor step
 }
 #endif
 

@@ -85,6 +85,12 @@ struct LearnerOptions {
   /// kCritic and kExpected: the stream step t (as for alpha_decay) from which other_step_scale
   /// applies; before it every step is alike. 0 = from the start.
   double other_step_from = 0.0;
+  /// kCritic and kExpected: at stream step t = sigma_lift_at (> 0; 0 = off), once, every spread
+  /// of the policy's state-independent parameters (the crawler's σ) below sigma_lift_to is raised
+  /// to it (Policy::widen_params with that floor): exploration again after the policy committed.
+  double sigma_lift_at = 0.0;
+  /// The σ of that lift, a share of each action's width, in (0, 0.5].
+  double sigma_lift_to = 0.05;
   std::string preset = "paper";    ///< the preset these options started from (a record only)
 
   /// Throws InputError naming the first value out of range.

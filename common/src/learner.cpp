@@ -25,6 +25,11 @@ void LearnerOptions::validate() const {
   check_range("--other-step-scale", other_step_scale, 0.0, 1.0);
   check_range("--other-step-from", other_step_from, 0.0, kNoMax, RangeEnds::kClosed, "(0 = from the start)");
   check_range("--sigma-lift-at", sigma_lift_at, 0.0, kNoMax, RangeEnds::kClosed, "(0 = off)");
+  if (sigma_lift_at != std::floor(sigma_lift_at)) {  // the lift waits for t == T exactly
+    std::ostringstream text;
+    text << "--sigma-lift-at " << sigma_lift_at << " is not a whole stream step";
+    throw InputError(text.str());
+  }
   check_range("--sigma-lift-to", sigma_lift_to, 0.0, 0.5, RangeEnds::kOpenLow);
   if (actor_rms_moment == RmsMoment::kWeighted && actor_rms > 0.0) {  // without RMSProp it is unused
     if (!(truncate > 0.0 && (1.0 - actor_rms) * truncate <= 1.0))

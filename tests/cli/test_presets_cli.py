@@ -78,6 +78,7 @@ class Presets(unittest.TestCase):
             (["--preset", "recommended", "--sigma-lift-to", "0"], ["--sigma-lift-to 0 is out of range (0, 0.5]"]),
             (["--preset", "recommended", "--sigma-lift-to", "0.6"], ["--sigma-lift-to 0.6 is out of range (0, 0.5]"]),
             (["--preset", "recommended", "--sigma-lift-at", "-1"], ["--sigma-lift-at -1 is out of range [0, inf)"]),
+            (["--preset", "recommended", "--sigma-lift-at", "2000.5"], ["--sigma-lift-at 2000.5", "whole stream step"]),
             (["--preset", "recommended", "--alpha", "fast"], ["--alpha", "not a number"]),
             (["--estimator", "sarsa"], ["sarsa", "reinforce, critic or expected"]),
             (["--preset", "recommended", "--estimator", "expected", "--actor-lambda", "0.5"],

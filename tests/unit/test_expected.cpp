@@ -386,7 +386,7 @@ TEST_CASE("Learner's expected estimator equals a dense reference on the Gaussian
   }
 }
 
-TEST_CASE("--sigma-lift-at raises the spreads below --sigma-lift-to once, at its stream step", "[expected][gaussian]") {
+TEST_CASE("The sigma lift (sigma_lift_at) raises the spreads below sigma_lift_to once, at its stream step", "[expected][gaussian]") {
   const chorus::GaussianPolicy policy(chorus::FeatureKind::kGrid);
   const TransitionBatch stream = gaussian_stream(policy);
   const LearnerOptions plain = expected_options(0.01, LearnerMode::kOffPolicy, 0.99, 0.0, 1.0, 0.5);

@@ -1,8 +1,10 @@
 #pragma once
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "chorus/learner.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/random.hpp"
 
@@ -14,6 +16,20 @@ inline std::vector<double> random_theta(std::size_t n, std::uint64_t seed, doubl
   std::vector<double> theta(n);
   for (double& t : theta) t = scale * rng.normal();
   return theta;
+}
+
+/// The dense references' --sigma-lift-at, written apart from Policy::widen_params: every
+/// state-independent parameter θ_σ whose σ = sigmoid(θ_σ) is below `to` becomes logit(to).
+inline void lift_spreads(const Policy& policy, std::vector<double>& theta, double to) {
+  for (std::size_t i = policy.state_independent_begin(); i < theta.size(); ++i)
+    if (1.0 / (1.0 + std::exp(-theta[i])) < to) theta[i] = std::log(to / (1.0 - to));
+}
+
+/// `o` whose policy spreads below `to` are raised to it at stream step `at` (--sigma-lift-at).
+inline LearnerOptions with_sigma_lift(LearnerOptions o, double at, double to) {
+  o.sigma_lift_at = at;
+  o.sigma_lift_to = to;
+  return o;
 }
 
 /// The eligibility as a dense vector (summing repeated indices, if any).

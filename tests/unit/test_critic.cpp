@@ -124,10 +124,8 @@ struct DenseActorCritic {
     pending = false;
   }
   void step(const double* obs, const double* action, double pb, const double* rewards, int who) {
-    if (options.sigma_lift_at > 0.0 && static_cast<double>(steps) == options.sigma_lift_at)  // σ = sigmoid(θ_σ)
-      for (std::size_t i = policy.state_independent_begin(); i < theta.size(); ++i)
-        if (1.0 / (1.0 + std::exp(-theta[i])) < options.sigma_lift_to)
-          theta[i] = std::log(options.sigma_lift_to / (1.0 - options.sigma_lift_to));
+    if (options.sigma_lift_at > 0.0 && static_cast<double>(steps) == options.sigma_lift_at)
+      test::lift_spreads(policy, theta, options.sigma_lift_to);
     const std::vector<double> x = features(obs);
     if (options.mode == LearnerMode::kOnPolicy) {
       if (who != static_cast<int>(task)) {
@@ -202,13 +200,6 @@ LearnerOptions with_other_scale(LearnerOptions o, double scale) {
 LearnerOptions with_other_step(LearnerOptions o, double scale, double from = 0.0) {
   o.other_step_scale = scale;
   o.other_step_from = from;
-  return o;
-}
-
-/// `o` whose policy spreads below `to` are raised to it at stream step `at` (--sigma-lift-at).
-LearnerOptions with_sigma_lift(LearnerOptions o, double at, double to) {
-  o.sigma_lift_at = at;
-  o.sigma_lift_to = to;
   return o;
 }
 
@@ -423,7 +414,7 @@ TEST_CASE("Learner's critic estimator equals a dense actor-critic on the Gaussia
                                 // every step of this stream is another policy's (the fixed θ')
                                 with_other_scale(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 0.4),
                                 with_other_step(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 0.4),
-                                with_sigma_lift(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0, 0.5)})
+                                test::with_sigma_lift(with_rms(critic_options(0.003, 1.0, 0.8, 0.5), 0.99), 300.0, 0.5)})
       check_against_dense(policy, options, 0, stream, 1e-6);
 
     // The σ treatment moves the σ parameters (the tail from state_independent_begin()) and,

@@ -26,6 +26,7 @@ using chorus::Rng;
 using chorus::SparseGradient;
 using chorus::test::dense;
 using chorus::test::random_theta;
+using chorus::test::with_sigma_lift;
 
 namespace {
 
@@ -238,9 +239,7 @@ struct DenseExpected {
   }
   void step(const double* obs, const double* action, double behavior_prob, const double* rewards,
             std::int32_t behavior_policy) {
-    if (o.sigma_lift_at > 0.0 && t == o.sigma_lift_at)  // σ = sigmoid(θ_σ) below the lift's σ: θ_σ = logit
-      for (std::size_t i = policy.state_independent_begin(); i < theta.size(); ++i)
-        if (1.0 / (1.0 + std::exp(-theta[i])) < o.sigma_lift_to) theta[i] = std::log(o.sigma_lift_to / (1.0 - o.sigma_lift_to));
+    if (o.sigma_lift_at > 0.0 && t == o.sigma_lift_at) chorus::test::lift_spreads(policy, theta, o.sigma_lift_to);
     if (o.mode == LearnerMode::kOnPolicy && behavior_policy != static_cast<std::int32_t>(task)) {
       if (waiting) close(obs);
       broken = true;
@@ -285,13 +284,6 @@ LearnerOptions expected_options(double alpha, LearnerMode mode, double rms, doub
 LearnerOptions with_other_step(LearnerOptions o, double scale, double from = 0.0) {
   o.other_step_scale = scale;
   o.other_step_from = from;
-  return o;
-}
-
-/// `o` whose policy spreads below `to` are raised to it at stream step `at` (--sigma-lift-at).
-LearnerOptions with_sigma_lift(LearnerOptions o, double at, double to) {
-  o.sigma_lift_at = at;
-  o.sigma_lift_to = to;
   return o;
 }
 

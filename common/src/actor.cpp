@@ -1,5 +1,6 @@
 #include "chorus/actor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "chorus/demand.hpp"
@@ -48,7 +49,23 @@ void BehaviorActor::widen_behavior(const BehaviorSpread& spread) {
     throw InputError("behavior widening factor " + std::to_string(spread.factor) + " (expected a finite value >= 1)");
   if (!(spread.floor >= 0.0 && spread.floor <= 0.5))
     throw InputError("behavior sigma floor " + std::to_string(spread.floor) + " (expected a value in [0, 0.5])");
+  if (!(spread.share > 0.0 && spread.share <= 1.0))
+    throw InputError("behavior explore share " + std::to_string(spread.share) + " (expected a value in (0, 1])");
   widen_ = spread;
+}
+
+double BehaviorActor::sample_behavior(const double* theta, const double* obs) {
+  if (widen_.identity()) return policy_.sample(theta, obs, rng_, action_.data());
+  widened_theta_.assign(theta, theta + initial_theta_.size());
+  policy_.widen_params(widened_theta_.data(), widen_);
+  if (widen_.share == 1.0) return policy_.sample(widened_theta_.data(), obs, rng_, action_.data());
+  const bool explore = rng_.uniform() < widen_.share;
+  policy_.sample(explore ? widened_theta_.data() : theta, obs, rng_, action_.data());
+  // ln((1 − p) π + p π'), factored by the larger term so neither exponential overflows.
+  const double own = std::log1p(-widen_.share) + policy_.log_prob(theta, obs, action_.data());
+  const double wide = std::log(widen_.share) + policy_.log_prob(widened_theta_.data(), obs, action_.data());
+  const double top = std::max(own, wide);
+  return top + std::log(std::exp(own - top) + std::exp(wide - top));
 }
 
 void BehaviorActor::begin_batch(TransitionBatch& batch) const {
@@ -72,12 +89,7 @@ void BehaviorActor::step(TransitionBatch& batch) {
   const double* obs = env_->observation();
   const std::size_t obs_dim = env_->shape().observation_dim;
   batch.observations.insert(batch.observations.end(), obs, obs + obs_dim);
-  if (!widen_.identity()) {
-    widened_theta_.assign(theta, theta + initial_theta_.size());
-    policy_.widen_params(widened_theta_.data(), widen_);
-    theta = widened_theta_.data();
-  }
-  const double log_prob = policy_.sample(theta, obs, rng_, action_.data());
+  const double log_prob = sample_behavior(theta, obs);
   try {
     env_->step(action_.data(), rewards_.data());
   } catch (...) {  // a failing environment (EnvironmentFailure): the batch keeps whole steps only

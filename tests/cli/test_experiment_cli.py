@@ -90,6 +90,11 @@ class ExperimentCli(unittest.TestCase):
             (["--behavior-widen-from", "-5"], "--behavior-widen-from"),
             (["--behavior-sigma-floor", "0.6"], "--behavior-sigma-floor 0.6 is out of range [0, 0.5]"),
             (["--behavior-sigma-floor", "-0.1"], "--behavior-sigma-floor -0.1 is out of range [0, 0.5]"),
+            (["--behavior-explore-share", "0", "--behavior-sigma-floor", "0.05"],
+             "--behavior-explore-share 0 is out of range (0, 1]"),
+            (["--behavior-explore-share", "1.5", "--behavior-sigma-floor", "0.05"],
+             "--behavior-explore-share 1.5 is out of range (0, 1]"),
+            (["--behavior-explore-share", "0.1"], "--behavior-explore-share 0.1 needs a widened behavior to mix in"),
             (["--methods", "onpolicy-wide"], "onpolicy-widened"),
         ]
         for extra, needle in cases:
@@ -120,9 +125,9 @@ class ExperimentCli(unittest.TestCase):
         config = json.loads(proc.stdout)
         self.assertEqual((config["lag_weight"], config["lag_signal"]), (0.8, "policy"))
         config = json.loads(run(self.exe, "--dump-config", "--behavior-widen", "2.5", "--behavior-widen-from", "20000",
-                                "--behavior-sigma-floor", "0.05", expect=0).stdout)
-        self.assertEqual((config["behavior_widen"], config["behavior_widen_from"], config["behavior_sigma_floor"]),
-                         (2.5, 20000, 0.05))
+                                "--behavior-sigma-floor", "0.05", "--behavior-explore-share", "0.1", expect=0).stdout)
+        self.assertEqual((config["behavior_widen"], config["behavior_widen_from"], config["behavior_sigma_floor"],
+                          config["behavior_explore_share"]), (2.5, 20000, 0.05, 0.1))
 
     def test_plot_and_table_tools(self):
         out = os.path.join(self.work, "run")

@@ -279,3 +279,48 @@ TEST_CASE("BehaviorActor: a widened behavior publishes the widened density, and 
   for (double bad : {-0.1, 0.6, std::nan("")})
     CHECK_THROWS_WITH(make({}, false)->widen_behavior({1.0, bad}), Catch::Contains("expected a value in [0, 0.5]"));
 }
+
+TEST_CASE("BehaviorActor: an explore share draws that share of the steps from the widened behavior and "
+          "publishes the mixture's density",
+          "[widen][actor]") {
+  const GaussianPolicy policy(FeatureKind::kGrid);
+  std::vector<double> theta = random_theta(policy.num_params(), 13, 1.0);
+  theta[policy.sigma_param(0)] = -6.0;  // σ ≈ 0.0025, far below the floor
+  theta[policy.sigma_param(1)] = -6.0;
+  auto run = [&](BehaviorSpread spread) {
+    BehaviorActor actor(std::make_unique<PointEnvironment>(), policy, BehaviorSchedule::parse("switching", 50), 31);
+    actor.set_params(0, theta.data(), 1);
+    actor.set_params(1, theta.data(), 1);
+    actor.widen_behavior(spread);
+    TransitionBatch batch;
+    actor.begin_batch(batch);
+    for (int i = 0; i < 4000; ++i) actor.step(batch);
+    return batch;
+  };
+  const std::vector<double> floored = widened(policy, theta, 1.0, 0.1);
+  // The share of steps whose action lies more than 8 own σ from the mean in some dimension:
+  // a draw from the followed policy almost never does, one from the floor (σ 0.1) does with
+  // probability 1 − P(|z| < 0.2)² ≈ 0.975.
+  auto far_share = [&](const TransitionBatch& batch) {
+    std::size_t far = 0;
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      double mean[2], sigma[2];
+      policy.mean_and_sigma(theta.data(), batch.observation(i), mean, sigma);
+      const double* a = batch.action(i);
+      if (std::abs(a[0] - mean[0]) > 8 * sigma[0] || std::abs(a[1] - mean[1]) > 8 * sigma[1]) ++far;
+    }
+    return static_cast<double>(far) / static_cast<double>(batch.size());
+  };
+  const double p = 0.25;
+  const TransitionBatch mixed = run(BehaviorSpread{1.0, 0.1, p});
+  for (std::size_t i = 0; i < mixed.size(); ++i) {
+    const double own = std::exp(policy.log_prob(theta.data(), mixed.observation(i), mixed.action(i)));
+    const double wide = std::exp(policy.log_prob(floored.data(), mixed.observation(i), mixed.action(i)));
+    CHECK(mixed.behavior_prob[i] == Approx((1 - p) * own + p * wide).epsilon(1e-12));
+  }
+  // binomial: 4000 steps, standard error sqrt(0.24 · 0.76 / 4000) ≈ 0.007; a band of ±0.035
+  CHECK(far_share(mixed) == Approx(p * 0.975).margin(0.035));
+  CHECK(far_share(run(BehaviorSpread{1.0, 0.1, 1.0})) == Approx(0.975).margin(0.035));  // control: every step floored
+  for (double bad : {0.0, -0.2, 1.5, std::nan("")})
+    CHECK_THROWS_WITH(run(BehaviorSpread{1.0, 0.1, bad}), Catch::Contains("expected a value in (0, 1]"));
+}

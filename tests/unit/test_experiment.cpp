@@ -127,7 +127,18 @@ TEST_CASE("crawler: switching and onpolicy-widened take --behavior-widen, onpoli
   CHECK(final_theta("switching", 1.0) != final_theta("switching", 2.0));
   CHECK(final_theta("onpolicy", 1.0) == final_theta("onpolicy", 2.0));
   CHECK(final_theta("onpolicy-widened", 1.0) != final_theta("onpolicy", 1.0));
+  // a share of the steps from the floored behavior: a stream unlike both the floored one and
+  // the followed policy's own
+  config.behavior_explore_share = 0.3;
+  const std::vector<std::vector<double>> mixed = final_theta("switching", 1.0);
+  config.behavior_explore_share = 1.0;
+  CHECK(mixed != final_theta("switching", 1.0));
+  config.behavior_sigma_floor = 0.0;
+  CHECK(mixed != final_theta("switching", 1.0));
   config.behavior_sigma_floor = 0.6;
   CHECK_THROWS_WITH(config.validate(), Catch::Contains("--behavior-sigma-floor 0.6 is out of range [0, 0.5]"));
+  config.behavior_sigma_floor = 0.0;
+  config.behavior_explore_share = 0.3;
+  CHECK_THROWS_WITH(config.validate(), Catch::Contains("needs a widened behavior to mix in"));
 }
 #endif

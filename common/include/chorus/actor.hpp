@@ -32,9 +32,11 @@ class BehaviorActor {
   std::size_t add_task();
   /// From the next step on, samples from each followed policy with its state-independent
   /// spread widened by `spread` (Policy::widen_params on a copy of its θ) and publishes that
-  /// widened density as π'(a|s), so every learner's ρ = π/π' stays exact. The identity (the
-  /// default) samples from the followed policy itself, bit for bit. Throws InputError unless
-  /// the factor is finite and >= 1 and the floor in [0, 0.5].
+  /// widened density as π'(a|s), so every learner's ρ = π/π' stays exact. With a share p < 1
+  /// only a share p of the steps is drawn from the widened policy and the rest from the
+  /// followed one, and the published density is the mixture's, (1 − p) π + p π'. The identity
+  /// (the default) samples from the followed policy itself, bit for bit. Throws InputError
+  /// unless the factor is finite and >= 1, the floor in [0, 0.5] and the share in (0, 1].
   void widen_behavior(const BehaviorSpread& spread);
   /// The spread widen_behavior() set (the identity unless it was called).
   const BehaviorSpread& behavior_spread() const { return widen_; }
@@ -61,6 +63,10 @@ class BehaviorActor {
   const EnvShape& shape() const { return env_->shape(); }
 
  private:
+  /// Draws this step's action into action_ from the behavior of followed parameters `theta`
+  /// at `obs` (widened as widen_ says) and returns the behavior's log density there.
+  double sample_behavior(const double* theta, const double* obs);
+
   std::unique_ptr<Environment> env_;
   const Policy& policy_;
   ScheduleCursor cursor_;

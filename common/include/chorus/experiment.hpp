@@ -43,6 +43,7 @@ struct ExperimentConfig {
   std::string lag_signal = "reward";  ///< what measures a task's lag: "reward" or "policy"
   double behavior_widen = 1.0;      ///< behavior spread factor c (BehaviorActor::widen_behavior), [1, 10]
   double behavior_sigma_floor = 0.0;  ///< least behavior σ, a share of the action's width (BehaviorSpread), [0, 0.5]
+  double behavior_explore_share = 1.0;  ///< share of the steps drawn from the widened behavior (BehaviorSpread), (0, 1]
   std::uint64_t behavior_widen_from = 0;  ///< actor step from which behavior_widen and the floor apply (0: the start)
   LearnerOptions learner;
   /// A task's own learner options where they differ from `learner` (--task-setting, or a
@@ -96,6 +97,12 @@ struct ExperimentConfig {
                                           "ignores it (onpolicy-widened takes it)")
               .in(0.0, 0.5),
           c.behavior_sigma_floor);
+    visit(Field("--behavior-explore-share", "share p in (0, 1] of the steps the actor draws from the widened behavior "
+                                            "(--behavior-widen, --behavior-sigma-floor); the others follow the task's "
+                                            "policy itself and the published density is the mixture (1 - p) pi + p pi'; "
+                                            "1 widens every step")
+              .in(0.0, 1.0, RangeEnds::kOpenLow),
+          c.behavior_explore_share);
     visit(Field("--behavior-widen-from", "actor step from which --behavior-widen and --behavior-sigma-floor apply "
                                          "(0: from the start)"),
           c.behavior_widen_from);

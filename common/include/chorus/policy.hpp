@@ -40,6 +40,9 @@ std::size_t draw_categorical(const double* probs, std::size_t n, double u);
 struct BehaviorSpread {
   double factor = 1.0;  ///< σ's multiplier, >= 1
   double floor = 0.0;   ///< least σ, as a share of the action's width, in [0, 0.5]
+  /// Share of the steps drawn from the widened policy, in (0, 1]; the others come from the
+  /// followed policy itself, and the published density is the mixture's. 1 widens every step.
+  double share = 1.0;
   /// True when the behavior is the followed policy itself (factor 1, floor 0).
   bool identity() const { return factor == 1.0 && floor == 0.0; }
 };

@@ -2,9 +2,11 @@
 
 #include "chorus/config_fields.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -45,8 +47,19 @@ void ExperimentConfig::validate() const {
          << " needs a widened behavior to mix in: give --behavior-widen above 1 or --behavior-sigma-floor above 0";
     throw InputError(text.str());
   }
+  for (const std::string& text : stream_csv) {
+    // digits only, as streams_trial writes the index back (so "07" would match no trial)
+    const bool digits = !text.empty() && text.size() <= 18 && text.find_first_not_of("0123456789") == std::string::npos;
+    if (!digits || std::to_string(std::stoull(text)) != text || std::stoull(text) >= trials)
+      throw InputError("--stream-csv '" + text + "' is not a trial index (expected 0 to " + std::to_string(trials - 1) +
+                       ")");
+  }
   learner.validate();
   for (const auto& entry : task_learner) entry.second.validate();
+}
+
+bool ExperimentConfig::streams_trial(std::uint64_t trial) const {
+  return std::find(stream_csv.begin(), stream_csv.end(), std::to_string(trial)) != stream_csv.end();
 }
 
 void ExperimentConfig::resolve_learners(const std::string& preset,
@@ -80,6 +93,54 @@ void CurveWriter::flush() {
   if (!out_) throw std::runtime_error(path_ + ": write failed");
 }
 
+namespace {
+
+/// One trial's shared stream as CSV (--stream-csv): a row per step as the learners take it.
+class StreamCsv {
+ public:
+  /// Opens `path` and writes the header for environment shape `shape`; throws InputError.
+  StreamCsv(const std::string& path, const EnvShape& shape) : out_(path, std::ios::trunc), path_(path), shape_(shape) {
+    if (!out_) throw InputError(path + ": cannot open for writing");
+    out_ << "step,followed";
+    for (std::size_t i = 0; i < shape.observation_dim; ++i) out_ << ",obs" << i;
+    for (std::size_t i = 0; i < shape.action_dim; ++i) out_ << ",action" << i;
+    out_ << ",behavior_prob";
+    for (const std::string& task : shape.reward_names) out_ << ",reward_" << task;
+    out_ << '\n';
+    out_.precision(9);
+  }
+  /// Appends the first step of `batch` as stream step `step`.
+  void write(std::uint64_t step, const TransitionBatch& batch) {
+    const std::int32_t followed = batch.behavior_policy[0];
+    out_ << step << ',' << (followed < 0 ? std::string("initial") : shape_.reward_names.at(static_cast<std::size_t>(followed)));
+    for (std::size_t i = 0; i < shape_.observation_dim; ++i) out_ << ',' << batch.observation(0)[i];
+    for (std::size_t i = 0; i < shape_.action_dim; ++i) out_ << ',' << batch.action(0)[i];
+    out_ << ',' << batch.behavior_prob[0];
+    for (std::size_t k = 0; k < shape_.reward_names.size(); ++k) out_ << ',' << batch.reward(0)[k];
+    out_ << '\n';
+  }
+  /// Flushes; throws when a write failed.
+  void close() {
+    out_.flush();
+    if (!out_) throw std::runtime_error(path_ + ": write failed");
+  }
+
+ private:
+  std::ofstream out_;
+  std::string path_;
+  EnvShape shape_;
+};
+
+/// The --stream-csv writer of `trial` of `method`, or none.
+std::unique_ptr<StreamCsv> stream_writer(const ExperimentConfig& config, const Method& method, std::uint64_t trial,
+                                         const EnvShape& shape) {
+  if (!config.streams_trial(trial)) return nullptr;
+  const std::string name = "stream_" + method.name + "_trial" + std::to_string(trial) + ".csv";
+  return std::make_unique<StreamCsv>((std::filesystem::path(config.out_dir) / name).string(), shape);
+}
+
+}  // namespace
+
 TrialResult run_trial(const ExperimentConfig& config, const Method& method, std::uint64_t trial,
                       const std::function<void(const CurveRow&)>& on_row) {
   const std::string config_text = load_env_config(config.env);
@@ -111,7 +172,9 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   TransitionBatch batch;
   std::uint64_t learned = 0;  // steps every learner has taken
   CadenceHooks hooks;
+  const std::unique_ptr<StreamCsv> stream = stream_writer(config, method, trial, shape);
   hooks.learn = [&](std::size_t, std::size_t) {
+    if (stream) stream->write(learned, batch);
     for (Learner& learner : learners)
       learner.step(batch.observation(0), batch.action(0), batch.behavior_prob[0], batch.reward(0),
                    batch.behavior_policy[0]);
@@ -133,6 +196,7 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
     cadence.feed(StreamId{}, t, 1);
   }
   cadence.finish();
+  if (stream) stream->close();
 
   TrialResult result;
   for (const Learner& learner : learners) {

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves, tools/curves-table and tools/policy-overlap."""
+"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves, tools/curves-table, tools/policy-overlap and
+tools/plot-stream."""
 import argparse
 import csv
 import importlib.machinery
@@ -61,6 +62,49 @@ class ExperimentCli(unittest.TestCase):
             params = json.load(handle)
         self.assertEqual(len(params["switching"]["1"][0]["theta"]), 96)
 
+    def test_stream_csv_holds_every_step_of_the_named_trials(self):
+        out = os.path.join(self.work, "stream")
+        proc = self.experiment(out, "--methods", "switching,onpolicy", "--stream-csv", "1", "--switch-every", 300)
+        self.assertIn("stream_METHOD_trialK.csv for trials 1", proc.stderr)
+        self.assertEqual(sorted(f for f in os.listdir(out) if f.startswith("stream_")),
+                         ["stream_onpolicy_trial1.csv", "stream_switching_trial1.csv"])
+        with open(os.path.join(out, "stream_switching_trial1.csv"), newline="") as handle:
+            rows = list(csv.reader(handle))
+        self.assertEqual(rows[0], ["step", "followed", "obs0", "action0", "behavior_prob", "reward_goal0",
+                                   "reward_goal1", "reward_goal2", "reward_goal3"])
+        body = rows[1:]
+        self.assertEqual([int(r[0]) for r in body], list(range(2000)))
+        # the switching behavior follows goal0, goal1, ... for 300 steps each
+        self.assertEqual([r[1] for r in body[::300]], ["goal0", "goal1", "goal2", "goal3", "goal0", "goal1", "goal2"])
+        for r in body:
+            self.assertTrue(0 < float(r[4]) <= 1, r)  # a softmax's probability of the action taken
+            self.assertIn(int(r[3]), range(4))
+        # the reward columns are the stream's: every goal reached shows as a 1 in its task's column
+        self.assertGreater(sum(float(r[5]) + float(r[6]) + float(r[7]) + float(r[8]) for r in body), 0)
+        # tools/plot-stream: a row per window (2000 steps, 300 each: 7 windows), a picture, bad input
+        tool = os.path.join(ARGS.source, "tools", "plot-stream")
+        stream = os.path.join(out, "stream_switching_trial1.csv")
+        table = run(tool, stream, "--table", expect=0).stdout.splitlines()
+        self.assertEqual(table[0].split(" | ")[:3], ["| first step", "steps", "followed"])
+        self.assertEqual([line.split(" | ")[1:3] for line in table[2:]],
+                         [["300", "goal0"], ["300", "goal1"], ["300", "goal2"], ["300", "goal3"], ["300", "goal0"],
+                          ["300", "goal1"], ["200", "goal2"]])
+        window = [r for r in body if 300 <= int(r[0]) < 600]
+        self.assertIn("%.4f" % (sum(float(r[6]) for r in window) / 300), table[3].split(" | ")[4])
+        self.assertEqual(len(run(tool, stream, "--table", "--from", 600, "--to", 900, expect=0).stdout.splitlines()), 3)
+        png = os.path.join(self.work, "stream.png")
+        run(tool, stream, png, "--from", 0, "--to", 1200, expect=0)
+        with open(png, "rb") as handle:
+            self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertIn("give a PNG", run(tool, stream, expect=2).stderr)
+        self.assertIn("expected 0 <= from < to", run(tool, stream, "--table", "--from", 900, "--to", 600, expect=2).stderr)
+        self.assertIn("expected step,followed", run(tool, os.path.join(out, "curves.csv"), "--table", expect=2).stderr)
+        # trial 0 is not written, and the trial's curves are the same as without the stream
+        plain = os.path.join(self.work, "plain")
+        self.experiment(plain, "--methods", "switching,onpolicy", "--switch-every", 300)
+        read = lambda d: open(os.path.join(d, "curves.csv")).read()
+        self.assertEqual(read(out), read(plain))
+
     def test_same_seed_same_numbers_whatever_the_threads(self):
         a, b = os.path.join(self.work, "a"), os.path.join(self.work, "b")
         self.experiment(a)
@@ -96,6 +140,9 @@ class ExperimentCli(unittest.TestCase):
              "--behavior-explore-share 1.5 is out of range (0, 1]"),
             (["--behavior-explore-share", "0.1"], "--behavior-explore-share 0.1 needs a widened behavior to mix in"),
             (["--methods", "onpolicy-wide"], "onpolicy-widened"),
+            (["--stream-csv", "2"], "--stream-csv '2' is not a trial index (expected 0 to 1)"),
+            (["--stream-csv", "0,01"], "--stream-csv '01' is not a trial index"),
+            (["--stream-csv", "-1"], "--stream-csv '-1' is not a trial index"),
         ]
         for extra, needle in cases:
             with self.subTest(extra=extra):

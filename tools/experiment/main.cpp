@@ -67,7 +67,9 @@ int main(int argc, char** argv) {
     chorus::run_experiment(config, [&](std::uint64_t done, std::uint64_t total) {
       if (!quiet) progress.update(done, total);
     });
-    std::cerr << "chorus-experiment: wrote " << config.out_dir << "/curves.csv, summary.json, final_params.json\n";
+    std::cerr << "chorus-experiment: wrote " << config.out_dir << "/curves.csv, summary.json, final_params.json"
+              << (config.stream_csv.empty() ? "" : ", stream_METHOD_trialK.csv for trials " + chorus::join_commas(config.stream_csv))
+              << '\n';
     return 0;
   });
 }

@@ -54,7 +54,12 @@ struct ExperimentConfig {
   unsigned jobs = 1;                ///< trials run in parallel threads (results do not depend on it)
   std::uint64_t record_steps = 0;   ///< crawler: > 0 rolls out every final policy this many steps
                                     ///< (speed in summary.json; trial 0's poses to DIR/poses_*.csv)
+  /// Trials (0-based indices, as text) whose shared stream each method writes to
+  /// DIR/stream_METHOD_trialK.csv, one row per step; empty writes none.
+  std::vector<std::string> stream_csv;
 
+  /// True when --stream-csv names trial `trial`.
+  bool streams_trial(std::uint64_t trial) const;
   /// Throws InputError naming the first bad value.
   void validate() const;
   /// Sets `learner` and `task_learner` for this environment's tasks from preset `preset`, the
@@ -110,6 +115,11 @@ struct ExperimentConfig {
     visit(Field("--record-steps", "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 "
                                   "poses as CSV)"),
           c.record_steps);
+    visit(Field("--stream-csv", "comma-separated trial indices (0-based): each method writes those trials' shared "
+                                "stream to OUT/stream_METHOD_trialK.csv, a row per step (step, followed task, "
+                                "observation, action, behavior probability or density, every task's reward)")
+              .commas(),
+          c.stream_csv);
     visit(Field("--out", "output directory (curves.csv, summary.json, final_params.json)"), c.out_dir);
   }
 };

@@ -611,8 +611,10 @@ def test_launch(h):
     progress, and all exit 0 with outputs."""
     report = os.path.join(h.work, "report.json")
     launch = h.start("launch", "chorus-launch", os.path.join(h.source, "deploy", "launch", "maze-4tasks.yaml"),
-                     "--domain", h.domain, "--out", h.out("maze"), "--set", "steps=60000", "--report", report,
-                     "--progress", 0.5, "--system", "launched", dds=False)
+                     "--domain", h.domain, "--out", h.out("maze"), "--set", "steps=60000", "--set", "rate=30000",
+                     "--report", report, "--progress", 0.5, "--system", "launched", dds=False)
+    # (rate 30000: the run lasts about 2 s, several progress ticks after every learner's first
+    # status; unpaced, 60000 steps could end within one tick, before goal0's row was shown)
     expect_exit(launch, 0, EXIT_TIMEOUT)
     text = launch.text()
     # --system reaches every process, and the progress table reads that system's statuses.

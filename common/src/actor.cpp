@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "chorus/demand.hpp"
 
@@ -44,6 +45,15 @@ void BehaviorActor::forget_params(std::size_t task) {
   known_[task] = false;
 }
 
+void BehaviorSpreadOptions::validate() const {
+  if (explore_share < 1.0 && widen == 1.0 && sigma_floor == 0.0) {
+    std::ostringstream text;  // the share mixes the widened behavior in: without one it would do nothing
+    text << "--behavior-explore-share " << explore_share
+         << " needs a widened behavior to mix in: give --behavior-widen above 1 or --behavior-sigma-floor above 0";
+    throw InputError(text.str());
+  }
+}
+
 void BehaviorActor::widen_behavior(const BehaviorSpread& spread) {
   if (!(spread.factor >= 1.0) || !std::isfinite(spread.factor))
     throw InputError("behavior widening factor " + std::to_string(spread.factor) + " (expected a finite value >= 1)");
@@ -58,8 +68,12 @@ double BehaviorActor::sample_behavior(const double* theta, const double* obs) {
   if (widen_.identity()) return policy_.sample(theta, obs, rng_, action_.data());
   widened_theta_.assign(theta, theta + initial_theta_.size());
   policy_.widen_params(widened_theta_.data(), widen_);
-  if (widen_.share == 1.0) return policy_.sample(widened_theta_.data(), obs, rng_, action_.data());
+  if (widen_.share == 1.0) {
+    ++widened_steps_;
+    return policy_.sample(widened_theta_.data(), obs, rng_, action_.data());
+  }
   const bool explore = rng_.uniform() < widen_.share;
+  widened_steps_ += explore ? 1 : 0;
   policy_.sample(explore ? widened_theta_.data() : theta, obs, rng_, action_.data());
   // ln((1 − p) π + p π'), factored by the larger term so neither exponential overflows.
   const double own = std::log1p(-widen_.share) + policy_.log_prob(theta, obs, action_.data());

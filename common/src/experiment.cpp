@@ -9,7 +9,6 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <sstream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -41,12 +40,7 @@ void ExperimentConfig::validate() const {
   for (const auto& m : methods) Method::parse(m, switch_every, lag_weight, lag_signal);
   if (record_steps > 0 && env.env != "crawler")
     throw InputError("--record-steps is for the crawler (env is '" + env.env + "')");
-  if (behavior_explore_share < 1.0 && behavior_widen == 1.0 && behavior_sigma_floor == 0.0) {
-    std::ostringstream text;  // the share mixes the widened behavior in: without one it would do nothing
-    text << "--behavior-explore-share " << behavior_explore_share
-         << " needs a widened behavior to mix in: give --behavior-widen above 1 or --behavior-sigma-floor above 0";
-    throw InputError(text.str());
-  }
+  spread.validate();
   for (const std::string& text : stream_csv) {
     // digits only, as streams_trial writes the index back (so "07" would match no trial)
     const bool digits = !text.empty() && text.size() <= 18 && text.find_first_not_of("0123456789") == std::string::npos;
@@ -186,8 +180,7 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   LearnerCadence cadence(config.eval_every, LearnerCadence::kNever, hooks);
   cadence.begin(StreamId{}, 0);
   for (std::uint64_t t = 0; t < config.steps; ++t) {
-    if (method.widened && t == config.behavior_widen_from)
-      actor.widen_behavior({config.behavior_widen, config.behavior_sigma_floor, config.behavior_explore_share});
+    if (method.widened && t == config.spread.from) actor.widen_behavior(config.spread.spread());
     actor.begin_batch(batch);
     // The actor reads each learner's θ storage directly; bring it up to date where it looks.
     const double* obs = actor.environment().observation();

@@ -69,6 +69,7 @@ class ParamsReaders {
 void ActorConfig::validate() const {
   check_fields(*this);  // ranges, in list order (--switch-every first)
   (void)BehaviorSchedule::parse(behavior, switch_every);
+  spread.validate();
   (void)dds::parse_flow_mode(flow);
   dds.validate(dds::kMaxDomainId);
   dds::check_system_name(dds.system);
@@ -239,6 +240,7 @@ void ActorRun::step_batch() {
                                  Clock::now() - kPacingDebt);
       std::this_thread::sleep_until(next_step_time_);
     }
+    if (actor_.next_seq() == config_.spread.from) actor_.widen_behavior(config_.spread.spread());
     actor_.step(batch_);
     const std::int32_t acted = actor_.current_policy();
     ++steps_by_policy_[acted];
@@ -379,6 +381,8 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["max_lag"] = config_.max_lag;
   j["max_params_lag_steps"] = max_params_lag_;
   j["params_every"] = config_.params_every;
+  j["behavior_spread"] = fields_json(config_.spread);
+  j["behavior_spread"]["widened_steps"] = actor_.widened_steps();
   // The mean age, in steps, of the θ each step acted with (0 for steps of the initial policy).
   j["mean_behavior_lag_steps"] = actor_.next_seq() ? behavior_lag_sum_ / static_cast<double>(actor_.next_seq()) : 0.0;
   j["params_accepted"] = params_.accepted();

@@ -6,6 +6,7 @@
 
 #include "chorus/dds/bus.hpp"
 
+#include "chorus/actor.hpp"
 #include "chorus/cli_options.hpp"
 #include "chorus/registry.hpp"
 
@@ -16,6 +17,7 @@ struct ActorConfig {
   EnvOptions env;
   std::string behavior = "switching";  ///< "switching" | "fixed" | "task:NAME"
   std::uint64_t switch_every = 500;    ///< steps per task of the switching schedule, > 0
+  BehaviorSpreadOptions spread;        ///< how the behavior spreads beyond the followed policy
   std::string flow = "lossless";       ///< "lossless" | "realtime"
   std::uint32_t batch = 100;           ///< steps per TransitionBatch sample, [1, 100000]
   std::uint64_t steps = 0;             ///< steps to take; 0 = until stopped
@@ -40,6 +42,7 @@ struct ActorConfig {
     each_env_field(c.env, visit);
     visit(Field("--behavior", "behavior schedule: switching | fixed | task:NAME"), c.behavior);
     visit(Field("--switch-every", "steps per task of the switching schedule").at_least(1), c.switch_every);
+    BehaviorSpreadOptions::each_field(c.spread, visit);
     visit(Field("--flow", "lossless (wait for the slowest learner) | realtime (never block)"), c.flow);
     visit(Field("--batch", "steps per published batch, 1..100000").in(1, 100000), c.batch);
     visit(Field("--steps", "steps to take (0 = until stopped)"), c.steps);

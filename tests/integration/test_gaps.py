@@ -125,16 +125,45 @@ def test_onpolicy_over_dds(h):
 def test_crawler_equivalence(h):
     """The crawler over DDS (grid features, fixed behavior, lossless): the forward and backward
     learners' θ and curves equal chorus-experiment's bit for bit."""
+    check_crawler_equivalence(h, [])
+
+
+# A spread that changes every part of the behavior: factor, floor, a share, from a later step.
+SPREAD_FLAGS = ["--behavior-widen", 1.5, "--behavior-sigma-floor", 0.2, "--behavior-explore-share", 0.5,
+                "--behavior-widen-from", 1000]
+
+
+def test_crawler_spread_equivalence(h):
+    """The same with chorus-actor's behavior spread (SPREAD_FLAGS): the actor publishes the
+    mixture's density, so the learners' θ and curves still equal chorus-experiment's (given the
+    same flags) bit for bit; an actor that ignored the flags would give other θ. actor.json
+    records the spread, and the steps drawn from the widened policy are within 5 binomial
+    standard errors of share x (steps - from)."""
+    steps = check_crawler_equivalence(h, SPREAD_FLAGS)
+    spread = load_json(os.path.join(h.out("actor"), "actor.json"))["behavior_spread"]
+    given = dict(zip([f[2:].replace("-", "_") for f in SPREAD_FLAGS[::2]], SPREAD_FLAGS[1::2]))
+    check(all(spread[k] == v for k, v in given.items()), "actor.json behavior_spread %s, expected %s" % (spread, given))
+    n, p = steps - given["behavior_widen_from"], given["behavior_explore_share"]
+    band = 5 * (n * p * (1 - p)) ** 0.5
+    check(abs(spread["widened_steps"] - n * p) <= band,
+          "%d widened steps, expected %.0f +- %.0f" % (spread["widened_steps"], n * p, band))
+    print("actor.json: %d of %d steps widened (expected %.0f +- %.0f)" % (spread["widened_steps"], n, n * p, band))
+
+
+def check_crawler_equivalence(h, spread_flags):
+    """Runs the forward and backward learners over DDS with a fixed-behavior crawler actor (and
+    `spread_flags`), then chorus-experiment with the same flags; compares θ and curves bit for
+    bit. Returns the steps."""
     steps, seed = 4000, 3
     learners = [learner(h, t, "--eval-every", 2000) for t in ["forward", "backward"]]
     a = actor(h, "--env", "crawler", "--features", "grid", "--behavior", "fixed", "--flow", "lossless", "--batch", 64,
-              "--steps", steps, "--wait-learners", 2, "--seed", seed)
+              "--steps", steps, "--wait-learners", 2, "--seed", seed, *spread_flags)
     expect_exit(a, 0, EXIT_TIMEOUT)
     for p in learners:
         expect_exit(p, 0, EXIT_TIMEOUT)
     ref = h.start("experiment", "chorus-experiment", "--env", "crawler", "--features", "grid", "--methods", "fixed",
                   "--trials", 1, "--seed", seed, "--steps", steps, "--eval-every", 2000, "--out", h.out("experiment"),
-                  "--quiet", dds=False)
+                  "--quiet", *spread_flags, dds=False)
     expect_exit(ref, 0, EXIT_TIMEOUT)
     expected = load_json(os.path.join(h.out("experiment"), "final_params.json"))["fixed"]["0"]
     expected_rows = read_curves(os.path.join(h.out("experiment"), "curves.csv"))
@@ -146,8 +175,10 @@ def test_crawler_equivalence(h):
         rows = [r[2:] for r in read_curves(os.path.join(h.out(t), "curves.csv"))]
         want_rows = [r[2:] for r in expected_rows if r[3] == t]
         check(rows == want_rows, "%s: curve %s, expected %s" % (t, rows, want_rows))
-    print("crawler (grid, fixed, lossless, %d steps): forward and backward θ (%d values each) and curves bit for "
-          "bit equal to chorus-experiment" % (steps, len(want)))
+    print("crawler (grid, fixed, lossless, %d steps%s): forward and backward θ (%d values each) and curves bit for "
+          "bit equal to chorus-experiment" % (steps, ", " + " ".join(map(str, spread_flags)) if spread_flags else "",
+                                              len(want)))
+    return steps
 
 
 def test_checkpoint_refusals(h):
@@ -294,6 +325,7 @@ TESTS = {
     "max_lag_bound": test_max_lag_bound,
     "onpolicy_over_dds": test_onpolicy_over_dds,
     "crawler_equivalence": test_crawler_equivalence,
+    "crawler_spread_equivalence": test_crawler_spread_equivalence,
     "checkpoint_refusals": test_checkpoint_refusals,
     "monitor_read_only": test_monitor_read_only,
     "silent_actor_rejoin": test_silent_actor_rejoin,

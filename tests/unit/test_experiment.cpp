@@ -90,10 +90,10 @@ TEST_CASE("a widened behavior leaves the maze's trials unchanged (the softmax ha
   ExperimentConfig config = small_config(3000, 11);
   TrialResult plain, wide;
   rows_of(config, "switching", 0, &plain);
-  config.behavior_widen = 3.0;
+  config.spread.widen = 3.0;
   rows_of(config, "switching", 0, &wide);
   CHECK(wide.final_theta == plain.final_theta);
-  config.behavior_widen = 0.9;
+  config.spread.widen = 0.9;
   CHECK_THROWS_WITH(config.validate(), Catch::Contains("--behavior-widen 0.9 is out of range [1, 10]"));
 }
 
@@ -104,7 +104,7 @@ TEST_CASE("crawler: switching and onpolicy-widened take --behavior-widen, onpoli
   config.env.features = "grid";
   config.eval.rollout_steps = 20;
   auto final_theta = [&](const std::string& method, double widen) {
-    config.behavior_widen = widen;
+    config.spread.widen = widen;
     TrialResult result;
     rows_of(config, method, 0, &result);
     return result.final_theta;
@@ -114,31 +114,31 @@ TEST_CASE("crawler: switching and onpolicy-widened take --behavior-widen, onpoli
   CHECK(final_theta("onpolicy-widened", 1.0) == final_theta("onpolicy", 1.0));
   CHECK(final_theta("onpolicy-widened", 2.0) != final_theta("onpolicy", 1.0));
   // from step 600 (the trial's length) it never applies; from 300 the trial differs from both
-  config.behavior_widen_from = 600;
+  config.spread.from = 600;
   CHECK(final_theta("switching", 2.0) == final_theta("switching", 1.0));
-  config.behavior_widen_from = 300;
+  config.spread.from = 300;
   CHECK(final_theta("switching", 2.0) != final_theta("switching", 1.0));
   const std::vector<std::vector<double>> late = final_theta("switching", 2.0);
-  config.behavior_widen_from = 0;
+  config.spread.from = 0;
   CHECK(late != final_theta("switching", 2.0));
   // the floor 0.5 (the initial σ) holds a learner's σ from falling in the behavior: it changes
   // switching and onpolicy-widened only
-  config.behavior_sigma_floor = 0.5;
+  config.spread.sigma_floor = 0.5;
   CHECK(final_theta("switching", 1.0) != final_theta("switching", 2.0));
   CHECK(final_theta("onpolicy", 1.0) == final_theta("onpolicy", 2.0));
   CHECK(final_theta("onpolicy-widened", 1.0) != final_theta("onpolicy", 1.0));
   // a share of the steps from the floored behavior: a stream unlike both the floored one and
   // the followed policy's own
-  config.behavior_explore_share = 0.3;
+  config.spread.explore_share = 0.3;
   const std::vector<std::vector<double>> mixed = final_theta("switching", 1.0);
-  config.behavior_explore_share = 1.0;
+  config.spread.explore_share = 1.0;
   CHECK(mixed != final_theta("switching", 1.0));
-  config.behavior_sigma_floor = 0.0;
+  config.spread.sigma_floor = 0.0;
   CHECK(mixed != final_theta("switching", 1.0));
-  config.behavior_sigma_floor = 0.6;
+  config.spread.sigma_floor = 0.6;
   CHECK_THROWS_WITH(config.validate(), Catch::Contains("--behavior-sigma-floor 0.6 is out of range [0, 0.5]"));
-  config.behavior_sigma_floor = 0.0;
-  config.behavior_explore_share = 0.3;
+  config.spread.sigma_floor = 0.0;
+  config.spread.explore_share = 0.3;
   CHECK_THROWS_WITH(config.validate(), Catch::Contains("needs a widened behavior to mix in"));
 }
 #endif

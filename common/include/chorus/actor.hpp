@@ -3,6 +3,7 @@
 #include <memory>
 #include <vector>
 
+#include "chorus/config_fields.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/policy.hpp"
 #include "chorus/random.hpp"
@@ -10,6 +11,47 @@
 #include "chorus/transition.hpp"
 
 namespace chorus {
+
+/// The behavior spread of an actor (BehaviorSpread) and the step it starts at: the flags
+/// --behavior-widen, --behavior-sigma-floor, --behavior-explore-share and
+/// --behavior-widen-from of chorus-experiment and chorus-actor, listed once.
+struct BehaviorSpreadOptions {
+  double widen = 1.0;          ///< σ's factor c, [1, 10]
+  double sigma_floor = 0.0;    ///< least σ, a share of the action's width, [0, 0.5]
+  double explore_share = 1.0;  ///< share of the steps drawn from the widened behavior, (0, 1]
+  std::uint64_t from = 0;      ///< actor step from which the spread applies (0: the start)
+
+  /// The spread these options set.
+  BehaviorSpread spread() const { return {widen, sigma_floor, explore_share}; }
+  /// Throws InputError for a share with no widened behavior to mix in (it would do nothing);
+  /// the ranges are the enclosing config's check_fields.
+  void validate() const;
+
+  /// The fields, once (visit(Field, value&) each).
+  template <class Self, class Visit>
+  static void each_field(Self& c, Visit&& visit) {
+    visit(Field("--behavior-widen", "behavior spread factor c in [1, 10]: while following a task the actor samples "
+                                    "from its policy with the state-independent spread widened, sigma -> min(c sigma, "
+                                    "the parameterization's cap), and publishes that density; 1 follows it exactly "
+                                    "(chorus-experiment: onpolicy ignores it, onpolicy-widened takes it)")
+              .in(1.0, 10.0),
+          c.widen);
+    visit(Field("--behavior-sigma-floor", "least behavior spread in [0, 0.5], a share of each action's width: while "
+                                          "following a task the actor samples with sigma -> max(sigma, floor) (after "
+                                          "--behavior-widen) and publishes that density; 0 adds nothing")
+              .in(0.0, 0.5),
+          c.sigma_floor);
+    visit(Field("--behavior-explore-share", "share p in (0, 1] of the steps the actor draws from the widened behavior "
+                                            "(--behavior-widen, --behavior-sigma-floor); the others follow the task's "
+                                            "policy itself and the published density is the mixture (1 - p) pi + p pi'; "
+                                            "1 widens every step")
+              .in(0.0, 1.0, RangeEnds::kOpenLow),
+          c.explore_share);
+    visit(Field("--behavior-widen-from", "actor step from which --behavior-widen, --behavior-sigma-floor and "
+                                         "--behavior-explore-share apply (0: from the start)"),
+          c.from);
+  }
+};
 
 /// The behavior side of the algorithm, without transport: steps an environment under the
 /// schedule's behavior policy and records each transition with π'(a|s). Used by the
@@ -40,6 +82,9 @@ class BehaviorActor {
   void widen_behavior(const BehaviorSpread& spread);
   /// The spread widen_behavior() set (the identity unless it was called).
   const BehaviorSpread& behavior_spread() const { return widen_; }
+  /// Steps drawn from the widened policy so far (all steps while the share is 1; none while
+  /// the spread is the identity).
+  std::uint64_t widened_steps() const { return widened_steps_; }
   /// True when task `task` has behavior parameters.
   bool knows(std::size_t task) const { return known_[task]; }
 
@@ -82,6 +127,7 @@ class BehaviorActor {
   std::vector<double> action_;
   std::vector<double> rewards_;
   std::uint64_t next_seq_ = 0;
+  std::uint64_t widened_steps_ = 0;
   std::int32_t current_policy_ = kInitialPolicy;
 };
 

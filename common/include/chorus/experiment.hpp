@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "chorus/actor.hpp"
 #include "chorus/config_fields.hpp"
 #include "chorus/learner.hpp"
 #include "chorus/learner_settings.hpp"
@@ -41,10 +42,7 @@ struct ExperimentConfig {
   std::uint64_t switch_every = 500;
   double lag_weight = 0.0;          ///< share of switching slots drawn by lag, [0, 1]
   std::string lag_signal = "reward";  ///< what measures a task's lag: "reward" or "policy"
-  double behavior_widen = 1.0;      ///< behavior spread factor c (BehaviorActor::widen_behavior), [1, 10]
-  double behavior_sigma_floor = 0.0;  ///< least behavior σ, a share of the action's width (BehaviorSpread), [0, 0.5]
-  double behavior_explore_share = 1.0;  ///< share of the steps drawn from the widened behavior (BehaviorSpread), (0, 1]
-  std::uint64_t behavior_widen_from = 0;  ///< actor step from which behavior_widen and the floor apply (0: the start)
+  BehaviorSpreadOptions spread;     ///< the behavior spread of every method but onpolicy
   LearnerOptions learner;
   /// A task's own learner options where they differ from `learner` (--task-setting, or a
   /// preset's values for one task), keyed by the task's reward name.
@@ -90,27 +88,7 @@ struct ExperimentConfig {
                                 "own-window reward rate) or policy (how far its parameters move during its own "
                                 "windows)"),
           c.lag_signal);
-    visit(Field("--behavior-widen", "behavior spread factor c in [1, 10]: while following a task the actor samples "
-                                    "from its policy with the state-independent spread widened, sigma -> min(c sigma, "
-                                    "the parameterization's cap), and publishes that density; 1 follows it exactly; "
-                                    "onpolicy ignores it (onpolicy-widened takes it)")
-              .in(1.0, 10.0),
-          c.behavior_widen);
-    visit(Field("--behavior-sigma-floor", "least behavior spread in [0, 0.5], a share of each action's width: while "
-                                          "following a task the actor samples with sigma -> max(sigma, floor) (after "
-                                          "--behavior-widen) and publishes that density; 0 adds nothing; onpolicy "
-                                          "ignores it (onpolicy-widened takes it)")
-              .in(0.0, 0.5),
-          c.behavior_sigma_floor);
-    visit(Field("--behavior-explore-share", "share p in (0, 1] of the steps the actor draws from the widened behavior "
-                                            "(--behavior-widen, --behavior-sigma-floor); the others follow the task's "
-                                            "policy itself and the published density is the mixture (1 - p) pi + p pi'; "
-                                            "1 widens every step")
-              .in(0.0, 1.0, RangeEnds::kOpenLow),
-          c.behavior_explore_share);
-    visit(Field("--behavior-widen-from", "actor step from which --behavior-widen and --behavior-sigma-floor apply "
-                                         "(0: from the start)"),
-          c.behavior_widen_from);
+    BehaviorSpreadOptions::each_field(c.spread, visit);
     visit(Field("--jobs", "trials run in parallel threads").at_least(1), c.jobs);
     visit(Field("--record-steps", "crawler: roll out every final policy N steps (speeds in summary.json, trial 0 "
                                   "poses as CSV)"),

@@ -69,8 +69,9 @@ chorus_process_tests(test_fleet.py 130 fleet_equivalence fleet_faults crawler_fl
 chorus_process_tests(test_gaps.py 30 lease_rejoin max_lag_bound onpolicy_over_dds crawler_equivalence
   checkpoint_refusals monitor_read_only silent_actor_rejoin)
 
-# chorus-actor's behavior spread against chorus-experiment's (issue 12): fixed domains 46..47.
-chorus_process_tests(test_gaps.py 46 crawler_spread_equivalence)
+# chorus-actor's behavior spread against chorus-experiment's, and through the crawler's launch
+# file (issue 12): fixed domains 46..49.
+chorus_process_tests(test_gaps.py 46 crawler_spread_equivalence crawler_launch_spread)
 
 # Fault injection and bad input (issue 7), domains base + 30 ... (180 ... 193 by default).
 math(EXPR fault_domain_base "${CHORUS_INTEGRATION_DOMAIN_BASE} + 30")

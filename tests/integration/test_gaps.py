@@ -150,6 +150,33 @@ def test_crawler_spread_equivalence(h):
     print("actor.json: %d of %d steps widened (expected %.0f +- %.0f)" % (spread["widened_steps"], n, n * p, band))
 
 
+def test_crawler_launch_spread(h):
+    """deploy/launch/crawler-2tasks.yaml passes its sigma_floor and explore_share variables to
+    the actor: with --set sigma_floor=0.01 --set explore_share=0.1 actor.json records them and
+    a share 0.1 of the steps widened (5 binomial standard errors), and both learners finish the
+    stream. Control: the file's defaults widen no step."""
+    steps, share = 3000, 0.1
+    spreads = {}
+    for name, extra in [("spread", ["--set", "sigma_floor=0.01", "--set", "explore_share=%s" % share]), ("plain", [])]:
+        launch = h.start(name, "chorus-launch", os.path.join(h.source, "deploy", "launch", "crawler-2tasks.yaml"),
+                         "--domain", h.domain, "--out", h.out(name), "--set", "steps=%d" % steps, "--set",
+                         "eval_every=1000", "--set", "eval_steps=200", *extra, dds=False)
+        expect_exit(launch, 0, EXIT_TIMEOUT)
+        for t in ["forward", "backward"]:
+            final = load_json(os.path.join(h.out(name), t, "final_params.json"))
+            check(final["steps"] == steps, "%s %s: %s steps of %d" % (name, t, final["steps"], steps))
+        spreads[name] = load_json(os.path.join(h.out(name), "actor", "actor.json"))["behavior_spread"]
+    got, plain = spreads["spread"], spreads["plain"]
+    band = 5 * (steps * share * (1 - share)) ** 0.5
+    check(got["behavior_sigma_floor"] == 0.01 and got["behavior_explore_share"] == share,
+          "actor.json behavior_spread %s" % got)
+    check(abs(got["widened_steps"] - steps * share) <= band,
+          "%d widened steps, expected %.0f +- %.0f" % (got["widened_steps"], steps * share, band))
+    check(plain["widened_steps"] == 0 and plain["behavior_explore_share"] == 1, "defaults: %s" % plain)
+    print("crawler-2tasks.yaml: %d of %d steps widened with the variables set (expected %.0f +- %.0f), 0 with "
+          "the defaults" % (got["widened_steps"], steps, steps * share, band))
+
+
 def check_crawler_equivalence(h, spread_flags):
     """Runs the forward and backward learners over DDS with a fixed-behavior crawler actor (and
     `spread_flags`), then chorus-experiment with the same flags; compares θ and curves bit for
@@ -326,6 +353,7 @@ TESTS = {
     "onpolicy_over_dds": test_onpolicy_over_dds,
     "crawler_equivalence": test_crawler_equivalence,
     "crawler_spread_equivalence": test_crawler_spread_equivalence,
+    "crawler_launch_spread": test_crawler_launch_spread,
     "checkpoint_refusals": test_checkpoint_refusals,
     "monitor_read_only": test_monitor_read_only,
     "silent_actor_rejoin": test_silent_actor_rejoin,

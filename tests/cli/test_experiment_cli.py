@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves, tools/curves-table, tools/policy-overlap and
-tools/plot-stream."""
+"""Smoke and bad-input tests of chorus-experiment, tools/plot-curves, tools/curves-table, tools/policy-overlap,
+tools/plot-stream and tools/plot-tradeoff."""
 import argparse
 import csv
 import importlib.machinery
@@ -199,6 +199,44 @@ class ExperimentCli(unittest.TestCase):
                     "--steps", "500,2000", expect=0).stdout
         self.assertIn("| switching | 2000 |", table)
         self.assertIn("(best ", table)  # the maze knows its optimal goal rates
+
+    def test_plot_tradeoff_points_are_the_summaries_means(self):
+        runs = {}
+        for alpha in ("0.01", "0.03"):
+            runs[alpha] = os.path.join(self.work, "alpha" + alpha)
+            self.experiment(runs[alpha], "--alpha", alpha)
+        tool = os.path.join(ARGS.source, "tools", "plot-tradeoff")
+        series = "switching=%s:switching,%s:switching" % (runs["0.01"], runs["0.03"])
+        table = run(tool, "--table", "--annotate", "alpha", "--steps", "500,2000", "--task", "goal1", "--series",
+                    series, expect=0).stdout
+        rows = [line for line in table.splitlines() if line.startswith("| switching |")]
+        self.assertEqual(len(rows), 2)
+        for row, alpha in zip(rows, ("0.01", "0.03")):
+            with open(os.path.join(runs[alpha], "summary.json")) as handle:
+                results = json.load(handle)["results"]
+            want = [r for r in results if r["method"] == "switching" and r["task"] == "goal1"]
+            for step in (500, 2000):
+                r = [x for x in want if x["step"] == step][0]
+                self.assertIn("%.4f ± %.4f" % (r["mean"], r["std"] / math.sqrt(r["trials"])), row)
+            self.assertIn("alpha " + alpha, row)
+        png = os.path.join(self.work, "tradeoff.png")
+        run(tool, png, "--steps", "500,2000", "--series", series, "--series", "on=%s:onpolicy" % runs["0.01"],
+            expect=0)
+        with open(png, "rb") as handle:
+            self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
+        bad = [
+            (["--table", "--steps", "2000,500", "--series", series], "--steps '2000,500' is not A,B"),
+            (["--table", "--series", "nolabel"], "--series 'nolabel' is not LABEL=DIR"),
+            (["--table", "--series", "s=" + runs["0.01"]], "name one as"),  # three methods in one run
+            (["--table", "--steps", "500,2000", "--task", "goal9", "--series", series], "--task 'goal9'"),
+            (["--table", "--steps", "500,2000", "--annotate", "beta", "--series", series], "no learner setting 'beta'"),
+            (["--table", "--steps", "500,3000", "--series", series], "at step 3000"),
+            (["--table", "--series", "s=/nonexistent"], "cannot read /nonexistent/summary.json"),
+            (["--series", series], "give a PNG to write, --table, or both"),
+        ]
+        for args, needle in bad:
+            proc = run(tool, *args, expect=2)
+            self.assertIn(needle, proc.stderr, args)
 
     def test_crawler_experiment_and_rollouts(self):
         if not ARGS.with_crawler:

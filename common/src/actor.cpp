@@ -54,14 +54,20 @@ void BehaviorSpreadOptions::validate() const {
   }
 }
 
-void BehaviorActor::widen_behavior(const BehaviorSpread& spread) {
+void BehaviorActor::widen_behavior(const BehaviorSpread& spread, std::uint64_t from_step) {
   if (!(spread.factor >= 1.0) || !std::isfinite(spread.factor))
     throw InputError("behavior widening factor " + std::to_string(spread.factor) + " (expected a finite value >= 1)");
   if (!(spread.floor >= 0.0 && spread.floor <= 0.5))
     throw InputError("behavior sigma floor " + std::to_string(spread.floor) + " (expected a value in [0, 0.5])");
   if (!(spread.share > 0.0 && spread.share <= 1.0))
     throw InputError("behavior explore share " + std::to_string(spread.share) + " (expected a value in (0, 1])");
-  widen_ = spread;
+  if (from_step <= next_seq_) {
+    widen_ = spread;
+    widen_from_ = ~std::uint64_t{0};
+  } else {
+    pending_widen_ = spread;
+    widen_from_ = from_step;
+  }
 }
 
 double BehaviorActor::sample_behavior(const double* theta, const double* obs) {
@@ -95,6 +101,7 @@ void BehaviorActor::begin_batch(TransitionBatch& batch) const {
 
 void BehaviorActor::step(TransitionBatch& batch) {
   CHORUS_DEMAND(batch.first_seq + batch.size() == next_seq_, "step() into a batch not begun at this actor's step");
+  if (next_seq_ == widen_from_) widen_ = pending_widen_;  // widen_behavior(spread, from_step)
   const std::int32_t policy_id = cursor_.policy_at(next_seq_, known_, theta_.data(), initial_theta_.size());
   current_policy_ = policy_id;
   const double* theta = policy_id == kInitialPolicy ? initial_theta_.data() : theta_[static_cast<std::size_t>(policy_id)];

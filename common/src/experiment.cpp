@@ -179,8 +179,8 @@ TrialResult run_trial(const ExperimentConfig& config, const Method& method, std:
   // The same cadence as chorus-learner's (the actor shares θ in process: nothing to publish).
   LearnerCadence cadence(config.eval_every, LearnerCadence::kNever, hooks);
   cadence.begin(StreamId{}, 0);
+  if (method.widened) actor.widen_behavior(config.spread.spread(), config.spread.from);
   for (std::uint64_t t = 0; t < config.steps; ++t) {
-    if (method.widened && t == config.spread.from) actor.widen_behavior(config.spread.spread());
     actor.begin_batch(batch);
     // The actor reads each learner's θ storage directly; bring it up to date where it looks.
     const double* obs = actor.environment().observation();

@@ -200,6 +200,7 @@ ActorRun::ActorRun(const ActorConfig& config, std::unique_ptr<Environment> given
   spdlog::info("transition stream: {}", batch_writer_->data_sharing()
                                            ? "bounded type, Fast DDS data sharing with learners on this host"
                                            : "unbounded type, transports only");
+  actor_.widen_behavior(config_.spread.spread(), config_.spread.from);
   if (!spec_writer_->write(spec_)) throw dds::DdsError("cannot publish the EnvSpec");
 }
 
@@ -240,7 +241,6 @@ void ActorRun::step_batch() {
                                  Clock::now() - kPacingDebt);
       std::this_thread::sleep_until(next_step_time_);
     }
-    if (actor_.next_seq() == config_.spread.from) actor_.widen_behavior(config_.spread.spread());
     actor_.step(batch_);
     const std::int32_t acted = actor_.current_policy();
     ++steps_by_policy_[acted];

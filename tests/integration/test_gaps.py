@@ -143,11 +143,18 @@ def test_crawler_spread_equivalence(h):
     spread = load_json(os.path.join(h.out("actor"), "actor.json"))["behavior_spread"]
     given = dict(zip([f[2:].replace("-", "_") for f in SPREAD_FLAGS[::2]], SPREAD_FLAGS[1::2]))
     check(all(spread[k] == v for k, v in given.items()), "actor.json behavior_spread %s, expected %s" % (spread, given))
-    n, p = steps - given["behavior_widen_from"], given["behavior_explore_share"]
+    n = steps - given["behavior_widen_from"]
+    print("actor.json: %d of %d steps widened (expected %s)" % (
+        spread["widened_steps"], n, check_widened_share(spread, n, given["behavior_explore_share"])))
+
+
+def check_widened_share(spread, n, p):
+    """Checks actor.json's widened_steps against a share `p` of `n` steps, within 5 binomial
+    standard errors; returns the band as text."""
     band = 5 * (n * p * (1 - p)) ** 0.5
     check(abs(spread["widened_steps"] - n * p) <= band,
           "%d widened steps, expected %.0f +- %.0f" % (spread["widened_steps"], n * p, band))
-    print("actor.json: %d of %d steps widened (expected %.0f +- %.0f)" % (spread["widened_steps"], n, n * p, band))
+    return "%.0f +- %.0f" % (n * p, band)
 
 
 def test_crawler_launch_spread(h):
@@ -167,14 +174,12 @@ def test_crawler_launch_spread(h):
             check(final["steps"] == steps, "%s %s: %s steps of %d" % (name, t, final["steps"], steps))
         spreads[name] = load_json(os.path.join(h.out(name), "actor", "actor.json"))["behavior_spread"]
     got, plain = spreads["spread"], spreads["plain"]
-    band = 5 * (steps * share * (1 - share)) ** 0.5
     check(got["behavior_sigma_floor"] == 0.01 and got["behavior_explore_share"] == share,
           "actor.json behavior_spread %s" % got)
-    check(abs(got["widened_steps"] - steps * share) <= band,
-          "%d widened steps, expected %.0f +- %.0f" % (got["widened_steps"], steps * share, band))
+    expected = check_widened_share(got, steps, share)
     check(plain["widened_steps"] == 0 and plain["behavior_explore_share"] == 1, "defaults: %s" % plain)
-    print("crawler-2tasks.yaml: %d of %d steps widened with the variables set (expected %.0f +- %.0f), 0 with "
-          "the defaults" % (got["widened_steps"], steps, steps * share, band))
+    print("crawler-2tasks.yaml: %d of %d steps widened with the variables set (expected %s), 0 with the "
+          "defaults" % (got["widened_steps"], steps, expected))
 
 
 def check_crawler_equivalence(h, spread_flags):

@@ -79,8 +79,10 @@ class BehaviorActor {
   /// followed one, and the published density is the mixture's, (1 − p) π + p π'. The identity
   /// (the default) samples from the followed policy itself, bit for bit. Throws InputError
   /// unless the factor is finite and >= 1, the floor in [0, 0.5] and the share in (0, 1].
-  void widen_behavior(const BehaviorSpread& spread);
-  /// The spread widen_behavior() set (the identity unless it was called).
+  /// With `from_step` beyond next_seq() the spread starts at that step instead (the steps
+  /// before it follow the spread set so far).
+  void widen_behavior(const BehaviorSpread& spread, std::uint64_t from_step = 0);
+  /// The spread in force (the identity unless widen_behavior() set one that has started).
   const BehaviorSpread& behavior_spread() const { return widen_; }
   /// Steps drawn from the widened policy so far (all steps while the share is 1; none while
   /// the spread is the identity).
@@ -123,6 +125,8 @@ class BehaviorActor {
   std::vector<std::uint32_t> version_;
   std::vector<bool> known_;
   BehaviorSpread widen_;
+  BehaviorSpread pending_widen_;  ///< the spread widen_behavior() set to start at widen_from_
+  std::uint64_t widen_from_ = ~std::uint64_t{0};  ///< step at which pending_widen_ starts (never: none)
   std::vector<double> widened_theta_;  ///< the followed θ, widened (unless widen_ is the identity)
   std::vector<double> action_;
   std::vector<double> rewards_;

@@ -122,7 +122,9 @@ py::tuple experiment(const std::vector<std::pair<std::string, std::string>>& opt
   std::vector<TaskSetting> own;  // the names are checked on the Python side (TypeError)
   for (const auto& [task, values] : task_settings)
     for (const auto& [name, value] : values) own.push_back({task, name, value});
-  config.resolve_learners(preset, {settings.begin(), settings.end()}, own);
+  std::vector<std::string> keys;  // the options given override the preset's behavior spread
+  for (const auto& option : options) keys.push_back(option.first);
+  config.resolve_learners(preset, {settings.begin(), settings.end()}, own, keys);
   config.validate();
   std::vector<CurveRow> rows;
   {
@@ -185,7 +187,7 @@ PYBIND11_MODULE(_core, m) {
         "The resolved settings as JSON text.");
   m.def("presets", [] {
     std::vector<std::pair<std::string, std::string>> out;
-    for (const LearnerPreset& p : learner_presets()) out.emplace_back(p.name, p.summary);
+    for (const Preset& p : presets()) out.emplace_back(p.name, p.summary);
     return out;
   }, "(name, summary) of every learner preset.");
   m.def("settings", [] {

@@ -25,10 +25,7 @@ nlohmann::json LearnerFlags::given_json() const {
 }
 
 void add_learner_flags(CLI::App& app, LearnerFlags& flags) {
-  std::string names;
-  for (const LearnerPreset& preset : learner_presets())
-    names += std::string(names.empty() ? "" : " | ") + preset.name + ": " + preset.summary;
-  app.add_option("--preset", flags.preset, "learner preset, overridden by the flags given: " + names)
+  app.add_option("--preset", flags.preset, "learner preset, overridden by the flags given: " + preset_help())
       ->capture_default_str();
   for (const LearnerSetting& setting : learner_settings()) {
     const std::string name = setting.name;

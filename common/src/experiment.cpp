@@ -58,7 +58,9 @@ bool ExperimentConfig::streams_trial(std::uint64_t trial) const {
 
 void ExperimentConfig::resolve_learners(const std::string& preset,
                                         const std::vector<std::pair<std::string, std::string>>& given,
-                                        const std::vector<TaskSetting>& task_settings) {
+                                        const std::vector<TaskSetting>& task_settings,
+                                        const std::vector<std::string>& spread_given) {
+  apply_preset_spread(spread, env.env, preset, spread_given);
   learner = resolve_learner_options(env.env, preset, given, "", task_settings);
   task_learner =
       resolve_task_options(env.env, preset, given, task_settings, env_shape(env.env, load_env_config(env)).reward_names);

@@ -4,7 +4,9 @@
 #include <cerrno>
 #include <cstdlib>
 
+#include "chorus/actor.hpp"
 #include "chorus/config_fields.hpp"
+#include "chorus/demand.hpp"
 #include "chorus/environment.hpp"
 #include "chorus/registry.hpp"
 
@@ -99,34 +101,91 @@ const std::vector<LearnerSetting>& learner_settings() {
 
 #undef CHORUS_NUMBER_SETTING
 
-const std::vector<LearnerPreset>& learner_presets() {
-  static const std::vector<LearnerPreset> presets = {
-      {"paper", "the paper's Figure 1 with its settings (normalized step, gamma 0.9, baseline 0)", {}},
+namespace {
+
+/// The off-policy differential actor-critic's values (preset critic, and recommended's base).
+std::vector<PresetValue> critic_values() {
+  return {{"estimator", "critic"},
+          {"truncate", "1"},
+          {"alpha", "0.015", "maze"},
+          {"alpha", "0.006", "crawler"},
+          {"actor-rms", "0.99", "crawler"},
+          {"alpha", "0.006", "python"},
+          {"actor-rms", "0.99", "python"},
+          {"sigma-alpha-scale", "0.2", "python"},
+          {"critic-step", "0.1"},
+          {"rate-ratio", "0.1"},
+          {"critic-lambda", "0.8"},
+          {"actor-lambda", "0.5"}};
+}
+
+/// `base` with `more` after it (a later value of a setting overrides an earlier one).
+std::vector<PresetValue> extended(std::vector<PresetValue> base, const std::vector<PresetValue>& more) {
+  base.insert(base.end(), more.begin(), more.end());
+  return base;
+}
+
+}  // namespace
+
+const std::vector<Preset>& presets() {
+  static const std::vector<Preset> presets = {
+      {"paper", "the paper's Figure 1 with its settings (normalized step, gamma 0.9, baseline 0)", {}, {}},
       {"recommended",
-       "off-policy differential actor-critic, importance weights truncated at 1 (the best measured)",
-       {{"estimator", "critic"},
-        {"truncate", "1"},
-        {"alpha", "0.015", "maze"},
-        {"alpha", "0.006", "crawler"},
-        {"actor-rms", "0.99", "crawler"},
-        {"alpha", "0.006", "python"},
-        {"actor-rms", "0.99", "python"},
-        {"sigma-alpha-scale", "0.2", "python"},
-        {"critic-step", "0.1"},
-        {"rate-ratio", "0.1"},
-        {"critic-lambda", "0.8"},
-        {"actor-lambda", "0.5"}}},
+       "the best measured: critic's values, and on the crawler the expected-gradient critic (critic-lambda 0.35, "
+       "sigma-alpha-scale 0.05) with the actor's behavior spread in a tenth of the steps (sigma floor 0.01)",
+       extended(critic_values(),
+                {{"estimator", "expected", "crawler"},
+                 {"critic-lambda", "0.35", "crawler"},
+                 {"sigma-alpha-scale", "0.05", "crawler"}}),
+       {{"behavior-sigma-floor", "0.01", "crawler"}, {"behavior-explore-share", "0.1", "crawler"}}},
+      {"critic",
+       "off-policy differential actor-critic, importance weights truncated at 1, lambda-traces (recommended "
+       "up to the twelfth crawler round; the maze's recommended)",
+       critic_values(),
+       {}},
   };
   return presets;
 }
 
-const LearnerPreset& find_preset(const std::string& name) {
+std::string preset_help() {
+  std::string text;
+  for (const Preset& preset : presets())
+    text += std::string(text.empty() ? "" : " | ") + preset.name + ": " + preset.summary;
+  return text;
+}
+
+const Preset& find_preset(const std::string& name) {
   std::string names;
-  for (const LearnerPreset& preset : learner_presets()) {
+  for (const Preset& preset : presets()) {
     if (name == preset.name) return preset;
     names += names.empty() ? preset.name : std::string(", ") + preset.name;
   }
   throw InputError("unknown preset '" + name + "' (expected one of: " + names + ")");
+}
+
+void apply_preset_spread(BehaviorSpreadOptions& spread, const std::string& env, const std::string& preset,
+                         const std::vector<std::string>& given) {
+  std::string applied;  // "--flag value" of each value taken, for a refusal of the spread they make
+  for (const PresetValue& value : find_preset(preset).behavior) {
+    if (*value.env != '\0' && env != value.env) continue;
+    bool known = false;
+    BehaviorSpreadOptions::each_field(spread, [&](const Field& field, auto& target) {
+      if (field.flag != std::string("--") + value.name) return;
+      known = true;
+      if (std::find(given.begin(), given.end(), field.key()) != given.end()) return;
+      parse_field_text(field, value.value, target);
+      applied += (applied.empty() ? "" : " ") + field.flag + " " + value.value;
+    });
+    CHORUS_DEMAND(known && *value.task == '\0', std::string("preset '") + preset + "' behavior value " + value.name);
+  }
+  if (applied.empty()) return;  // the enclosing config checks the spread as given
+  check_fields(spread);           // a value out of range is named as such first
+  try {
+    spread.validate();
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + " (preset '" + preset + "' sets " + applied + " for " + env +
+                     "; give those flags to override it)");
+  }
 }
 
 double default_alpha(const std::string& env) {
@@ -183,7 +242,7 @@ TaskSetting TaskSetting::parse(const std::string& text) {
 namespace {
 
 /// Applies preset `preset`'s values for `env` that are for task `task` ("": for every task).
-void apply_preset(LearnerOptions& options, const LearnerPreset& preset, const std::string& env,
+void apply_preset(LearnerOptions& options, const Preset& preset, const std::string& env,
                   const std::string& task) {
   for (const PresetValue& value : preset.values)
     if ((*value.env == '\0' || env == value.env) && task == value.task)
@@ -207,7 +266,7 @@ LearnerOptions resolve_learner_options(const std::string& env, const std::string
   return resolve_learner_options(env, find_preset(preset_name), explicit_settings, task, task_settings);
 }
 
-LearnerOptions resolve_learner_options(const std::string& env, const LearnerPreset& preset,
+LearnerOptions resolve_learner_options(const std::string& env, const Preset& preset,
                                        const std::vector<std::pair<std::string, std::string>>& explicit_settings,
                                        const std::string& task, const std::vector<TaskSetting>& task_settings) {
   LearnerOptions options;

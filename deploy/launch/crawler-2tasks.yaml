@@ -6,13 +6,11 @@ vars:
   steps: "200000"
   seed: "1"
   features: grid     # grid: the features with which both tasks learn (docs/learning.md)
-  preset: recommended   # learner preset (chorus-learner --preset): paper | recommended
+  preset: recommended   # preset of the learners and the actor's behavior spread (--preset): paper | recommended
   flow: lossless
   behavior: switching
   rate: "0"
   max_lag: "300"   # lossless: behavior parameters at most this many steps old (0 = off)
-  sigma_floor: "0"      # actor: least behavior spread, a share of the action's width (0 = none)
-  explore_share: "1"    # actor: share of the steps drawn with that floor (docs/distributed.md, "Behavior spread")
   eval_every: "5000"
   publish_every: "100"
   eval_steps: "2000"
@@ -28,5 +26,5 @@ processes:
     command: chorus-actor
     args: [--env, crawler, --features, "${features}", --behavior, "${behavior}", --flow, "${flow}",
            --steps, "${steps}", --seed, "${seed}", --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "2",
-           --behavior-sigma-floor, "${sigma_floor}", --behavior-explore-share, "${explore_share}",
+           --preset, "${preset}",
            --domain, "${domain}", --system, "${system}", --profiles, "${profiles}", --out, "${out}/actor", --log-level, "${log_level}"]

@@ -27,7 +27,7 @@ processes:
   - name: "robot${robot}"    # three crawlers: ids 1, 2, 3
     for_each: {robot: ["1", "2", "3"]}
     command: chorus-actor
-    args: [--env, crawler, --features, "${features}", --actor-id, "${robot}", --behavior, switching,
+    args: [--preset, "${preset}", --env, crawler, --features, "${features}", --actor-id, "${robot}", --behavior, switching,
            --flow, "${flow}", --steps, "${steps}", --seed, "${seed}${robot}", --rate, "${rate}",
            --wait-learners, "2", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}",
            --out, "${out}/robot${robot}", --log-level, "${log_level}"]

@@ -33,6 +33,6 @@ processes:
            --log-level, "${log_level}"]
   - name: actor
     command: chorus-actor
-    args: [--env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",
+    args: [--preset, "${preset}", --env, maze, --behavior, "${behavior}", --flow, "${flow}", --steps, "${steps}", --seed, "${seed}",
            --rate, "${rate}", --max-lag, "${max_lag}", --wait-learners, "5", --domain, "${domain}", --system, "${system}", --profiles, "${profiles}",
            --out, "${out}/actor", --log-level, "${log_level}"]

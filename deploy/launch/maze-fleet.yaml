@@ -29,7 +29,7 @@ processes:
   - name: "robot${robot}"    # three actors: ids 1, 2, 3
     for_each: {robot: ["1", "2", "3"]}
     command: chorus-actor
-    args: [--env, maze, --actor-id, "${robot}", --behavior, switching, --flow, "${flow}", --steps, "${steps}",
+    args: [--preset, "${preset}", --env, maze, --actor-id, "${robot}", --behavior, switching, --flow, "${flow}", --steps, "${steps}",
            --seed, "${seed}${robot}", --rate, "${rate}", --wait-learners, "${wait_learners}", --domain, "${domain}",
            --system, "${system}", --profiles, "${profiles}", --out, "${out}/robot${robot}",
            --log-level, "${log_level}"]

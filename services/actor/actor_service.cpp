@@ -66,8 +66,13 @@ class ParamsReaders {
 
 }  // namespace
 
+void ActorConfig::apply_preset(const std::vector<std::string>& given) {
+  apply_preset_spread(spread, env.env, preset, given);
+}
+
 void ActorConfig::validate() const {
   check_fields(*this);  // ranges, in list order (--switch-every first)
+  (void)find_preset(preset);
   (void)BehaviorSchedule::parse(behavior, switch_every);
   spread.validate();
   (void)dds::parse_flow_mode(flow);
@@ -381,6 +386,7 @@ nlohmann::json ActorRun::summary(double run_seconds, bool drained) const {
   j["max_lag"] = config_.max_lag;
   j["max_params_lag_steps"] = max_params_lag_;
   j["params_every"] = config_.params_every;
+  j["preset"] = config_.preset;  // the preset the behavior spread started from
   j["behavior_spread"] = fields_json(config_.spread);
   j["behavior_spread"]["widened_steps"] = actor_.widened_steps();
   // The mean age, in steps, of the θ each step acted with (0 for steps of the initial policy).

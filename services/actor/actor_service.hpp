@@ -17,6 +17,7 @@ struct ActorConfig {
   EnvOptions env;
   std::string behavior = "switching";  ///< "switching" | "fixed" | "task:NAME"
   std::uint64_t switch_every = 500;    ///< steps per task of the switching schedule, > 0
+  std::string preset = "paper";        ///< the preset whose behavior spread is the default (apply_preset)
   BehaviorSpreadOptions spread;        ///< how the behavior spreads beyond the followed policy
   std::string flow = "lossless";       ///< "lossless" | "realtime"
   std::uint32_t batch = 100;           ///< steps per TransitionBatch sample, [1, 100000]
@@ -31,6 +32,10 @@ struct ActorConfig {
   DdsFlags dds;                        ///< --domain, --profiles, --status-period
   std::string out;                     ///< if set: DIR/actor.json at exit
 
+  /// Sets `spread` from preset `preset`'s behavior values for this environment but for the
+  /// fields whose keys `given` names (set by flags: apply_preset_spread); throws InputError for
+  /// an unknown preset.
+  void apply_preset(const std::vector<std::string>& given);
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;
   /// The configuration as JSON text (--dump-config, start-up log).
@@ -42,6 +47,9 @@ struct ActorConfig {
     each_env_field(c.env, visit);
     visit(Field("--behavior", "behavior schedule: switching | fixed | task:NAME"), c.behavior);
     visit(Field("--switch-every", "steps per task of the switching schedule").at_least(1), c.switch_every);
+    visit(Field("--preset", "preset whose behavior spread for this environment the actor takes (the flags below "
+                            "override it; the learners take its learner settings): " + preset_help()),
+          c.preset);
     BehaviorSpreadOptions::each_field(c.spread, visit);
     visit(Field("--flow", "lossless (wait for the slowest learner) | realtime (never block)"), c.flow);
     visit(Field("--batch", "steps per published batch, 1..100000").in(1, 100000), c.batch);

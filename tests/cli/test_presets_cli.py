@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""Learner presets through chorus-experiment and chorus-learner: the preset is recorded with
-its resolved settings, flags override it, bad presets and conflicting or out-of-range flags
+"""Presets through chorus-experiment, chorus-learner and chorus-actor: the preset is recorded with
+its resolved settings (the learners' and the actor's behavior spread), flags override it, bad presets and conflicting or out-of-range flags
 exit 2 naming the flag and the accepted range; and on a fixed seed the `recommended` preset
 is ahead of `paper` on the maze by more than the trial spread allows by chance."""
 import argparse
@@ -56,6 +56,40 @@ class Presets(unittest.TestCase):
             self.assertNotIn(unused, expected["learner_settings"])  # settings of the other estimators
         self.assertIn("estimator=expected", expected["variant"])
         self.assertNotIn("actor_lambda", expected["variant"])
+
+    def test_the_crawler_preset_carries_the_actor_behavior_spread(self):
+        # recommended's crawler values: the expected-gradient learner and a behavior spread in a
+        # tenth of the steps, taken by chorus-experiment and chorus-actor alike; the flags given
+        # override each spread value; the maze's spread stays the plain one.
+        probe = run(self.exe, "--dump-config", "--env", "crawler")
+        if probe.returncode != 0 and "unknown environment 'crawler'" in probe.stderr:
+            self.skipTest("built without the Bullet crawler")
+        actor = os.path.join(ARGS.bin, "chorus-actor")
+        spread = lambda config: {k: config[k] for k in config if k.startswith("behavior_") and k != "behavior"}
+        plain = {"behavior_widen": 1.0, "behavior_sigma_floor": 0.0, "behavior_explore_share": 1.0,
+                 "behavior_widen_from": 0}
+        for exe in [self.exe] + ([actor] if os.path.exists(actor) else []):
+            with self.subTest(exe=os.path.basename(exe)):
+                rec = self.dump("--env", "crawler", "--features", "grid", "--preset", "recommended", exe=exe)
+                self.assertEqual(spread(rec), dict(plain, behavior_sigma_floor=0.01, behavior_explore_share=0.1))
+                over = self.dump("--env", "crawler", "--preset", "recommended", "--behavior-explore-share", "1", exe=exe)
+                self.assertEqual(spread(over), dict(plain, behavior_sigma_floor=0.01))
+                self.assertEqual(spread(self.dump("--env", "crawler", exe=exe)), plain)
+                self.assertEqual(spread(self.dump("--preset", "recommended", exe=exe)), plain)  # the maze
+                proc = run(exe, "--dump-config", "--env", "crawler", "--preset", "recommended",
+                           "--behavior-sigma-floor", "0")
+                self.assertEqual(proc.returncode, 2, proc.stderr)
+                self.assertIn("needs a widened behavior to mix in", proc.stderr)
+                self.assertIn("preset 'recommended' sets --behavior-explore-share 0.1 for crawler", proc.stderr)
+        rec = self.dump("--env", "crawler", "--preset", "recommended")
+        self.assertEqual(rec["learner_settings"]["estimator"], "expected")
+        self.assertEqual(rec["learner_settings"]["critic-lambda"], 0.35)
+        self.assertEqual(rec["learner_settings"]["sigma-alpha-scale"], 0.05)
+        if os.path.exists(actor):
+            self.assertEqual(self.dump("--env", "crawler", "--preset", "recommended", exe=actor)["preset"], "recommended")
+            proc = run(actor, "--dump-config", "--preset", "best")
+            self.assertEqual(proc.returncode, 2, proc.stderr)
+            self.assertIn("unknown preset 'best' (expected one of: paper, recommended, critic)", proc.stderr)
 
     def test_bad_presets_and_flags_exit_2_naming_the_flag(self):
         cases = [

@@ -158,13 +158,13 @@ def check_widened_share(spread, n, p):
 
 
 def test_crawler_launch_spread(h):
-    """deploy/launch/crawler-2tasks.yaml passes its sigma_floor and explore_share variables to
-    the actor: with --set sigma_floor=0.01 --set explore_share=0.1 actor.json records them and
-    a share 0.1 of the steps widened (5 binomial standard errors), and both learners finish the
-    stream. Control: the file's defaults widen no step."""
+    """deploy/launch/crawler-2tasks.yaml passes its preset to the actor as to the learners: with
+    its default, recommended, actor.json records the preset's behavior spread (floor 0.01, share
+    0.1) and a share 0.1 of the steps widened (5 binomial standard errors), and both learners
+    finish the stream. Control: with --set preset=paper no step is widened."""
     steps, share = 3000, 0.1
     spreads = {}
-    for name, extra in [("spread", ["--set", "sigma_floor=0.01", "--set", "explore_share=%s" % share]), ("plain", [])]:
+    for name, extra in [("recommended", []), ("paper", ["--set", "preset=paper"])]:
         launch = h.start(name, "chorus-launch", os.path.join(h.source, "deploy", "launch", "crawler-2tasks.yaml"),
                          "--domain", h.domain, "--out", h.out(name), "--set", "steps=%d" % steps, "--set",
                          "eval_every=1000", "--set", "eval_steps=200", *extra, dds=False)
@@ -172,14 +172,16 @@ def test_crawler_launch_spread(h):
         for t in ["forward", "backward"]:
             final = load_json(os.path.join(h.out(name), t, "final_params.json"))
             check(final["steps"] == steps, "%s %s: %s steps of %d" % (name, t, final["steps"], steps))
-        spreads[name] = load_json(os.path.join(h.out(name), "actor", "actor.json"))["behavior_spread"]
-    got, plain = spreads["spread"], spreads["plain"]
+        actor_summary = load_json(os.path.join(h.out(name), "actor", "actor.json"))
+        check(actor_summary["preset"] == name, "%s: actor.json preset %s" % (name, actor_summary.get("preset")))
+        spreads[name] = actor_summary["behavior_spread"]
+    got, plain = spreads["recommended"], spreads["paper"]
     check(got["behavior_sigma_floor"] == 0.01 and got["behavior_explore_share"] == share,
           "actor.json behavior_spread %s" % got)
     expected = check_widened_share(got, steps, share)
-    check(plain["widened_steps"] == 0 and plain["behavior_explore_share"] == 1, "defaults: %s" % plain)
-    print("crawler-2tasks.yaml: %d of %d steps widened with the variables set (expected %s), 0 with the "
-          "defaults" % (got["widened_steps"], steps, expected))
+    check(plain["widened_steps"] == 0 and plain["behavior_explore_share"] == 1, "preset paper: %s" % plain)
+    print("crawler-2tasks.yaml: %d of %d steps widened with preset recommended (expected %s), 0 with paper"
+          % (got["widened_steps"], steps, expected))
 
 
 def check_crawler_equivalence(h, spread_flags):

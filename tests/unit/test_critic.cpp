@@ -628,12 +628,14 @@ TEST_CASE("the critic's average-reward estimate converges to the target policy's
 }
 
 TEST_CASE("per-task settings: preset, then its task values, then flags, then the task's flags", "[critic][presets]") {
-  const LearnerPreset preset{"test", "a preset with task values",
-                             {{"estimator", "critic"},
-                              {"alpha", "0.1"},
-                              {"alpha", "0.2", "", "goal1"},
-                              {"truncate", "2", "", "goal1"},
-                              {"critic-step", "0.4", "crawler", "goal2"}}};
+  const Preset preset{"test",
+                      "a preset with task values",
+                      {{"estimator", "critic"},
+                       {"alpha", "0.1"},
+                       {"alpha", "0.2", "", "goal1"},
+                       {"truncate", "2", "", "goal1"},
+                       {"critic-step", "0.4", "crawler", "goal2"}},
+                      {}};
   auto resolve = [&](const std::string& env, const std::string& task,
                      std::vector<std::pair<std::string, std::string>> flags, std::vector<TaskSetting> own) {
     return resolve_learner_options(env, preset, flags, task, own);
@@ -665,6 +667,58 @@ TEST_CASE("per-task settings: preset, then its task values, then flags, then the
         std::vector<std::string>{"goal3", "goal0"});
 }
 
+TEST_CASE("a preset's behavior spread: for its environment, and fields given explicitly keep their values",
+          "[critic][presets]") {
+  BehaviorSpreadOptions crawler;
+  apply_preset_spread(crawler, "crawler", "recommended", {});
+  CHECK(crawler.sigma_floor == 0.01);
+  CHECK(crawler.explore_share == 0.1);
+  CHECK(crawler.widen == 1.0);
+  CHECK(crawler.from == 0);
+  BehaviorSpreadOptions given;
+  given.explore_share = 0.5;
+  apply_preset_spread(given, "crawler", "recommended", {"behavior_explore_share"});
+  CHECK(given.explore_share == 0.5);
+  CHECK(given.sigma_floor == 0.01);
+  for (const char* env : {"maze", "python"}) {
+    BehaviorSpreadOptions other;
+    apply_preset_spread(other, env, "recommended", {});
+    CHECK(fields_json(other) == fields_json(BehaviorSpreadOptions{}));
+  }
+  BehaviorSpreadOptions paper;
+  apply_preset_spread(paper, "crawler", "paper", {});
+  CHECK(fields_json(paper) == fields_json(BehaviorSpreadOptions{}));
+  // Every preset's behavior values name a spread field and apply on every environment.
+  for (const Preset& preset : presets())
+    for (const char* env : {"maze", "crawler", "python"}) {
+      BehaviorSpreadOptions spread;
+      CHECK_NOTHROW(apply_preset_spread(spread, env, preset.name, {}));
+      CHECK_NOTHROW(spread.validate());
+    }
+  CHECK_THROWS_WITH(apply_preset_spread(paper, "crawler", "best", {}), Catch::Contains("unknown preset 'best'"));
+}
+
+TEST_CASE("preset critic is recommended's base: the whole preset up to the twelfth crawler round",
+          "[critic][presets]") {
+  const LearnerOptions critic = resolve_learner_options("crawler", "critic", {});
+  CHECK(critic.estimator == Estimator::kCritic);
+  CHECK(critic.alpha == 0.006);
+  CHECK(critic.actor_rms == 0.99);
+  CHECK(critic.critic.lambda == 0.8);
+  CHECK(critic.actor_lambda == 0.5);
+  CHECK(critic.sigma_alpha_scale == 1.0);
+  for (const char* env : {"maze", "python"}) {  // where recommended is critic
+    nlohmann::json a = settings_json(resolve_learner_options(env, "critic", {}));
+    nlohmann::json b = settings_json(resolve_learner_options(env, "recommended", {}));
+    a.erase("preset");
+    b.erase("preset");
+    CHECK(a == b);
+  }
+  BehaviorSpreadOptions critic_spread;
+  apply_preset_spread(critic_spread, "crawler", "critic", {});
+  CHECK(fields_json(critic_spread) == fields_json(BehaviorSpreadOptions{}));
+}
+
 TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones are refused", "[critic][presets]") {
   const LearnerOptions paper = resolve_learner_options("maze", "paper", {});
   CHECK(paper.estimator == Estimator::kReinforce);
@@ -678,9 +732,11 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK(recommended.actor_rms == 0.0);  // the RMSProp actor step is the crawler's and Python's only
   CHECK(recommended.sigma_alpha_scale == 1.0);
   const LearnerOptions crawler = resolve_learner_options("crawler", "recommended", {});
+  CHECK(crawler.estimator == Estimator::kExpected);  // the crawler's values come after the common ones
   CHECK(crawler.alpha == 0.006);
   CHECK(crawler.actor_rms == 0.99);
-  CHECK(crawler.sigma_alpha_scale == 1.0);
+  CHECK(crawler.critic.lambda == 0.35);
+  CHECK(crawler.sigma_alpha_scale == 0.05);
   const LearnerOptions python = resolve_learner_options("python", "recommended", {});
   CHECK(python.alpha == 0.006);
   CHECK(python.actor_rms == 0.99);

@@ -9,6 +9,8 @@
 
 namespace chorus {
 
+struct BehaviorSpreadOptions;
+
 /// Which estimators a learner setting means something for.
 enum class AppliesTo {
   kEvery,        ///< every estimator
@@ -51,17 +53,31 @@ struct TaskSetting {
   static TaskSetting parse(const std::string& text);
 };
 
-/// A named, complete learner configuration (flags given explicitly override its values).
-struct LearnerPreset {
+/// A named, complete configuration of the learners and the actor's behavior spread (flags
+/// given explicitly override its values).
+struct Preset {
   const char* name;
   const char* summary;              ///< one line: what it is
-  std::vector<PresetValue> values;  ///< on top of the paper's defaults
+  std::vector<PresetValue> values;  ///< learner settings, on top of the paper's defaults
+  /// The actor's behavior spread (BehaviorSpreadOptions: each name is its flag without "--",
+  /// e.g. "behavior-explore-share"), for every task alike (PresetValue::task stays empty);
+  /// chorus-experiment and chorus-actor take it (apply_preset_spread).
+  std::vector<PresetValue> behavior;
 };
 
 /// Every preset; the first is the default ("paper").
-const std::vector<LearnerPreset>& learner_presets();
+const std::vector<Preset>& presets();
+/// Every preset as "NAME: SUMMARY | NAME: SUMMARY" (for --help).
+std::string preset_help();
 /// The preset called `name`; throws InputError naming the accepted ones.
-const LearnerPreset& find_preset(const std::string& name);
+const Preset& find_preset(const std::string& name);
+
+/// Sets each field of `spread` that preset `preset` gives a value for environment `env`, except
+/// those whose key (Field::key(), e.g. "behavior_sigma_floor") is in `given` (set explicitly:
+/// they override the preset). Throws InputError for an unknown preset, or for a spread the
+/// result refuses (BehaviorSpreadOptions::validate), naming the preset's values taken.
+void apply_preset_spread(BehaviorSpreadOptions& spread, const std::string& env, const std::string& preset,
+                         const std::vector<std::string>& given);
 
 /// The paper's step size for an environment: its EnvFamily::default_alpha (0.01 maze, 0.02 crawler).
 double default_alpha(const std::string& env);
@@ -77,7 +93,7 @@ LearnerOptions resolve_learner_options(const std::string& env, const std::string
                                        const std::vector<TaskSetting>& task_settings = {});
 
 /// resolve_learner_options with preset `preset` itself (any preset, e.g. one a test builds).
-LearnerOptions resolve_learner_options(const std::string& env, const LearnerPreset& preset,
+LearnerOptions resolve_learner_options(const std::string& env, const Preset& preset,
                                        const std::vector<std::pair<std::string, std::string>>& explicit_settings,
                                        const std::string& task, const std::vector<TaskSetting>& task_settings);
 

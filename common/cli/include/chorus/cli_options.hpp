@@ -78,6 +78,16 @@ void add_config_flags(CLI::App& app, Config& config) {
   Config::each_field(config, [&app](const Field& field, auto& value) { add_field_flag(app, field, value); });
 }
 
+/// The keys (Field::key()) of the fields of `config` whose flags `app` was given.
+template <class Config>
+std::vector<std::string> given_field_keys(const CLI::App& app, const Config& config) {
+  std::vector<std::string> keys;
+  Config::each_field(config, [&](const Field& field, const auto&) {
+    if (app.count(field.flag) > 0) keys.push_back(field.key());
+  });
+  return keys;
+}
+
 /// JSON of the learner settings' field: the preset and the flags given.
 inline void to_json(nlohmann::json& j, const LearnerFlags& flags) { j = flags.given_json(); }
 

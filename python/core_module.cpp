@@ -181,6 +181,8 @@ PYBIND11_MODULE(_core, m) {
       .def("describe", &LearnerOptions::describe)
       .def_readonly("preset", &LearnerOptions::preset)
       .def_readonly("alpha", &LearnerOptions::alpha);
+  m.def("preset_scope", py::overload_cast<const std::string&, const std::string&>(&preset_scope), py::arg("env"),
+        py::arg("config_text"), "What a preset's values are chosen by: the environment, or ENV/VARIANT (crawler/grid).");
   m.def("resolve_learner_options", &resolve, py::arg("env"), py::arg("preset"), py::arg("settings"),
         "Preset `preset` for `env` with `settings` (flag name -> text) on top; raises ValueError.");
   m.def("settings_json", [](const LearnerOptions& o) { return settings_json(o).dump(); },

@@ -533,6 +533,10 @@ std::unique_ptr<Environment> make_crawler_environment(const std::string& config_
   return std::make_unique<CrawlerEnvironment>(CrawlerConfig::parse(config_text, "crawler config"), seed);
 }
 
+std::string crawler_features(const std::string& config_text) {
+  return CrawlerConfig::parse(config_text, "crawler config").features;
+}
+
 std::unique_ptr<Policy> make_crawler_policy(const std::string& config_text) {
   return std::make_unique<GaussianPolicy>(parse_feature_kind(CrawlerConfig::parse(config_text, "crawler config").features));
 }

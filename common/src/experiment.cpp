@@ -60,10 +60,11 @@ void ExperimentConfig::resolve_learners(const std::string& preset,
                                         const std::vector<std::pair<std::string, std::string>>& given,
                                         const std::vector<TaskSetting>& task_settings,
                                         const std::vector<std::string>& spread_given) {
-  apply_preset_spread(spread, env.env, preset, spread_given);
-  learner = resolve_learner_options(env.env, preset, given, "", task_settings);
-  task_learner =
-      resolve_task_options(env.env, preset, given, task_settings, env_shape(env.env, load_env_config(env)).reward_names);
+  const std::string config_text = load_env_config(env);
+  const std::string scope = preset_scope(env.env, config_text);  // "crawler/grid": the values for its features
+  apply_preset_spread(spread, scope, preset, spread_given);
+  learner = resolve_learner_options(scope, preset, given, "", task_settings);
+  task_learner = resolve_task_options(scope, preset, given, task_settings, env_shape(env.env, config_text).reward_names);
 }
 
 const LearnerOptions& ExperimentConfig::learner_for(const std::string& task) const {

@@ -22,6 +22,13 @@ double parse_number(const char* name, const std::string& text) {
   return value;
 }
 
+/// True when a preset value for `value_env` ("": every environment, "crawler", or a variant
+/// "crawler/grid") applies in preset scope `scope` (preset_scope: "maze", "crawler/grid").
+bool applies_in(const char* value_env, const std::string& scope) {
+  const std::string env(value_env);
+  return env.empty() || env == scope || scope.rfind(env + "/", 0) == 0;
+}
+
 /// A setting that is one double field of LearnerOptions.
 #define CHORUS_NUMBER_SETTING(NAME, FIELD, APPLIES, HELP)                                                   \
   LearnerSetting {                                                                                         \
@@ -131,13 +138,14 @@ const std::vector<Preset>& presets() {
   static const std::vector<Preset> presets = {
       {"paper", "the paper's Figure 1 with its settings (normalized step, gamma 0.9, baseline 0)", {}, {}},
       {"recommended",
-       "the best measured: critic's values, and on the crawler the expected-gradient critic (critic-lambda 0.35, "
-       "sigma-alpha-scale 0.05) with the actor's behavior spread in a tenth of the steps (sigma floor 0.01)",
+       "the best measured: critic's values, and on the crawler's grid features the expected-gradient critic "
+       "(critic-lambda 0.35, sigma-alpha-scale 0.05) with the actor's behavior spread in a tenth of the steps (sigma "
+       "floor 0.01)",
        extended(critic_values(),
-                {{"estimator", "expected", "crawler"},
-                 {"critic-lambda", "0.35", "crawler"},
-                 {"sigma-alpha-scale", "0.05", "crawler"}}),
-       {{"behavior-sigma-floor", "0.01", "crawler"}, {"behavior-explore-share", "0.1", "crawler"}}},
+                {{"estimator", "expected", "crawler/grid"},
+                 {"critic-lambda", "0.35", "crawler/grid"},
+                 {"sigma-alpha-scale", "0.05", "crawler/grid"}}),
+       {{"behavior-sigma-floor", "0.01", "crawler/grid"}, {"behavior-explore-share", "0.1", "crawler/grid"}}},
       {"critic",
        "off-policy differential actor-critic, importance weights truncated at 1, lambda-traces (recommended "
        "up to the twelfth crawler round; the maze's recommended)",
@@ -167,7 +175,7 @@ void apply_preset_spread(BehaviorSpreadOptions& spread, const std::string& env, 
                          const std::vector<std::string>& given) {
   std::string applied;  // "--flag value" of each value taken, for a refusal of the spread they make
   for (const PresetValue& value : find_preset(preset).behavior) {
-    if (*value.env != '\0' && env != value.env) continue;
+    if (!applies_in(value.env, env)) continue;
     bool known = false;
     BehaviorSpreadOptions::each_field(spread, [&](const Field& field, auto& target) {
       if (field.flag != std::string("--") + value.name) return;
@@ -190,7 +198,7 @@ void apply_preset_spread(BehaviorSpreadOptions& spread, const std::string& env, 
 
 double default_alpha(const std::string& env) {
   for (const EnvFamily& family : env_families())
-    if (family.name == env) return family.default_alpha;
+    if (family.name == env.substr(0, env.find('/'))) return family.default_alpha;
   return EnvFamily{}.default_alpha;  // an environment this build lacks: refused where it is built
 }
 
@@ -245,7 +253,7 @@ namespace {
 void apply_preset(LearnerOptions& options, const Preset& preset, const std::string& env,
                   const std::string& task) {
   for (const PresetValue& value : preset.values)
-    if ((*value.env == '\0' || env == value.env) && task == value.task)
+    if (applies_in(value.env, env) && task == value.task)
       find_setting(value.name).apply(options, value.value);
 }
 
@@ -291,7 +299,7 @@ std::vector<std::string> tasks_named(const std::string& env, const std::string& 
     if (!task.empty() && std::find(tasks.begin(), tasks.end(), task) == tasks.end()) tasks.push_back(task);
   };
   for (const PresetValue& value : find_preset(preset_name).values)
-    if (*value.env == '\0' || env == value.env) add(value.task);
+    if (applies_in(value.env, env)) add(value.task);
   for (const TaskSetting& given : task_settings) add(given.task);
   return tasks;
 }

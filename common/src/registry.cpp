@@ -36,6 +36,15 @@ std::string supported_envs() {
 
 std::string load_env_config(const EnvOptions& options) { return env_family(options.env).load_config(options); }
 
+std::string preset_scope(const std::string& env, const std::string& config_text) {
+  const EnvFamily& family = env_family(env);
+  return family.preset_variant ? env + "/" + family.preset_variant(config_text) : env;
+}
+
+std::string preset_scope(const EnvOptions& options) {
+  return env_family(options.env).preset_variant ? preset_scope(options.env, load_env_config(options)) : options.env;
+}
+
 std::unique_ptr<Environment> make_environment(const std::string& env, const std::string& config_text,
                                               std::uint64_t seed) {
   return env_family(env).make_environment(config_text, seed);

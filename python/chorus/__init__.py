@@ -175,7 +175,8 @@ class Learner:
         if task not in names:
             raise ValueError(f"task {task!r} is not a task of {env} (expected one of {', '.join(names)})")
         self.task = task
-        self.options = _core.resolve_learner_options(env, preset, _settings_text(learner_settings))
+        self.options = _core.resolve_learner_options(_core.preset_scope(env, text), preset,
+                                                     _settings_text(learner_settings))
         self._core = _core.Learner(env, text, names.index(task), len(names), self.options)
 
     def consume(self, observations, actions, behavior_prob, rewards, behavior_policy=None):

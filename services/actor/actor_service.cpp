@@ -67,7 +67,7 @@ class ParamsReaders {
 }  // namespace
 
 void ActorConfig::apply_preset(const std::vector<std::string>& given) {
-  apply_preset_spread(spread, env.env, preset, given);
+  apply_preset_spread(spread, preset_scope(env), preset, given);
 }
 
 void ActorConfig::validate() const {

@@ -97,8 +97,9 @@ ServedSpec serve(const LearnerConfig& config, const std::string& task, const dds
   served.flow = dds::parse_flow_mode(spec.flow);
   // A --task-setting (or a preset value) naming a task applies to that task's learner only; each
   // task it names must be one of the served shape's.
-  config.learner.check_tasks(shape.name, served.shape.reward_names);
-  served.options = config.learner.resolve(shape.name, task);
+  const std::string scope = preset_scope(shape.name, spec.config_text);  // the crawler's: with its features
+  config.learner.check_tasks(scope, served.shape.reward_names);
+  served.options = config.learner.resolve(scope, task);
   if (!config.gamma_given) served.options.gamma = spec.gamma;
   served.options.mode = parse_learner_mode(config.mode);
   served.options.validate();

@@ -58,9 +58,10 @@ class Presets(unittest.TestCase):
         self.assertNotIn("actor_lambda", expected["variant"])
 
     def test_the_crawler_preset_carries_the_actor_behavior_spread(self):
-        # recommended's crawler values: the expected-gradient learner and a behavior spread in a
-        # tenth of the steps, taken by chorus-experiment and chorus-actor alike; the flags given
-        # override each spread value; the maze's spread stays the plain one.
+        # recommended's values for the crawler's grid features: the expected-gradient learner and a
+        # behavior spread in a tenth of the steps, taken by chorus-experiment and chorus-actor
+        # alike; the flags given override each spread value; the maze's spread and the broad
+        # features' stay the plain one (there recommended is critic).
         probe = run(self.exe, "--dump-config", "--env", "crawler")
         if probe.returncode != 0 and "unknown environment 'crawler'" in probe.stderr:
             self.skipTest("built without the Bullet crawler")
@@ -72,19 +73,25 @@ class Presets(unittest.TestCase):
             with self.subTest(exe=os.path.basename(exe)):
                 rec = self.dump("--env", "crawler", "--features", "grid", "--preset", "recommended", exe=exe)
                 self.assertEqual(spread(rec), dict(plain, behavior_sigma_floor=0.01, behavior_explore_share=0.1))
-                over = self.dump("--env", "crawler", "--preset", "recommended", "--behavior-explore-share", "1", exe=exe)
+                over = self.dump("--env", "crawler", "--features", "grid", "--preset", "recommended",
+                                 "--behavior-explore-share", "1", exe=exe)
                 self.assertEqual(spread(over), dict(plain, behavior_sigma_floor=0.01))
-                self.assertEqual(spread(self.dump("--env", "crawler", exe=exe)), plain)
+                self.assertEqual(spread(self.dump("--env", "crawler", "--features", "grid", exe=exe)), plain)
                 self.assertEqual(spread(self.dump("--preset", "recommended", exe=exe)), plain)  # the maze
-                proc = run(exe, "--dump-config", "--env", "crawler", "--preset", "recommended",
+                broad = self.dump("--env", "crawler", "--features", "broad", "--preset", "recommended", exe=exe)
+                self.assertEqual(spread(broad), plain)  # the grid's values only
+                proc = run(exe, "--dump-config", "--env", "crawler", "--features", "grid", "--preset", "recommended",
                            "--behavior-sigma-floor", "0")
                 self.assertEqual(proc.returncode, 2, proc.stderr)
                 self.assertIn("needs a widened behavior to mix in", proc.stderr)
-                self.assertIn("preset 'recommended' sets --behavior-explore-share 0.1 for crawler", proc.stderr)
-        rec = self.dump("--env", "crawler", "--preset", "recommended")
+                self.assertIn("preset 'recommended' sets --behavior-explore-share 0.1 for crawler/grid", proc.stderr)
+        rec = self.dump("--env", "crawler", "--features", "grid", "--preset", "recommended")
         self.assertEqual(rec["learner_settings"]["estimator"], "expected")
         self.assertEqual(rec["learner_settings"]["critic-lambda"], 0.35)
         self.assertEqual(rec["learner_settings"]["sigma-alpha-scale"], 0.05)
+        broad = self.dump("--env", "crawler", "--features", "broad", "--preset", "recommended")
+        critic = self.dump("--env", "crawler", "--features", "broad", "--preset", "critic")
+        self.assertEqual(broad["learner_settings"], dict(critic["learner_settings"], preset="recommended"))
         if os.path.exists(actor):
             self.assertEqual(self.dump("--env", "crawler", "--preset", "recommended", exe=actor)["preset"], "recommended")
             proc = run(actor, "--dump-config", "--preset", "best")

@@ -646,6 +646,8 @@ TEST_CASE("per-task settings: preset, then its task values, then flags, then the
   CHECK(resolve("maze", "goal1", {}, {}).truncate == 2.0);
   CHECK(resolve("maze", "goal2", {}, {}).critic.step == 0.3);  // that value is the crawler's only
   CHECK(resolve("crawler", "goal2", {}, {}).critic.step == 0.4);
+  CHECK(resolve("crawler/broad", "goal2", {}, {}).critic.step == 0.4);  // a bare name: each of its variants
+  CHECK(resolve_learner_options("crawler/grid", "paper", {}).alpha == 0.02);  // the family's default α
   // Flags given for every task override the preset's task values; a task's own flags override both.
   CHECK(resolve("maze", "goal1", {{"alpha", "0.5"}}, {}).alpha == 0.5);
   CHECK(resolve("maze", "goal1", {{"alpha", "0.5"}}, {{"goal1", "alpha", "0.7"}}).alpha == 0.7);
@@ -670,17 +672,17 @@ TEST_CASE("per-task settings: preset, then its task values, then flags, then the
 TEST_CASE("a preset's behavior spread: for its environment, and fields given explicitly keep their values",
           "[critic][presets]") {
   BehaviorSpreadOptions crawler;
-  apply_preset_spread(crawler, "crawler", "recommended", {});
+  apply_preset_spread(crawler, "crawler/grid", "recommended", {});
   CHECK(crawler.sigma_floor == 0.01);
   CHECK(crawler.explore_share == 0.1);
   CHECK(crawler.widen == 1.0);
   CHECK(crawler.from == 0);
   BehaviorSpreadOptions given;
   given.explore_share = 0.5;
-  apply_preset_spread(given, "crawler", "recommended", {"behavior_explore_share"});
+  apply_preset_spread(given, "crawler/grid", "recommended", {"behavior_explore_share"});
   CHECK(given.explore_share == 0.5);
   CHECK(given.sigma_floor == 0.01);
-  for (const char* env : {"maze", "python"}) {
+  for (const char* env : {"maze", "python", "crawler/broad", "crawler"}) {  // the grid's values only
     BehaviorSpreadOptions other;
     apply_preset_spread(other, env, "recommended", {});
     CHECK(fields_json(other) == fields_json(BehaviorSpreadOptions{}));
@@ -690,12 +692,12 @@ TEST_CASE("a preset's behavior spread: for its environment, and fields given exp
   CHECK(fields_json(paper) == fields_json(BehaviorSpreadOptions{}));
   // Every preset's behavior values name a spread field and apply on every environment.
   for (const Preset& preset : presets())
-    for (const char* env : {"maze", "crawler", "python"}) {
+    for (const char* env : {"maze", "crawler/grid", "crawler/broad", "python"}) {
       BehaviorSpreadOptions spread;
       CHECK_NOTHROW(apply_preset_spread(spread, env, preset.name, {}));
       CHECK_NOTHROW(spread.validate());
     }
-  CHECK_THROWS_WITH(apply_preset_spread(paper, "crawler", "best", {}), Catch::Contains("unknown preset 'best'"));
+  CHECK_THROWS_WITH(apply_preset_spread(paper, "crawler/grid", "best", {}), Catch::Contains("unknown preset 'best'"));
 }
 
 TEST_CASE("preset critic is recommended's base: the whole preset up to the twelfth crawler round",
@@ -707,7 +709,7 @@ TEST_CASE("preset critic is recommended's base: the whole preset up to the twelf
   CHECK(critic.critic.lambda == 0.8);
   CHECK(critic.actor_lambda == 0.5);
   CHECK(critic.sigma_alpha_scale == 1.0);
-  for (const char* env : {"maze", "python"}) {  // where recommended is critic
+  for (const char* env : {"maze", "python", "crawler/broad"}) {  // where recommended is critic
     nlohmann::json a = settings_json(resolve_learner_options(env, "critic", {}));
     nlohmann::json b = settings_json(resolve_learner_options(env, "recommended", {}));
     a.erase("preset");
@@ -731,8 +733,8 @@ TEST_CASE("presets resolve, flags override them, and conflicting or unknown ones
   CHECK_FALSE(settings_json(recommended).contains("step"));
   CHECK(recommended.actor_rms == 0.0);  // the RMSProp actor step is the crawler's and Python's only
   CHECK(recommended.sigma_alpha_scale == 1.0);
-  const LearnerOptions crawler = resolve_learner_options("crawler", "recommended", {});
-  CHECK(crawler.estimator == Estimator::kExpected);  // the crawler's values come after the common ones
+  const LearnerOptions crawler = resolve_learner_options("crawler/grid", "recommended", {});
+  CHECK(crawler.estimator == Estimator::kExpected);  // the grid's values come after the common ones
   CHECK(crawler.alpha == 0.006);
   CHECK(crawler.actor_rms == 0.99);
   CHECK(crawler.critic.lambda == 0.35);

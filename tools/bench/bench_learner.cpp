@@ -72,18 +72,18 @@ void print_learner(const char* label, const LearnerBenchResult& r) {
 void learner_case(const char* key, const char* label, const Policy& policy, const TransitionBatch& stream,
                   const std::string& env, int repeats, nlohmann::json& out) {
   const LearnerOptions paper = resolve_learner_options(env, "paper", {});
-  const LearnerOptions critic = resolve_learner_options(env, "recommended", {});
+  const LearnerOptions critic = resolve_learner_options(env, "critic", {});
   const LearnerBenchResult r = bench_learner(policy, stream, paper, repeats);
   print_learner(label, r);
   const double critic_rate = learner_updates_per_s(policy, stream, critic, repeats);
   const double paper_rate = learner_updates_per_s(policy, stream, paper, repeats);  // again, beside it
-  std::printf("learner %s, critic estimator (preset recommended: %s): %.2f M updates/s, %.2fx the paper's "
+  std::printf("learner %s, critic estimator (preset critic: %s): %.2f M updates/s, %.2fx the paper's "
               "estimator measured beside it (%.2f M/s)\n",
               label, critic.describe().c_str(), critic_rate / 1e6, critic_rate / paper_rate, paper_rate / 1e6);
-  const LearnerOptions expected = resolve_learner_options(env, "recommended", {{"estimator", "expected"}});
+  const LearnerOptions expected = resolve_learner_options(env, "critic", {{"estimator", "expected"}});
   const double expected_rate = learner_updates_per_s(policy, stream, expected, repeats);
   const double paper_again = learner_updates_per_s(policy, stream, paper, repeats);
-  std::printf("learner %s, expected estimator (preset recommended with --estimator expected: %s): %.2f M updates/s, "
+  std::printf("learner %s, expected estimator (preset critic with --estimator expected: %s): %.2f M updates/s, "
               "%.2fx the paper's estimator measured beside it (%.2f M/s)\n",
               label, expected.describe().c_str(), expected_rate / 1e6, expected_rate / paper_again, paper_again / 1e6);
   const std::string k = std::string("learner_") + key;

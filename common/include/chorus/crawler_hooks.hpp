@@ -22,6 +22,8 @@ std::unique_ptr<Evaluator> make_crawler_evaluator(const std::string& config_text
 /// Rollout evaluator (metric avg_reward) of a reward expression over the crawler's signals.
 std::unique_ptr<Evaluator> make_crawler_reward_evaluator(const std::string& config_text, const Policy& policy,
                                                          const EvalOptions& options, RewardExpression reward);
+/// The feature map the configuration text names ("broad" or "grid"): its preset variant.
+std::string crawler_features(const std::string& config_text);
 /// The crawler's built-in tasks as reward expressions (forward, backward).
 std::vector<TaskExpression> crawler_config_tasks(const std::string& config_text);
 

@@ -32,7 +32,8 @@ struct LearnerSetting {
 /// Every learner setting, in --help order.
 const std::vector<LearnerSetting>& learner_settings();
 
-/// One value of a preset: setting `name` = `value`, for environment `env` only when not empty,
+/// One value of a preset: setting `name` = `value`, for environment `env` only when not empty
+/// (a name, "crawler", for every variant of it, or one variant, "crawler/grid": preset_scope),
 /// and for the learner of task `task` only when not empty (it then overrides the preset's value
 /// for every task).
 struct PresetValue {
@@ -78,6 +79,9 @@ const Preset& find_preset(const std::string& name);
 /// result refuses (BehaviorSpreadOptions::validate), naming the preset's values taken.
 void apply_preset_spread(BehaviorSpreadOptions& spread, const std::string& env, const std::string& preset,
                          const std::vector<std::string>& given);
+
+// In the functions below `env` is a preset scope (preset_scope: "maze", "crawler/grid"); a value
+// for a bare environment name applies to each of its variants, one for a variant to it only.
 
 /// The paper's step size for an environment: its EnvFamily::default_alpha (0.01 maze, 0.02 crawler).
 double default_alpha(const std::string& env);

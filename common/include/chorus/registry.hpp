@@ -103,7 +103,16 @@ struct EnvFamily {
   /// The shapes from the configuration text without building an environment (a family whose
   /// environment lives elsewhere, the Python one); null: build one and ask it.
   EnvShape (*shape)(const std::string& config_text) = nullptr;
+  /// The variant of the configuration a preset value may be for, after a slash (the crawler's
+  /// feature map: "crawler/grid"); null: the family has none.
+  std::string (*preset_variant)(const std::string& config_text) = nullptr;
 };
+
+/// What a preset's values are chosen by (PresetValue::env): `env`, or "ENV/VARIANT" for a
+/// family with variants (EnvFamily::preset_variant of `config_text`: "crawler/grid").
+std::string preset_scope(const std::string& env, const std::string& config_text);
+/// preset_scope of the configuration `options` name (read only when the family has variants).
+std::string preset_scope(const EnvOptions& options);
 
 /// The environments of this build, one row each (common/src/registry.cpp).
 const std::vector<EnvFamily>& env_families();

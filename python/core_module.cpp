@@ -124,7 +124,7 @@ py::tuple experiment(const std::vector<std::pair<std::string, std::string>>& opt
     for (const auto& [name, value] : values) own.push_back({task, name, value});
   std::vector<std::string> keys;  // the options given override the preset's behavior spread
   for (const auto& option : options) keys.push_back(option.first);
-  config.resolve_learners(preset, {settings.begin(), settings.end()}, own, keys);
+  config.resolve_preset(preset, {settings.begin(), settings.end()}, own, keys);
   config.validate();
   std::vector<CurveRow> rows;
   {

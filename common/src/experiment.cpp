@@ -56,10 +56,10 @@ bool ExperimentConfig::streams_trial(std::uint64_t trial) const {
   return std::find(stream_csv.begin(), stream_csv.end(), std::to_string(trial)) != stream_csv.end();
 }
 
-void ExperimentConfig::resolve_learners(const std::string& preset,
-                                        const std::vector<std::pair<std::string, std::string>>& given,
-                                        const std::vector<TaskSetting>& task_settings,
-                                        const std::vector<std::string>& spread_given) {
+void ExperimentConfig::resolve_preset(const std::string& preset,
+                                      const std::vector<std::pair<std::string, std::string>>& given,
+                                      const std::vector<TaskSetting>& task_settings,
+                                      const std::vector<std::string>& spread_given) {
   const std::string config_text = load_env_config(env);
   const std::string scope = preset_scope(env.env, config_text);  // "crawler/grid": the values for its features
   apply_preset_spread(spread, scope, preset, spread_given);

@@ -169,7 +169,7 @@ ActorConfig parse_actor_flags(const std::vector<std::string>& args) {
     throw InputError(e.what());
   }
   config.env.env = "python";
-  config.apply_preset(given_field_keys(app, config.spread));
+  config.apply_preset(app);
   config.validate();  // before the environment is reset
   return config;
 }

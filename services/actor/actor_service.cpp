@@ -66,8 +66,8 @@ class ParamsReaders {
 
 }  // namespace
 
-void ActorConfig::apply_preset(const std::vector<std::string>& given) {
-  apply_preset_spread(spread, preset_scope(env), preset, given);
+void ActorConfig::apply_preset(const CLI::App& parsed) {
+  apply_preset_spread(spread, preset_scope(env), preset, given_field_keys(parsed, spread));
 }
 
 void ActorConfig::validate() const {

@@ -33,9 +33,9 @@ struct ActorConfig {
   std::string out;                     ///< if set: DIR/actor.json at exit
 
   /// Sets `spread` from preset `preset`'s behavior values for this environment but for the
-  /// fields whose keys `given` names (set by flags: apply_preset_spread); throws InputError for
-  /// an unknown preset.
-  void apply_preset(const std::vector<std::string>& given);
+  /// fields whose flags `parsed` was given (they override it: apply_preset_spread); throws
+  /// InputError for an unknown preset.
+  void apply_preset(const CLI::App& parsed);
   /// Throws InputError naming the first bad value and its accepted range.
   void validate() const;
   /// The configuration as JSON text (--dump-config, start-up log).

@@ -8,5 +8,5 @@ int main(int argc, char** argv) {
   CLI::App app{"chorus behavior actor: steps the environment and publishes its transitions over DDS.", "chorus-actor"};
   return chorus::run_service_main<chorus::ActorService>(
       app, argc, argv, config, [](const chorus::ActorConfig&) { return std::string("actor"); },
-      [&config](const CLI::App& parsed) { config.apply_preset(chorus::given_field_keys(parsed, config.spread)); });
+      [&config](const CLI::App& parsed) { config.apply_preset(parsed); });
 }

@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
   app.add_flag("--quiet", quiet, "no progress line");
 
   return chorus::run_cli(app, argc, argv, [&] {
-    config.resolve_learners(learner_flags.preset, learner_flags.given, learner_flags.task_settings,
+    config.resolve_preset(learner_flags.preset, learner_flags.given, learner_flags.task_settings,
                             chorus::given_field_keys(app, config.spread));
     config.validate();
     if (dump_config) {

@@ -65,8 +65,8 @@ struct ExperimentConfig {
   /// resolve_task_options), and `spread` from the preset's behavior values for this environment
   /// but for the fields whose keys `spread_given` names (given explicitly: apply_preset_spread);
   /// throws InputError.
-  void resolve_learners(const std::string& preset, const std::vector<std::pair<std::string, std::string>>& given,
-                        const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& spread_given);
+  void resolve_preset(const std::string& preset, const std::vector<std::pair<std::string, std::string>>& given,
+                      const std::vector<TaskSetting>& task_settings, const std::vector<std::string>& spread_given);
   /// The learner options of task `task`: its own (task_learner) or `learner`.
   const LearnerOptions& learner_for(const std::string& task) const;
 

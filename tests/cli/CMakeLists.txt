@@ -31,3 +31,9 @@ add_test(NAME cli.fleet_sim
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_fleet_sim_cli.py
                  --bin $<TARGET_FILE_DIR:chorus-fleet-sim>)
 set_tests_properties(cli.fleet_sim PROPERTIES LABELS cli TIMEOUT 120)
+
+# tools/compare-runs: pooled means and bootstrap intervals against hand computations, coverage, bad input.
+add_test(NAME cli.compare_runs
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_compare_runs_cli.py
+                 --source ${PROJECT_SOURCE_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/compare_runs_cli)
+set_tests_properties(cli.compare_runs PROPERTIES LABELS cli TIMEOUT 120)

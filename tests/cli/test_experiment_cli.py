@@ -1,27 +1,21 @@
 #!/usr/bin/python3
 """Smoke and bad-input tests of chorus-experiment, tools/plot-curves, tools/curves-table, tools/policy-overlap,
 tools/plot-stream and tools/plot-tradeoff."""
-import argparse
 import csv
-import importlib.machinery
-import importlib.util
 import json
 import math
 import os
 import random
 import shutil
-import subprocess
-import sys
 import unittest
+
+import cli_support
 
 ARGS = None
 
 
 def run(*cmd, expect=None):
-    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=240)
-    if expect is not None and proc.returncode != expect:
-        raise AssertionError(f"{cmd}: exit {proc.returncode}, expected {expect}\nstdout:{proc.stdout}\nstderr:{proc.stderr}")
-    return proc
+    return cli_support.run(*cmd, expect=expect, timeout=240)
 
 
 class ExperimentCli(unittest.TestCase):
@@ -276,11 +270,7 @@ class ExperimentCli(unittest.TestCase):
 
 
 def load_tool(name):
-    path = os.path.join(ARGS.source, "tools", name)
-    loader = importlib.machinery.SourceFileLoader(name.replace("-", "_"), path)
-    module = importlib.util.module_from_spec(importlib.util.spec_from_loader(loader.name, loader))
-    loader.exec_module(module)
-    return module
+    return cli_support.load_tool(ARGS.source, name)
 
 
 class PolicyOverlap(unittest.TestCase):
@@ -342,10 +332,5 @@ class PolicyOverlap(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--bin", required=True)
-    parser.add_argument("--source", required=True)
-    parser.add_argument("--work", required=True)
-    parser.add_argument("--with-crawler", action="store_true")
-    ARGS, rest = parser.parse_known_args()
-    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
+    ARGS, argv = cli_support.parse_test_args("--bin", "--source", "--work", switches=["--with-crawler"])
+    unittest.main(argv=argv, verbosity=2)

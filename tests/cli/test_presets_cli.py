@@ -3,23 +3,15 @@
 its resolved settings (the learners' and the actor's behavior spread), flags override it, bad presets and conflicting or out-of-range flags
 exit 2 naming the flag and the accepted range; and on a fixed seed the `recommended` preset
 is ahead of `paper` on the maze by more than the trial spread allows by chance."""
-import argparse
 import json
 import math
 import os
 import shutil
-import subprocess
-import sys
 import unittest
 
+from cli_support import parse_test_args, run
+
 ARGS = None
-
-
-def run(*cmd, expect=None):
-    proc = subprocess.run([str(c) for c in cmd], capture_output=True, text=True, timeout=120)
-    if expect is not None and proc.returncode != expect:
-        raise AssertionError(f"{cmd}: exit {proc.returncode}, expected {expect}\nstdout:{proc.stdout}\nstderr:{proc.stderr}")
-    return proc
 
 
 class Presets(unittest.TestCase):
@@ -215,8 +207,5 @@ class Presets(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--bin", required=True)
-    parser.add_argument("--work", required=True)
-    ARGS, rest = parser.parse_known_args()
-    unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
+    ARGS, argv = parse_test_args("--bin", "--work")
+    unittest.main(argv=argv, verbosity=2)

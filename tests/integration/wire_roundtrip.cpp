@@ -171,9 +171,9 @@ void check_flat(const char* type, Fields fields) {
   std::printf("%s: %zu fields set, round-tripped and compared\n", type, count);
 }
 
-}  // namespace
-
-int main() {
+/// A 1000-step batch of 3 observation doubles, 2 actions, 2 rewards and 2 raw signals per
+/// step, every header field and many values far from their defaults.
+TransitionBatch sample_batch() {
   TransitionBatch batch;
   batch.actor_id = 0xfedcba9876543210ULL;
   batch.epoch = 4000000000U;
@@ -194,6 +194,12 @@ int main() {
     batch.signals.push_back(-1.0 / (i + 3));
   }
   batch.num_signals = 2;
+  return batch;
+}
+
+/// TransitionBatch: bounded CDR, the full round trip, older builds' batches and the signals skipped.
+void check_batch() {
+  const TransitionBatch batch = sample_batch();
   // The data-sharing variant (every sequence bounded) writes the same CDR as the IDL's type, so
   // recordings and other vendors read it unchanged; a batch fits it up to the bound.
   expect(dds::encode_bounded(batch) == dds::encode(batch), "bounded TransitionBatch CDR == unbounded CDR");
@@ -208,7 +214,10 @@ int main() {
   expect(b.num_signals == 2 && same_bits(b.signals, batch.signals), "batch signals bit for bit");
   older_builds_decode(batch);
   for (std::size_t steps : {std::size_t{1}, std::size_t{3}, batch.size()}) signals_skipped(batch, steps);
+}
 
+/// A maze EnvSpec with every field set.
+dds::EnvSpecMsg sample_env_spec() {
   dds::EnvSpecMsg spec;
   spec.actor_id = 42;
   spec.epoch = 7;
@@ -227,6 +236,12 @@ int main() {
   spec.planned_steps = 100000;
   spec.batch_size = 64;
   spec.shape.signal_names = {"state", "action"};
+  return spec;
+}
+
+/// EnvSpec: the round trip, and an older build's EnvSpec (no signal names) decodes.
+void check_env_spec() {
+  dds::EnvSpecMsg spec = sample_env_spec();
   const dds::EnvSpecMsg s = round_trip(spec);
   expect(s.shape.signal_names == spec.shape.signal_names, "EnvSpec signal names");
   spec.shape.signal_names.clear();
@@ -242,9 +257,11 @@ int main() {
              s.switch_every == 500 && s.flow == "realtime" && s.seed == 99 && s.planned_steps == 100000 &&
              s.batch_size == 64,
          "EnvSpec fields");
+}
 
-  // The flat messages: every field (from its CHORUS_*_FIELDS list, so a new field is covered
-  // without editing this test) set to a distinct non-default value, and compared after the trip.
+/// The flat messages: every field (from its CHORUS_*_FIELDS list, so a new field is covered
+/// without editing this test) set to a distinct non-default value, and compared after the trip.
+void check_flat_messages() {
   check_flat<dds::PolicyParamsMsg>("PolicyParams", [](auto& x, auto& y, auto visit) {
     CHORUS_POLICY_PARAMS_FIELDS(VISIT)
   });
@@ -260,7 +277,14 @@ int main() {
   check_flat<dds::RecorderStatusMsg>("RecorderStatus", [](auto& x, auto& y, auto visit) {
     CHORUS_RECORDER_STATUS_FIELDS(VISIT)
   });
+}
 
+}  // namespace
+
+int main() {
+  check_batch();
+  check_env_spec();
+  check_flat_messages();
   if (failures == 0) std::printf("every wire type round-trips through CDR unchanged\n");
   return failures == 0 ? 0 : 1;
 }

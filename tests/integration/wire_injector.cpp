@@ -9,7 +9,9 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include "chorus/dds/bus.hpp"
 
@@ -34,27 +36,45 @@ int fail(const std::string& what) {
   return 1;
 }
 
-int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dds::Notifier& notifier) {
-  auto writer = participant.params_writer(spec.shape.reward_names.at(1));
-  auto status_reader = participant.actor_status_reader(&notifier);
-  dds::ActorStatusMsg status;
-  bool have_status = false;
-  auto poll = [&] {
+/// The latest ActorStatus of one actor, as it arrives.
+class ActorStatusWatch {
+ public:
+  ActorStatusWatch(dds::Participant& participant, dds::Notifier& notifier, std::uint64_t actor_id)
+      : reader_(participant.actor_status_reader(&notifier)), actor_id_(actor_id) {}
+
+  /// Takes every sample that has arrived; keeps the actor's latest.
+  void poll() {
     dds::ActorStatusMsg s;
     dds::SampleMeta meta;
-    while (status_reader->take(s, &meta))
-      if (meta.valid_data && s.actor_id == spec.actor_id) {
-        status = s;
-        have_status = true;
+    while (reader_->take(s, &meta))
+      if (meta.valid_data && s.actor_id == actor_id_) {
+        status_ = s;
+        have_status_ = true;
       }
-  };
-  if (!wait_until(
-          [&] {
-            poll();
-            return have_status && writer->matched() > 0;
-          },
-          notifier, 20))
-    return fail("no actor status / no matched actor");
+  }
+  bool have_status() const { return have_status_; }
+  const dds::ActorStatusMsg& status() const { return status_; }
+
+ private:
+  std::unique_ptr<dds::Reader<dds::ActorStatusMsg>> reader_;
+  std::uint64_t actor_id_;
+  dds::ActorStatusMsg status_;
+  bool have_status_ = false;
+};
+
+/// Which of the actor's counters a PolicyParams sample must raise.
+enum class Count { kAccepted, kRejected, kForeign };
+
+/// One sample to publish, the counter it must raise and what it is.
+struct ParamsStep {
+  dds::PolicyParamsMsg msg;
+  Count count;
+  const char* what;
+};
+
+/// The samples inject_params publishes, in order: one good, one of another actor's learner, and
+/// six the actor must refuse.
+std::vector<ParamsStep> params_steps(const dds::EnvSpecMsg& spec) {
   const std::size_t n = spec.shape.num_states * spec.shape.num_actions;
   dds::PolicyParamsMsg good;
   good.task = spec.shape.reward_names.at(1);
@@ -83,39 +103,52 @@ int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dd
   auto other_system = good;  // a learner bound to another actor: ignored, counted as foreign
   other_system.actor_id = spec.actor_id ^ 1;
   other_system.version = 14;
-  enum class Count { kAccepted, kRejected, kForeign };
-  struct Step {
-    const dds::PolicyParamsMsg* msg;
-    Count count;
-    const char* what;
-  };
-  const Step steps[] = {{&bad_length, Count::kRejected, "wrong length"},
-                        {&non_finite, Count::kRejected, "NaN"},
-                        {&infinite, Count::kRejected, "-Inf"},
-                        {&good, Count::kAccepted, "good"},
-                        {&stale, Count::kRejected, "stale version"},
-                        {&unknown, Count::kRejected, "another task's name in task 1's partition"},
-                        {&foreign, Count::kRejected, "another task's partition"},
-                        {&other_system, Count::kForeign, "another actor's learner"}};
-  auto counter = [&status](Count count) {
-    return count == Count::kAccepted   ? status.params_accepted
-           : count == Count::kRejected ? status.params_rejected
-                                       : status.params_foreign;
-  };
-  for (const Step& step : steps) {
-    poll();
-    const auto before = counter(step.count);
-    if (!writer->write(*step.msg)) return fail(std::string("cannot write ") + step.what);
+  return {{bad_length, Count::kRejected, "wrong length"},
+          {non_finite, Count::kRejected, "NaN"},
+          {infinite, Count::kRejected, "-Inf"},
+          {good, Count::kAccepted, "good"},
+          {stale, Count::kRejected, "stale version"},
+          {unknown, Count::kRejected, "another task's name in task 1's partition"},
+          {foreign, Count::kRejected, "another task's partition"},
+          {other_system, Count::kForeign, "another actor's learner"}};
+}
+
+/// The actor's counter of `count` in `status`.
+std::uint64_t counter(const dds::ActorStatusMsg& status, Count count) {
+  return count == Count::kAccepted   ? status.params_accepted
+         : count == Count::kRejected ? status.params_rejected
+                                     : status.params_foreign;
+}
+
+/// What the actor does with a sample of `count`, as the output says it.
+const char* verb(Count count) {
+  return count == Count::kAccepted ? "accepted" : count == Count::kRejected ? "refused" : "ignored";
+}
+
+/// Publishes params_steps() one at a time, each once the actor has counted the one before.
+int inject_params(dds::Participant& participant, const dds::EnvSpecMsg& spec, dds::Notifier& notifier) {
+  auto writer = participant.params_writer(spec.shape.reward_names.at(1));
+  ActorStatusWatch watch(participant, notifier, spec.actor_id);
+  if (!wait_until(
+          [&] {
+            watch.poll();
+            return watch.have_status() && writer->matched() > 0;
+          },
+          notifier, 20))
+    return fail("no actor status / no matched actor");
+  for (const ParamsStep& step : params_steps(spec)) {
+    watch.poll();
+    const auto before = counter(watch.status(), step.count);
+    if (!writer->write(step.msg)) return fail(std::string("cannot write ") + step.what);
     // One sample at a time (KEEP_LAST 1 per instance): wait until the actor has counted it.
     const bool counted = wait_until(
         [&] {
-          poll();
-          return counter(step.count) > before;
+          watch.poll();
+          return counter(watch.status(), step.count) > before;
         },
         notifier, 20);
-    const char* verb = step.count == Count::kAccepted ? "accepted" : step.count == Count::kRejected ? "refused" : "ignored";
-    if (!counted) return fail(std::string("the actor has not ") + verb + " " + step.what);
-    std::printf("%s: %s\n", step.what, verb);
+    if (!counted) return fail(std::string("the actor has not ") + verb(step.count) + " " + step.what);
+    std::printf("%s: %s\n", step.what, verb(step.count));
   }
   return 0;
 }

@@ -81,16 +81,6 @@ void validate(const chorus::monitor::CommonOptions& common) {
     chorus::check_range("--duration", common.duration, 0.0, 86400.0, chorus::RangeEnds::kOpenLow, "seconds");
 }
 
-/// The flags of `serve`.
-void add_serve_flags(CLI::App& sub, chorus::monitor::ServeOptions& serve) {
-  sub.add_option("--port", serve.port, "TCP port, 0..65535 (0 = any free one, printed)")->capture_default_str();
-  sub.add_option("--bind", serve.bind, "address to listen on")->capture_default_str();
-  sub.add_option("--out", serve.out_dir, "serve this finished run's output directory (its curves.csv files)");
-  sub.add_option("--chartjs", serve.chartjs, "Chart.js file to serve")->capture_default_str();
-  sub.add_option("--lease", serve.lease, "seconds without status after which a process shows as gone")
-      ->capture_default_str();
-}
-
 /// Checks the flags of `status`; throws chorus::InputError.
 void validate_status(const chorus::monitor::StatusOptions& status) {
   chorus::check_range("--lease", status.lease, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
@@ -109,91 +99,154 @@ void validate_serve(const chorus::monitor::ServeOptions& serve) {
   chorus::check_range("--lease", serve.lease, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
 }
 
+/// Checks the flags of `hz`; throws chorus::InputError.
+void validate_hz(const chorus::monitor::HzOptions& hz) {
+  chorus::check_range("--window", hz.window, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
+}
+
 std::string resolve_or_throw(const std::string& name) {
   const std::string topic = chorus::monitor::resolve_topic(name);
   if (topic.empty()) throw chorus::InputError("unknown topic '" + name + "' (expected one of " + topic_list() + ")");
   return topic;
 }
 
+/// The options of every subcommand, which the flags write.
+struct MonitorOptions {
+  chorus::monitor::CommonOptions common;
+  chorus::monitor::ListOptions list;
+  chorus::monitor::HzOptions hz;
+  chorus::monitor::EchoOptions echo;
+  chorus::monitor::StatusOptions status;
+  chorus::monitor::ServeOptions serve;
+};
+
+/// The defaults the flags show: the services' profiles file and the packaged Chart.js.
+MonitorOptions default_options() {
+  MonitorOptions options;
+  options.common.profiles = chorus::dds::default_profiles_file();
+  options.serve.chartjs = CHORUS_CHARTJS_DEFAULT;
+  return options;
+}
+
+/// The subcommands, to tell which one was given.
+struct Subcommands {
+  CLI::App* list;
+  CLI::App* hz;
+  CLI::App* echo;
+  CLI::App* status;
+  CLI::App* serve;
+};
+
+/// The flags every subcommand shares; `duration_help` says what its --duration is.
+void add_common_flags(CLI::App& sub, chorus::monitor::CommonOptions& common, const char* duration_help) {
+  sub.add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
+  sub.add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
+      ->capture_default_str();
+  sub.add_option("--system", common.system, "that system's topics (list: its participants only)");
+  sub.add_flag("--json", common.json, "machine-readable output (JSON)");
+  sub.add_flag("--once", common.once, "one snapshot, then exit");
+  sub.add_option("--duration", common.duration, duration_help);
+}
+
+/// The help of a TOPIC argument.
+std::string topic_help() { return "topic: " + topic_list() + " (the chorus/ prefix may be left out)"; }
+
+/// Adds the subcommand `list` and its flags to `app`.
+CLI::App* add_list_command(CLI::App& app, MonitorOptions& options) {
+  auto* sub = app.add_subcommand("list", "participants and topics discovered on the domain");
+  add_common_flags(*sub, options.common, "seconds to wait for discovery before the snapshot (default 2)");
+  sub->add_flag("--all", options.list.all_topics, "also non-chorus topics (e.g. _fastdds_statistics_*)");
+  return sub;
+}
+
+/// Adds the subcommand `hz` and its flags to `app`.
+CLI::App* add_hz_command(CLI::App& app, MonitorOptions& options) {
+  auto* sub = app.add_subcommand("hz", "sample rate of a topic (and steps/s for chorus/transitions)");
+  add_common_flags(*sub, options.common, "--once: seconds to measure (default: the window)");
+  sub->add_option("topic", options.hz.topic, topic_help())->required();
+  sub->add_option("--window", options.hz.window, "seconds of arrivals the statistics cover, (0, 3600]")
+      ->capture_default_str();
+  return sub;
+}
+
+/// Adds the subcommand `echo` and its flags to `app`.
+CLI::App* add_echo_command(CLI::App& app, MonitorOptions& options) {
+  auto& echo = options.echo;
+  auto* sub = app.add_subcommand("echo", "samples of a topic as readable text (large arrays summarised)");
+  add_common_flags(*sub, options.common, "--once: seconds to wait for a sample (default 10)");
+  sub->add_option("topic", echo.topic, topic_help())->required();
+  sub->add_flag("--full", echo.full, "print arrays and long strings in full");
+  sub->add_option("--max-items", echo.max_items, "arrays longer than this are summarised")->capture_default_str();
+  sub->add_option("--count", echo.count, "exit after this many samples (0 = until interrupted)")->capture_default_str();
+  return sub;
+}
+
+/// Adds the subcommand `status` and its flags to `app`.
+CLI::App* add_status_command(CLI::App& app, MonitorOptions& options) {
+  auto& status = options.status;
+  auto* sub = app.add_subcommand("status", "live table of the actor and the learners");
+  add_common_flags(*sub, options.common,
+                   "--once: seconds to collect before the snapshot (default 3, with --transport 6)");
+  sub->add_option("--lease", status.lease, "seconds without status after which a process shows as gone")
+      ->capture_default_str();
+  sub->add_option("--period", status.period, "seconds between refreshes")->capture_default_str();
+  sub->add_flag("--transport", status.transport,
+                "also Fast DDS statistics per writer/reader (services started with chorus-statistics.xml)");
+  return sub;
+}
+
+/// Adds the subcommand `serve` and its flags to `app`.
+CLI::App* add_serve_command(CLI::App& app, MonitorOptions& options) {
+  auto& serve = options.serve;
+  auto* sub = app.add_subcommand("serve", "live web dashboard of the domain (or of a finished run: --out)");
+  add_common_flags(*sub, options.common, "unused");
+  sub->add_option("--port", serve.port, "TCP port, 0..65535 (0 = any free one, printed)")->capture_default_str();
+  sub->add_option("--bind", serve.bind, "address to listen on")->capture_default_str();
+  sub->add_option("--out", serve.out_dir, "serve this finished run's output directory (its curves.csv files)");
+  sub->add_option("--chartjs", serve.chartjs, "Chart.js file to serve")->capture_default_str();
+  sub->add_option("--lease", serve.lease, "seconds without status after which a process shows as gone")
+      ->capture_default_str();
+  return sub;
+}
+
+/// Checks the flags of the subcommand given (resolving its topic) and runs it; returns its exit code.
+int run_command(const Subcommands& commands, MonitorOptions& options) {
+  using namespace chorus::monitor;
+  if (*commands.list) return run_list(options.common, options.list);
+  if (*commands.serve) {
+    validate_serve(options.serve);
+    return run_serve(options.common, options.serve);
+  }
+  if (*commands.hz) {
+    options.hz.topic = resolve_or_throw(options.hz.topic);
+    validate_hz(options.hz);
+    return run_hz(options.common, options.hz);
+  }
+  if (*commands.echo) {
+    options.echo.topic = resolve_or_throw(options.echo.topic);
+    validate_echo(options.echo);
+    return run_echo(options.common, options.echo);
+  }
+  validate_status(options.status);
+  return run_status(options.common, options.status);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  using namespace chorus::monitor;
-  CommonOptions common;
-  common.profiles = chorus::dds::default_profiles_file();
-  ListOptions list;
-  HzOptions hz;
-  EchoOptions echo;
-  StatusOptions status;
-  ServeOptions serve;
-  serve.chartjs = CHORUS_CHARTJS_DEFAULT;
-
+  MonitorOptions options = default_options();
   CLI::App app{"chorus-monitor: watch a running chorus system over DDS (read-only: it never writes a sample).",
                "chorus-monitor"};
   app.require_subcommand(0, 1);  // none: InputError below, so an unknown word is named as such
-  auto add_common = [&](CLI::App* sub, const char* duration_help) {
-    sub->add_option("--domain", common.domain, "DDS domain id, 0..232")->capture_default_str();
-    sub->add_option("--profiles", common.profiles, "Fast DDS XML profiles file (the one the services use)")
-        ->capture_default_str();
-    sub->add_option("--system", common.system, "that system's topics (list: its participants only)");
-    sub->add_flag("--json", common.json, "machine-readable output (JSON)");
-    sub->add_flag("--once", common.once, "one snapshot, then exit");
-    sub->add_option("--duration", common.duration, duration_help);
-  };
-
-  auto* list_cmd = app.add_subcommand("list", "participants and topics discovered on the domain");
-  add_common(list_cmd, "seconds to wait for discovery before the snapshot (default 2)");
-  list_cmd->add_flag("--all", list.all_topics, "also non-chorus topics (e.g. _fastdds_statistics_*)");
-
-  auto* hz_cmd = app.add_subcommand("hz", "sample rate of a topic (and steps/s for chorus/transitions)");
-  add_common(hz_cmd, "--once: seconds to measure (default: the window)");
-  hz_cmd->add_option("topic", hz.topic, "topic: " + topic_list() + " (the chorus/ prefix may be left out)")->required();
-  hz_cmd->add_option("--window", hz.window, "seconds of arrivals the statistics cover, (0, 3600]")->capture_default_str();
-
-  auto* echo_cmd = app.add_subcommand("echo", "samples of a topic as readable text (large arrays summarised)");
-  add_common(echo_cmd, "--once: seconds to wait for a sample (default 10)");
-  echo_cmd->add_option("topic", echo.topic, "topic: " + topic_list() + " (the chorus/ prefix may be left out)")
-      ->required();
-  echo_cmd->add_flag("--full", echo.full, "print arrays and long strings in full");
-  echo_cmd->add_option("--max-items", echo.max_items, "arrays longer than this are summarised")->capture_default_str();
-  echo_cmd->add_option("--count", echo.count, "exit after this many samples (0 = until interrupted)")
-      ->capture_default_str();
-
-  auto* status_cmd = app.add_subcommand("status", "live table of the actor and the learners");
-  add_common(status_cmd, "--once: seconds to collect before the snapshot (default 3, with --transport 6)");
-  status_cmd->add_option("--lease", status.lease, "seconds without status after which a process shows as gone")
-      ->capture_default_str();
-  status_cmd->add_option("--period", status.period, "seconds between refreshes")->capture_default_str();
-  status_cmd->add_flag("--transport", status.transport,
-                       "also Fast DDS statistics per writer/reader (services started with chorus-statistics.xml)");
-
-  auto* serve_cmd = app.add_subcommand("serve", "live web dashboard of the domain (or of a finished run: --out)");
-  add_common(serve_cmd, "unused");
-  add_serve_flags(*serve_cmd, serve);
-
+  // In the order of --help.
+  const Subcommands commands{add_list_command(app, options), add_hz_command(app, options),
+                             add_echo_command(app, options), add_status_command(app, options),
+                             add_serve_command(app, options)};
   return chorus::run_cli(app, argc, argv, [&]() -> int {
     if (app.get_subcommands().empty())
       throw chorus::InputError("a subcommand is required: list, hz, echo, status or serve (see --help)");
-    validate(common);
-    auto run_command = [&]() -> int {
-      if (*list_cmd) return run_list(common, list);
-      if (*serve_cmd) {
-        validate_serve(serve);
-        return run_serve(common, serve);
-      }
-      if (*hz_cmd) {
-        hz.topic = resolve_or_throw(hz.topic);
-        chorus::check_range("--window", hz.window, 0.0, 3600.0, chorus::RangeEnds::kOpenLow, "seconds");
-        return run_hz(common, hz);
-      }
-      if (*echo_cmd) {
-        echo.topic = resolve_or_throw(echo.topic);
-        validate_echo(echo);
-        return run_echo(common, echo);
-      }
-      validate_status(status);
-      return run_status(common, status);
-    };
-    return chorus::app::run_until_signalled(run_command, chorus::monitor::request_stop);
+    validate(options.common);
+    return chorus::app::run_until_signalled([&] { return run_command(commands, options); },
+                                            chorus::monitor::request_stop);
   });
 }

@@ -141,14 +141,8 @@ py::tuple experiment(const std::vector<std::pair<std::string, std::string>>& opt
   return py::make_tuple(out, config_json(config));
 }
 
-}  // namespace
-}  // namespace chorus
-
-PYBIND11_MODULE(_core, m) {
-  using namespace chorus;
-  m.doc() = "chorus core (C++): environments, the task learner, the in-process experiment runner";
-  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
-
+/// EnvOptions, EnvShape, Environment and the functions that load and describe environments.
+void bind_environments(py::module_& m) {
   py::class_<EnvOptions>(m, "EnvOptions", "Where an environment's configuration comes from.")
       .def(py::init<>())
       .def_readwrite("env", &EnvOptions::env)
@@ -176,7 +170,10 @@ PYBIND11_MODULE(_core, m) {
       .def("step", &PyEnvironment::step, py::arg("action"), "Performs `action`; returns one reward per task.")
       .def_property_readonly("shape", &PyEnvironment::shape, py::return_value_policy::reference_internal)
       .def_property_readonly("config_text", &PyEnvironment::config_text);
+}
 
+/// LearnerOptions and the presets and settings that resolve them.
+void bind_learner_options(py::module_& m) {
   py::class_<LearnerOptions>(m, "LearnerOptions", "Resolved options of one task learner.")
       .def("describe", &LearnerOptions::describe)
       .def_readonly("preset", &LearnerOptions::preset)
@@ -197,7 +194,10 @@ PYBIND11_MODULE(_core, m) {
     for (const LearnerSetting& s : learner_settings()) out.emplace_back(s.name, s.help);
     return out;
   }, "(name, help) of every learner setting.");
+}
 
+/// The task learner, Learner.
+void bind_learner(py::module_& m) {
   py::class_<PyLearner>(m, "Learner", "One task learner (the paper's Figure 1 or the critic estimator).")
       .def(py::init<const std::string&, const std::string&, std::size_t, std::size_t, const LearnerOptions&>(),
            py::arg("env"), py::arg("config_text"), py::arg("task"), py::arg("num_tasks"), py::arg("options"))
@@ -208,7 +208,10 @@ PYBIND11_MODULE(_core, m) {
            "π(action | observation) under the current θ.")
       .def_property_readonly("counters", &PyLearner::counters)
       .def_property_readonly("variant", &PyLearner::variant);
+}
 
+/// The in-process experiment runner and its options.
+void bind_experiment(py::module_& m) {
   m.def("experiment", &experiment, py::arg("options"), py::arg("preset"), py::arg("settings"),
         py::arg("task_settings"), py::arg("progress"),
         "chorus-experiment's runner: returns (curve rows, config JSON) and writes the options' out.");
@@ -221,4 +224,16 @@ PYBIND11_MODULE(_core, m) {
     });
     return out;
   }, "(key, help, default as JSON) of every chorus-experiment option, in the command's order.");
+}
+
+}  // namespace
+}  // namespace chorus
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "chorus core (C++): environments, the task learner, the in-process experiment runner";
+  py::register_exception<chorus::InputError>(m, "InputError", PyExc_ValueError);
+  chorus::bind_environments(m);
+  chorus::bind_learner_options(m);
+  chorus::bind_learner(m);
+  chorus::bind_experiment(m);
 }

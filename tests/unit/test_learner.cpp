@@ -181,6 +181,45 @@ struct Small {
   EnvShape shape = small_shape();
 };
 
+/// Eq. 8: L(t) = Σ_{j<=t} γ^{t-j} Π_{k=j..t} ρ_k, for t the last step of `rho`.
+double eq8_likelihood_ratio(const std::vector<double>& rho, double gamma) {
+  const std::size_t t = rho.size() - 1;
+  double L = 0.0;
+  for (std::size_t j = 0; j <= t; ++j) {
+    double term = std::pow(gamma, static_cast<double>(t - j));
+    for (std::size_t k = j; k <= t; ++k) term *= rho[k];
+    L += term;
+  }
+  return L;
+}
+
+/// ē(t) by Eq. 9 and by Eq. 10, and the absolute sum of Eq. 9's terms (`scale`), per component.
+struct TraceSums {
+  std::vector<double> eq9, eq10, scale;
+};
+
+/// The TraceSums at t, the last step of `rho`, from ρ(j), L(j) and the eligibilities e(j) of steps j <= t.
+/// Eq. 9: ē(t) = Σ_{j<=t} γ^{t-j} (Π_{k=j+1..t} ρ_k) L(j) e(j).
+/// Eq. 10: ē(t) = Σ_{j<=t} γ^{t-j} (Π_{k=j..t} ρ_k) (e(j) + ... + e(t)).
+TraceSums trace_sums(const std::vector<double>& rho, const std::vector<double>& Lref,
+                     const std::vector<std::vector<double>>& e, double gamma) {
+  const std::size_t t = rho.size() - 1, n = e[0].size();
+  TraceSums sums{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0), std::vector<double>(n, 0.0)};
+  for (std::size_t j = 0; j <= t; ++j) {
+    double w9 = std::pow(gamma, static_cast<double>(t - j)) * Lref[j];
+    for (std::size_t k = j + 1; k <= t; ++k) w9 *= rho[k];
+    const double w10 = w9 / Lref[j] * rho[j];
+    for (std::size_t i = 0; i < n; ++i) {
+      sums.eq9[i] += w9 * e[j][i];
+      sums.scale[i] += std::abs(w9 * e[j][i]);
+      double esum = 0.0;
+      for (std::size_t m = j; m <= t; ++m) esum += e[m][i];
+      sums.eq10[i] += w10 * esum;
+    }
+  }
+  return sums;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -206,40 +245,20 @@ TEST_CASE("Learner: L and the trace follow the explicit sums of Eq. 8-10 with th
     rho.push_back(probs_of(policy, theta, s)[a] / pb);
     e.push_back(dense_eligibility(policy, theta, s, a));
 
-    // Eq. 8: L(t) = Σ_{j<=t} γ^{t-j} Π_{k=j..t} ρ_k.
-    double L = 0.0;
-    for (std::size_t j = 0; j <= t; ++j) {
-      double term = std::pow(gamma, static_cast<double>(t - j));
-      for (std::size_t k = j; k <= t; ++k) term *= rho[k];
-      L += term;
-    }
+    const double L = eq8_likelihood_ratio(rho, gamma);
     Lref.push_back(L);
     INFO("step " << t);
     CHECK(learner.likelihood_ratio() == Approx(L).epsilon(1e-12));
     CHECK(learner.last_rho() == Approx(rho[t]).epsilon(1e-13));
 
-    // Eq. 9: ē(t) = Σ_{j<=t} γ^{t-j} (Π_{k=j+1..t} ρ_k) L(j) e(j).
-    // Eq. 10: ē(t) = Σ_{j<=t} γ^{t-j} (Π_{k=j..t} ρ_k) (e(j) + ... + e(t)).
-    std::vector<double> eq9(n, 0.0), eq10(n, 0.0), scale(n, 0.0);
-    for (std::size_t j = 0; j <= t; ++j) {
-      double w9 = std::pow(gamma, static_cast<double>(t - j)) * Lref[j];
-      for (std::size_t k = j + 1; k <= t; ++k) w9 *= rho[k];
-      const double w10 = w9 / Lref[j] * rho[j];
-      for (std::size_t i = 0; i < n; ++i) {
-        eq9[i] += w9 * e[j][i];
-        scale[i] += std::abs(w9 * e[j][i]);
-        double esum = 0.0;
-        for (std::size_t m = j; m <= t; ++m) esum += e[m][i];
-        eq10[i] += w10 * esum;
-      }
-    }
+    const TraceSums sums = trace_sums(rho, Lref, e, gamma);
     const auto& trace = learner.trace();
     REQUIRE(trace.size() == n);
     for (std::size_t i = 0; i < n; ++i) {
       // Both sums are rearrangements of the same terms, whose absolute sum is scale[i].
-      const double tol = 1e-12 * scale[i];
-      CHECK(std::abs(trace[i] - eq9[i]) <= tol);
-      CHECK(std::abs(trace[i] - eq10[i]) <= tol);
+      const double tol = 1e-12 * sums.scale[i];
+      CHECK(std::abs(trace[i] - sums.eq9[i]) <= tol);
+      CHECK(std::abs(trace[i] - sums.eq10[i]) <= tol);
     }
   }
   CHECK(learner.theta() == theta);
@@ -423,6 +442,37 @@ TEST_CASE("Learner: every variant follows a literal dense Figure 1 over a long o
 // ---------------------------------------------------------------------------------------
 // (c) The expected update against the exact gradient (Eq. 12).
 
+namespace {
+
+/// Eq. 12's expected update of task k's learner: Σ_s d'(s) dV^π(s)/dθ, d' the stationary
+/// distribution of the behavior policy (action probabilities `pib`), π the softmax of `theta`.
+std::vector<double> expected_update(const TabularMdp& mdp, const TabularSoftmaxPolicy& policy,
+                                    const std::vector<double>& theta, const std::vector<double>& pib, std::size_t k,
+                                    double gamma) {
+  const auto d_b = stationary_distribution(mdp, pib);
+  const auto grads = value_gradients(mdp, policy, theta.data(), k, gamma);
+  const std::size_t n = policy.num_params();
+  std::vector<double> expected(n, 0.0);
+  for (std::size_t s = 0; s < mdp.num_states; ++s)
+    for (std::size_t i = 0; i < n; ++i) expected[i] += d_b[s] * grads[s][i];
+  return expected;
+}
+
+/// The mean over batches of component i of the batch means, and its standard error.
+struct BatchEstimate {
+  double mean, se;
+};
+BatchEstimate batch_estimate(const std::vector<std::vector<double>>& means, std::size_t i) {
+  const double batches = static_cast<double>(means.size());
+  double m = 0.0, v = 0.0;
+  for (const auto& batch : means) m += batch[i];
+  m /= batches;
+  for (const auto& batch : means) v += (batch[i] - m) * (batch[i] - m);
+  return {m, std::sqrt(v / (batches - 1) / batches)};
+}
+
+}  // namespace
+
 TEST_CASE("Learner: the long-run mean update is sum_s d'(s) dV^pi(s)/dtheta under pi' != pi", "[learner][slow]") {
   const std::size_t S = 3, A = 2, K = 2, k = 1;
   const double gamma = 0.8;
@@ -438,11 +488,7 @@ TEST_CASE("Learner: the long-run mean update is sum_s d'(s) dV^pi(s)/dtheta unde
     for (std::size_t a = 0; a < A; ++a) m2 += pi[s * A + a] * pi[s * A + a] / pib[s * A + a];
     REQUIRE(gamma * gamma * m2 < 0.8);
   }
-  const auto d_b = stationary_distribution(mdp, pib);
-  const auto grads = value_gradients(mdp, policy, theta.data(), k, gamma);
-  std::vector<double> expected(S * A, 0.0);
-  for (std::size_t s = 0; s < S; ++s)
-    for (std::size_t i = 0; i < S * A; ++i) expected[i] += d_b[s] * grads[s][i];
+  const std::vector<double> expected = expected_update(mdp, policy, theta, pib, k, gamma);
 
   // Learner fed zero rewards (θ stays put); Δθ_t = r_t ē_t is formed here from its trace.
   // A second learner told π' = π (ρ = 1, no importance weights) shows that the check can fail.
@@ -477,23 +523,11 @@ TEST_CASE("Learner: the long-run mean update is sum_s d'(s) dV^pi(s)/dtheta unde
   REQUIRE(learner.theta() == theta);
   double naive_distance = 0.0;  // largest discrepancy of the naive estimate, in standard errors
   for (std::size_t i = 0; i < S * A; ++i) {
-    double m = 0.0, v = 0.0, mn = 0.0, vn = 0.0;
-    for (int b = 0; b < batches; ++b) {
-      m += means[b][i];
-      mn += naive_means[b][i];
-    }
-    m /= batches;
-    mn /= batches;
-    for (int b = 0; b < batches; ++b) {
-      v += (means[b][i] - m) * (means[b][i] - m);
-      vn += (naive_means[b][i] - mn) * (naive_means[b][i] - mn);
-    }
-    const double se = std::sqrt(v / (batches - 1) / batches);
-    const double se_n = std::sqrt(vn / (batches - 1) / batches);
-    INFO("component " << i << ": mean " << m << " expected " << expected[i] << " se " << se);
-    CHECK(std::abs(m - expected[i]) < 5.0 * se);
-    CHECK(se < 0.05 * l1(expected));  // the estimate is precise enough to mean something
-    naive_distance = std::max(naive_distance, std::abs(mn - expected[i]) / se_n);
+    const BatchEstimate est = batch_estimate(means, i), naive_est = batch_estimate(naive_means, i);
+    INFO("component " << i << ": mean " << est.mean << " expected " << expected[i] << " se " << est.se);
+    CHECK(std::abs(est.mean - expected[i]) < 5.0 * est.se);
+    CHECK(est.se < 0.05 * l1(expected));  // the estimate is precise enough to mean something
+    naive_distance = std::max(naive_distance, std::abs(naive_est.mean - expected[i]) / naive_est.se);
   }
   CHECK(naive_distance > 10.0);
 }
@@ -704,6 +738,45 @@ TEST_CASE_METHOD(Small, "Learner::consume: gaps, epochs and duplicates", "[learn
   }
 }
 
+namespace {
+
+/// A spoilt copy of a good 5-step batch and the problem validate_batch() must find in it.
+struct BadBatch {
+  const char* what;
+  void (*spoil)(TransitionBatch&);
+  BatchProblem expected;
+};
+const BadBatch kBadBatches[] = {
+    {"action missing", [](TransitionBatch& b) { b.actions.pop_back(); }, BatchProblem::kInconsistentSizes},
+    {"reward extra", [](TransitionBatch& b) { b.rewards.push_back(0.0); }, BatchProblem::kInconsistentSizes},
+    {"wrong num_rewards", [](TransitionBatch& b) { b.num_rewards = 3; }, BatchProblem::kWrongShape},
+    {"wrong observation_dim", [](TransitionBatch& b) { b.observation_dim = 2; }, BatchProblem::kWrongShape},
+    {"state out of range", [](TransitionBatch& b) { b.observations[2] = 3.0; }, BatchProblem::kBadObservation},
+    {"state not an index", [](TransitionBatch& b) { b.observations[2] = 1.5; }, BatchProblem::kBadObservation},
+    {"negative state", [](TransitionBatch& b) { b.observations[0] = -1.0; }, BatchProblem::kBadObservation},
+    {"action out of range", [](TransitionBatch& b) { b.actions[1] = 4.0; }, BatchProblem::kBadAction},
+    {"action not an index", [](TransitionBatch& b) { b.actions[1] = 0.5; }, BatchProblem::kBadAction},
+    {"policy ids short", [](TransitionBatch& b) { b.behavior_policy.pop_back(); }, BatchProblem::kInconsistentSizes},
+    {"versions short", [](TransitionBatch& b) { b.param_version.pop_back(); }, BatchProblem::kInconsistentSizes},
+    {"NaN reward", [](TransitionBatch& b) { b.rewards[3] = std::numeric_limits<double>::quiet_NaN(); },
+     BatchProblem::kNonFinite},
+    {"inf observation", [](TransitionBatch& b) { b.observations[1] = std::numeric_limits<double>::infinity(); },
+     BatchProblem::kNonFinite},
+    {"NaN action", [](TransitionBatch& b) { b.actions[4] = std::numeric_limits<double>::quiet_NaN(); },
+     BatchProblem::kNonFinite},
+    {"behavior prob 0", [](TransitionBatch& b) { b.behavior_prob[2] = 0.0; }, BatchProblem::kBadBehaviorProb},
+    {"behavior prob < 0", [](TransitionBatch& b) { b.behavior_prob[2] = -0.25; }, BatchProblem::kBadBehaviorProb},
+    {"behavior prob > 1", [](TransitionBatch& b) { b.behavior_prob[2] = 1.5; }, BatchProblem::kBadBehaviorProb},
+    {"policy id too big", [](TransitionBatch& b) { b.behavior_policy[1] = kMaxPolicyId; }, BatchProblem::kBadPolicyId},
+    {"policy id < -1", [](TransitionBatch& b) { b.behavior_policy[1] = -2; }, BatchProblem::kBadPolicyId},
+    {"signals of another width", [](TransitionBatch& b) { b.num_signals = 1; b.signals.assign(b.size(), 0.0); },
+     BatchProblem::kBadSignals},
+    {"signals short", [](TransitionBatch& b) { b.num_signals = 5; b.signals.assign(5 * b.size() - 1, 0.0); },
+     BatchProblem::kBadSignals},
+};
+
+}  // namespace
+
 TEST_CASE_METHOD(Small, "Learner::consume refuses bad batches and leaves theta alone", "[learner]") {
   Learner learner(policy, 0, 2, options());
   REQUIRE(learner.consume(make_batch(1, 0, 0, 10), shape) == BatchProblem::kOk);
@@ -711,41 +784,8 @@ TEST_CASE_METHOD(Small, "Learner::consume refuses bad batches and leaves theta a
   const auto trace = learner.trace();
   const double L = learner.likelihood_ratio();
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
-  struct Case {
-    const char* what;
-    void (*spoil)(TransitionBatch&);
-    BatchProblem expected;
-  };
-  const Case cases[] = {
-      {"action missing", [](TransitionBatch& b) { b.actions.pop_back(); }, BatchProblem::kInconsistentSizes},
-      {"reward extra", [](TransitionBatch& b) { b.rewards.push_back(0.0); }, BatchProblem::kInconsistentSizes},
-      {"wrong num_rewards", [](TransitionBatch& b) { b.num_rewards = 3; }, BatchProblem::kWrongShape},
-      {"wrong observation_dim", [](TransitionBatch& b) { b.observation_dim = 2; }, BatchProblem::kWrongShape},
-      {"state out of range", [](TransitionBatch& b) { b.observations[2] = 3.0; }, BatchProblem::kBadObservation},
-      {"state not an index", [](TransitionBatch& b) { b.observations[2] = 1.5; }, BatchProblem::kBadObservation},
-      {"negative state", [](TransitionBatch& b) { b.observations[0] = -1.0; }, BatchProblem::kBadObservation},
-      {"action out of range", [](TransitionBatch& b) { b.actions[1] = 4.0; }, BatchProblem::kBadAction},
-      {"action not an index", [](TransitionBatch& b) { b.actions[1] = 0.5; }, BatchProblem::kBadAction},
-      {"policy ids short", [](TransitionBatch& b) { b.behavior_policy.pop_back(); }, BatchProblem::kInconsistentSizes},
-      {"versions short", [](TransitionBatch& b) { b.param_version.pop_back(); }, BatchProblem::kInconsistentSizes},
-      {"NaN reward", [](TransitionBatch& b) { b.rewards[3] = std::numeric_limits<double>::quiet_NaN(); },
-       BatchProblem::kNonFinite},
-      {"inf observation", [](TransitionBatch& b) { b.observations[1] = std::numeric_limits<double>::infinity(); },
-       BatchProblem::kNonFinite},
-      {"NaN action", [](TransitionBatch& b) { b.actions[4] = std::numeric_limits<double>::quiet_NaN(); },
-       BatchProblem::kNonFinite},
-      {"behavior prob 0", [](TransitionBatch& b) { b.behavior_prob[2] = 0.0; }, BatchProblem::kBadBehaviorProb},
-      {"behavior prob < 0", [](TransitionBatch& b) { b.behavior_prob[2] = -0.25; }, BatchProblem::kBadBehaviorProb},
-      {"behavior prob > 1", [](TransitionBatch& b) { b.behavior_prob[2] = 1.5; }, BatchProblem::kBadBehaviorProb},
-      {"policy id too big", [](TransitionBatch& b) { b.behavior_policy[1] = kMaxPolicyId; }, BatchProblem::kBadPolicyId},
-      {"policy id < -1", [](TransitionBatch& b) { b.behavior_policy[1] = -2; }, BatchProblem::kBadPolicyId},
-      {"signals of another width", [](TransitionBatch& b) { b.num_signals = 1; b.signals.assign(b.size(), 0.0); },
-       BatchProblem::kBadSignals},
-      {"signals short", [](TransitionBatch& b) { b.num_signals = 5; b.signals.assign(5 * b.size() - 1, 0.0); },
-       BatchProblem::kBadSignals},
-  };
   std::uint64_t bad = learner.counters().bad_batches;
-  for (const Case& c : cases) {
+  for (const BadBatch& c : kBadBatches) {
     INFO(c.what);
     TransitionBatch b = make_batch(1, 0, 10, 5);
     c.spoil(b);

@@ -73,6 +73,13 @@ class CompareRuns(unittest.TestCase):
         self.assertEqual(by[("high", 20000)]["reference_interval"], by[("low", 20000)]["reference_interval"])
         self.assertLess(by[("same", 20000)]["difference_interval"][0], 0)  # the negative control holds 0
         self.assertGreater(by[("same", 20000)]["difference_interval"][1], 0)
+        subject = self.rows("ref=" + ",".join(ref), "high=" + ",".join(high), "low=" + ",".join(low),
+                            extra=["--subject", "high"])
+        self.assertEqual([(r["learner"], r["reference"]) for r in subject if r["step"] == 20000],
+                         [("high", "ref"), ("high", "low")])
+        self.assertEqual([r["verdict"] for r in subject], ["ahead"] * 4)
+        same = next(r for r in subject if r["reference"] == "ref" and r["step"] == 20000)
+        self.assertEqual(same["mean_interval"], by[("high", 20000)]["mean_interval"])  # same seed, same draws
         table = run(self.tool, "--learner", "ref=" + ",".join(ref), "--learner", "high=" + ",".join(high), expect=0).stdout
         self.assertIn("| high | ref | fwd | 20000 |", table)
         self.assertIn("| ahead |", table)
@@ -126,6 +133,8 @@ class CompareRuns(unittest.TestCase):
             (["--learner", f"a={ok}", "--learner", f"b={ok}", "--steps", "30000"], "no evaluation at step 30000"),
             (["--learner", f"a={ok}", "--learner", f"b={ok}", "--steps", "2e4"], "--steps '2e4'"),
             (["--learner", f"a={ok}", "--learner", f"b={ok}", "--against", "c"], "--against 'c'"),
+            (["--learner", f"a={ok}", "--learner", f"b={ok}", "--subject", "c"], "--subject 'c'"),
+            (["--learner", f"a={ok}", "--learner", f"b={ok}", "--subject", "a", "--against", "b"], "not allowed with"),
             (["--learner", f"a={ok}", "--learner", f"b={ok}", "--resamples", "10"], "--resamples 10"),
             (["--learner", f"a={ok}", "--learner", f"a={ok}"], "given twice"),
             (["--learner", f"a={ok}"], "at least two"),
@@ -142,8 +151,7 @@ class CompareRuns(unittest.TestCase):
     def test_crawler_seeds_refuses_bad_flags(self):
         script = os.path.join(ARGS.source, "tools", "crawler-seeds")
         for flags, needle in ((["--seeds", "1,x"], "--seeds '1,x'"), (["--bogus"], "unknown flag '--bogus'"),
-                              (["--seeds"], "--seeds needs a list"), (["--against"], "--against needs"),
-                              (["--against", "best"], "--against 'best' (expected one of: recommended,")):
+                              (["--seeds"], "--seeds needs a list"), (["--against", "x"], "unknown flag '--against'")):
             with self.subTest(flags=flags):
                 self.assertIn(needle, run(script, self.path("out"), *flags, expect=2).stderr)
         self.assertFalse(os.path.exists(self.path("out")))  # refused before any run

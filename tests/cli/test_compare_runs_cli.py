@@ -80,6 +80,11 @@ class CompareRuns(unittest.TestCase):
         self.assertEqual([r["verdict"] for r in subject], ["ahead"] * 4)
         same = next(r for r in subject if r["reference"] == "ref" and r["step"] == 20000)
         self.assertEqual(same["mean_interval"], by[("high", 20000)]["mean_interval"])  # same seed, same draws
+        png = self.path("compare.png")
+        run(self.tool, "--learner", "ref=" + ",".join(ref), "--learner", "high=" + ",".join(high), "--png", png,
+            expect=0)
+        with open(png, "rb") as handle:
+            self.assertEqual(handle.read(8), b"\x89PNG\r\n\x1a\n")
         table = run(self.tool, "--learner", "ref=" + ",".join(ref), "--learner", "high=" + ",".join(high), expect=0).stdout
         self.assertIn("| high | ref | fwd | 20000 |", table)
         self.assertIn("| ahead |", table)
@@ -138,6 +143,7 @@ class CompareRuns(unittest.TestCase):
             (["--learner", f"a={ok}", "--learner", f"b={ok}", "--resamples", "10"], "--resamples 10"),
             (["--learner", f"a={ok}", "--learner", f"a={ok}"], "given twice"),
             (["--learner", f"a={ok}"], "at least two"),
+            (["--learner", f"a={ok}", "--learner", f"b={ok}", "--png", "out.svg"], "--png 'out.svg'"),
             (["--learner", "a", "--learner", f"b={ok}"], "is not LABEL=RUN"),
             (["--learner", f"a={ok},", "--learner", f"b={ok}"], "is not LABEL=RUN"),
             (["--learner", f"a={ok}", "--learner", f"b={other_task}"], "no task 't'"),

@@ -128,6 +128,10 @@ class CompareRuns(unittest.TestCase):
         maze = write_run(self.path("maze"), {"t": [1.0, 2.0]}, metric="goals_per_1000")
         ok = write_run(self.path("ok"), {"t": [1.0, 2.0]})
         other_task = write_run(self.path("other"), {"u": [1.0, 2.0]})
+        not_curves = self.path("not_curves.csv")
+        with open(not_curves, "w") as handle:
+            handle.write("step,value\n20000,1\n")
+        bad_value = write_run(self.path("bad_value"), {"t": ["x", 2.0]})
         cases = [
             (["--learner", f"a={two}", "--learner", f"b={ok}"], "pick one with"),
             (["--learner", f"a={two}:fixed", "--learner", f"b={ok}"], "no method 'fixed'"),
@@ -147,6 +151,8 @@ class CompareRuns(unittest.TestCase):
             (["--learner", "a", "--learner", f"b={ok}"], "is not LABEL=RUN"),
             (["--learner", f"a={ok},", "--learner", f"b={ok}"], "is not LABEL=RUN"),
             (["--learner", f"a={ok}", "--learner", f"b={other_task}"], "no task 't'"),
+            (["--learner", f"a={not_curves}", "--learner", f"b={ok}"], "has no column method, trial, task, metric"),
+            (["--learner", f"a={bad_value}", "--learner", f"b={ok}"], "is not a number"),
             ([], "--learner"),
         ]
         for flags, needle in cases:

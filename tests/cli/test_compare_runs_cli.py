@@ -124,6 +124,9 @@ class CompareRuns(unittest.TestCase):
         (row, _) = self.rows(f"on={two}:onpolicy", f"sw={two}:switching")
         self.assertAlmostEqual(row["mean"], 1.5)
         self.assertAlmostEqual(row["reference_mean"], 0.6)
+        colon = write_run(self.path("run:1"), {"t": [3.0, 5.0]})  # a directory whose name holds ':'
+        (row, _) = self.rows(f"on={two}:onpolicy", f"c={colon}")
+        self.assertAlmostEqual(row["mean"], 4.0)
         one = write_run(self.path("one"), {"t": [1.0]})
         maze = write_run(self.path("maze"), {"t": [1.0, 2.0]}, metric="goals_per_1000")
         ok = write_run(self.path("ok"), {"t": [1.0, 2.0]})
